@@ -1,0 +1,44 @@
+cmake_minimum_required(VERSION 3.20)
+project(robotenis LANGUAGES CXX VERSION 0.1.0)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+
+option(ROBOTENIS_WERROR "Treat warnings as errors" OFF)
+option(ROBOTENIS_SANITIZE "Build with AddressSanitizer and UBSan (host only)" OFF)
+option(ROBOTENIS_BUILD_TESTS "Build the CppUTest suites" ON)
+
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(PkgConfig REQUIRED)
+
+# The strict warning set every target of the project builds with.
+add_library(robotenis_warnings INTERFACE)
+target_compile_options(robotenis_warnings INTERFACE
+  -Wall -Wextra -Wpedantic -Wconversion -Wsign-conversion -Wshadow -Wdouble-promotion
+  -Wnon-virtual-dtor -Wold-style-cast -Wnull-dereference)
+if(ROBOTENIS_WERROR)
+  target_compile_options(robotenis_warnings INTERFACE -Werror)
+endif()
+if(ROBOTENIS_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+add_subdirectory(firmware)
+add_subdirectory(drivers)
+add_subdirectory(host_sim)
+add_subdirectory(platform)
+add_subdirectory(tools)
+
+if(ROBOTENIS_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

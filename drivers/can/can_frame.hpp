@@ -1,0 +1,40 @@
+// A classic CAN frame (11-bit or 29-bit id, up to 8 data bytes), with the time
+// it was received. Independent of any OS header.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+namespace robotenis::can {
+
+struct Frame {
+  std::uint32_t id = 0;         // 11-bit (standard) or 29-bit (extended) identifier
+  bool extended = false;        // 29-bit identifier
+  bool remote = false;          // remote transmission request
+  std::uint8_t dlc = 0;         // 0..8 data bytes
+  std::array<std::uint8_t, 8> data{};
+  std::uint64_t timestamp_us = 0;  // receive time (bus clock); 0 on frames to send
+};
+
+/// Controller error state, as CAN (ISO 11898-1) defines it.
+enum class ErrorState : std::uint8_t { kErrorActive, kErrorPassive, kBusOff };
+
+const char* to_string(ErrorState s);
+
+/// Counters every backend keeps. Failures on the data path are counted, never asserted.
+struct BusCounters {
+  std::uint64_t frames_sent = 0;
+  std::uint64_t frames_received = 0;
+  std::uint64_t tx_queue_full = 0;   // send() refused: no room
+  std::uint64_t rx_dropped = 0;      // received but lost (queue overflow, kernel drop)
+  std::uint64_t malformed = 0;       // frames that could not be decoded (bad dlc, ...)
+  std::uint64_t error_frames = 0;    // error frames / error reports seen
+  std::uint64_t bits_sent = 0;       // on-the-wire bits of sent frames, stuffing included
+};
+
+/// Bits on the wire of one classic data frame, with worst-case-free exact bit
+/// stuffing computed over the stuffed region (SOF to CRC), plus the fixed CRC
+/// delimiter, ACK, EOF and the 3-bit interframe space.
+std::uint32_t frame_bits_on_wire(const Frame& f);
+
+}  // namespace robotenis::can

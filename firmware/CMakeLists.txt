@@ -1,0 +1,12 @@
+# The control core: allocation-free, exception-free, OS-free. The same code runs
+# on the board and in the host simulation.
+add_library(robotenis_firmware STATIC
+  core/status.cpp
+  params/robot_params.cpp
+  drive/drive_port.cpp
+)
+target_include_directories(robotenis_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(robotenis_firmware PUBLIC Eigen3::Eigen PRIVATE robotenis_warnings)
+# EIGEN_NO_MALLOC makes any heap use by Eigen an assertion failure.
+target_compile_definitions(robotenis_firmware PUBLIC EIGEN_NO_MALLOC EIGEN_MPL2_ONLY)
+target_compile_options(robotenis_firmware PRIVATE -fno-exceptions -fno-rtti)

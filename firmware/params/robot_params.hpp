@@ -1,0 +1,70 @@
+// Every parameter of the robot, declared once, in SI units, with the
+// reference robot (shared/robotenis/reference-robot.toml) as the default.
+// Plain data: filled at start-up (from a TOML file by tools/, or left at the
+// defaults), validated once, then passed by const reference. Never read from
+// storage inside a tick.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "core/status.hpp"
+
+namespace robotenis {
+
+inline constexpr int kNumArms = 3;
+inline constexpr double kPi = 3.14159265358979323846;
+inline constexpr double kDegToRad = kPi / 180.0;
+
+struct Geometry {
+  double base_radius_m = 0.200;      // R, base centre to motor axis
+  double platform_radius_m = 0.045;  // r, platform centre to forearm joint
+  double arm_length_m = 0.400;       // L_a
+  double forearm_length_m = 0.800;   // L_b
+  std::array<double, kNumArms> arm_azimuth_rad{0.0, 120.0 * kDegToRad, 240.0 * kDegToRad};
+};
+
+struct Inertia {
+  double arm_mass_kg = 0.70;              // m_a, centre of mass at L_a / 2
+  double arm_motor_inertia_kgm2 = 0.060;  // I_t, arm + rotor + gearbox about the motor axis
+  double forearm_mass_kg = 1.315;         // m_b, uniform rod
+  double platform_mass_kg = 1.000;        // m_c, platform + racket
+  double gravity_mps2 = 9.81;             // along +z (z points down)
+};
+
+struct Limits {
+  std::array<double, 3> workspace_min_m{-0.30, -0.30, 0.60};  // x, y, z
+  std::array<double, 3> workspace_max_m{0.30, 0.30, 0.90};
+  double joint_min_rad = -35.0 * kDegToRad;
+  double joint_max_rad = 88.0 * kDegToRad;
+};
+
+struct DriveParams {
+  double velocity_gain_Nms_per_rad = 30.0;  // K_V, seed eq. (10), joint side
+  double torque_limit_Nm = 150.0;           // joint side
+  double velocity_limit_rad_s = 15.0;       // joint side
+  double gear_ratio = 10.0;                 // motor : joint
+  double encoder_counts_per_motor_rev = 131072.0;
+};
+
+struct CanParams {
+  std::uint32_t bitrate_bps = 1000000;
+  std::array<std::uint8_t, kNumArms> node_ids{1, 2, 3};
+};
+
+struct RobotParams {
+  Geometry geometry;
+  Inertia inertia;
+  Limits limits;
+  DriveParams drive;
+  double control_period_s = 0.001;
+  CanParams can;
+};
+
+/// Checks that every parameter is finite and in its physical domain
+/// (lengths and masses positive, L_b > |R - r|, limits ordered, ...).
+/// @retval kOk               the parameters are usable
+/// @retval kInvalidArgument  `what` names the first bad parameter
+Error validate(const RobotParams& p);
+
+}  // namespace robotenis

@@ -1,0 +1,26 @@
+# Every suite is a CppUTest binary registered with CTest.
+# Debian 12's CppUTest CMake package file is broken: find it with pkg-config.
+pkg_check_modules(CPPUTEST REQUIRED IMPORTED_TARGET cpputest)
+
+add_library(robotenis_test_main STATIC support/cpputest_main.cpp)
+target_link_libraries(robotenis_test_main PUBLIC PkgConfig::CPPUTEST)
+
+# robotenis_add_test(NAME SOURCES a.cpp b.cpp LIBS lib1 lib2 [LABELS l] [TIMEOUT s])
+function(robotenis_add_test name)
+  cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE robotenis_test_main ${T_LIBS})
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  add_test(NAME ${name} COMMAND ${name} -c)
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 300)
+  endif()
+  set_tests_properties(${name} PROPERTIES TIMEOUT ${T_TIMEOUT} LABELS "${T_LABELS}")
+endfunction()
+
+# Each area keeps its suites in its own fragment, so their owners do not collide.
+file(GLOB _fragments ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
+list(SORT _fragments)
+foreach(_f ${_fragments})
+  include(${_f})
+endforeach()

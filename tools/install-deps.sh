@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages the RoboTenis controller needs to build, test,
+# benchmark and plot. Safe to run again: it installs only what is missing.
+#   tools/install-deps.sh          install what is missing
+#   tools/install-deps.sh --check  only report what is missing (exit 1 if anything is)
+set -euo pipefail
+
+PACKAGES=(
+  build-essential cmake pkg-config        # the build
+  libeigen3-dev                           # fixed-size linear algebra (firmware/)
+  cpputest                                # unit tests, run under CTest
+  libtomlplusplus-dev                     # robot files (reference-robot.toml format)
+  libcli11-dev                            # the robotenis command line
+  python3-matplotlib python3-numpy        # plots (tools/plot_run.py)
+  qemu-system-x86 busybox-static cpio     # the SocketCAN test in a small VM
+  can-utils iproute2                      # candump/cansend, ip link for vcan
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  exit 0
+fi
+if [ "${1:-}" = "--check" ]; then
+  echo "missing Debian packages: ${missing[*]}" >&2
+  exit 1
+fi
+
+echo "install-deps: installing ${missing[*]}" >&2
+if [ "$(id -u)" -ne 0 ]; then
+  if command -v sudo >/dev/null 2>&1; then
+    SUDO=sudo
+  else
+    echo "install-deps: not root and no sudo. As root, run:" >&2
+    echo "  apt-get update && apt-get install -y ${missing[*]}" >&2
+    exit 1
+  fi
+else
+  SUDO=
+fi
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+echo "install-deps: done" >&2
