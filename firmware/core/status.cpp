@@ -27,17 +27,18 @@ const char* to_string(Status s) {
 
 const char* format_error(const Error& e, const char* index_name, char* buf, std::size_t size) {
   if (size == 0) return buf;
-  int n = 0;
-  if (e.index != 0) {
-    n = std::snprintf(buf, size, "%s: %s %d: %s", to_string(e.code), index_name,
-                      static_cast<int>(e.index), e.what);
-  } else {
-    n = std::snprintf(buf, size, "%s: %s", to_string(e.code), e.what);
-  }
-  if (n < 0 || static_cast<std::size_t>(n) >= size) return buf;
+  std::size_t n = 0;
+  auto append = [&](int written) {
+    if (written > 0) n += static_cast<std::size_t>(written);
+    if (n >= size) n = size - 1;
+  };
+  append(std::snprintf(buf, size, "%s: ", to_string(e.code)));
+  if (e.index != 0) append(std::snprintf(buf + n, size - n, "%s %d: ", index_name, static_cast<int>(e.index)));
+  if (e.arm != 0) append(std::snprintf(buf + n, size - n, "arm %d: ", static_cast<int>(e.arm)));
+  append(std::snprintf(buf + n, size - n, "%s", e.what));
+  if (n + 1 >= size) return buf;
   if (e.value != 0.0 || e.limit != 0.0) {
-    std::snprintf(buf + n, size - static_cast<std::size_t>(n), " (value %.6g, limit %.6g)",
-                  e.value, e.limit);
+    std::snprintf(buf + n, size - n, " (value %.6g, limit %.6g)", e.value, e.limit);
   }
   return buf;
 }

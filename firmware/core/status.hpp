@@ -33,22 +33,24 @@ enum class [[nodiscard]] Status : std::uint8_t {
 /// A short, stable, lower-case name for a status ("joint limit").
 const char* to_string(Status s);
 
-/// An error with its context. `index` is the arm (1..3), the segment (1..N)
-/// or the waypoint it concerns, or 0 when none applies. `what` names the
-/// quantity or limit (a string literal, never owned). `value` and `limit`
-/// carry the offending number and the bound it broke, when there is one.
+/// An error with its context. `arm` is the arm it concerns (1..3) or 0;
+/// `index` is the segment, waypoint or line (1..N) it concerns, or 0.
+/// `what` names the quantity or limit (a string literal, never owned).
+/// `value` and `limit` carry the offending number and the bound it broke,
+/// when there is one.
 struct Error {
   Status code = Status::kOk;
-  std::int16_t index = 0;
+  std::int16_t arm = 0;
   const char* what = "";
   double value = 0.0;
   double limit = 0.0;
+  std::int32_t index = 0;
 };
 
 /// Formats an error into `buf` as one line of text, e.g.
-/// "joint limit: arm 2 alpha = 1.6231 rad, limit 1.5359 rad". Never allocates.
-/// `index_name` is the noun used for `index` ("arm", "segment", "waypoint").
-/// Returns `buf`.
+/// "joint limit: segment 3: arm 2: alpha above the joint maximum [rad] (value 1.62, limit 1.54)".
+/// `index_name` is the noun used for `index` ("segment", "waypoint").
+/// Never allocates. Returns `buf`.
 const char* format_error(const Error& e, const char* index_name, char* buf, std::size_t size);
 
 /// A value of type T, or an Error. T must be default-constructible and
