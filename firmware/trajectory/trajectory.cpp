@@ -1,0 +1,159 @@
+#include "trajectory/trajectory.hpp"
+
+#include <cmath>
+
+namespace robotenis {
+namespace {
+
+bool all_finite(const Vec3& v) { return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z()); }
+
+// s and its derivatives with respect to u.
+struct Profile {
+  double s, ds, d2s, d3s;
+};
+
+Profile profile(double u) {
+  const double u2 = u * u;
+  const double u3 = u2 * u;
+  const double w = 1.0 - u;
+  Profile pr;
+  pr.s = u2 * u2 * (35.0 + u * (-84.0 + u * (70.0 - 20.0 * u)));
+  pr.ds = 140.0 * u3 * w * w * w;
+  pr.d2s = 420.0 * u2 * w * w * (1.0 - 2.0 * u);
+  pr.d3s = 840.0 * u * w * (1.0 + u * (-5.0 + 5.0 * u));
+  return pr;
+}
+
+}  // namespace
+
+double peak_acceleration_factor() {
+  const double u = (5.0 - std::sqrt(5.0)) / 10.0;
+  return 420.0 * u * u * (1.0 - u) * (1.0 - u) * (1.0 - 2.0 * u);
+}
+
+Result<Segment> Segment::make(const Vec3& start_m, const Vec3& end_m, double v_max_m_s, double a_max_m_s2) {
+  if (!all_finite(start_m) || !all_finite(end_m)) return Error{Status::kInvalidArgument, 0, "waypoint is not finite"};
+  if (!std::isfinite(v_max_m_s) || v_max_m_s <= 0.0) {
+    return Error{Status::kInvalidArgument, 0, "v_max must be a positive number [m/s]", v_max_m_s, 0.0};
+  }
+  if (!std::isfinite(a_max_m_s2) || a_max_m_s2 <= 0.0) {
+    return Error{Status::kInvalidArgument, 0, "a_max must be a positive number [m/s^2]", a_max_m_s2, 0.0};
+  }
+  const double length = (end_m - start_m).norm();
+  if (!(length > 1e-9)) return Error{Status::kInvalidArgument, 0, "segment has zero length", length, 0.0};
+  Segment s;
+  s.start_ = start_m;
+  s.end_ = end_m;
+  const double t_v = kPeakVelocityFactor * length / v_max_m_s;
+  const double t_a = std::sqrt(peak_acceleration_factor() * length / a_max_m_s2);
+  s.duration_s_ = t_v > t_a ? t_v : t_a;
+  return s;
+}
+
+CartesianSample Segment::eval(double t_s) const {
+  CartesianSample out;
+  double u = t_s / duration_s_;
+  if (!(u > 0.0)) u = 0.0;  // also catches NaN
+  if (u > 1.0) u = 1.0;
+  const Profile pr = profile(u);
+  const Vec3 delta = end_ - start_;
+  const double inv_t = 1.0 / duration_s_;
+  out.p_m = start_ + delta * pr.s;
+  out.v_m_s = delta * (pr.ds * inv_t);
+  out.a_m_s2 = delta * (pr.d2s * inv_t * inv_t);
+  out.j_m_s3 = delta * (pr.d3s * inv_t * inv_t * inv_t);
+  return out;
+}
+
+Error Motion::build(const Vec3* waypoints_m, int count, double v_max_m_s, double a_max_m_s2) {
+  count_ = 0;
+  start_s_[0] = 0.0;
+  if (waypoints_m == nullptr || count < 2) {
+    return Error{Status::kInvalidArgument, 0, "a motion needs at least 2 waypoints", static_cast<double>(count), 2.0};
+  }
+  if (count > kMaxWaypoints) {
+    return Error{Status::kCapacityExceeded, 0, "too many waypoints", static_cast<double>(count), kMaxWaypoints};
+  }
+  for (int i = 0; i + 1 < count; ++i) {
+    const Result<Segment> s = Segment::make(waypoints_m[i], waypoints_m[i + 1], v_max_m_s, a_max_m_s2);
+    if (!s.ok()) {
+      Error e = s.error();
+      e.index = i + 1;
+      count_ = 0;
+      return e;
+    }
+    segments_[static_cast<std::size_t>(i)] = *s;
+    start_s_[static_cast<std::size_t>(i + 1)] = start_s_[static_cast<std::size_t>(i)] + s->duration_s();
+  }
+  count_ = count - 1;
+  return Error{};
+}
+
+int Motion::segment_at(double t_s) const {
+  // Largest i with start_s_[i] <= t, in [0, count_ - 1].
+  int lo = 0;
+  int hi = count_ - 1;
+  while (lo < hi) {
+    const int mid = (lo + hi + 1) / 2;
+    if (start_s_[static_cast<std::size_t>(mid)] <= t_s) {
+      lo = mid;
+    } else {
+      hi = mid - 1;
+    }
+  }
+  return lo;
+}
+
+CartesianSample Motion::eval(double t_s) const {
+  if (count_ == 0) return CartesianSample{};
+  const int i = segment_at(t_s);
+  return segments_[static_cast<std::size_t>(i)].eval(t_s - start_s_[static_cast<std::size_t>(i)]);
+}
+
+Error validate_motion(const Motion& motion, const DeltaKinematics& kin, const MotionCheckOptions& options) {
+  if (motion.segment_count() < 1) return Error{Status::kInvalidArgument, 0, "the motion is empty"};
+  if (!(options.sample_period_s > 0.0)) {
+    return Error{Status::kInvalidArgument, 0, "sample period must be > 0", options.sample_period_s, 0.0};
+  }
+  const double v_limit = kin.params().drive.velocity_limit_rad_s;
+  for (int k = 0; k < motion.segment_count(); ++k) {
+    const Segment& seg = motion.segment(k);
+    const std::int32_t index = k + 1;
+    for (const Vec3* w : {&seg.start(), &seg.end()}) {
+      Error e = kin.check_workspace(*w);
+      if (e.code != Status::kOk) {
+        e.index = index;
+        return e;
+      }
+    }
+    const int steps = static_cast<int>(std::ceil(seg.duration_s() / options.sample_period_s));
+    for (int n = 0; n <= steps; ++n) {
+      const double t = n == steps ? seg.duration_s() : n * options.sample_period_s;
+      const CartesianSample s = seg.eval(t);
+      const Result<JointMotion> j = kin.inverse_motion(s.p_m, s.v_m_s, s.a_m_s2);
+      Error e;
+      if (!j.ok()) {
+        e = j.error();
+      } else {
+        e = kin.check_joint_limits(j->alpha_rad);
+        if (e.code == Status::kOk) e = kin.check_conditioning(kin.pose_terms(s.p_m, j->alpha_rad));
+        if (e.code == Status::kOk && options.check_joint_velocity) {
+          for (int i = 0; i < kNumArms; ++i) {
+            if (std::fabs(j->alpha_dot_rad_s[i]) > v_limit) {
+              e = Error{Status::kJointLimit, static_cast<std::int16_t>(i + 1),
+                        "joint velocity above the drive velocity limit [rad/s]", j->alpha_dot_rad_s[i], v_limit};
+              break;
+            }
+          }
+        }
+      }
+      if (e.code != Status::kOk) {
+        e.index = index;
+        return e;
+      }
+    }
+  }
+  return Error{};
+}
+
+}  // namespace robotenis

@@ -1,0 +1,91 @@
+// Cartesian straight-line segments with the 4-5-6-7 interpolating polynomial
+// s(u) = 35u^4 - 84u^5 + 70u^6 - 20u^7 (SPEC section 6), and rest-to-rest
+// motions of chained segments. Fixed capacity; evaluation never allocates.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "core/status.hpp"
+#include "kinematics/kinematics.hpp"
+
+namespace robotenis {
+
+/// Peak of ds/du, at u = 1/2.
+inline constexpr double kPeakVelocityFactor = 35.0 / 16.0;
+/// Peak of |d2s/du2| = 420 u^2 (1-u)^2 (1-2u), at u* = (5 - sqrt 5) / 10.
+double peak_acceleration_factor();
+
+/// One Cartesian sample: position, velocity, acceleration, jerk.
+struct CartesianSample {
+  Vec3 p_m = Vec3::Zero();
+  Vec3 v_m_s = Vec3::Zero();
+  Vec3 a_m_s2 = Vec3::Zero();
+  Vec3 j_m_s3 = Vec3::Zero();
+};
+
+class Segment {
+ public:
+  /// The shortest segment from `start` to `end` under v_max and a_max:
+  /// T = max(2.1875 D / v_max, sqrt(7.5131884 D / a_max)).
+  /// @retval kInvalidArgument  non-finite point, zero length, or a limit that is not > 0
+  static Result<Segment> make(const Vec3& start_m, const Vec3& end_m, double v_max_m_s, double a_max_m_s2);
+
+  /// Sample at local time t in [0, duration]; clamped outside (at rest at the ends).
+  CartesianSample eval(double t_s) const;
+
+  const Vec3& start() const { return start_; }
+  const Vec3& end() const { return end_; }
+  double duration_s() const { return duration_s_; }
+  double length_m() const { return (end_ - start_).norm(); }
+
+ private:
+  Vec3 start_ = Vec3::Zero();
+  Vec3 end_ = Vec3::Zero();
+  double duration_s_ = 0.0;
+};
+
+/// A rest-to-rest motion through up to kMaxWaypoints waypoints.
+class Motion {
+ public:
+  static constexpr int kMaxWaypoints = 256;
+  static constexpr int kMaxSegments = kMaxWaypoints - 1;
+
+  /// Builds the chained segments. Errors name the segment (`index`, 1-based).
+  /// @retval kInvalidArgument  fewer than 2 waypoints, a bad limit, a zero-length segment
+  /// @retval kCapacityExceeded more than kMaxWaypoints waypoints
+  Error build(const Vec3* waypoints_m, int count, double v_max_m_s, double a_max_m_s2);
+
+  int segment_count() const { return count_; }
+  const Segment& segment(int i) const { return segments_[static_cast<std::size_t>(i)]; }
+  /// Start time of segment i (i = count gives the total duration).
+  double segment_start_s(int i) const { return start_s_[static_cast<std::size_t>(i)]; }
+  double duration_s() const { return start_s_[static_cast<std::size_t>(count_)]; }
+
+  /// Index of the segment active at time t (0-based; clamped to the first and last).
+  int segment_at(double t_s) const;
+  /// Sample at time t from the motion's start; at rest before 0 and after the end.
+  /// Cost: a binary search over the segment start times (at most 8 steps) and one polynomial.
+  CartesianSample eval(double t_s) const;
+
+ private:
+  std::array<Segment, kMaxSegments> segments_{};
+  std::array<double, kMaxWaypoints> start_s_{};
+  int count_ = 0;
+};
+
+/// Limits checked when a motion is validated, beyond the kinematic ones.
+struct MotionCheckOptions {
+  double sample_period_s = 0.001;  // the motion is checked at this spacing along each segment
+  bool check_joint_velocity = true;  // |alpha_dot| within the drive velocity limit
+};
+
+/// Validates a motion before it may run: every waypoint inside the workspace
+/// and reachable, and along every segment (sampled at `sample_period_s` and at
+/// both ends) reachability, joint limits, conditioning and joint velocity.
+/// The error's `index` is the 1-based segment, `arm` the arm concerned (if any)
+/// and `what` the reason.
+/// @retval kOutsideWorkspace, kUnreachable, kJointLimit, kNearSingular, kInvalidArgument
+Error validate_motion(const Motion& motion, const DeltaKinematics& kin, const MotionCheckOptions& options = {});
+
+}  // namespace robotenis
