@@ -4,6 +4,10 @@ add_library(robotenis_firmware STATIC
   core/status.cpp
   params/robot_params.cpp
   drive/drive_port.cpp
+  kinematics/kinematics.cpp
+  dynamics/inverse_dynamics.cpp
+  trajectory/trajectory.cpp
+  control/control_law.cpp
 )
 target_include_directories(robotenis_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(robotenis_firmware PUBLIC Eigen3::Eigen PRIVATE robotenis_warnings)

@@ -1,0 +1,84 @@
+#include "control/control_law.hpp"
+
+#include <cmath>
+#include <cstring>
+
+namespace robotenis {
+
+const char* to_string(ControlForm f) {
+  switch (f) {
+    case ControlForm::kFfpd: return "ffpd";
+    case ControlForm::kFfpdVel: return "ffpd-vel";
+    case ControlForm::kPd: return "pd";
+  }
+  return "unknown";
+}
+
+Status parse_control_form(const char* text, ControlForm& out) {
+  if (text == nullptr) return Status::kInvalidArgument;
+  if (std::strcmp(text, "ffpd") == 0) { out = ControlForm::kFfpd; return Status::kOk; }
+  if (std::strcmp(text, "ffpd-vel") == 0) { out = ControlForm::kFfpdVel; return Status::kOk; }
+  if (std::strcmp(text, "pd") == 0) { out = ControlForm::kPd; return Status::kOk; }
+  return Status::kInvalidArgument;
+}
+
+Result<ControlLaw> ControlLaw::make(const ControlGains& gains) {
+  if (!std::isfinite(gains.kp_per_s) || gains.kp_per_s < 0.0) {
+    return Error{Status::kInvalidArgument, 0, "Kp must be >= 0 [1/s]", gains.kp_per_s, 0.0};
+  }
+  if (!std::isfinite(gains.kd) || gains.kd < 0.0) {
+    return Error{Status::kInvalidArgument, 0, "Kd must be >= 0", gains.kd, 0.0};
+  }
+  if (!std::isfinite(gains.velocity_gain_Nms_per_rad) || gains.velocity_gain_Nms_per_rad <= 0.0) {
+    return Error{Status::kInvalidArgument, 0, "K_V must be > 0 [N m s/rad]", gains.velocity_gain_Nms_per_rad, 0.0};
+  }
+  if (!std::isfinite(gains.velocity_limit_rad_s) || gains.velocity_limit_rad_s <= 0.0) {
+    return Error{Status::kInvalidArgument, 0, "velocity limit must be > 0 [rad/s]", gains.velocity_limit_rad_s, 0.0};
+  }
+  ControlLaw law;
+  law.gains_ = gains;
+  return law;
+}
+
+ControlOutput ControlLaw::update(const ControlInput& in) const {
+  const ControlGains& g = gains_;
+  Vec3 ref = g.kp_per_s * (in.alpha_d_rad - in.alpha_rad) + g.kd * (in.alpha_dot_d_rad_s - in.alpha_dot_rad_s);
+  switch (g.form) {
+    case ControlForm::kFfpd:
+      ref += in.tau_d_Nm / g.velocity_gain_Nms_per_rad;
+      break;
+    case ControlForm::kFfpdVel:
+      ref += in.tau_d_Nm / g.velocity_gain_Nms_per_rad + in.alpha_dot_d_rad_s;
+      break;
+    case ControlForm::kPd:
+      ref += in.alpha_dot_d_rad_s;
+      break;
+  }
+  ControlOutput out;
+  for (int i = 0; i < kNumArms; ++i) {
+    double v = ref[i];
+    const auto k = static_cast<std::size_t>(i);
+    if (!std::isfinite(v)) {
+      v = 0.0;  // never forward a non-finite reference to a drive
+      out.clamped[k] = true;
+    } else if (v > g.velocity_limit_rad_s) {
+      v = g.velocity_limit_rad_s;
+      out.clamped[k] = true;
+    } else if (v < -g.velocity_limit_rad_s) {
+      v = -g.velocity_limit_rad_s;
+      out.clamped[k] = true;
+    }
+    out.velocity_ref_rad_s[i] = v;
+  }
+  return out;
+}
+
+ControlGains default_gains(ControlForm form, const RobotParams& params) {
+  ControlGains g;
+  g.form = form;
+  g.velocity_gain_Nms_per_rad = params.drive.velocity_gain_Nms_per_rad;
+  g.velocity_limit_rad_s = params.drive.velocity_limit_rad_s;
+  return g;
+}
+
+}  // namespace robotenis

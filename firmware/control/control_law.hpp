@@ -1,0 +1,66 @@
+// The joint-space control law that turns the desired motion into velocity
+// references for the velocity-servo drives (SPEC section 5). A plain library in
+// the PX4 sense: update(input) -> output, no scheduling, no I/O, no state
+// beyond the gains.
+//
+// Forms (the choice is a parameter):
+//   kFfpd     seed eq. (11), literal:  w = Kp (a_d - a) + Kd (w_d - w) + tau_d / K_V
+//   kFfpdVel  eq. (11) plus the desired velocity: w_ref of kFfpd + w_d. With the
+//             drive's tau = K_V (w_ref - w) this cancels the drive's own -K_V w,
+//             so a perfect model and Kp = Kd = 0 track exactly.
+//   kPd       the baseline without model: Kp (a_d - a) + Kd (w_d - w) + w_d.
+// (w = alpha_dot, a = alpha.) The reference is clamped to the drive velocity limit.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "core/status.hpp"
+#include "kinematics/kinematics.hpp"
+
+namespace robotenis {
+
+enum class ControlForm : std::uint8_t { kFfpd, kFfpdVel, kPd };
+
+const char* to_string(ControlForm f);
+/// Parses "ffpd", "ffpd-vel" or "pd". @retval kInvalidArgument otherwise.
+Status parse_control_form(const char* text, ControlForm& out);
+
+struct ControlGains {
+  ControlForm form = ControlForm::kFfpdVel;
+  double kp_per_s = 60.0;  // [1/s] position gain, alpha error to velocity reference
+  double kd = 0.0;         // [-] velocity-error gain
+  double velocity_gain_Nms_per_rad = 30.0;  // K_V of the drives, for tau_d / K_V
+  double velocity_limit_rad_s = 15.0;       // clamp of the reference
+};
+
+struct ControlInput {
+  Vec3 alpha_d_rad = Vec3::Zero();
+  Vec3 alpha_dot_d_rad_s = Vec3::Zero();
+  Vec3 tau_d_Nm = Vec3::Zero();
+  Vec3 alpha_rad = Vec3::Zero();      // measured / estimated
+  Vec3 alpha_dot_rad_s = Vec3::Zero();  // estimated
+};
+
+struct ControlOutput {
+  Vec3 velocity_ref_rad_s = Vec3::Zero();  // @return [rad/s] joint-side velocity references
+  std::array<bool, kNumArms> clamped{};    // the reference hit the velocity limit
+};
+
+class ControlLaw {
+ public:
+  /// @retval kInvalidArgument  a gain is negative or not finite, or K_V / limit not > 0
+  static Result<ControlLaw> make(const ControlGains& gains);
+  ControlLaw() = default;
+
+  ControlOutput update(const ControlInput& in) const;
+  const ControlGains& gains() const { return gains_; }
+
+ private:
+  ControlGains gains_{};
+};
+
+/// The gains of `form` with the drive parameters of `params` (K_V, velocity limit).
+ControlGains default_gains(ControlForm form, const RobotParams& params);
+
+}  // namespace robotenis
