@@ -1,1 +1,25 @@
-# (filled in by later work)
+# Drivers: the CAN bus layer (frame, in-process bus, SocketCAN backend) and the
+# protocols built on it. Protocol code follows the firmware rules (no
+# exceptions, no RTTI, no heap after start-up); only the SocketCAN backend
+# touches the operating system.
+
+# Frame arithmetic and the in-process bus: OS-free, used by the firmware build,
+# the simulator and the tests.
+add_library(robotenis_can STATIC
+  can/can_frame.cpp
+  can/memory_bus.cpp
+)
+target_include_directories(robotenis_can PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(robotenis_can PUBLIC robotenis_firmware PRIVATE robotenis_warnings)
+target_compile_options(robotenis_can PRIVATE -fno-exceptions -fno-rtti)
+
+# The SocketCAN backend: the one place that includes <linux/can.h>.
+if(CMAKE_SYSTEM_NAME STREQUAL "Linux" AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/can/socketcan_bus.cpp)
+  add_library(robotenis_socketcan STATIC can/socketcan_bus.cpp)
+  target_link_libraries(robotenis_socketcan PUBLIC robotenis_can PRIVATE robotenis_warnings)
+  target_compile_options(robotenis_socketcan PRIVATE -fno-exceptions -fno-rtti)
+endif()
+
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/canopen/CMakeLists.txt)
+  add_subdirectory(canopen)
+endif()

@@ -1,0 +1,159 @@
+// An in-process CAN bus: several endpoints in one process, each a CanBus.
+// A frame sent by one endpoint reaches every other endpoint (never its sender,
+// like a bus without loopback), stamped with the bus time. The bus never reads
+// a clock: time comes in through set_time_us(), so every run is deterministic.
+//
+// All memory (receive queues, the queue of delayed frames, the fault rules) is
+// allocated at construction and attach(); send and receive never allocate.
+//
+// Faults are injected by rules that match frames by id and mask and drop,
+// delay or corrupt them; any endpoint, or all of them, can be forced bus-off.
+//
+//   MemoryBus bus(64);
+//   CanBus& controller = bus.attach();
+//   CanBus& drive = bus.attach();
+//   bus.set_time_us(1000);
+//   (void)controller.send(frame);   // drive.receive() now yields it, stamped 1000
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "drivers/can/can_bus.hpp"
+#include "drivers/can/ring_buffer.hpp"
+
+namespace robotenis::can {
+
+/// What a fault rule does to the frames it acts on.
+enum class FaultAction : std::uint8_t {
+  kDrop,         // the frame reaches no endpoint
+  kDelay,        // the frame arrives when the bus time reaches send time + delay_us
+  kCorruptData,  // data bits set in data_xor are flipped
+  kCorruptDlc,   // the frame arrives with dlc = bad_dlc (above 8: receivers count it malformed)
+};
+
+/// Which identifier format a rule matches.
+enum class FrameFormat : std::uint8_t { kAny, kStandard, kExtended };
+
+/// A fault rule. It matches frames with (frame.id & mask) == (id & mask) in the
+/// given format; among the matching frames it acts on the `first`-th (1-based)
+/// and the `count` - 1 that follow it, or on all from the `first`-th on when
+/// count is 0. "Only the 3rd SYNC": first = 3, count = 1; "the next 5 frames":
+/// first = 1, count = 5; "always": first = 1, count = 0.
+struct FaultRule {
+  std::uint32_t id = 0;
+  std::uint32_t mask = 0;  // 0: every id
+  FrameFormat format = FrameFormat::kAny;
+  FaultAction action = FaultAction::kDrop;
+  std::uint32_t first = 1;
+  std::uint32_t count = 0;
+  std::uint64_t delay_us = 0;             // kDelay
+  std::array<std::uint8_t, 8> data_xor{};  // kCorruptData
+  std::uint8_t bad_dlc = 15;              // kCorruptDlc, 0..15
+};
+
+/// What the fault rules did, over the whole bus.
+struct FaultCounters {
+  std::uint64_t dropped = 0;
+  std::uint64_t delayed = 0;
+  std::uint64_t corrupted = 0;
+  std::uint64_t in_flight_full = 0;  // delayed frames refused: the in-flight queue was full
+};
+
+class MemoryBus {
+ public:
+  class Endpoint;
+
+  /// `rx_capacity`: frames each endpoint's receive queue holds (the default
+  /// for attach()). `max_in_flight`: delayed frames the bus holds at once (0:
+  /// rx_capacity). `max_rules`: fault rules that can be active at once.
+  explicit MemoryBus(std::size_t rx_capacity, std::size_t max_in_flight = 0,
+                     std::size_t max_rules = 16);
+  ~MemoryBus();
+  MemoryBus(const MemoryBus&) = delete;
+  MemoryBus& operator=(const MemoryBus&) = delete;
+
+  /// Adds an endpoint (allocating its receive queue). The reference stays
+  /// valid as long as the bus.
+  Endpoint& attach();
+  Endpoint& attach(std::size_t rx_capacity);
+  std::size_t endpoint_count() const { return endpoints_.size(); }
+
+  /// Advances the bus time and delivers the delayed frames that are due, in
+  /// order of arrival time (then of sending). A time earlier than the current
+  /// one is ignored: bus time never goes back.
+  void set_time_us(std::uint64_t t_us);
+  std::uint64_t time_us() const { return now_us_; }
+
+  /// @retval kOk                a rule was added
+  /// @retval kInvalidArgument   first == 0, or bad_dlc > 15
+  /// @retval kCapacityExceeded  max_rules rules are already active
+  Status add_fault(const FaultRule& rule);
+  void clear_faults();
+
+  /// Puts every endpoint (or one) bus-off, or back to error-active. A bus-off
+  /// endpoint refuses to send (kBusOff) and receives nothing.
+  void force_bus_off(bool on);
+  void force_bus_off(Endpoint& endpoint, bool on);
+  /// Sets an endpoint's error state; each change counts as an error frame.
+  void force_error_state(Endpoint& endpoint, ErrorState state);
+
+  const FaultCounters& fault_counters() const { return faults_; }
+  /// Bits of every frame put on the bus, stuffing included (the bus load).
+  std::uint64_t bits_on_bus() const { return bits_on_bus_; }
+  /// Delayed frames not yet delivered.
+  std::size_t in_flight() const { return in_flight_.size(); }
+
+ private:
+  struct InFlight {
+    Frame frame;
+    const Endpoint* from = nullptr;
+    std::uint64_t due_us = 0;
+  };
+  struct RuleSlot {
+    FaultRule rule;
+    std::uint64_t matched = 0;
+  };
+
+  Status transmit(const Endpoint& from, const Frame& frame);
+  void deliver(const Endpoint* from, const Frame& frame, std::uint64_t stamp_us);
+
+  std::size_t rx_capacity_;
+  std::vector<std::unique_ptr<Endpoint>> endpoints_;
+  RingBuffer<InFlight> in_flight_;
+  RingBuffer<RuleSlot> rules_;
+  std::uint64_t now_us_ = 0;
+  std::uint64_t bits_on_bus_ = 0;
+  FaultCounters faults_;
+};
+
+/// One node on a MemoryBus.
+class MemoryBus::Endpoint final : public CanBus {
+ public:
+  /// Frames waiting in the receive queue.
+  std::size_t pending() const { return rx_.size(); }
+
+ private:
+  friend class MemoryBus;
+  Endpoint(MemoryBus& bus, std::size_t rx_capacity) : bus_(bus), rx_(rx_capacity) {}
+
+  /// @retval kOk               delivered (or held, when a delay rule applies)
+  /// @retval kInvalidArgument  dlc > 8 or id out of range (counted as malformed)
+  /// @retval kBusOff           this endpoint is bus-off
+  /// @retval kWouldBlock       a delayed frame found the in-flight queue full
+  Status DoSend(const Frame& frame) override;
+  /// @retval kOk / kWouldBlock
+  Status DoReceive(Frame& out) override;
+  ErrorState DoErrorState() const override { return state_; }
+  const BusCounters& DoCounters() const override { return counters_; }
+
+  MemoryBus& bus_;
+  RingBuffer<Frame> rx_;
+  ErrorState state_ = ErrorState::kErrorActive;
+  BusCounters counters_;
+};
+
+}  // namespace robotenis::can

@@ -1,0 +1,223 @@
+// The exact length of a classic CAN frame on the wire. Expected values come from
+// hand counting, from the CRC-15/CAN catalogue check value, and from an
+// independent reference (CRC by polynomial long division, stuffing by scanning
+// the bit string) run outside this code base.
+#include <cstdint>
+#include <cstring>
+
+#include "drivers/can/can_frame.hpp"
+#include "drivers/can/can_wire.hpp"
+
+#include <CppUTest/TestHarness.h>
+
+using robotenis::can::ErrorState;
+using robotenis::can::Frame;
+using robotenis::can::frame_bits_on_wire;
+namespace wire = robotenis::can::wire;
+
+namespace {
+
+Frame make(std::uint32_t id, std::initializer_list<std::uint8_t> data, bool extended = false) {
+  Frame f;
+  f.id = id;
+  f.extended = extended;
+  f.dlc = static_cast<std::uint8_t>(data.size());
+  std::size_t i = 0;
+  for (std::uint8_t b : data) {
+    f.data[i++] = b;
+  }
+  return f;
+}
+
+// Unstuffed bits SOF..CRC: 34 + 8n (standard), 54 + 8n (extended); 13 fixed bits follow.
+std::uint32_t unstuffed_total(const Frame& f) {
+  const std::uint32_t n = f.remote ? 0U : f.dlc;
+  return (f.extended ? 54U : 34U) + 8U * n + 13U;
+}
+
+std::uint32_t worst_case_total(const Frame& f) {
+  const std::uint32_t region = unstuffed_total(f) - 13U;
+  return unstuffed_total(f) + (region - 1U) / 4U;
+}
+
+}  // namespace
+
+TEST_GROUP(CanFrame){};
+
+TEST(CanFrame, ErrorStateNames) {
+  STRCMP_EQUAL("error active", robotenis::can::to_string(ErrorState::kErrorActive));
+  STRCMP_EQUAL("error passive", robotenis::can::to_string(ErrorState::kErrorPassive));
+  STRCMP_EQUAL("bus off", robotenis::can::to_string(ErrorState::kBusOff));
+}
+
+TEST(CanFrame, Crc15CatalogueCheckValue) {
+  // CRC-15/CAN of the ASCII string "123456789" is 0x059E (CRC catalogue).
+  const char* msg = "123456789";
+  std::uint8_t bits[72];
+  for (std::size_t i = 0; i < 9; ++i) {
+    for (std::size_t b = 0; b < 8; ++b) {
+      bits[i * 8 + b] = static_cast<std::uint8_t>((static_cast<unsigned>(msg[i]) >> (7 - b)) & 1U);
+    }
+  }
+  LONGS_EQUAL(0x059E, wire::crc15(bits, 72));
+}
+
+TEST(CanFrame, RegionEndsWithCrcThatLeavesNoRemainder) {
+  // A message followed by its CRC divides evenly by the generator.
+  const Frame frames[] = {make(0x123, {1, 2, 3}), make(0x1ABCDE0F, {0xDE, 0xAD}, true), make(0x7FF, {})};
+  for (const Frame& f : frames) {
+    const wire::Bits b = wire::region_bits(f);
+    LONGS_EQUAL(0, wire::crc15(b.bit.data(), b.size));
+  }
+}
+
+TEST(CanFrame, LayoutOfAStandardFrame) {
+  // id 0x555, 1 byte 0xA5: SOF 0 | 10101010101 | RTR 0 | IDE 0 | r0 0 | 0001 | 10100101 | CRC
+  const wire::Bits b = wire::region_bits(make(0x555, {0xA5}));
+  LONGS_EQUAL(34 + 8, b.size);
+  const char* expected = "0" "10101010101" "0" "0" "0" "0001" "10100101";
+  for (std::size_t i = 0; i < std::strlen(expected); ++i) {
+    LONGS_EQUAL(expected[i] - '0', b.bit[i]);
+  }
+}
+
+TEST(CanFrame, LayoutOfAnExtendedFrame) {
+  // id 0x1ABCDE0F = base 0x6AF, extension 0x0DE0F; SRR and IDE recessive; r1 r0 dominant.
+  Frame f = make(0x1ABCDE0F, {}, true);
+  const wire::Bits b = wire::region_bits(f);
+  LONGS_EQUAL(54, b.size);
+  const char* expected = "0" "11010101111" "1" "1" "001101111000001111" "0" "00" "0000";
+  for (std::size_t i = 0; i < std::strlen(expected); ++i) {
+    LONGS_EQUAL(expected[i] - '0', b.bit[i]);
+  }
+}
+
+TEST(CanFrame, AllDominantEmptyFrameByHand) {
+  // id 0, dlc 0: 19 dominant bits and a CRC of 0 (15 more): 34 zeros, a stuff
+  // bit after each 5 -> 6 stuff bits; 34 + 6 + 13 = 53.
+  LONGS_EQUAL(53, frame_bits_on_wire(make(0, {})));
+}
+
+TEST(CanFrame, StuffBitCountsTowardTheNextRun) {
+  // 00000 -> stuff 1; that 1 and the next four ones make five -> stuff 0.
+  wire::Bits in;
+  const char* s = "000001111";
+  for (std::size_t i = 0; s[i] != 0; ++i) {
+    in.bit[in.size++] = static_cast<std::uint8_t>(s[i] - '0');
+  }
+  const wire::Bits out = wire::stuff(in);
+  const char* expected = "00000" "1" "1111" "0";
+  LONGS_EQUAL(std::strlen(expected), out.size);
+  for (std::size_t i = 0; i < out.size; ++i) {
+    LONGS_EQUAL(expected[i] - '0', out.bit[i]);
+  }
+}
+
+TEST(CanFrame, ReferenceFrames) {
+  struct Case {
+    Frame f;
+    std::uint32_t bits;
+  };
+  Frame remote = make(0x555, {});
+  remote.remote = true;
+  remote.dlc = 8;
+  const Case cases[] = {
+      {make(0x000, {0, 0, 0, 0, 0, 0, 0, 0}), 127},  // 16 stuff bits
+      {make(0x7FF, {0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF}), 126},
+      {make(0x123, {0x11, 0x22, 0x33, 0x44, 0x55, 0x66, 0x77, 0x88}), 112},
+      {make(0x080, {}), 51},                                  // SYNC
+      {make(0x201, {0x0F, 0x00, 0x10, 0x27, 0x00, 0x00}), 104},  // RPDO1
+      {make(0x181, {0x37, 0x16, 0x00, 0x00, 0x00, 0x00}), 102},  // TPDO1
+      {make(0x703, {0x05}), 58},                              // heartbeat
+      {make(0x1ABCDE0F, {0xDE, 0xAD, 0xBE, 0xEF}, true), 105},
+      {make(0, {0, 0, 0, 0, 0, 0, 0, 0}, true), 150},
+      {remote, 48},  // remote: DLC 8 but no data bits
+  };
+  for (const Case& c : cases) {
+    LONGS_EQUAL(c.bits, frame_bits_on_wire(c.f));
+  }
+}
+
+TEST(CanFrame, StuffedSequenceIsValidAndDestuffsBack) {
+  // Pseudo-random frames: the stuffed sequence never holds 6 equal bits, every
+  // stuff bit follows 5 equal bits and is their complement, and removing the
+  // stuff bits gives back the input.
+  std::uint32_t x = 12345;
+  auto next = [&x]() {
+    x = x * 1664525U + 1013904223U;
+    return x >> 8;
+  };
+  for (int k = 0; k < 2000; ++k) {
+    Frame f;
+    f.extended = (next() & 1U) != 0;
+    f.id = next() & (f.extended ? 0x1FFFFFFFU : 0x7FFU);
+    f.dlc = static_cast<std::uint8_t>(next() % 9U);
+    // Bias towards long runs: bytes of 0x00 and 0xFF are common.
+    for (std::size_t i = 0; i < 8; ++i) {
+      const std::uint32_t r = next() % 4U;
+      f.data[i] = r == 0 ? 0x00 : r == 1 ? 0xFF : static_cast<std::uint8_t>(next());
+    }
+    const wire::Bits in = wire::region_bits(f);
+    const wire::Bits out = wire::stuff(in);
+    std::size_t run = 0;
+    int last = -1;
+    std::size_t j = 0;  // index into `in`
+    for (std::size_t i = 0; i < out.size; ++i) {
+      const int bit = out.bit[i];
+      CHECK(j < in.size);
+      LONGS_EQUAL(in.bit[j], bit);
+      ++j;
+      run = bit == last ? run + 1 : 1;
+      last = bit;
+      CHECK(run <= 5);
+      if (run == 5) {
+        // A stuff bit of the opposite value follows, even after the last CRC bit.
+        CHECK(i + 1 < out.size);
+        ++i;
+        CHECK(out.bit[i] != bit);
+        last = out.bit[i];
+        run = 1;
+      }
+    }
+    LONGS_EQUAL(in.size, j);
+    const std::uint32_t total = frame_bits_on_wire(f);
+    CHECK(total >= unstuffed_total(f));
+    CHECK(total <= worst_case_total(f));
+    LONGS_EQUAL(out.size + 13, total);
+  }
+}
+
+TEST(CanFrame, BoundsOfEveryLength) {
+  // 47 + 8n <= bits <= 47 + 8n + (33 + 8n) / 4 for standard frames (44 + 8n
+  // without the interframe space), 67 + 8n ... for extended.
+  for (std::uint8_t n = 0; n <= 8; ++n) {
+    Frame f;
+    f.dlc = n;
+    f.id = 0x2AA;
+    for (std::size_t i = 0; i < 8; ++i) {
+      f.data[i] = 0x55;
+    }
+    const std::uint32_t bits = frame_bits_on_wire(f);
+    CHECK(bits >= 47U + 8U * n);
+    CHECK(bits <= 47U + 8U * n + (33U + 8U * n) / 4U);
+    f.extended = true;
+    f.id = 0x0AAAAAAA;
+    const std::uint32_t ebits = frame_bits_on_wire(f);
+    CHECK(ebits >= 67U + 8U * n);
+    CHECK(ebits <= 67U + 8U * n + (53U + 8U * n) / 4U);
+  }
+}
+
+TEST(CanFrame, SevenControlFramesPerMillisecondLoadTheBus) {
+  // SPEC: SYNC + 3 RPDO1 (6 bytes) + 3 TPDO1 (6 bytes) per 1 ms at 1 Mbit/s is
+  // roughly 60..75 % of the bus. Lower bound: no stuff bits; upper: worst case.
+  std::uint32_t bits = frame_bits_on_wire(make(0x080, {}));
+  for (std::uint32_t node = 1; node <= 3; ++node) {
+    bits += frame_bits_on_wire(make(0x200 + node, {0x0F, 0x00, 0x10, 0x27, 0x00, 0x00}));
+    bits += frame_bits_on_wire(make(0x180 + node, {0x37, 0x06, 0xA0, 0x86, 0x01, 0x00}));
+  }
+  CHECK(bits >= 47U + 6U * (47U + 48U));
+  CHECK(bits <= 1000U);
+  CHECK(bits >= 600U);
+  CHECK(bits <= 750U);
+}
