@@ -3,3 +3,7 @@
 robotenis_add_test(test_can_frame
   SOURCES test_can_frame.cpp
   LIBS robotenis_can robotenis_warnings)
+
+robotenis_add_test(test_memory_bus
+  SOURCES test_memory_bus.cpp
+  LIBS robotenis_can robotenis_warnings)
