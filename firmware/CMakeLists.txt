@@ -14,3 +14,7 @@ target_link_libraries(robotenis_firmware PUBLIC Eigen3::Eigen PRIVATE robotenis_
 # EIGEN_NO_MALLOC makes any heap use by Eigen an assertion failure.
 target_compile_definitions(robotenis_firmware PUBLIC EIGEN_NO_MALLOC EIGEN_MPL2_ONLY)
 target_compile_options(robotenis_firmware PRIVATE -fno-exceptions -fno-rtti)
+
+# The 1 ms scheduler keeps its source list beside its code.
+include(${CMAKE_CURRENT_SOURCE_DIR}/scheduler/sources.cmake)
+set(ROBOTENIS_SCHEDULER_IN_FIRMWARE ON PARENT_SCOPE)

@@ -1,1 +1,24 @@
-# (filled in by later work)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+
+# The motion shipped with the project, compiled in so `robotenis sim` runs without files.
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/data/motion-tabletennis.csv ROBOTENIS_TABLETENNIS_CSV)
+configure_file(robotenis/builtin_motion.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/builtin_motion.cpp @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS data/motion-tabletennis.csv)
+
+# What the command line and the simulation share: robot and motion files.
+add_library(robotenis_tools STATIC
+  robotenis/robot_file.cpp
+  robotenis/motion_file.cpp
+  robotenis/cli_common.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/builtin_motion.cpp)
+target_include_directories(robotenis_tools PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/robotenis)
+target_link_libraries(robotenis_tools PUBLIC robotenis_firmware PRIVATE tomlplusplus::tomlplusplus robotenis_warnings)
+
+add_executable(robotenis
+  robotenis/main.cpp
+  robotenis/cmd_kinematics.cpp
+  robotenis/cmd_dynamics.cpp)
+target_link_libraries(robotenis PRIVATE robotenis_tools CLI11::CLI11 robotenis_warnings)
+
+add_subdirectory(bench)

@@ -29,7 +29,7 @@ Error validate(const RobotParams& p) {
   if (!finite(m.platform_mass_kg) || m.platform_mass_kg <= 0.0) return bad("inertia.platform_mass_kg must be > 0", m.platform_mass_kg);
   if (!finite(m.gravity_mps2) || m.gravity_mps2 < 0.0) return bad("inertia.gravity_mps2 must be >= 0", m.gravity_mps2);
   const Limits& l = p.limits;
-  for (int k = 0; k < 3; ++k) {
+  for (std::size_t k = 0; k < 3; ++k) {
     if (!finite(l.workspace_min_m[k]) || !finite(l.workspace_max_m[k]) ||
         l.workspace_min_m[k] >= l.workspace_max_m[k]) {
       return bad("limits.workspace_*_m must be finite with min < max", l.workspace_min_m[k]);

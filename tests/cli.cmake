@@ -1,0 +1,5 @@
+robotenis_add_test(test_cli SOURCES test_cli.cpp LIBS robotenis_firmware)
+add_dependencies(test_cli robotenis)
+target_compile_definitions(test_cli PRIVATE
+  ROBOTENIS_CLI_PATH="$<TARGET_FILE:robotenis>"
+  ROBOTENIS_DATA_DIR="${CMAKE_SOURCE_DIR}/tools/data")

@@ -1,0 +1,247 @@
+// The robotenis command line, run as a user runs it: output format, and one
+// clear stderr line, a non-zero exit and an empty stdout for every bad input.
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <sys/wait.h>
+#include <unistd.h>
+#include <vector>
+
+#include "kinematics/kinematics.hpp"
+#include "trajectory/trajectory.hpp"
+
+#include <CppUTest/TestHarness.h>
+
+namespace {
+
+struct Run {
+  int status = -1;
+  std::string out;
+  std::string err;
+};
+
+std::string slurp(const std::string& path) {
+  std::ifstream f(path);
+  std::ostringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+// Made before main(), so CppUTest's leak checker does not count it against a test.
+const std::string kTempDir = [] {
+  char tmpl[] = "/tmp/robotenis-cli-XXXXXX";
+  const char* d = mkdtemp(tmpl);
+  return std::string(d != nullptr ? d : "/tmp");
+}();
+
+const std::string& temp_dir() { return kTempDir; }
+
+std::string write_file(const std::string& name, const std::string& text) {
+  const std::string path = temp_dir() + "/" + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+Run robotenis_cli(const std::string& args) {
+  const std::string out = temp_dir() + "/stdout";
+  const std::string err = temp_dir() + "/stderr";
+  const std::string cmd = std::string(ROBOTENIS_CLI_PATH) + " " + args + " >" + out + " 2>" + err;
+  Run r;
+  const int raw = std::system(cmd.c_str());
+  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  r.out = slurp(out);
+  r.err = slurp(err);
+  return r;
+}
+
+int count_lines(const std::string& s) {
+  int n = 0;
+  for (char c : s) n += c == '\n';
+  return n;
+}
+
+/// Bad input: non-zero exit, nothing on stdout, one stderr line containing `needle`.
+void check_rejected(const std::string& args, const std::string& needle) {
+  const Run r = robotenis_cli(args);
+  const std::string ctx = "robotenis " + args + "\nstderr: " + r.err;
+  CHECK_TEXT(r.status != 0, ctx.c_str());
+  CHECK_TEXT(r.out.empty(), ctx.c_str());
+  CHECK_EQUAL_TEXT(1, count_lines(r.err), ctx.c_str());
+  CHECK_TEXT(r.err.find(needle) != std::string::npos, ("expected '" + needle + "' in: " + ctx).c_str());
+}
+
+std::vector<double> numbers(const std::string& line) {
+  std::vector<double> v;
+  std::istringstream in(line);
+  double x = 0;
+  while (in >> x) v.push_back(x);
+  return v;
+}
+
+}  // namespace
+
+TEST_GROUP(CliKinematics){};
+
+TEST(CliKinematics, IkPrintsThreeAnglesThatFkMapsBack) {
+  const Run ik = robotenis_cli("ik 0.1 -0.05 0.8");
+  LONGS_EQUAL(0, ik.status);
+  const std::vector<double> a = numbers(ik.out);
+  LONGS_EQUAL(3, a.size());
+  char args[200];
+  std::snprintf(args, sizeof args, "fk %.15g %.15g %.15g", a[0], a[1], a[2]);
+  const Run fk = robotenis_cli(args);
+  LONGS_EQUAL(0, fk.status);
+  const std::vector<double> p = numbers(fk.out);
+  LONGS_EQUAL(3, p.size());
+  DOUBLES_EQUAL(0.1, p[0], 1e-9);
+  DOUBLES_EQUAL(-0.05, p[1], 1e-9);
+  DOUBLES_EQUAL(0.8, p[2], 1e-9);
+}
+
+TEST(CliKinematics, SymmetricPointGivesEqualAngles) {
+  const std::vector<double> a = numbers(robotenis_cli("ik 0 0 0.75").out);
+  LONGS_EQUAL(3, a.size());
+  DOUBLES_EQUAL(a[0], a[1], 1e-12);
+  DOUBLES_EQUAL(a[0], a[2], 1e-12);
+  CHECK(a[0] > 0.0 && a[0] < 1.0);  // elbow below the base, arm short of vertical
+}
+
+TEST(CliKinematics, BadNumbersAndPoints) {
+  check_rejected("ik 0 0", "point: At least 3 required but received 2");
+  check_rejected("ik 0 0 abc", "Z: 'abc' is not a finite number");
+  check_rejected("ik 0 nan 0.75", "Y: 'nan'");
+  check_rejected("ik 0 0 1.5", "z above the workspace maximum");
+  check_rejected("ik 0.31 0 0.75", "x above the workspace maximum");
+  check_rejected("fk 0.1 0.1 2.0", "arm 3: alpha above the joint maximum");
+  check_rejected("fk -0.9 0.1 0.1", "arm 1: alpha below the joint minimum");
+  check_rejected("ik --frobnicate 0 0 0.75", "frobnicate");
+  check_rejected("warp 1 2 3", "unknown subcommand 'warp'");
+}
+
+TEST(CliKinematics, UnreachablePointNamesTheArm) {
+  // A robot with short forearms and a generous workspace: (0.3, 0, 0.9) is out of reach of arms 2 and 3.
+  const std::string robot = write_file("short.toml",
+                                       "[geometry]\nforearm_length_m = 0.5\n[limits]\nworkspace_z_m = [0.1, 1.5]\n");
+  check_rejected("ik 0 0 1.2 --robot " + robot, "unreachable: arm 1: forearm cannot reach the point");
+}
+
+TEST_GROUP(CliRobotFile){};
+
+TEST(CliRobotFile, ReferenceRobotFileGivesTheBuiltInAnswer) {
+  const Run builtin = robotenis_cli("ik 0.05 0.02 0.7");
+  const Run from_file = robotenis_cli(std::string("ik 0.05 0.02 0.7 --robot ") + ROBOTENIS_DATA_DIR "/reference-robot.toml");
+  LONGS_EQUAL(0, from_file.status);
+  STRCMP_EQUAL(builtin.out.c_str(), from_file.out.c_str());
+}
+
+TEST(CliRobotFile, ParametersFromTheFileAreUsed) {
+  const std::string robot = write_file("long.toml", "[geometry]\narm_length_m = 0.45\n");
+  const Run a = robotenis_cli("ik 0 0 0.75");
+  const Run b = robotenis_cli("ik 0 0 0.75 --robot " + robot);
+  LONGS_EQUAL(0, b.status);
+  CHECK(a.out != b.out);
+}
+
+TEST(CliRobotFile, BadRobotFiles) {
+  check_rejected("ik 0 0 0.75 --robot /nonexistent/robot.toml", "robot file '/nonexistent/robot.toml'");
+  check_rejected("ik 0 0 0.75 --robot " + write_file("syntax.toml", "[geometry\nbase_radius_m = 0.2\n"), "line 1");
+  check_rejected("ik 0 0 0.75 --robot " + write_file("unknown.toml", "[geometry]\nbase_radius = 0.2\n"),
+                 "unknown key geometry.base_radius");
+  check_rejected("ik 0 0 0.75 --robot " + write_file("type.toml", "[drive]\ngear_ratio = \"ten\"\n"),
+                 "drive.gear_ratio: expected a finite number");
+  check_rejected("ik 0 0 0.75 --robot " + write_file("neg.toml", "[inertia]\nplatform_mass_kg = -1.0\n"),
+                 "inertia.platform_mass_kg must be > 0");
+  check_rejected("ik 0 0 0.75 --robot " + write_file("ids.toml", "[can]\nnode_ids = [1, 2]\n"),
+                 "can.node_ids: expected an array of 3 numbers");
+  check_rejected("ik 0 0 0.75 --robot " + write_file("section.toml", "[gemoetry]\n"), "unknown section [gemoetry]");
+}
+
+TEST_GROUP(CliDynamics){};
+
+TEST(CliDynamics, SeedMotionRowsEveryMillisecondEndingExactlyAtTheEnd) {
+  const Run r = robotenis_cli("dynamics --from 0,0,0.75 --to -0.2,0.2,0.75 --vmax 2 --amax 39.24");
+  LONGS_EQUAL(0, r.status);
+  std::istringstream in(r.out);
+  std::string line;
+  std::getline(in, line);
+  STRCMP_EQUAL("t,x,y,z,alpha1,alpha2,alpha3,tau1,tau2,tau3", line.c_str());
+  std::vector<std::array<double, 10>> rows;
+  while (std::getline(in, line)) {
+    std::array<double, 10> row{};
+    LONGS_EQUAL(10, std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf", &row[0], &row[1], &row[2],
+                                &row[3], &row[4], &row[5], &row[6], &row[7], &row[8], &row[9]));
+    rows.push_back(row);
+  }
+  // The duration from SPEC section 6, computed here from the limits.
+  const double d = std::sqrt(0.08);
+  const double t_end = std::max(2.1875 * d / 2.0, std::sqrt(robotenis::peak_acceleration_factor() * d / 39.24));
+  const auto whole_ms = static_cast<std::size_t>(std::floor(t_end / 0.001));
+  LONGS_EQUAL(whole_ms + 2, rows.size());  // t = 0 .. whole_ms ms, then t_end
+  for (std::size_t k = 0; k <= whole_ms; ++k) DOUBLES_EQUAL(0.001 * static_cast<double>(k), rows[k][0], 1e-9);
+  DOUBLES_EQUAL(t_end, rows.back()[0], 1e-6);
+  DOUBLES_EQUAL(-0.2, rows.back()[1], 1e-9);
+  DOUBLES_EQUAL(0.2, rows.back()[2], 1e-9);
+  DOUBLES_EQUAL(0.0, rows.front()[1], 1e-12);
+  // At rest at both ends, the three arms of a symmetric start hold the same torque.
+  DOUBLES_EQUAL(rows.front()[7], rows.front()[8], 1e-9);
+  DOUBLES_EQUAL(rows.front()[7], rows.front()[9], 1e-9);
+}
+
+TEST(CliDynamics, ModelsDiffer) {
+  const std::string args = "dynamics --from 0,0,0.75 --to -0.2,0.2,0.75 --vmax 2 --amax 39.24 --model ";
+  const Run full = robotenis_cli(args + "full");
+  const Run lumped = robotenis_cli(args + "lumped");
+  const Run massless = robotenis_cli(args + "massless");
+  LONGS_EQUAL(0, full.status);
+  LONGS_EQUAL(0, lumped.status);
+  LONGS_EQUAL(0, massless.status);
+  CHECK(full.out != lumped.out);
+  CHECK(full.out != massless.out);
+  CHECK(lumped.out != massless.out);
+}
+
+TEST(CliDynamics, MotionFileMatchesFromTo) {
+  const std::string file = write_file("two.csv", "# two points\nx,y,z\n0,0,0.75\n-0.2,0.2,0.75\n");
+  const Run a = robotenis_cli("dynamics --motion " + file + " --vmax 2 --amax 39.24");
+  const Run b = robotenis_cli("dynamics --from 0,0,0.75 --to -0.2,0.2,0.75 --vmax 2 --amax 39.24");
+  LONGS_EQUAL(0, a.status);
+  STRCMP_EQUAL(b.out.c_str(), a.out.c_str());
+}
+
+TEST(CliDynamics, BadInputs) {
+  const std::string seed = "--from 0,0,0.75 --to -0.2,0.2,0.75";
+  check_rejected("dynamics " + seed + " --vmax 2", "--amax is required");
+  check_rejected("dynamics " + seed + " --vmax 0 --amax 39.24", "--vmax: must be greater than 0");
+  check_rejected("dynamics " + seed + " --vmax 2 --amax -3", "--amax: must be greater than 0");
+  check_rejected("dynamics " + seed + " --vmax two --amax 3", "--vmax: 'two' is not a finite number");
+  check_rejected("dynamics --from 0,0 --to -0.2,0.2,0.75 --vmax 2 --amax 39.24", "--from: expected X,Y,Z");
+  check_rejected("dynamics --from 0,0,0.75 --to -0.2,0.2,0.95 --vmax 2 --amax 39.24",
+                 "segment 1: z above the workspace maximum");
+  check_rejected("dynamics " + seed + " --vmax 2 --amax 39.24 --model rigid", "--model: 'rigid'");
+  check_rejected("dynamics --vmax 2 --amax 39.24", "a motion needs --motion FILE");
+  check_rejected("dynamics --motion /nonexistent.csv --vmax 2 --amax 39.24", "cannot be opened");
+  check_rejected("dynamics --motion " + write_file("hdr.csv", "a,b,c\n0,0,0.75\n") + " --vmax 2 --amax 39.24",
+                 "expected the header 'x,y,z'");
+  check_rejected("dynamics --motion " + write_file("num.csv", "x,y,z\n0,0,0.75\n0.1,zero,0.7\n") +
+                     " --vmax 2 --amax 39.24",
+                 "line 3: 'zero' is not a number (y)");
+  check_rejected("dynamics --motion " + write_file("one.csv", "x,y,z\n0,0,0.75\n") + " --vmax 2 --amax 39.24",
+                 "at least 2 waypoints");
+  check_rejected("dynamics --motion " + write_file("dup.csv", "x,y,z\n0,0,0.75\n0.1,0,0.75\n0.1,0,0.75\n") +
+                     " --vmax 2 --amax 39.24",
+                 "segment 2: segment has zero length");
+  check_rejected("dynamics " + seed + " --motion x.csv --vmax 2 --amax 39.24", "not both");
+}
+
+TEST(CliDynamics, ModelsTableListsTheThreeModels) {
+  const Run r = robotenis_cli("models");
+  LONGS_EQUAL(0, r.status);
+  CHECK(r.out.find("full") != std::string::npos);
+  CHECK(r.out.find("lumped") != std::string::npos);
+  CHECK(r.out.find("massless") != std::string::npos);
+  CHECK(r.out.find("0.3094 s") != std::string::npos);
+}

@@ -1,0 +1,162 @@
+// Timings of the control core. Each operation is timed call by call over many
+// iterations (after a warm-up), the clock's own cost subtracted; the median and
+// the worst call are reported. Writes a JSON list of {name, median_ns, max_ns}.
+//
+//   robotenis_bench [--json FILE] [--iterations N]
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "control/control_law.hpp"
+#include "dynamics/inverse_dynamics.hpp"
+#include "kinematics/kinematics.hpp"
+#include "trajectory/trajectory.hpp"
+
+using namespace robotenis;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+// Keeps the optimiser from dropping a result.
+template <typename T>
+void keep(const T& value) {
+  asm volatile("" : : "g"(&value) : "memory");
+}
+
+struct Figure {
+  std::string name;
+  double median_ns;
+  double max_ns;
+  double p99_ns;
+};
+
+double clock_overhead_ns() {
+  std::vector<double> t(20000);
+  for (double& x : t) {
+    const auto a = Clock::now();
+    const auto b = Clock::now();
+    x = std::chrono::duration<double, std::nano>(b - a).count();
+  }
+  std::nth_element(t.begin(), t.begin() + static_cast<long>(t.size() / 2), t.end());
+  return t[t.size() / 2];
+}
+
+Figure time_it(const std::string& name, long iterations, double overhead_ns, const std::function<void(long)>& op) {
+  for (long i = 0; i < iterations / 10; ++i) op(i);  // warm-up
+  std::vector<double> t(static_cast<std::size_t>(iterations));
+  for (long i = 0; i < iterations; ++i) {
+    const auto a = Clock::now();
+    op(i);
+    const auto b = Clock::now();
+    t[static_cast<std::size_t>(i)] = std::max(0.0, std::chrono::duration<double, std::nano>(b - a).count() - overhead_ns);
+  }
+  std::sort(t.begin(), t.end());
+  return {name, t[t.size() / 2], t.back(), t[t.size() * 99 / 100]};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string json_path;
+  long iterations = 200000;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--json") == 0 && i + 1 < argc) {
+      json_path = argv[++i];
+    } else if (std::strcmp(argv[i], "--iterations") == 0 && i + 1 < argc) {
+      iterations = std::strtol(argv[++i], nullptr, 10);
+      if (iterations < 100) {
+        std::fprintf(stderr, "robotenis_bench: error: --iterations must be >= 100\n");
+        return 2;
+      }
+    } else {
+      std::fprintf(stderr, "robotenis_bench: error: unknown argument '%s' (use --json FILE, --iterations N)\n", argv[i]);
+      return 2;
+    }
+  }
+
+  const RobotParams params;
+  const DeltaKinematics kin(params);
+  const InverseDynamics dyn(params, DynamicsModel::kFull);
+  const Result<ControlLaw> law = ControlLaw::make(default_gains(ControlForm::kFfpdVel, params));
+  static Motion motion;
+  const Vec3 waypoints[] = {{0.0, 0.0, 0.75}, {0.269, -0.261, 0.659}, {-0.035, -0.065, 0.656}, {0.261, 0.192, 0.728}};
+  if (motion.build(waypoints, 4, 4.0, 98.1).code != Status::kOk || !law.ok()) {
+    std::fprintf(stderr, "robotenis_bench: error: benchmark motion rejected\n");
+    return 1;
+  }
+  const double duration = motion.duration_s();
+  auto t_of = [&](long i) { return std::fmod(static_cast<double>(i) * 1e-3, duration); };
+
+  // Precomputed inputs so each figure times only its own operation.
+  std::vector<CartesianSample> samples(4096);
+  std::vector<Vec3> alphas(samples.size());
+  std::vector<JointMotion> joints(samples.size());
+  std::vector<PoseTerms> terms(samples.size());
+  for (std::size_t k = 0; k < samples.size(); ++k) {
+    samples[k] = motion.eval(t_of(static_cast<long>(k)));
+    alphas[k] = *kin.inverse(samples[k].p_m);
+    joints[k] = *kin.inverse_motion(samples[k].p_m, samples[k].v_m_s, samples[k].a_m_s2);
+    terms[k] = kin.pose_terms(samples[k].p_m, alphas[k]);
+  }
+  const std::size_t mask = samples.size() - 1;
+
+  const double overhead = clock_overhead_ns();
+  std::vector<Figure> figures;
+  figures.push_back(time_it("inverse_kinematics", iterations, overhead, [&](long i) {
+    keep(kin.inverse(samples[static_cast<std::size_t>(i) & mask].p_m));
+  }));
+  figures.push_back(time_it("forward_kinematics", iterations, overhead, [&](long i) {
+    keep(kin.forward(alphas[static_cast<std::size_t>(i) & mask]));
+  }));
+  figures.push_back(time_it("inverse_dynamics_full", iterations, overhead, [&](long i) {
+    const std::size_t k = static_cast<std::size_t>(i) & mask;
+    keep(dyn.compute(terms[k], joints[k], samples[k].v_m_s, samples[k].a_m_s2));
+  }));
+  figures.push_back(time_it("joint_motion", iterations, overhead, [&](long i) {
+    const CartesianSample& s = samples[static_cast<std::size_t>(i) & mask];
+    keep(kin.inverse_motion(s.p_m, s.v_m_s, s.a_m_s2));
+  }));
+  figures.push_back(time_it("trajectory_eval", iterations, overhead, [&](long i) { keep(motion.eval(t_of(i))); }));
+  figures.push_back(time_it("control_step", iterations, overhead, [&](long i) {
+    // The whole per-tick computation of the controller: trajectory, inverse
+    // kinematics with rates, inverse dynamics, control law.
+    const CartesianSample s = motion.eval(t_of(i));
+    const Result<JointMotion> j = kin.inverse_motion(s.p_m, s.v_m_s, s.a_m_s2);
+    const Result<DynamicsResult> d = dyn.compute(kin.pose_terms(s.p_m, j->alpha_rad), *j, s.v_m_s, s.a_m_s2);
+    ControlInput in;
+    in.alpha_d_rad = j->alpha_rad;
+    in.alpha_dot_d_rad_s = j->alpha_dot_rad_s;
+    in.tau_d_Nm = d->tau_Nm;
+    in.alpha_rad = alphas[static_cast<std::size_t>(i) & mask];
+    in.alpha_dot_rad_s = j->alpha_dot_rad_s;
+    keep(law->update(in));
+  }));
+
+  std::printf("%-24s %12s %12s %12s\n", "operation", "median [ns]", "p99 [ns]", "max [ns]");
+  for (const Figure& f : figures) std::printf("%-24s %12.0f %12.0f %12.0f\n", f.name.c_str(), f.median_ns, f.p99_ns, f.max_ns);
+  std::printf("(%ld timed calls each; clock overhead %.0f ns subtracted)\n", iterations, overhead);
+
+  if (!json_path.empty()) {
+    FILE* f = std::fopen(json_path.c_str(), "w");
+    if (f == nullptr) {
+      std::fprintf(stderr, "robotenis_bench: error: cannot write '%s'\n", json_path.c_str());
+      return 1;
+    }
+    std::fprintf(f, "[\n");
+    for (std::size_t k = 0; k < figures.size(); ++k) {
+      std::fprintf(f, "  {\"name\": \"%s\", \"median_ns\": %.1f, \"p99_ns\": %.1f, \"max_ns\": %.1f}%s\n",
+                   figures[k].name.c_str(), figures[k].median_ns, figures[k].p99_ns, figures[k].max_ns,
+                   k + 1 < figures.size() ? "," : "");
+    }
+    std::fprintf(f, "]\n");
+    std::fclose(f);
+    std::printf("wrote %s\n", json_path.c_str());
+  }
+  return 0;
+}

@@ -1,0 +1,127 @@
+// robotenis dynamics: the inverse dynamics of a motion, one CSV row every 1 ms.
+// robotenis models:   the paper's model comparison (full vs lumped vs massless).
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "cli_common.hpp"
+#include "commands.hpp"
+
+namespace robotenis::tools {
+namespace {
+
+struct MotionOptions {
+  std::string from, to, motion, robot, vmax, amax, model = "full";
+};
+
+void add_motion_options(CLI::App* sub, MotionOptions& o) {
+  sub->add_option("--from", o.from, "start point X,Y,Z [m]");
+  sub->add_option("--to", o.to, "end point X,Y,Z [m]");
+  sub->add_option("--motion", o.motion, "motion file (CSV: header x,y,z, one waypoint a line)");
+  sub->add_option("--vmax", o.vmax, "peak speed of every segment [m/s]")->required();
+  sub->add_option("--amax", o.amax, "peak acceleration of every segment [m/s^2]")->required();
+  sub->add_option("--robot", o.robot, "robot file (reference-robot.toml format)");
+}
+
+struct TorqueRow {
+  double t;
+  Vec3 p, alpha, tau;
+};
+
+/// The motion's torques at every control period and exactly at its end.
+std::vector<TorqueRow> torque_profile(const Motion& motion, const DeltaKinematics& kin, const InverseDynamics& dyn,
+                                      double period_s) {
+  std::vector<TorqueRow> rows;
+  const double duration = motion.duration_s();
+  const auto steps = static_cast<long>(std::floor(duration / period_s + 1e-9));
+  rows.reserve(static_cast<std::size_t>(steps) + 2);
+  for (long k = 0; k <= steps + 1; ++k) {
+    double t = static_cast<double>(k) * period_s;
+    if (t > duration - 1e-12) t = duration;
+    const CartesianSample s = motion.eval(t);
+    const Result<JointMotion> j = kin.inverse_motion(s.p_m, s.v_m_s, s.a_m_s2);
+    if (!j.ok()) throw CliError("inverse kinematics failed at t = " + std::to_string(t) + ": " + describe(j.error()));
+    const Result<DynamicsResult> d = dyn.compute(kin.pose_terms(s.p_m, j->alpha_rad), *j, s.v_m_s, s.a_m_s2);
+    if (!d.ok()) throw CliError("inverse dynamics failed at t = " + std::to_string(t) + ": " + describe(d.error()));
+    rows.push_back({t, s.p_m, j->alpha_rad, d->tau_Nm});
+    if (t == duration) break;
+  }
+  return rows;
+}
+
+Motion& motion_from(const MotionOptions& o, const DeltaKinematics& kin, Motion& motion) {
+  const double vmax = parse_positive(o.vmax, "--vmax");
+  const double amax = parse_positive(o.amax, "--amax");
+  build_valid_motion(waypoints_from_options(o.motion, o.from, o.to), vmax, amax, kin, motion);
+  return motion;
+}
+
+}  // namespace
+
+void add_dynamics_commands(CLI::App& app) {
+  auto dyn_opt = std::make_shared<MotionOptions>();
+  CLI::App* dyn = app.add_subcommand("dynamics", "Inverse dynamics of a motion: CSV t,x,y,z,alpha1..3,tau1..3 every 1 ms");
+  add_motion_options(dyn, *dyn_opt);
+  dyn->add_option("--model", dyn_opt->model, "forearm model: full, lumped or massless");
+  dyn->callback([dyn_opt] {
+    const RobotParams params = load_robot(dyn_opt->robot);
+    const DynamicsModel model = parse_model(dyn_opt->model);
+    const DeltaKinematics kin(params);
+    static Motion motion;  // large fixed-capacity object: keep it off the stack
+    motion_from(*dyn_opt, kin, motion);
+    const std::vector<TorqueRow> rows = torque_profile(motion, kin, InverseDynamics(params, model), params.control_period_s);
+    std::string out = "t,x,y,z,alpha1,alpha2,alpha3,tau1,tau2,tau3\n";
+    out.reserve(rows.size() * 160);
+    char line[320];
+    for (const TorqueRow& r : rows) {
+      std::snprintf(line, sizeof line, "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n", r.t, r.p.x(), r.p.y(),
+                    r.p.z(), r.alpha.x(), r.alpha.y(), r.alpha.z(), r.tau.x(), r.tau.y(), r.tau.z());
+      out += line;
+    }
+    std::fwrite(out.data(), 1, out.size(), stdout);
+  });
+
+  auto cmp_opt = std::make_shared<MotionOptions>();
+  cmp_opt->from = "0,0,0.75";
+  cmp_opt->to = "-0.2,0.2,0.75";
+  cmp_opt->vmax = "2";
+  cmp_opt->amax = "39.24";
+  CLI::App* cmp = app.add_subcommand(
+      "models", "The paper's model comparison: peak torques under full, lumped and massless forearms (default: the seed's test motion)");
+  add_motion_options(cmp, *cmp_opt);
+  cmp->get_option("--vmax")->required(false);
+  cmp->get_option("--amax")->required(false);
+  cmp->callback([cmp_opt] {
+    if (!cmp_opt->motion.empty()) cmp_opt->from = cmp_opt->to = "";
+    const RobotParams params = load_robot(cmp_opt->robot);
+    const DeltaKinematics kin(params);
+    static Motion motion;
+    motion_from(*cmp_opt, kin, motion);
+    const DynamicsModel models[3] = {DynamicsModel::kFull, DynamicsModel::kLumped, DynamicsModel::kMassless};
+    std::vector<TorqueRow> profile[3];
+    for (int m = 0; m < 3; ++m) profile[m] = torque_profile(motion, kin, InverseDynamics(params, models[m]), params.control_period_s);
+    double full_peak = 0.0;
+    for (const TorqueRow& r : profile[0]) full_peak = std::max(full_peak, r.tau.cwiseAbs().maxCoeff());
+    std::printf("Model comparison: %d segment(s), %.4f s, v_max %s m/s, a_max %s m/s^2\n", motion.segment_count(),
+                motion.duration_s(), cmp_opt->vmax.c_str(), cmp_opt->amax.c_str());
+    std::printf("%-9s %12s %12s %12s %22s\n", "model", "peak tau1", "peak tau2", "peak tau3", "max diff from full");
+    std::printf("%-9s %12s %12s %12s %22s\n", "", "[N m]", "[N m]", "[N m]", "[% of full peak]");
+    for (int m = 0; m < 3; ++m) {
+      Vec3 peak = Vec3::Zero();
+      double diff = 0.0;
+      for (std::size_t k = 0; k < profile[m].size(); ++k) {
+        peak = peak.cwiseMax(profile[m][k].tau.cwiseAbs());
+        diff = std::max(diff, (profile[m][k].tau - profile[0][k].tau).cwiseAbs().maxCoeff());
+      }
+      char diff_text[32] = "-";
+      if (m > 0) std::snprintf(diff_text, sizeof diff_text, "%.1f %%", 100.0 * diff / full_peak);
+      std::printf("%-9s %12.3f %12.3f %12.3f %22s\n", to_string(models[m]), peak.x(), peak.y(), peak.z(), diff_text);
+    }
+    std::printf("(paper, against a multibody model: its model within 12 %%, negligible forearms off by 48 %%)\n");
+  });
+}
+
+}  // namespace robotenis::tools

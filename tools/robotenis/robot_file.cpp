@@ -1,0 +1,167 @@
+#include "robot_file.hpp"
+
+#include <array>
+#include <cmath>
+#include <functional>
+#include <map>
+#include <sstream>
+
+#include <toml++/toml.h>
+
+namespace robotenis::tools {
+namespace {
+
+using Setter = std::function<bool(const toml::node&, std::string&)>;
+
+bool read_number(const toml::node& n, double& out) {
+  if (auto v = n.value<double>()) {
+    out = *v;
+    return std::isfinite(out);
+  }
+  return false;
+}
+
+Setter number(double& target, double scale = 1.0) {
+  return [&target, scale](const toml::node& n, std::string& why) {
+    double v = 0.0;
+    if (!read_number(n, v)) {
+      why = "expected a finite number";
+      return false;
+    }
+    target = v * scale;
+    return true;
+  };
+}
+
+template <std::size_t N>
+Setter numbers(std::array<double, N>& target, double scale = 1.0) {
+  return [&target, scale](const toml::node& n, std::string& why) {
+    const toml::array* arr = n.as_array();
+    if (arr == nullptr || arr->size() != N) {
+      why = "expected an array of " + std::to_string(N) + " numbers";
+      return false;
+    }
+    for (std::size_t i = 0; i < N; ++i) {
+      double v = 0.0;
+      if (!read_number(*arr->get(i), v)) {
+        why = "element " + std::to_string(i + 1) + " is not a finite number";
+        return false;
+      }
+      target[i] = v * scale;
+    }
+    return true;
+  };
+}
+
+Setter range(double& lo, double& hi, double scale = 1.0) {
+  return [&lo, &hi, scale](const toml::node& n, std::string& why) {
+    std::array<double, 2> v{};
+    if (!numbers(v, scale)(n, why)) return false;
+    if (!(v[0] < v[1])) {
+      why = "expected [min, max] with min < max";
+      return false;
+    }
+    lo = v[0];
+    hi = v[1];
+    return true;
+  };
+}
+
+}  // namespace
+
+bool load_robot_file(const std::string& path, RobotParams& out, std::string& error) {
+  toml::table root;
+  try {
+    root = toml::parse_file(path);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream msg;
+    msg << "robot file '" << path << "': " << e.description();
+    if (e.source().begin.line != 0) msg << " (line " << e.source().begin.line << ")";
+    error = msg.str();
+    return false;
+  }
+
+  RobotParams p;  // starts as the reference robot
+  double bitrate = p.can.bitrate_bps;
+  std::array<double, kNumArms> node_ids{};
+  for (int i = 0; i < kNumArms; ++i) node_ids[static_cast<std::size_t>(i)] = p.can.node_ids[static_cast<std::size_t>(i)];
+
+  const std::map<std::string, std::map<std::string, Setter>> schema = {
+      {"geometry",
+       {{"base_radius_m", number(p.geometry.base_radius_m)},
+        {"platform_radius_m", number(p.geometry.platform_radius_m)},
+        {"arm_length_m", number(p.geometry.arm_length_m)},
+        {"forearm_length_m", number(p.geometry.forearm_length_m)},
+        {"arm_azimuth_deg", numbers(p.geometry.arm_azimuth_rad, kDegToRad)}}},
+      {"inertia",
+       {{"arm_mass_kg", number(p.inertia.arm_mass_kg)},
+        {"arm_motor_inertia_kgm2", number(p.inertia.arm_motor_inertia_kgm2)},
+        {"forearm_mass_kg", number(p.inertia.forearm_mass_kg)},
+        {"platform_mass_kg", number(p.inertia.platform_mass_kg)},
+        {"gravity_mps2", number(p.inertia.gravity_mps2)}}},
+      {"limits",
+       {{"workspace_x_m", range(p.limits.workspace_min_m[0], p.limits.workspace_max_m[0])},
+        {"workspace_y_m", range(p.limits.workspace_min_m[1], p.limits.workspace_max_m[1])},
+        {"workspace_z_m", range(p.limits.workspace_min_m[2], p.limits.workspace_max_m[2])},
+        {"joint_deg", range(p.limits.joint_min_rad, p.limits.joint_max_rad, kDegToRad)}}},
+      {"drive",
+       {{"velocity_gain_Nms_per_rad", number(p.drive.velocity_gain_Nms_per_rad)},
+        {"torque_limit_Nm", number(p.drive.torque_limit_Nm)},
+        {"velocity_limit_rad_s", number(p.drive.velocity_limit_rad_s)},
+        {"gear_ratio", number(p.drive.gear_ratio)},
+        {"encoder_counts_per_motor_rev", number(p.drive.encoder_counts_per_motor_rev)}}},
+      {"control", {{"period_s", number(p.control_period_s)}}},
+      {"can", {{"bitrate_bps", number(bitrate)}, {"node_ids", numbers(node_ids)}}},
+  };
+
+  for (const auto& [section_name, section_node] : root) {
+    const std::string section(section_name.str());
+    const auto known = schema.find(section);
+    if (known == schema.end()) {
+      error = "robot file '" + path + "': unknown section [" + section + "]";
+      return false;
+    }
+    const toml::table* table = section_node.as_table();
+    if (table == nullptr) {
+      error = "robot file '" + path + "': '" + section + "' must be a table";
+      return false;
+    }
+    for (const auto& [key_name, value] : *table) {
+      const std::string key(key_name.str());
+      const auto setter = known->second.find(key);
+      if (setter == known->second.end()) {
+        error = "robot file '" + path + "': unknown key " + section + "." + key;
+        return false;
+      }
+      std::string why;
+      if (!setter->second(value, why)) {
+        error = "robot file '" + path + "': " + section + "." + key + ": " + why;
+        return false;
+      }
+    }
+  }
+
+  for (double id : node_ids) {
+    if (id != std::floor(id) || id < 1 || id > 127) {
+      error = "robot file '" + path + "': can.node_ids: each id must be an integer in 1..127";
+      return false;
+    }
+  }
+  if (bitrate != std::floor(bitrate) || bitrate <= 0 || bitrate > 1e6) {
+    error = "robot file '" + path + "': can.bitrate_bps: expected an integer in 1..1000000";
+    return false;
+  }
+  p.can.bitrate_bps = static_cast<std::uint32_t>(bitrate);
+  for (std::size_t i = 0; i < node_ids.size(); ++i) p.can.node_ids[i] = static_cast<std::uint8_t>(node_ids[i]);
+
+  const Error e = validate(p);
+  if (e.code != Status::kOk) {
+    char buf[256];
+    error = "robot file '" + path + "': " + format_error(e, "", buf, sizeof buf);
+    return false;
+  }
+  out = p;
+  return true;
+}
+
+}  // namespace robotenis::tools
