@@ -1,0 +1,13 @@
+# Unit tests of the control core: kinematics, dynamics, trajectories, control law.
+# Each suite checks the firmware against derivations of its own (tests/support/
+# reference_dynamics.*: virtual-power dynamics, half-angle inverse kinematics),
+# finite differences and physical laws, never the same formula twice.
+
+add_library(robotenis_reference_model STATIC support/reference_dynamics.cpp)
+target_include_directories(robotenis_reference_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(robotenis_reference_model PUBLIC robotenis_firmware PRIVATE robotenis_warnings)
+
+robotenis_add_test(test_kinematics
+  SOURCES test_kinematics.cpp
+  LIBS robotenis_reference_model robotenis_firmware robotenis_warnings
+  LABELS core)
