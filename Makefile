@@ -1,0 +1,49 @@
+# The front door of the RoboTenis controller. CMake is the build; these are the
+# short names for what users do. Every target installs missing Debian packages first.
+#
+#   make run     build, then the main job
+#   make test    build, then every test suite (CTest)
+#   make bench   build, then the timing benchmarks (writes build/host/bench.json)
+#   make build   the host build only, into build/host/
+#   make asan    the tests again with AddressSanitizer + UBSan, in build/asan/
+#   make lint    cppcheck over firmware/, drivers/, host_sim/, platform/, tools/
+
+BUILD_DIR ?= build/host
+JOBS ?= 2
+CMAKE_FLAGS ?=
+ifeq ($(CI),true)
+  CMAKE_FLAGS += -DROBOTENIS_WERROR=ON
+endif
+
+.PHONY: all deps build run test bench asan lint clean
+
+all: build
+
+deps:
+	@tools/install-deps.sh
+
+build: deps
+	@cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=Release $(CMAKE_FLAGS) >/dev/null
+	@cmake --build $(BUILD_DIR) -j$(JOBS)
+
+run: build
+	@tools/run.sh $(BUILD_DIR)
+
+test: build
+	@ctest --test-dir $(BUILD_DIR) --output-on-failure -j$(JOBS)
+
+bench: build
+	@$(BUILD_DIR)/bin/robotenis_bench --json $(BUILD_DIR)/bench.json
+
+asan: deps
+	@cmake -S . -B build/asan -DCMAKE_BUILD_TYPE=Debug -DROBOTENIS_SANITIZE=ON $(CMAKE_FLAGS) >/dev/null
+	@cmake --build build/asan -j$(JOBS)
+	@ctest --test-dir build/asan --output-on-failure -j$(JOBS) -LE vm
+
+lint: deps
+	@cppcheck --quiet --error-exitcode=1 --std=c++17 --enable=warning,performance,portability \
+	  --inline-suppr --suppress=missingIncludeSystem -I firmware -I . \
+	  firmware drivers host_sim platform tools
+
+clean:
+	rm -rf build
