@@ -11,3 +11,8 @@ robotenis_add_test(test_kinematics
   SOURCES test_kinematics.cpp
   LIBS robotenis_reference_model robotenis_firmware robotenis_warnings
   LABELS core)
+
+robotenis_add_test(test_dynamics
+  SOURCES test_dynamics.cpp
+  LIBS robotenis_reference_model robotenis_firmware robotenis_warnings
+  LABELS core)
