@@ -1,0 +1,347 @@
+// The only file of the project that includes the Linux CAN headers.
+#include "drivers/can/socketcan_bus.hpp"
+
+#include <linux/can.h>
+#include <linux/can/error.h>
+#include <linux/can/raw.h>
+#include <net/if.h>
+#include <net/if_arp.h>
+#include <poll.h>
+#include <sys/ioctl.h>
+#include <sys/socket.h>
+#include <sys/uio.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+
+namespace robotenis::can {
+
+namespace {
+
+// Error and malformed frames skipped by one receive() before it gives up the
+// call, so that a flood of error reports cannot hold the control loop.
+constexpr int kMaxSkippedPerReceive = 64;
+
+void copy_name(char* dst, std::size_t size, const char* src) {
+  std::size_t i = 0;
+  for (; src != nullptr && src[i] != '\0' && i + 1 < size; ++i) {
+    dst[i] = src[i];
+  }
+  dst[i] = '\0';
+}
+
+Status fail(SocketCanError* error, const char* iface, Status code, const char* what, int os_errno) {
+  if (error != nullptr) {
+    error->code = code;
+    error->what = what;
+    error->os_errno = os_errno;
+    copy_name(error->iface, sizeof error->iface, iface);
+  }
+  return code;
+}
+
+std::int64_t to_ns(const timespec& t) {
+  return static_cast<std::int64_t>(t.tv_sec) * 1000000000 + static_cast<std::int64_t>(t.tv_nsec);
+}
+
+std::uint64_t monotonic_now_us() {
+  timespec mono{};
+  clock_gettime(CLOCK_MONOTONIC, &mono);
+  return static_cast<std::uint64_t>(to_ns(mono) / 1000);
+}
+
+// The kernel stamps frames on CLOCK_REALTIME; the control loop runs on
+// CLOCK_MONOTONIC. The frame's age is the same on both clocks.
+std::uint64_t realtime_stamp_to_monotonic_us(const timespec& stamp) {
+  timespec real{};
+  timespec mono{};
+  clock_gettime(CLOCK_REALTIME, &real);
+  clock_gettime(CLOCK_MONOTONIC, &mono);
+  std::int64_t age_ns = to_ns(real) - to_ns(stamp);
+  if (age_ns < 0) {
+    age_ns = 0;
+  }
+  const std::int64_t t_ns = to_ns(mono) - age_ns;
+  return t_ns > 0 ? static_cast<std::uint64_t>(t_ns / 1000) : 0;
+}
+
+}  // namespace
+
+const char* SocketCanError::format(char* buf, std::size_t size) const {
+  if (buf == nullptr || size == 0) {
+    return buf;
+  }
+  if (os_errno != 0) {
+    std::snprintf(buf, size, "CAN interface '%s': %s (%s)", iface, what, std::strerror(os_errno));
+  } else {
+    std::snprintf(buf, size, "CAN interface '%s': %s", iface, what);
+  }
+  return buf;
+}
+
+SocketCanBus::SocketCanBus(int fd, const char* iface) : fd_(fd) {
+  copy_name(iface_, sizeof iface_, iface);
+}
+
+SocketCanBus::~SocketCanBus() {
+  if (fd_ >= 0) {
+    close(fd_);
+  }
+}
+
+Status SocketCanBus::open(const char* iface, const Filter* filters, std::size_t n_filters,
+                          std::unique_ptr<SocketCanBus>& out, SocketCanError* error) {
+  Options o;
+  o.filters = filters;
+  o.n_filters = n_filters;
+  return open(iface, o, out, error);
+}
+
+Status SocketCanBus::open(const char* iface, const Options& options, std::unique_ptr<SocketCanBus>& out,
+                          SocketCanError* error) {
+  out.reset();
+  if (iface == nullptr || iface[0] == '\0') {
+    return fail(error, "", Status::kInvalidArgument, "empty interface name", 0);
+  }
+  if (std::strlen(iface) >= IFNAMSIZ) {
+    return fail(error, iface, Status::kInvalidArgument, "interface name longer than 15 characters", 0);
+  }
+  if (options.n_filters > kMaxFilters) {
+    return fail(error, iface, Status::kInvalidArgument, "more than 32 receive filters", 0);
+  }
+  if (options.n_filters > 0 && options.filters == nullptr) {
+    return fail(error, iface, Status::kInvalidArgument, "receive filter count without filters", 0);
+  }
+  can_filter kfilters[kMaxFilters]{};
+  for (std::size_t i = 0; i < options.n_filters; ++i) {
+    const Filter& f = options.filters[i];
+    const std::uint32_t limit = f.extended ? CAN_EFF_MASK : CAN_SFF_MASK;
+    if (f.id > limit || f.mask > limit) {
+      return fail(error, iface, Status::kInvalidArgument, "receive filter id or mask beyond the identifier width", 0);
+    }
+    // The format bit is always compared: a standard filter never passes an
+    // extended frame with the same low bits. Remote frames pass like data frames.
+    kfilters[i].can_id = f.id | (f.extended ? CAN_EFF_FLAG : 0U);
+    kfilters[i].can_mask = f.mask | CAN_EFF_FLAG;
+  }
+
+  const unsigned int index = if_nametoindex(iface);
+  if (index == 0) {
+    return fail(error, iface, Status::kUnavailable, "not found", errno);
+  }
+
+  const int fd = socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW);
+  if (fd < 0) {
+    const int e = errno;
+    // No CAN support in the kernel (can.ko / can-raw.ko not loaded).
+    const Status code = (e == EAFNOSUPPORT || e == EPROTONOSUPPORT) ? Status::kUnavailable : Status::kIoError;
+    return fail(error, iface, code, "cannot open a raw CAN socket", e);
+  }
+  // From here the socket is closed on every failure.
+  auto fail_closing = [&](Status code, const char* what, int e) {
+    close(fd);
+    return fail(error, iface, code, what, e);
+  };
+
+  ifreq ifr{};
+  copy_name(ifr.ifr_name, IFNAMSIZ, iface);
+  if (ioctl(fd, SIOCGIFHWADDR, &ifr) != 0) {
+    return fail_closing(Status::kIoError, "cannot read the interface type", errno);
+  }
+  if (ifr.ifr_hwaddr.sa_family != ARPHRD_CAN) {
+    return fail_closing(Status::kUnavailable, "not a CAN interface", 0);
+  }
+  if (ioctl(fd, SIOCGIFFLAGS, &ifr) != 0) {
+    return fail_closing(Status::kIoError, "cannot read the interface flags", errno);
+  }
+  if ((ifr.ifr_flags & IFF_UP) == 0) {
+    return fail_closing(Status::kUnavailable, "interface is down", 0);
+  }
+
+  if (options.n_filters > 0) {
+    const auto len = static_cast<socklen_t>(options.n_filters * sizeof(can_filter));
+    if (setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FILTER, kfilters, len) != 0) {
+      return fail_closing(Status::kIoError, "cannot set the receive filters", errno);
+    }
+  }
+  const can_err_mask_t err_mask = CAN_ERR_MASK;
+  if (setsockopt(fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask) != 0) {
+    return fail_closing(Status::kIoError, "cannot enable error frames", errno);
+  }
+  // CAN FD frames are read so that they can be counted as malformed on this
+  // classic-CAN bus instead of vanishing unseen. Older kernels lack the option.
+  const int on = 1;
+  (void)setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FD_FRAMES, &on, sizeof on);
+  if (setsockopt(fd, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on) != 0) {
+    return fail_closing(Status::kIoError, "cannot enable kernel time stamps", errno);
+  }
+  // Drop counting; frames are still received where the kernel lacks it.
+  (void)setsockopt(fd, SOL_SOCKET, SO_RXQ_OVFL, &on, sizeof on);
+  if (options.receive_buffer_bytes > 0) {
+    if (setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &options.receive_buffer_bytes,
+                   sizeof options.receive_buffer_bytes) != 0) {
+      return fail_closing(Status::kIoError, "cannot set the receive buffer size", errno);
+    }
+  }
+
+  sockaddr_can addr{};
+  addr.can_family = AF_CAN;
+  addr.can_ifindex = static_cast<int>(index);
+  if (bind(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0) {
+    const int e = errno;
+    return fail_closing(e == ENODEV || e == ENETDOWN ? Status::kUnavailable : Status::kIoError,
+                        "cannot bind the CAN socket", e);
+  }
+  out.reset(new SocketCanBus(fd, iface));
+  return Status::kOk;
+}
+
+Status SocketCanBus::wait_readable(std::int64_t timeout_us) {
+  pollfd p{};
+  p.fd = fd_;
+  p.events = POLLIN;
+  const std::int64_t ms = timeout_us <= 0 ? 0 : (timeout_us + 999) / 1000;
+  const int n = poll(&p, 1, ms > 1000000000 ? 1000000000 : static_cast<int>(ms));
+  if (n > 0) {
+    return Status::kOk;
+  }
+  if (n == 0 || errno == EINTR) {
+    return Status::kTimeout;
+  }
+  return Status::kIoError;
+}
+
+Status SocketCanBus::DoSend(const Frame& frame) {
+  const std::uint32_t limit = frame.extended ? CAN_EFF_MASK : CAN_SFF_MASK;
+  if (frame.dlc > CAN_MAX_DLEN || frame.id > limit) {
+    ++counters_.malformed;
+    return Status::kInvalidArgument;
+  }
+  if (state_ == ErrorState::kBusOff) {
+    return Status::kBusOff;
+  }
+  can_frame cf{};
+  cf.can_id = frame.id | (frame.extended ? CAN_EFF_FLAG : 0U) | (frame.remote ? CAN_RTR_FLAG : 0U);
+  cf.len = frame.dlc;
+  if (!frame.remote) {
+    std::memcpy(cf.data, frame.data.data(), frame.dlc);
+  }
+  const ssize_t n = write(fd_, &cf, sizeof cf);
+  if (n == static_cast<ssize_t>(sizeof cf)) {
+    ++counters_.frames_sent;
+    counters_.bits_sent += frame_bits_on_wire(frame);
+    return Status::kOk;
+  }
+  if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == ENOBUFS)) {
+    ++counters_.tx_queue_full;
+    return Status::kWouldBlock;
+  }
+  return Status::kIoError;
+}
+
+Status SocketCanBus::DoReceive(Frame& out) {
+  for (int skipped = 0; skipped < kMaxSkippedPerReceive; ++skipped) {
+    canfd_frame cf{};
+    iovec iov{};
+    iov.iov_base = &cf;
+    iov.iov_len = sizeof cf;
+    alignas(cmsghdr) unsigned char control[CMSG_SPACE(sizeof(timespec)) + CMSG_SPACE(sizeof(std::uint32_t))];
+    msghdr msg{};
+    msg.msg_iov = &iov;
+    msg.msg_iovlen = 1;
+    msg.msg_control = control;
+    msg.msg_controllen = sizeof control;
+
+    const ssize_t n = recvmsg(fd_, &msg, MSG_DONTWAIT);
+    if (n < 0) {
+      if (errno == EAGAIN || errno == EWOULDBLOCK) {
+        return Status::kWouldBlock;
+      }
+      if (errno == EINTR) {
+        continue;
+      }
+      return Status::kIoError;
+    }
+
+    bool stamped = false;
+    timespec stamp{};
+    for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
+      if (c->cmsg_level != SOL_SOCKET) {
+        continue;
+      }
+      if (c->cmsg_type == SCM_TIMESTAMPNS && c->cmsg_len >= CMSG_LEN(sizeof stamp)) {
+        std::memcpy(&stamp, CMSG_DATA(c), sizeof stamp);
+        stamped = true;
+      } else if (c->cmsg_type == SO_RXQ_OVFL && c->cmsg_len >= CMSG_LEN(sizeof(std::uint32_t))) {
+        std::uint32_t drops = 0;
+        std::memcpy(&drops, CMSG_DATA(c), sizeof drops);
+        // The kernel reports the socket's running total of dropped frames.
+        counters_.rx_dropped = drops;
+      }
+    }
+
+    if ((msg.msg_flags & MSG_TRUNC) != 0 || n != static_cast<ssize_t>(CAN_MTU)) {
+      // A CAN FD frame (CANFD_MTU) or anything else that is not a classic frame.
+      ++counters_.malformed;
+      continue;
+    }
+    if ((cf.can_id & CAN_ERR_FLAG) != 0) {
+      on_error_frame(cf.can_id, cf.data);
+      continue;
+    }
+    if (cf.len > CAN_MAX_DLEN) {
+      ++counters_.malformed;
+      continue;
+    }
+
+    out = Frame{};
+    out.extended = (cf.can_id & CAN_EFF_FLAG) != 0;
+    out.remote = (cf.can_id & CAN_RTR_FLAG) != 0;
+    out.id = cf.can_id & (out.extended ? CAN_EFF_MASK : CAN_SFF_MASK);
+    out.dlc = cf.len;
+    if (!out.remote) {
+      std::memcpy(out.data.data(), cf.data, cf.len);
+    }
+    if (stamped) {
+      out.timestamp_us = realtime_stamp_to_monotonic_us(stamp);
+    } else {
+      ++stats_.timestamps_missing;
+      out.timestamp_us = monotonic_now_us();
+    }
+    ++counters_.frames_received;
+    return Status::kOk;
+  }
+  return Status::kWouldBlock;
+}
+
+void SocketCanBus::on_error_frame(std::uint32_t can_id, const std::uint8_t* data) {
+  ++counters_.error_frames;
+  const std::uint32_t cls = can_id & CAN_ERR_MASK;
+  stats_.last_error_class = cls;
+#ifdef CAN_ERR_CNT
+  if ((cls & CAN_ERR_CNT) != 0) {
+    stats_.tx_error_counter = data[6];
+    stats_.rx_error_counter = data[7];
+  }
+#endif
+  if ((cls & CAN_ERR_BUSOFF) != 0) {
+    state_ = ErrorState::kBusOff;
+    return;
+  }
+  if ((cls & CAN_ERR_RESTARTED) != 0) {
+    state_ = ErrorState::kErrorActive;
+  }
+  if ((cls & CAN_ERR_CRTL) != 0) {
+    const std::uint8_t crtl = data[1];
+    if ((crtl & (CAN_ERR_CRTL_RX_PASSIVE | CAN_ERR_CRTL_TX_PASSIVE)) != 0) {
+      state_ = ErrorState::kErrorPassive;
+    } else if ((crtl & CAN_ERR_CRTL_ACTIVE) != 0) {
+      state_ = ErrorState::kErrorActive;
+    }
+  }
+}
+
+}  // namespace robotenis::can

@@ -1,0 +1,111 @@
+// The SocketCAN backend of CanBus: a raw CAN socket on a Linux interface
+// (can0, vcan0, ...), non-blocking. socketcan_bus.cpp is the only file of the
+// project that includes <linux/can.h>; this header includes no OS header.
+//
+//   SocketCanBus::Filter tpdo{0x180, 0x780};          // 0x180..0x1FF
+//   std::unique_ptr<SocketCanBus> bus;
+//   SocketCanError err;
+//   if (SocketCanBus::open("can0", &tpdo, 1, bus, &err) != Status::kOk) {
+//     char msg[128];
+//     std::fprintf(stderr, "%s\n", err.format(msg, sizeof msg));
+//   }
+//
+// Received frames carry the kernel's receive time, on CLOCK_MONOTONIC (the
+// clock the control loop sleeps on), in microseconds. Error frames are
+// enabled: the controller's bus-off, error-passive and restart reports update
+// error_state() and count in error_frames; they are never returned as frames.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+
+#include "drivers/can/can_bus.hpp"
+
+namespace robotenis::can {
+
+/// Why open() failed, with what it was opening; format() makes one line of it.
+struct SocketCanError {
+  Status code = Status::kOk;
+  const char* what = "";  // the failed step or condition (a string literal)
+  int os_errno = 0;       // errno of the failed call, 0 if none
+  char iface[24]{};       // the interface name as given (truncated)
+
+  /// e.g. "CAN interface 'vcan9': not found (No such device)". Returns `buf`.
+  const char* format(char* buf, std::size_t size) const;
+};
+
+/// Counters of the SocketCAN backend beyond BusCounters.
+struct SocketCanStats {
+  std::uint64_t timestamps_missing = 0;  // frames without a kernel time stamp (stamped on reading)
+  std::uint32_t last_error_class = 0;    // CAN_ERR_* class bits of the last error frame
+  std::uint8_t tx_error_counter = 0;     // as last reported by the controller
+  std::uint8_t rx_error_counter = 0;
+};
+
+class SocketCanBus final : public CanBus {
+ public:
+  /// Accepts frames with (id & mask) == (this->id & mask) of the given format.
+  struct Filter {
+    std::uint32_t id = 0;
+    std::uint32_t mask = 0;
+    bool extended = false;
+  };
+  static constexpr std::size_t kMaxFilters = 32;
+
+  struct Options {
+    const Filter* filters = nullptr;  // none: every frame
+    std::size_t n_filters = 0;
+    int receive_buffer_bytes = 0;  // SO_RCVBUF; 0: the kernel's default
+  };
+
+  /// Opens a raw CAN socket on `iface`, non-blocking, with the receive filters,
+  /// error frames, kernel time stamps and drop counting enabled.
+  /// @retval kOk               `out` holds the open bus
+  /// @retval kInvalidArgument  empty or too long name, more than kMaxFilters
+  ///                           filters, or an id/mask beyond 11 (29) bits
+  /// @retval kUnavailable      no such interface, not a CAN interface, or down
+  /// @retval kIoError          the OS refused the socket, an option or bind
+  /// On failure `out` is left empty and `error` (if given) says why.
+  static Status open(const char* iface, const Options& options, std::unique_ptr<SocketCanBus>& out,
+                     SocketCanError* error = nullptr);
+  static Status open(const char* iface, const Filter* filters, std::size_t n_filters,
+                     std::unique_ptr<SocketCanBus>& out, SocketCanError* error = nullptr);
+
+  ~SocketCanBus() override;
+  SocketCanBus(const SocketCanBus&) = delete;
+  SocketCanBus& operator=(const SocketCanBus&) = delete;
+
+  /// The socket, for poll()/select() by a caller that waits on several.
+  int fd() const { return fd_; }
+  const char* interface_name() const { return iface_; }
+  const SocketCanStats& stats() const { return stats_; }
+
+  /// Waits until a frame (or error report) can be read, at most `timeout_us`.
+  /// @retval kOk        something can be read
+  /// @retval kTimeout   nothing arrived in time (or a signal interrupted the wait)
+  /// @retval kIoError   poll() failed
+  Status wait_readable(std::int64_t timeout_us);
+
+ private:
+  SocketCanBus(int fd, const char* iface);
+
+  /// @retval kOk / kInvalidArgument / kBusOff / kWouldBlock (ENOBUFS, EAGAIN) / kIoError
+  Status DoSend(const Frame& frame) override;
+  /// Skips (and counts) error frames and malformed frames, at most a bounded
+  /// number per call.
+  /// @retval kOk / kWouldBlock / kIoError
+  Status DoReceive(Frame& out) override;
+  ErrorState DoErrorState() const override { return state_; }
+  const BusCounters& DoCounters() const override { return counters_; }
+
+  void on_error_frame(std::uint32_t can_id, const std::uint8_t* data);
+
+  int fd_ = -1;
+  char iface_[24]{};
+  ErrorState state_ = ErrorState::kErrorActive;
+  BusCounters counters_;
+  SocketCanStats stats_;
+};
+
+}  // namespace robotenis::can
