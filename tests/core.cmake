@@ -16,3 +16,8 @@ robotenis_add_test(test_dynamics
   SOURCES test_dynamics.cpp
   LIBS robotenis_reference_model robotenis_firmware robotenis_warnings
   LABELS core)
+
+robotenis_add_test(test_trajectory
+  SOURCES test_trajectory.cpp
+  LIBS robotenis_reference_model robotenis_firmware robotenis_warnings
+  LABELS core)
