@@ -24,16 +24,13 @@ if(TARGET robotenis_socketcan)
   endif()
   set_target_properties(test_socketcan PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 
-  set(ROBOTENIS_VM_CACHE ${CMAKE_BINARY_DIR}/vm-cache CACHE PATH
-      "Where run_vm.sh keeps the downloaded Debian kernel for the VM tests")
+  include(${CMAKE_CURRENT_SOURCE_DIR}/vm/vm_test.cmake)
   # can-utils' cansend is the independent second sender of error and CAN FD frames.
   find_program(ROBOTENIS_CANSEND cansend)
-  set(_vm_progs)
-  if(ROBOTENIS_CANSEND)
-    set(_vm_progs --prog ${ROBOTENIS_CANSEND})
+  if(NOT ROBOTENIS_CANSEND)
+    message(WARNING "cansend (can-utils) not found: socketcan_vm will fail; install can-utils")
   endif()
-  add_test(NAME socketcan_vm
-    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vm/run_vm.sh --cache ${ROBOTENIS_VM_CACHE} ${_vm_progs}
-            -- $<TARGET_FILE:test_socketcan> -v)
-  set_tests_properties(socketcan_vm PROPERTIES LABELS vm TIMEOUT 600)
+  robotenis_add_vm_test(socketcan_vm
+    PROGS ${ROBOTENIS_CANSEND}
+    COMMANDS $<TARGET_FILE:test_socketcan> -v)
 endif()

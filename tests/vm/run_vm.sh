@@ -25,7 +25,8 @@
 #   PATH=/bin:/sbin. The n-th background command's pid is in $BG<n> (BG1,
 #   BG2, ...), so a later command may stop it: `kill -TERM $BG1`. When every
 #   line has run, the script waits for the background commands. The run
-#   passes when every command, foreground and background, exits 0. Example:
+#   passes when every command, foreground and background, exits 0 (so a
+#   program stopped with kill must catch SIGTERM and exit 0). Example:
 #   a plant in the background and the firmware in the foreground on vcan0:
 #       run_vm.sh --cache build/host/vm-cache -- \
 #           build/host/bin/robotenis-plant --iface vcan0 '&' ';;' \
@@ -225,6 +226,13 @@ else
   fetch_kernel
   kdir="$cache/$(cat "$cache/kernel")"
 fi
+exit_src=$here/vm_exit.cpp
+exit_bin=$cache/vm_exit
+if [ ! -x "$exit_bin" ] || [ "$exit_src" -nt "$exit_bin" ]; then
+  "$cxx" -std=c++17 -O2 -static -o "$exit_bin.tmp" "$exit_src" ||
+    die "cannot build the static helper vm_exit with $cxx"
+  mv "$exit_bin.tmp" "$exit_bin"
+fi
 flock -u 9
 
 # Module dependencies, from each module's own .modinfo "depends=" field (the
@@ -256,13 +264,6 @@ mkdir -p "$root"/{bin,sbin,proc,sys,dev,tmp,run,work,etc/vm,lib/modules}
 cp "$busybox" "$root/bin/busybox"
 ln -s busybox "$root/bin/sh"
 
-exit_src=$here/vm_exit.cpp
-exit_bin=$cache/vm_exit
-if [ ! -x "$exit_bin" ] || [ "$exit_src" -nt "$exit_bin" ]; then
-  "$cxx" -std=c++17 -O2 -static -o "$exit_bin.tmp" "$exit_src" ||
-    die "cannot build the static helper vm_exit with $cxx"
-  mv "$exit_bin.tmp" "$exit_bin"
-fi
 cp "$exit_bin" "$root/bin/vm_exit"
 
 copy_with_libs() {  # host program -> /bin, its shared libraries to their own paths
