@@ -21,3 +21,8 @@ robotenis_add_test(test_trajectory
   SOURCES test_trajectory.cpp
   LIBS robotenis_reference_model robotenis_firmware robotenis_warnings
   LABELS core)
+
+robotenis_add_test(test_control_law
+  SOURCES test_control_law.cpp
+  LIBS robotenis_firmware robotenis_warnings
+  LABELS core)
