@@ -12,6 +12,10 @@ add_library(robotenis_can STATIC
 target_include_directories(robotenis_can PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(robotenis_can PUBLIC robotenis_firmware PRIVATE robotenis_warnings)
 target_compile_options(robotenis_can PRIVATE -fno-exceptions -fno-rtti)
+if(ROBOTENIS_SANITIZE)
+  # UBSan's vptr check needs the typeinfo that -fno-rtti leaves out.
+  target_compile_options(robotenis_can PUBLIC -fno-sanitize=vptr)
+endif()
 
 # The SocketCAN backend: the one place that includes <linux/can.h>.
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux" AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/can/socketcan_bus.cpp)

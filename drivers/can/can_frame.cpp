@@ -28,7 +28,7 @@ std::uint16_t crc15(const std::uint8_t* bits, std::size_t n) {
   std::uint16_t crc = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const bool next = (bits[i] != 0) != ((crc & 0x4000U) != 0);
-    crc = static_cast<std::uint16_t>((crc << 1) & 0x7FFFU);
+    crc = static_cast<std::uint16_t>((static_cast<unsigned>(crc) << 1U) & 0x7FFFU);
     if (next) {
       crc = static_cast<std::uint16_t>(crc ^ 0x4599U);
     }
