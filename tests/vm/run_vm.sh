@@ -28,11 +28,14 @@
 #   passes when every command, foreground and background, exits 0 (so a
 #   program stopped with kill must catch SIGTERM and exit 0). Example:
 #   a plant in the background and the firmware in the foreground on vcan0:
-#       run_vm.sh --cache build/host/vm-cache -- \
+#       run_vm.sh --cache build/host/vm-cache --file tools/data/m.csv -- \
 #           build/host/bin/robotenis-plant --iface vcan0 '&' ';;' \
 #           build/host/bin/robotenis-fw --iface vcan0 --motion /work/m.csv ';;' \
-#           kill -TERM '$BG1'   ... or let the plant end by itself
-#   (busybox applets such as kill, ip, sleep, cat are in /bin of the VM).
+#           kill -TERM '$BG1'
+#   (the last command is needed only if the plant does not end by itself).
+#   Busybox applets (kill, ip, sleep, cat, ...) are in /bin of the VM; more
+#   interfaces: a command `ip link add dev vcan1 type vcan`, then
+#   `ip link set up vcan1`. From CMake: robotenis_add_vm_test() in vm_test.cmake.
 #
 # Options
 #   --cache DIR      kernel cache (default: $ROBOTENIS_VM_CACHE, else ./vm-cache).
