@@ -1,0 +1,234 @@
+// The software plant of the host-in-the-loop simulation: forward dynamics of
+// the DELTA robot (platform point mass, three arms about fixed motor axes,
+// three forearms as uniform slender rods) driven by three velocity-servo
+// drives (seed eq. 10), with joint friction and 17-bit motor encoders.
+//
+// An independent physical model, not the controller's inverse dynamics run
+// backwards: the equations of motion come from the kinetic energy of a set of
+// mass points (two Gauss-Legendre points per forearm, which integrate the
+// rod's quadratic kinetic energy exactly), M(q) = Σ m_k J_kᵀ J_k, with the
+// velocity-product terms from the points' accelerations, in the redundant
+// coordinates q = (x, y, z, α1, α2, α3) with three loop constraints solved by
+// one augmented 9×9 system per evaluation (Baumgarte-stabilised) and a
+// projection onto the constraint manifold after every integration step.
+//
+// Frames and signs follow SPEC section 2: z down, gravity +z, α positive
+// downward, elbow-out branch at reset.
+//
+// Fixed-size Eigen only, no allocation after configure(): one tick costs a
+// few microseconds (see host_sim/ report figures) and is bit-for-bit
+// deterministic for a given configuration, seed and input sequence.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+
+#include "core/status.hpp"
+#include "params/robot_params.hpp"
+
+namespace robotenis::host_sim {
+
+using Vec3 = Eigen::Matrix<double, 3, 1>;
+using Vec6 = Eigen::Matrix<double, 6, 1>;
+using Mat66 = Eigen::Matrix<double, 6, 6>;
+using Mat36 = Eigen::Matrix<double, 3, 6>;
+
+/// Solves the plant's augmented 9×9 system [M Gᵀ; G 0] [q̈; μ] = [r; γ] for
+/// q = (x, y, z, α1, α2, α3). Exact block LDLᵀ that uses the system's zero
+/// pattern: M's arm block and G's arm block are diagonal (arm i couples only
+/// to the platform and to its own loop), all other entries are read.
+/// @return false when the system is singular: M not positive definite or G
+///         rank-deficient (a parallel singularity); outputs then unusable.
+bool solve_augmented(const Mat66& m, const Mat36& g, const Vec6& r, const Vec3& gamma, Vec6& qdd, Vec3& mu);
+
+struct PlantOptions {
+  /// Every mass and inertia of the plant (m_a, I_t, m_b, m_c) is multiplied by
+  /// this factor; the controller keeps its nominal model. Must be > 0.
+  double mass_scale = 1.0;
+  /// Joint viscous friction B: torque −B·α̇ on each arm. [N·m·s/rad], >= 0.
+  double friction_viscous_Nms_per_rad = 0.0;
+  /// Joint Coulomb friction C: torque −C·tanh(α̇/ε) on each arm. [N·m], >= 0.
+  /// The sign function is regularised by tanh so that the right-hand side
+  /// stays smooth for RK4; below |α̇| ≈ ε the friction acts as a viscous
+  /// term of slope C/ε (it cannot hold an arm perfectly still).
+  double friction_coulomb_Nm = 0.0;
+  /// ε of the regularised Coulomb sign. [rad/s], > 0. With the defaults the
+  /// slope C/ε stays far below the stability limit of RK4 at 10 kHz.
+  double coulomb_smoothing_rad_s = 0.01;
+  /// Encoder noise: each sample gets a uniform offset in [−N, +N] motor
+  /// counts before quantisation. [counts], >= 0. 0 = ideal encoder.
+  double encoder_noise_counts = 0.0;
+  /// RK4 steps per control period (1 ms by default). >= 1; 10 gives 10 kHz.
+  int substeps = 10;
+  /// Seed of the plant's own PRNG (splitmix64), for the encoder noise.
+  std::uint64_t seed = 0x5eed;
+  /// Baumgarte stabilisation of the constraint accelerations:
+  /// φ̈ = −2ζω φ̇ − ω² φ. [rad/s] and [-]. The projection after every step
+  /// does the real work; this only damps drift inside the RK4 stages.
+  double baumgarte_omega_rad_s = 50.0;
+  double baumgarte_zeta = 1.0;
+};
+
+/// What the three drives are told to do (joint side), held constant over a
+/// tick. A disabled drive produces no torque: its arm is free.
+struct DriveInput {
+  std::array<double, kNumArms> velocity_ref_rad_s{};
+  std::array<bool, kNumArms> enabled{};
+};
+
+/// The plant's true state, for logging and for checking the controller.
+struct PlantTruth {
+  double time_s = 0.0;
+  Vec3 p_m = Vec3::Zero();          // platform centre (tool point)
+  Vec3 v_mps = Vec3::Zero();        // ṗ
+  Vec3 a_mps2 = Vec3::Zero();       // p̈ from the last evaluation of the dynamics
+  std::array<double, kNumArms> alpha_rad{};
+  std::array<double, kNumArms> alpha_dot_rad_s{};
+  std::array<double, kNumArms> alpha_ddot_rad_s2{};  // from the last evaluation
+  std::array<double, kNumArms> drive_torque_Nm{};    // servo torque of the last evaluation
+};
+
+struct PlantStats {
+  std::uint64_t ticks = 0;
+  std::uint64_t substeps = 0;
+  /// Substeps whose drive torque hit the torque limit (at any RK4 stage).
+  std::array<std::uint64_t, kNumArms> torque_saturated_substeps{};
+  /// Ticks with at least one saturated substep.
+  std::array<std::uint64_t, kNumArms> torque_saturated_ticks{};
+  /// Ticks whose velocity reference was clamped to the velocity limit.
+  std::array<std::uint64_t, kNumArms> velocity_ref_clamped_ticks{};
+  /// RK4 steps in which the augmented system was singular (a parallel
+  /// singularity: the forearms no longer hold the platform).
+  std::uint64_t singular_steps = 0;
+  /// Largest constraint drift (| |C_i − B_i| − L_b |) that a projection
+  /// removed after an RK4 step. [m] After the projection the residual is of
+  /// the order of this value squared; constraint_residual_m() measures it.
+  double max_constraint_drift_m = 0.0;
+};
+
+class Plant {
+ public:
+  /// The reference robot with default options, at rest at the workspace centre.
+  Plant();
+
+  /// Takes a robot and plant options (checked), then resets to rest at the
+  /// workspace centre. Also clears statistics, work accumulators and the PRNG.
+  /// @retval kOk               configured
+  /// @retval kInvalidArgument  `what` names the bad parameter or option
+  /// @retval kUnreachable      the workspace centre has no IK solution
+  Error configure(const RobotParams& params, const PlantOptions& options);
+
+  /// Puts the platform at `p0_m` moving at `v0_mps`, arms on the elbow-out
+  /// branch with consistent α̇, drives keep their last input. Clears time,
+  /// statistics and work accumulators (not the PRNG).
+  /// @retval kOk               done
+  /// @retval kInvalidArgument  a coordinate is not finite
+  /// @retval kUnreachable      a forearm cannot reach `p0_m` (state unchanged)
+  /// @retval kNearSingular     the arm velocities are undefined there (d·e ≈ 0)
+  Error reset(const Vec3& p0_m, const Vec3& v0_mps = Vec3::Zero());
+
+  /// The drive input used from the next tick() on (held over the tick).
+  /// @retval kInvalidArgument  a velocity is not finite (nothing changes)
+  Status set_drive_input(const DriveInput& in);
+
+  /// Extra joint torques (disturbances, test excitations), added to the drive
+  /// torques of the arms; held until changed. [N·m]
+  /// @retval kInvalidArgument  a value is not finite (nothing changes)
+  Status set_external_torque_Nm(const std::array<double, kNumArms>& tau);
+
+  /// Integrates one control period (`substeps` RK4 steps), then samples the
+  /// encoders. Never allocates.
+  void tick();
+
+  /// Re-evaluates the dynamics at the current state and input, so that the
+  /// accelerations and torques in truth() describe this instant.
+  void evaluate_now();
+
+  const PlantTruth& truth() const { return truth_; }
+  const PlantStats& stats() const { return stats_; }
+  const PlantOptions& options() const { return opt_; }
+  const RobotParams& params() const { return params_; }
+  const DriveInput& drive_input() const { return input_; }
+
+  /// The encoder sample taken at the end of the last tick (or at reset):
+  /// quantised motor counts, and the joint angle they stand for,
+  /// counts / (counts_per_rev · gear) · 2π.
+  const std::array<std::int64_t, kNumArms>& encoder_counts() const { return counts_; }
+  const std::array<double, kNumArms>& measured_joint_rad() const { return measured_rad_; }
+  /// One encoder count on the joint side: 2π / (counts_per_rev · gear). [rad]
+  double encoder_step_rad() const;
+
+  /// T + V of the plant (with its scaled masses), height = −z. [J]
+  double energy_J() const;
+  /// max_i | |C_i − B_i| − L_b |. [m]
+  double constraint_residual_m() const;
+  /// Work done on the arms since reset: by the drives, by the external
+  /// torques, and dissipated by friction (>= 0). Integrated with the state.
+  double drive_work_J() const { return y_[kWDrive]; }
+  double external_work_J() const { return y_[kWExt]; }
+  double friction_work_J() const { return y_[kWFric]; }
+
+ private:
+  // State vector: q (6), q̇ (6), work by drives, by external torques, by friction.
+  static constexpr int kN = 15;
+  static constexpr int kWDrive = 12;
+  static constexpr int kWExt = 13;
+  static constexpr int kWFric = 14;
+  using State = Eigen::Matrix<double, kN, 1>;
+
+  // Per-arm kinematic quantities at a configuration q.
+  struct ArmKin {
+    Vec3 d;   // C_i − B_i
+    Vec3 e;   // ∂B_i/∂α_i
+    Vec3 ep;  // ∂e_i/∂α_i
+  };
+  using Kin = std::array<ArmKin, kNumArms>;
+
+  struct Eval {
+    Vec6 qdd;
+    std::array<double, kNumArms> tau_drive;
+    std::array<bool, kNumArms> saturated;
+    bool solved;  // false: the augmented system was singular
+  };
+
+  void arm_kinematics(const Vec6& q, Kin& k) const;
+  // M = Σ m_k J_kᵀ J_k over the mass points plus the arms' I_t.
+  void mass_matrix(const Kin& k, Mat66& m) const;
+  // Constraint Jacobian of φ_i = ½(|d_i|² − L_b²): row i = [d_iᵀ, −d_i·e_i at α_i].
+  static void constraint_jacobian(const Kin& k, Mat36& g);
+  State derivative(const State& y, Eval& ev) const;
+  // Returns false when an evaluation met a singular augmented system.
+  bool rk4_step(double h, std::array<bool, kNumArms>& saturated);
+  void project();
+  void sample_encoders();
+  void publish_truth(const Eval& ev);
+  std::uint64_t next_random();
+
+  RobotParams params_{};
+  PlantOptions opt_{};
+  // Scaled physical constants.
+  double m_a_ = 0.0, I_t_ = 0.0, m_b_ = 0.0, m_c_ = 0.0, g_ = 0.0;
+  std::array<double, kNumArms> cos_theta_{}, sin_theta_{};
+  double counts_per_joint_rad_ = 0.0;
+  // Σ_k over one forearm's mass points of m_k s², m_k s(1−s), m_k (1−s)²,
+  // m_k s and m_k (1−s): the coefficients of J_kᵀ J_k and J_kᵀ.
+  struct PointSums {
+    double pp = 0.0, pa = 0.0, aa = 0.0, p = 0.0, a = 0.0;
+  };
+  PointSums pt_{};
+
+  State y_ = State::Zero();
+  std::uint64_t tick_count_ = 0;
+  DriveInput input_{};
+  std::array<double, kNumArms> vel_ref_clamped_{};  // the input after clamping
+  std::array<double, kNumArms> external_torque_{};
+  std::uint64_t rng_state_ = 0;
+
+  PlantTruth truth_{};
+  PlantStats stats_{};
+  std::array<std::int64_t, kNumArms> counts_{};
+  std::array<double, kNumArms> measured_rad_{};
+};
+
+}  // namespace robotenis::host_sim
