@@ -28,7 +28,8 @@ if(ROBOTENIS_WERROR)
   target_compile_options(robotenis_warnings INTERFACE -Werror)
 endif()
 if(ROBOTENIS_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  # UBSan's vptr check needs RTTI, which firmware/ and drivers/ compile without.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize=vptr -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

@@ -311,9 +311,11 @@ TEST(Kinematics, NearSingularPoseIsFlagged) {
   CHECK(svd_cond < DeltaKinematics::kMinInverseCondition);
   const Error e = kin.check_conditioning(t);
   CHECK_STATUS(Status::kNearSingular, e.code);
-  DOUBLES_EQUAL(DeltaKinematics::kMinInverseCondition, e.limit, 0.0);
+  // The stretched arm is named first (its own alignment check), before the whole-pose ratio.
+  LONGS_EQUAL(1, e.arm);
+  DOUBLES_EQUAL(DeltaKinematics::kMinArmSine, e.limit, 0.0);
   CHECK(e.value < e.limit);
-  CHECK_TEXT(contains(message(e).c_str(), "condition"), message(e).c_str());
+  CHECK_TEXT(contains(message(e).c_str(), "arm 1: arm and forearm nearly aligned"), message(e).c_str());
 
   // inverse_checked() reports it once the box and the joint limits admit the point
   // (arm 1 is past 90 degrees there).
@@ -328,6 +330,33 @@ TEST(Kinematics, NearSingularPoseIsFlagged) {
   // 5 cm back along the ray the pose is usable again.
   const Vec3 q = p0 + (inside - 0.05) * dir;
   CHECK(kin_wide.inverse_checked(q).ok());
+}
+
+TEST(Kinematics, AllArmsStretchedTogetherIsFlagged) {
+  // On the z axis, far below the base, all three arms stretch out at once: J
+  // shrinks evenly, so sigma_min / sigma_max alone stays well above its limit.
+  // The per-arm alignment check must still flag the pose.
+  const RobotParams params;
+  const DeltaKinematics kin(params);
+  double inside = 0.0;
+  double outside = 0.0;
+  const Vec3 p0(0.0, 0.0, 0.75);
+  const Vec3 dir(0.0, 0.0, 1.0);
+  reach_boundary(kin, p0, dir, inside, outside);
+  const Vec3 p = p0 + (inside - 1e-9) * dir;
+  const Result<Vec3> al = kin.inverse(p);
+  CHECK(al.ok());
+  const PoseTerms t = kin.pose_terms(p, *al);
+  const Conditioning c = kin.conditioning(t);
+  for (int i = 0; i < 3; ++i) CHECK(c.arm_sine[static_cast<std::size_t>(i)] < 1e-3);
+  CHECK(c.inverse_condition > DeltaKinematics::kMinInverseCondition);
+  const Error e = kin.check_conditioning(t);
+  CHECK_STATUS(Status::kNearSingular, e.code);
+  LONGS_EQUAL(1, e.arm);
+  CHECK_TEXT(contains(message(e).c_str(), "arm 1"), message(e).c_str());
+  // 10 cm back up the axis every arm is well bent and the pose passes.
+  const Vec3 q = p0 + (inside - 0.10) * dir;
+  CHECK_STATUS(Status::kOk, kin.check_conditioning(kin.pose_terms(q, *kin.inverse(q))).code);
 }
 
 TEST(Kinematics, UnreachablePointNamesItsArm) {

@@ -226,6 +226,12 @@ Error DeltaKinematics::check_joint_limits(const Vec3& alpha_rad) const {
 
 Error DeltaKinematics::check_conditioning(const PoseTerms& t) const {
   const Conditioning c = conditioning(t);
+  for (int i = 0; i < kNumArms; ++i) {
+    if (c.arm_sine[idx(i)] < kMinArmSine) {
+      return Error{Status::kNearSingular, static_cast<std::int16_t>(i + 1),
+                   "arm and forearm nearly aligned (stretched or folded)", c.arm_sine[idx(i)], kMinArmSine};
+    }
+  }
   if (c.inverse_condition < kMinInverseCondition) {
     return Error{Status::kNearSingular, 0, "Jacobian inverse condition number below the minimum",
                  c.inverse_condition, kMinInverseCondition};

@@ -42,6 +42,10 @@ class DeltaKinematics {
   /// Below this inverse condition number of J a pose counts as near-singular.
   /// The reference workspace box stays above 0.2 (tests/test_kinematics.cpp).
   static constexpr double kMinInverseCondition = 0.05;
+  /// Below this |sin| of the arm-forearm angle an arm counts as stretched out
+  /// (or folded), whatever the other arms do; the ratio above cannot see all
+  /// three stretching together. The reference box stays above 0.72.
+  static constexpr double kMinArmSine = 0.1;
 
   explicit DeltaKinematics(const RobotParams& params);
 
@@ -88,7 +92,7 @@ class DeltaKinematics {
   Error check_workspace(const Vec3& p_m) const;
   /// @retval kJointLimit  `arm` = the first arm out of its limits
   Error check_joint_limits(const Vec3& alpha_rad) const;
-  /// @retval kNearSingular  (the whole pose; `arm` = 0)
+  /// @retval kNearSingular  `arm` = the stretched arm, or 0 for the whole pose
   Error check_conditioning(const PoseTerms& t) const;
 
   const RobotParams& params() const { return params_; }
