@@ -8,6 +8,8 @@ add_library(robotenis_firmware STATIC
   dynamics/inverse_dynamics.cpp
   trajectory/trajectory.cpp
   control/control_law.cpp
+  supervision/supervisor.cpp
+  controller/controller.cpp
 )
 target_include_directories(robotenis_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(robotenis_firmware PUBLIC Eigen3::Eigen PRIVATE robotenis_warnings)

@@ -28,7 +28,7 @@ Status parse_control_form(const char* text, ControlForm& out);
 
 struct ControlGains {
   ControlForm form = ControlForm::kFfpdVel;
-  double kp_per_s = 60.0;  // [1/s] position gain, alpha error to velocity reference
+  double kp_per_s = 300.0;  // [1/s] position gain; instability sets in near 700 on the reference robot
   double kd = 0.0;         // [-] velocity-error gain
   double velocity_gain_Nms_per_rad = 30.0;  // K_V of the drives, for tau_d / K_V
   double velocity_limit_rad_s = 15.0;       // clamp of the reference

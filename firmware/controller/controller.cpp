@@ -1,0 +1,306 @@
+#include "controller/controller.hpp"
+
+#include <cmath>
+
+namespace robotenis {
+namespace {
+
+std::uint64_t tick_time_us(const TickContext& tick) { return tick.tick * (tick.period_ns / 1000U); }
+
+}  // namespace
+
+const char* to_string(ControllerState s) {
+  switch (s) {
+    case ControllerState::kIdle: return "idle";
+    case ControllerState::kEnabling: return "enabling";
+    case ControllerState::kRunning: return "running";
+    case ControllerState::kDone: return "done";
+    case ControllerState::kStopping: return "stopping";
+    case ControllerState::kStopped: return "stopped";
+  }
+  return "unknown";
+}
+
+Error Controller::configure(const RobotParams& params, const ControllerConfig& config, DrivePort& drives) {
+  const Error pe = validate(params);
+  if (pe.code != Status::kOk) return pe;
+  if (!std::isfinite(config.feedforward_lead_s) || config.feedforward_lead_s < 0.0 || config.feedforward_lead_s > 0.05) {
+    return Error{Status::kInvalidArgument, 0, "feed-forward lead must be in [0, 0.05] s", config.feedforward_lead_s, 0.05};
+  }
+  if (!std::isfinite(config.stop_decel_rad_s2) || config.stop_decel_rad_s2 <= 0.0) {
+    return Error{Status::kInvalidArgument, 0, "stop deceleration must be > 0 [rad/s^2]", config.stop_decel_rad_s2, 0.0};
+  }
+  if (!std::isfinite(config.settle_s) || config.settle_s < 0.0) {
+    return Error{Status::kInvalidArgument, 0, "settle time must be >= 0 [s]", config.settle_s, 0.0};
+  }
+  ControlGains gains = config.gains;
+  gains.velocity_gain_Nms_per_rad = params.drive.velocity_gain_Nms_per_rad;
+  gains.velocity_limit_rad_s = params.drive.velocity_limit_rad_s;
+  const Result<ControlLaw> law = ControlLaw::make(gains);
+  if (!law.ok()) return law.error();
+  params_ = params;
+  config_ = config;
+  config_.gains = gains;
+  kin_ = DeltaKinematics(params);
+  dyn_ = InverseDynamics(params, config.model);
+  law_ = *law;
+  supervisor_ = Supervisor(config.supervision, params.limits);
+  drives_ = &drives;
+  motion_ = nullptr;
+  telemetry_ = ControllerTelemetry{};
+  counters_ = ControllerCounters{};
+  have_previous_ = false;
+  start_requested_ = false;
+  configured_ = true;
+  return Error{};
+}
+
+Error Controller::load_motion(const Motion& motion) {
+  if (!configured_) return Error{Status::kNotReady, 0, "controller is not configured"};
+  if (state() != ControllerState::kIdle) return Error{Status::kNotReady, 0, "a motion can only be loaded while idle"};
+  const Error e = validate_motion(motion, kin_);
+  if (e.code != Status::kOk) {
+    motion_ = nullptr;
+    return e;
+  }
+  motion_ = &motion;
+  return Error{};
+}
+
+Status Controller::start() {
+  if (!configured_ || motion_ == nullptr || state() != ControllerState::kIdle) return Status::kNotReady;
+  start_requested_ = true;
+  return Status::kOk;
+}
+
+void Controller::request_stop(StopReason reason) { enter_stop(reason, 0); }
+
+void Controller::enter_stop(StopReason reason, std::int16_t arm) {
+  switch (state()) {
+    case ControllerState::kEnabling:
+    case ControllerState::kRunning:
+    case ControllerState::kDone:
+      telemetry_.state = ControllerState::kStopping;
+      break;
+    case ControllerState::kIdle:
+      telemetry_.state = ControllerState::kStopped;
+      break;
+    case ControllerState::kStopping:
+    case ControllerState::kStopped:
+      return;  // the first reason stands
+  }
+  start_requested_ = false;
+  telemetry_.stop_reason = reason;
+  telemetry_.stop_arm = arm;
+}
+
+Status Controller::add_tasks(Scheduler& s) {
+  struct Entry {
+    const char* name;
+    Status (Controller::*fn)(const TickContext&);
+  };
+  static constexpr Entry kTasks[] = {
+      {"read", &Controller::task_read},         {"trajectory", &Controller::task_trajectory},
+      {"dynamics", &Controller::task_dynamics}, {"control", &Controller::task_control},
+      {"write", &Controller::task_write},       {"supervision", &Controller::task_supervision},
+  };
+  // One trampoline per task; the member pointer is chosen at compile time.
+  static constexpr TaskFn kFns[] = {
+      [](void* c, const TickContext& t) { return (static_cast<Controller*>(c)->*kTasks[0].fn)(t); },
+      [](void* c, const TickContext& t) { return (static_cast<Controller*>(c)->*kTasks[1].fn)(t); },
+      [](void* c, const TickContext& t) { return (static_cast<Controller*>(c)->*kTasks[2].fn)(t); },
+      [](void* c, const TickContext& t) { return (static_cast<Controller*>(c)->*kTasks[3].fn)(t); },
+      [](void* c, const TickContext& t) { return (static_cast<Controller*>(c)->*kTasks[4].fn)(t); },
+      [](void* c, const TickContext& t) { return (static_cast<Controller*>(c)->*kTasks[5].fn)(t); },
+  };
+  for (std::size_t i = 0; i < 6; ++i) {
+    const Result<std::size_t> r = s.add_task(kTasks[i].name, kFns[i], this);
+    if (!r.ok()) return r.status();
+  }
+  return Status::kOk;
+}
+
+Status Controller::task_read(const TickContext& tick) {
+  telemetry_.tick = tick.tick;
+  if (drives_ == nullptr) return Status::kNotReady;
+  const Status st = drives_->read(tick_time_us(tick), feedback_);
+  bool all_fresh = true;
+  Vec3 alpha = telemetry_.alpha_rad;
+  for (int i = 0; i < kNumArms; ++i) {
+    const AxisFeedback& a = feedback_.axis[static_cast<std::size_t>(i)];
+    if (a.fresh && std::isfinite(a.position_rad)) {
+      alpha[i] = a.position_rad;
+    } else {
+      all_fresh = false;
+      ++counters_.stale_feedback;
+    }
+  }
+  if (have_previous_) {
+    telemetry_.alpha_dot_rad_s = (alpha - previous_alpha_rad_) / period_s();
+  }
+  telemetry_.alpha_rad = alpha;
+  previous_alpha_rad_ = alpha;
+  have_previous_ = have_previous_ || all_fresh;
+  return st;
+}
+
+Status Controller::task_trajectory(const TickContext& tick) {
+  if (state() == ControllerState::kRunning && motion_ != nullptr) {
+    const double t = static_cast<double>(tick.tick - start_tick_) * period_s();
+    telemetry_.motion_time_s = t;
+    telemetry_.segment = t <= motion_->duration_s() ? motion_->segment_at(t) + 1 : 0;
+    telemetry_.desired = motion_->eval(t);
+    lead_sample_ = motion_->eval(t + config_.feedforward_lead_s);
+  } else {
+    telemetry_.segment = 0;
+  }
+  return Status::kOk;
+}
+
+Status Controller::task_dynamics(const TickContext&) {
+  if (state() != ControllerState::kRunning) {
+    // Holding (or idle): no motion, the static torque of the held pose.
+    telemetry_.alpha_d_rad = hold_alpha_rad_;
+    telemetry_.alpha_dot_d_rad_s = Vec3::Zero();
+    telemetry_.tau_d_Nm = hold_tau_Nm_;
+    return Status::kOk;
+  }
+  const CartesianSample& now = telemetry_.desired;
+  const Result<Vec3> alpha_d = kin_.inverse(now.p_m);
+  const Result<JointMotion> lead = kin_.inverse_motion(lead_sample_.p_m, lead_sample_.v_m_s, lead_sample_.a_m_s2);
+  if (!alpha_d.ok() || !lead.ok()) {
+    ++counters_.kinematics_failures;  // cannot happen on a validated motion; stop if it does
+    enter_stop(StopReason::kJointLimit, alpha_d.ok() ? lead.error().arm : alpha_d.error().arm);
+    return Status::kUnreachable;
+  }
+  const Result<DynamicsResult> d =
+      dyn_.compute(kin_.pose_terms(lead_sample_.p_m, lead->alpha_rad), *lead, lead_sample_.v_m_s, lead_sample_.a_m_s2);
+  telemetry_.alpha_d_rad = *alpha_d;
+  telemetry_.alpha_dot_d_rad_s = lead->alpha_dot_rad_s;
+  if (d.ok()) {
+    telemetry_.tau_d_Nm = d->tau_Nm;
+  } else {
+    ++counters_.dynamics_failures;  // keep the last torque for this tick
+  }
+  return d.status();
+}
+
+Status Controller::task_control(const TickContext&) {
+  switch (state()) {
+    case ControllerState::kIdle:
+    case ControllerState::kStopped:
+      telemetry_.velocity_ref_rad_s = Vec3::Zero();
+      telemetry_.enable = false;
+      return Status::kOk;
+    case ControllerState::kStopping: {
+      // Decelerate every axis's reference to zero; then disable.
+      const double step = config_.stop_decel_rad_s2 * period_s();
+      bool all_zero = true;
+      for (int i = 0; i < kNumArms; ++i) {
+        double& v = telemetry_.velocity_ref_rad_s[i];
+        v = std::fabs(v) <= step ? 0.0 : v - std::copysign(step, v);
+        all_zero = all_zero && v == 0.0;
+      }
+      telemetry_.enable = !all_zero;
+      if (all_zero) telemetry_.state = ControllerState::kStopped;
+      return Status::kOk;
+    }
+    case ControllerState::kEnabling:
+    case ControllerState::kRunning:
+    case ControllerState::kDone:
+      break;
+  }
+  ControlInput in;
+  in.alpha_d_rad = telemetry_.alpha_d_rad;
+  in.alpha_dot_d_rad_s = telemetry_.alpha_dot_d_rad_s;
+  in.tau_d_Nm = telemetry_.tau_d_Nm;
+  in.alpha_rad = telemetry_.alpha_rad;
+  in.alpha_dot_rad_s = telemetry_.alpha_dot_rad_s;
+  const ControlOutput out = law_.update(in);
+  telemetry_.velocity_ref_rad_s = out.velocity_ref_rad_s;
+  for (std::size_t i = 0; i < kNumArms; ++i) counters_.clamped_ticks[i] += out.clamped[i] ? 1U : 0U;
+  telemetry_.enable = true;
+  return Status::kOk;
+}
+
+Status Controller::task_write(const TickContext& tick) {
+  if (drives_ == nullptr) return Status::kNotReady;
+  DriveCommand cmd;
+  for (int i = 0; i < kNumArms; ++i) cmd.velocity_rad_s[static_cast<std::size_t>(i)] = telemetry_.velocity_ref_rad_s[i];
+  cmd.enable = telemetry_.enable;
+  const Status st = drives_->write(tick_time_us(tick), cmd);
+  if (st != Status::kOk) ++counters_.write_failures;
+  return st;
+}
+
+Status Controller::task_supervision(const TickContext& tick) {
+  const ControllerState s = state();
+  const bool expect_enabled = s == ControllerState::kRunning || s == ControllerState::kDone;
+  const SupervisorVerdict fb = supervisor_.check_feedback(feedback_, expect_enabled);
+  const bool active = s == ControllerState::kEnabling || s == ControllerState::kRunning || s == ControllerState::kDone;
+  if (active && fb.reason != StopReason::kNone) {
+    enter_stop(fb.reason, fb.arm);
+    return Status::kOk;
+  }
+  switch (s) {
+    case ControllerState::kIdle: {
+      if (!start_requested_ || !have_previous_) break;
+      // Hold where the robot stands while the drives enable.
+      const Result<Vec3> p = kin_.forward(telemetry_.alpha_rad);
+      if (!p.ok()) {
+        enter_stop(StopReason::kStartMismatch, 0);
+        break;
+      }
+      const Result<DynamicsResult> d = dyn_.compute(kin_, *p, Vec3::Zero(), Vec3::Zero());
+      hold_alpha_rad_ = telemetry_.alpha_rad;
+      hold_tau_Nm_ = d.ok() ? d->tau_Nm : Vec3::Zero();
+      enabling_ticks_ = 0;
+      telemetry_.state = ControllerState::kEnabling;
+      break;
+    }
+    case ControllerState::kEnabling: {
+      ++enabling_ticks_;
+      const SupervisorVerdict v = supervisor_.check_enabling(enabling_ticks_);
+      if (v.reason != StopReason::kNone) {
+        enter_stop(v.reason, v.arm);
+        break;
+      }
+      bool all_enabled = true;
+      for (const AxisFeedback& a : feedback_.axis) all_enabled = all_enabled && a.enabled;
+      if (!all_enabled) break;
+      const Result<Vec3> p = kin_.forward(telemetry_.alpha_rad);
+      const Vec3 start = motion_->segment(0).start();
+      if (!p.ok() || (*p - start).norm() > config_.start_tolerance_m) {
+        telemetry_.stop_reason = StopReason::kStartMismatch;
+        enter_stop(StopReason::kStartMismatch, 0);
+        break;
+      }
+      start_tick_ = tick.tick + 1;
+      telemetry_.state = ControllerState::kRunning;
+      break;
+    }
+    case ControllerState::kRunning: {
+      const SupervisorVerdict v = supervisor_.check_tracking(telemetry_.alpha_d_rad, telemetry_.alpha_rad);
+      if (v.reason != StopReason::kNone) {
+        enter_stop(v.reason, v.arm);
+        break;
+      }
+      if (telemetry_.motion_time_s >= motion_->duration_s() + config_.settle_s) {
+        const Vec3 end = motion_->segment(motion_->segment_count() - 1).end();
+        const Result<Vec3> a = kin_.inverse(end);
+        const Result<DynamicsResult> d = dyn_.compute(kin_, end, Vec3::Zero(), Vec3::Zero());
+        hold_alpha_rad_ = a.ok() ? *a : telemetry_.alpha_rad;
+        hold_tau_Nm_ = d.ok() ? d->tau_Nm : hold_tau_Nm_;
+        telemetry_.state = ControllerState::kDone;
+      }
+      break;
+    }
+    case ControllerState::kDone:
+    case ControllerState::kStopping:
+    case ControllerState::kStopped:
+      break;
+  }
+  return Status::kOk;
+}
+
+}  // namespace robotenis

@@ -1,0 +1,146 @@
+// The RoboTenis controller: the work of one 1 ms tick, split into the tasks the
+// scheduler runs in this fixed order (LinuxCNC's read -> control -> write):
+//
+//   read        drive feedback -> measured alpha, estimated alpha_dot
+//   trajectory  desired p, p_dot, p_ddot (now, and one fieldbus delay ahead)
+//   dynamics    inverse kinematics -> alpha_d, alpha_dot_d, alpha_ddot_d -> tau_d
+//   control     the control law -> velocity references
+//   write       velocity references and enable -> the drives
+//   supervision feedback health, following error, limits -> controlled stop
+//
+// Time comes only from the tick index (tick x period), never from a clock, so a
+// run is deterministic. Nothing allocates; nothing blocks.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "control/control_law.hpp"
+#include "core/status.hpp"
+#include "drive/drive_port.hpp"
+#include "dynamics/inverse_dynamics.hpp"
+#include "kinematics/kinematics.hpp"
+#include "params/robot_params.hpp"
+#include "scheduler/scheduler.hpp"
+#include "supervision/supervisor.hpp"
+#include "trajectory/trajectory.hpp"
+
+namespace robotenis {
+
+enum class ControllerState : std::uint8_t {
+  kIdle,      // drives disabled, no motion started
+  kEnabling,  // drives being enabled, holding the current pose
+  kRunning,   // following the motion
+  kDone,      // motion finished, holding its last point
+  kStopping,  // controlled stop: velocity references ramp to zero
+  kStopped,   // drives disabled after a stop
+};
+
+const char* to_string(ControllerState s);
+
+struct ControllerConfig {
+  ControlGains gains{};
+  DynamicsModel model = DynamicsModel::kFull;
+  /// The feed-forward is computed for the instant its command acts: one tick of
+  /// transport delay plus half a tick of zero-order hold. 0 disables it.
+  double feedforward_lead_s = 0.0015;
+  /// Hold after the motion's end before reporting kDone.
+  double settle_s = 0.1;
+  /// Deceleration of the velocity references in a controlled stop.
+  double stop_decel_rad_s2 = 100.0;
+  /// The robot must stand within this of the motion's first point to start.
+  double start_tolerance_m = 0.002;
+  SupervisorLimits supervision{};
+};
+
+/// What one tick computed, for telemetry and logs.
+struct ControllerTelemetry {
+  std::uint64_t tick = 0;
+  double motion_time_s = 0.0;  // time along the motion (0 before it starts)
+  ControllerState state = ControllerState::kIdle;
+  StopReason stop_reason = StopReason::kNone;
+  std::int16_t stop_arm = 0;
+  int segment = 0;             // 1-based segment being flown, 0 outside the motion
+  CartesianSample desired{};   // at the tick's own instant
+  Vec3 alpha_d_rad = Vec3::Zero();
+  Vec3 alpha_dot_d_rad_s = Vec3::Zero();
+  Vec3 tau_d_Nm = Vec3::Zero();  // feed-forward torque (at the lead instant)
+  Vec3 alpha_rad = Vec3::Zero();  // measured
+  Vec3 alpha_dot_rad_s = Vec3::Zero();  // estimated
+  Vec3 velocity_ref_rad_s = Vec3::Zero();
+  bool enable = false;
+};
+
+struct ControllerCounters {
+  std::array<std::uint64_t, kNumArms> clamped_ticks{};  // reference hit the velocity limit
+  std::uint64_t stale_feedback = 0;    // axis-ticks without fresh feedback
+  std::uint64_t kinematics_failures = 0;
+  std::uint64_t dynamics_failures = 0;
+  std::uint64_t write_failures = 0;
+};
+
+class Controller {
+ public:
+  Controller() = default;
+
+  /// @retval kInvalidArgument  bad parameters or gains (`what` says which)
+  Error configure(const RobotParams& params, const ControllerConfig& config, DrivePort& drives);
+
+  /// The motion to fly; it must outlive the run. Validated here (validate_motion):
+  /// a rejected motion is never started, and the drives are never enabled for it.
+  /// @retval the validation error (segment and reason), or kNotReady if running
+  Error load_motion(const Motion& motion);
+
+  /// Enables the drives and flies the loaded motion once they are enabled.
+  /// @retval kNotReady  not configured, no motion, or not idle
+  Status start();
+  /// Brings the robot to a controlled stop (from any active state).
+  void request_stop(StopReason reason);
+
+  /// Adds the six tasks, in order, to `scheduler` (every tick).
+  /// @retval the scheduler's error if the table is full or started
+  Status add_tasks(Scheduler& scheduler);
+
+  // The tasks (public so that tests and other loops can call them directly).
+  Status task_read(const TickContext& tick);
+  Status task_trajectory(const TickContext& tick);
+  Status task_dynamics(const TickContext& tick);
+  Status task_control(const TickContext& tick);
+  Status task_write(const TickContext& tick);
+  Status task_supervision(const TickContext& tick);
+
+  ControllerState state() const { return telemetry_.state; }
+  /// True once the run is over: the motion done, or the robot stopped.
+  bool finished() const { return state() == ControllerState::kDone || state() == ControllerState::kStopped; }
+  const ControllerTelemetry& telemetry() const { return telemetry_; }
+  const ControllerCounters& counters() const { return counters_; }
+  const Motion* motion() const { return motion_; }
+
+ private:
+  void enter_stop(StopReason reason, std::int16_t arm);
+  double period_s() const { return params_.control_period_s; }
+
+  RobotParams params_{};
+  ControllerConfig config_{};
+  DeltaKinematics kin_{RobotParams{}};
+  InverseDynamics dyn_{RobotParams{}, DynamicsModel::kFull};
+  ControlLaw law_{};
+  Supervisor supervisor_{};
+  DrivePort* drives_ = nullptr;
+  const Motion* motion_ = nullptr;
+  bool configured_ = false;
+
+  ControllerTelemetry telemetry_{};
+  CartesianSample lead_sample_{};  // desired motion at the feed-forward instant
+  ControllerCounters counters_{};
+  DriveFeedback feedback_{};
+  Vec3 previous_alpha_rad_ = Vec3::Zero();
+  bool have_previous_ = false;
+  Vec3 hold_alpha_rad_ = Vec3::Zero();  // pose held while enabling / done
+  Vec3 hold_tau_Nm_ = Vec3::Zero();     // static torque at that pose
+  std::uint64_t start_tick_ = 0;        // tick at which the motion time is 0
+  std::uint32_t enabling_ticks_ = 0;
+  bool start_requested_ = false;
+};
+
+}  // namespace robotenis

@@ -1,0 +1,64 @@
+// Supervision of the running robot: every tick it looks at the drives'
+// feedback and the controller's state and decides whether the robot must be
+// brought to a controlled stop, and why. Pure logic; the controller acts on it.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "drive/drive_port.hpp"
+#include "kinematics/kinematics.hpp"
+
+namespace robotenis {
+
+enum class StopReason : std::uint8_t {
+  kNone = 0,
+  kDriveFault,        // a drive reports a fault or sent an EMCY
+  kHeartbeatLost,     // a drive's heartbeat stopped
+  kFeedbackLost,      // position feedback missing for too many ticks
+  kBusOff,            // the CAN bus went off
+  kFollowingError,    // |alpha_d - alpha| above the limit
+  kJointLimit,        // a measured angle beyond the joint limits (with margin)
+  kEnableTimeout,     // the drives did not reach Operation Enabled in time
+  kDriveDisabled,     // a drive left Operation Enabled while running
+  kConfiguration,     // drive configuration failed
+  kOperatorStop,      // stop requested (signal, command)
+  kStartMismatch,     // the robot does not stand at the motion's first point
+};
+
+const char* to_string(StopReason r);
+
+struct SupervisorLimits {
+  double following_error_rad = 0.05;   // ~ 20 mm at the tool
+  double joint_margin_rad = 0.02;      // beyond the joint limits before stopping
+  std::uint32_t feedback_timeout_ticks = 3;  // consecutive ticks without fresh feedback
+  std::uint32_t enable_timeout_ticks = 500;
+};
+
+struct SupervisorVerdict {
+  StopReason reason = StopReason::kNone;
+  std::int16_t arm = 0;  // 1..3, or 0 for the whole robot
+  double value = 0.0;    // the offending number, if any
+};
+
+class Supervisor {
+ public:
+  Supervisor() = default;
+  Supervisor(const SupervisorLimits& limits, const Limits& joint_limits) : limits_(limits), joint_(joint_limits) {}
+
+  /// Feedback health; call every tick with the feedback just read.
+  SupervisorVerdict check_feedback(const DriveFeedback& fb, bool expect_enabled);
+  /// Tracking and joint-limit checks while the robot follows a motion.
+  SupervisorVerdict check_tracking(const Vec3& alpha_d_rad, const Vec3& alpha_rad) const;
+  /// Counts ticks spent enabling; kEnableTimeout once over the limit.
+  SupervisorVerdict check_enabling(std::uint32_t ticks_enabling) const;
+
+  void reset() { missing_ = {}; }
+
+ private:
+  SupervisorLimits limits_{};
+  Limits joint_{};
+  std::array<std::uint32_t, kNumArms> missing_{};
+};
+
+}  // namespace robotenis
