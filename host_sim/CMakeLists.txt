@@ -7,6 +7,10 @@ add_library(robotenis_host_sim STATIC
 target_include_directories(robotenis_host_sim PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(robotenis_host_sim PUBLIC robotenis_firmware PRIVATE robotenis_warnings)
 
+# The lock-step simulation: the controller and its scheduler against the plant.
+add_library(robotenis_simulation STATIC simulation.cpp)
+target_link_libraries(robotenis_simulation PUBLIC robotenis_host_sim PRIVATE robotenis_warnings)
+
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/canopen/CMakeLists.txt)
   add_subdirectory(canopen)
 endif()

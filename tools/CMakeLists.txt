@@ -18,7 +18,9 @@ target_link_libraries(robotenis_tools PUBLIC robotenis_firmware PRIVATE tomlplus
 add_executable(robotenis
   robotenis/main.cpp
   robotenis/cmd_kinematics.cpp
-  robotenis/cmd_dynamics.cpp)
-target_link_libraries(robotenis PRIVATE robotenis_tools CLI11::CLI11 robotenis_warnings)
+  robotenis/cmd_dynamics.cpp
+  robotenis/cmd_sim.cpp)
+target_link_libraries(robotenis PRIVATE robotenis_tools robotenis_simulation CLI11::CLI11 robotenis_warnings)
+target_compile_definitions(robotenis PRIVATE ROBOTENIS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 add_subdirectory(bench)

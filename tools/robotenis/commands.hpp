@@ -8,5 +8,6 @@ namespace robotenis::tools {
 
 void add_kinematics_commands(CLI::App& app);  // ik, fk
 void add_dynamics_commands(CLI::App& app);    // dynamics, models
+void add_sim_command(CLI::App& app);          // sim
 
 }  // namespace robotenis::tools

@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   robotenis::tools::add_kinematics_commands(app);
   robotenis::tools::add_dynamics_commands(app);
+  robotenis::tools::add_sim_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp&) {

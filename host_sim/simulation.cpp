@@ -1,0 +1,193 @@
+#include "host_sim/simulation.hpp"
+
+#include <time.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <sstream>
+
+#include "host_sim/direct_drives.hpp"
+#include "scheduler/scheduler.hpp"
+
+namespace robotenis::host_sim {
+namespace {
+
+constexpr double kG = 9.80665;
+
+std::array<double, 3> arr(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+
+}  // namespace
+
+std::uint64_t HostClock::DoNowNs() const {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::uint64_t>(ts.tv_sec) * 1000000000ULL + static_cast<std::uint64_t>(ts.tv_nsec);
+}
+
+Error run_simulation(const RobotParams& params, const Motion& motion, const SimOptions& options,
+                     SimSummary& summary, std::vector<LogRow>* log) {
+  summary = SimSummary{};
+  summary.control = to_string(options.controller.gains.form);
+  summary.model = to_string(options.controller.model);
+  summary.motion_duration_s = motion.duration_s();
+
+  // Everything is built and allocated here, before the first tick.
+  auto plant = std::make_unique<Plant>();
+  const Error pe = plant->configure(params, options.plant);
+  if (pe.code != Status::kOk) return pe;
+  const Error re = plant->reset(motion.segment(0).start());
+  if (re.code != Status::kOk) return re;
+  auto drives = std::make_unique<DirectDrives>(*plant);
+  auto controller = std::make_unique<Controller>();
+  const Error ce = controller->configure(params, options.controller, *drives);
+  if (ce.code != Status::kOk) return ce;
+  const Error me = controller->load_motion(motion);
+  if (me.code != Status::kOk) return me;  // rejected: the drives were never enabled
+
+  HostClock clock;
+  SchedulerConfig sc;
+  sc.period_ns = static_cast<std::uint64_t>(std::llround(params.control_period_s * 1e9));
+  auto scheduler = std::make_unique<Scheduler>(clock, sc);
+  if (controller->add_tasks(*scheduler) != Status::kOk || scheduler->start() != Status::kOk) {
+    return Error{Status::kNotReady, 0, "the scheduler refused the controller's tasks"};
+  }
+  if (controller->start() != Status::kOk) return Error{Status::kNotReady, 0, "the controller did not start"};
+
+  const double period = params.control_period_s;
+  const auto max_ticks = static_cast<std::uint64_t>(
+      std::ceil((motion.duration_s() + options.controller.settle_s + options.timeout_margin_s) / period));
+  if (log != nullptr) {
+    log->clear();
+    log->reserve(static_cast<std::size_t>(max_ticks) + 1);
+  }
+  const int segments = motion.segment_count();
+  std::vector<double> seg_sq(static_cast<std::size_t>(segments), 0.0);
+  std::vector<std::uint64_t> seg_n(static_cast<std::size_t>(segments), 0);
+  summary.segments.assign(static_cast<std::size_t>(segments), SegmentError{});
+  double total_sq = 0.0;
+  std::uint64_t total_n = 0;
+
+  const auto wall_start = std::chrono::steady_clock::now();
+  std::uint64_t tick = 0;
+  for (; tick < max_ticks && !controller->finished(); ++tick) {
+    (void)scheduler->tick();  // read -> trajectory -> dynamics -> control -> write -> supervision
+    const ControllerTelemetry& tm = controller->telemetry();
+    const PlantTruth& truth = plant->truth();  // the state at this tick's start
+    // The tick on which supervision switches to kRunning has not planned yet: segment 0.
+    const bool flying = tm.state == ControllerState::kRunning && tm.segment > 0;
+    if (flying) {
+      const double err_mm = 1000.0 * (truth.p_m - tm.desired.p_m).norm();
+      const auto s = static_cast<std::size_t>(tm.segment - 1);
+      SegmentError& se = summary.segments[s];
+      se.max_mm = std::max(se.max_mm, err_mm);
+      seg_sq[s] += err_mm * err_mm;
+      ++seg_n[s];
+      summary.max_position_error_mm = std::max(summary.max_position_error_mm, err_mm);
+      total_sq += err_mm * err_mm;
+      ++total_n;
+      summary.peak_speed_mps = std::max(summary.peak_speed_mps, truth.v_mps.norm());
+      summary.peak_accel_g = std::max(summary.peak_accel_g, truth.a_mps2.norm() / kG);
+    }
+    for (std::size_t i = 0; i < 3; ++i) {
+      summary.peak_torque_Nm[i] = std::max(summary.peak_torque_Nm[i], std::fabs(truth.drive_torque_Nm[i]));
+    }
+    if (log != nullptr) {
+      LogRow r{};
+      r.t_s = static_cast<double>(tick) * period;
+      r.motion_time_s = tm.motion_time_s;
+      r.state = static_cast<std::uint8_t>(tm.state);
+      r.segment = static_cast<std::uint8_t>(flying ? tm.segment : 0);
+      r.p_d_m = arr(flying ? tm.desired.p_m : truth.p_m);
+      r.p_m = arr(truth.p_m);
+      r.v_m_s = arr(truth.v_mps);
+      r.a_m_s2 = arr(truth.a_mps2);
+      r.alpha_d_rad = arr(tm.alpha_d_rad);
+      r.alpha_rad = arr(tm.alpha_rad);
+      r.alpha_dot_rad_s = arr(tm.alpha_dot_rad_s);
+      r.tau_d_Nm = arr(tm.tau_d_Nm);
+      r.velocity_ref_rad_s = arr(tm.velocity_ref_rad_s);
+      r.drive_torque_Nm = truth.drive_torque_Nm;
+      log->push_back(r);  // capacity reserved above: no allocation here
+    }
+    drives->advance_one_tick();  // the plant integrates this period with the command now due
+  }
+  const auto wall_end = std::chrono::steady_clock::now();
+
+  summary.ticks = tick;
+  summary.simulated_s = static_cast<double>(tick) * period;
+  summary.wall_s = std::chrono::duration<double>(wall_end - wall_start).count();
+  summary.realtime_factor = summary.wall_s > 0.0 ? summary.simulated_s / summary.wall_s : 0.0;
+  summary.rms_position_error_mm = total_n > 0 ? std::sqrt(total_sq / static_cast<double>(total_n)) : 0.0;
+  for (std::size_t s = 0; s < seg_sq.size(); ++s) {
+    summary.segments[s].rms_mm = seg_n[s] > 0 ? std::sqrt(seg_sq[s] / static_cast<double>(seg_n[s])) : 0.0;
+  }
+  summary.saturated_ticks = plant->stats().torque_saturated_ticks;
+  summary.clamped_ticks = controller->counters().clamped_ticks;
+  summary.overruns = scheduler->stats().overruns;
+  for (std::size_t i = 0; i < scheduler->task_count(); ++i) {
+    const TaskStats* ts = scheduler->task_stats(i);
+    summary.tasks.push_back({scheduler->task_name(i), static_cast<double>(ts->exec.min_ns) / 1000.0,
+                             static_cast<double>(ts->exec.mean_ns()) / 1000.0,
+                             static_cast<double>(ts->exec.max_ns) / 1000.0});
+  }
+  const ControllerTelemetry& tm = controller->telemetry();
+  summary.completed = tm.state == ControllerState::kDone;
+  if (!summary.completed) {
+    summary.stop_reason = tm.stop_reason != StopReason::kNone ? to_string(tm.stop_reason) : "timed out";
+    if (tm.stop_arm != 0) summary.stop_reason += " (arm " + std::to_string(tm.stop_arm) + ")";
+  }
+  return Error{};
+}
+
+bool write_log_csv(const std::string& path, const std::vector<LogRow>& log) {
+  FILE* f = std::fopen(path.c_str(), "w");
+  if (f == nullptr) return false;
+  std::fputs(
+      "t,motion_t,state,segment,xd,yd,zd,x,y,z,vx,vy,vz,ax,ay,az,alpha_d1,alpha_d2,alpha_d3,alpha1,alpha2,alpha3,"
+      "alpha_dot1,alpha_dot2,alpha_dot3,tau_d1,tau_d2,tau_d3,vel_ref1,vel_ref2,vel_ref3,torque1,torque2,torque3\n",
+      f);
+  for (const LogRow& r : log) {
+    std::fprintf(f, "%.6f,%.6f,%u,%u", r.t_s, r.motion_time_s, r.state, r.segment);
+    for (const auto* v : {&r.p_d_m, &r.p_m, &r.v_m_s, &r.a_m_s2, &r.alpha_d_rad, &r.alpha_rad, &r.alpha_dot_rad_s,
+                          &r.tau_d_Nm, &r.velocity_ref_rad_s, &r.drive_torque_Nm}) {
+      std::fprintf(f, ",%.9g,%.9g,%.9g", (*v)[0], (*v)[1], (*v)[2]);
+    }
+    std::fputc('\n', f);
+  }
+  const bool ok = std::ferror(f) == 0;
+  return std::fclose(f) == 0 && ok;
+}
+
+std::string summary_json(const SimSummary& s) {
+  std::ostringstream o;
+  o.precision(9);
+  auto arr3 = [&](const auto& a) {
+    o << "[" << a[0] << ", " << a[1] << ", " << a[2] << "]";
+  };
+  o << "{\"control\": \"" << s.control << "\", \"model\": \"" << s.model << "\", \"completed\": "
+    << (s.completed ? "true" : "false") << ", \"stop_reason\": \"" << s.stop_reason << "\""
+    << ", \"motion_duration_s\": " << s.motion_duration_s << ", \"max_position_error_mm\": " << s.max_position_error_mm
+    << ", \"rms_position_error_mm\": " << s.rms_position_error_mm << ", \"peak_speed_mps\": " << s.peak_speed_mps
+    << ", \"peak_accel_g\": " << s.peak_accel_g << ", \"peak_torque_Nm\": ";
+  arr3(s.peak_torque_Nm);
+  o << ", \"saturated_ticks\": ";
+  arr3(s.saturated_ticks);
+  o << ", \"velocity_clamped_ticks\": ";
+  arr3(s.clamped_ticks);
+  o << ", \"overruns\": " << s.overruns << ", \"ticks\": " << s.ticks << ", \"realtime_factor\": " << s.realtime_factor
+    << ", \"segments\": [";
+  for (std::size_t i = 0; i < s.segments.size(); ++i) {
+    o << (i ? ", " : "") << "{\"max_mm\": " << s.segments[i].max_mm << ", \"rms_mm\": " << s.segments[i].rms_mm << "}";
+  }
+  o << "], \"tasks\": [";
+  for (std::size_t i = 0; i < s.tasks.size(); ++i) {
+    o << (i ? ", " : "") << "{\"name\": \"" << s.tasks[i].name << "\", \"min_us\": " << s.tasks[i].min_us
+      << ", \"mean_us\": " << s.tasks[i].mean_us << ", \"max_us\": " << s.tasks[i].max_us << "}";
+  }
+  o << "]}";
+  return o.str();
+}
+
+}  // namespace robotenis::host_sim

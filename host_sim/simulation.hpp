@@ -1,0 +1,93 @@
+// The host-in-the-loop simulation: the controller, exactly as it runs on the
+// board (the same Controller, the same Scheduler, the same task order), flying
+// a motion against the software plant in lock step, tick by tick.
+//
+// Time: the controller sees only the tick index; the scheduler measures task
+// execution with the host's monotonic clock (real nanoseconds), so the
+// execution figures are real while the run stays deterministic.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "controller/controller.hpp"
+#include "host_sim/plant.hpp"
+#include "scheduler/clock.hpp"
+
+namespace robotenis::host_sim {
+
+/// A Clock on the host's monotonic time (CLOCK_MONOTONIC).
+class HostClock final : public Clock {
+ private:
+  std::uint64_t DoNowNs() const override;
+};
+
+struct SimOptions {
+  ControllerConfig controller{};
+  PlantOptions plant{};
+  bool record_log = true;
+  /// Give up (and report) if the run has not finished after the motion's
+  /// duration plus this much.
+  double timeout_margin_s = 2.0;
+};
+
+/// One row of the per-tick log.
+struct LogRow {
+  double t_s;                 // simulation time
+  double motion_time_s;       // time along the motion
+  std::uint8_t state;         // ControllerState
+  std::uint8_t segment;       // 1-based, 0 outside the motion
+  std::array<double, 3> p_d_m, p_m;  // desired and actual (plant truth) platform position
+  std::array<double, 3> v_m_s;       // actual platform velocity
+  std::array<double, 3> a_m_s2;      // actual platform acceleration
+  std::array<double, 3> alpha_d_rad, alpha_rad, alpha_dot_rad_s;  // desired, measured, estimated rate
+  std::array<double, 3> tau_d_Nm, velocity_ref_rad_s, drive_torque_Nm;
+};
+
+struct SegmentError {
+  double max_mm = 0.0;
+  double rms_mm = 0.0;
+};
+
+struct TaskTiming {
+  std::string name;
+  double min_us = 0.0, mean_us = 0.0, max_us = 0.0;
+};
+
+struct SimSummary {
+  std::string control;  // "ffpd", "ffpd-vel", "pd"
+  std::string model;    // "full", "lumped", "massless"
+  bool completed = false;           // the motion was flown to its end
+  std::string stop_reason;          // why not, if it was not
+  double motion_duration_s = 0.0;
+  double max_position_error_mm = 0.0;  // over the motion, plant truth vs desired
+  double rms_position_error_mm = 0.0;
+  std::vector<SegmentError> segments;
+  double peak_speed_mps = 0.0;
+  double peak_accel_g = 0.0;
+  std::array<double, 3> peak_torque_Nm{};
+  std::array<std::uint64_t, 3> saturated_ticks{};  // drive torque at its limit
+  std::array<std::uint64_t, 3> clamped_ticks{};    // velocity reference at its limit
+  std::vector<TaskTiming> tasks;
+  std::uint64_t overruns = 0;
+  std::uint64_t ticks = 0;
+  double simulated_s = 0.0;
+  double wall_s = 0.0;
+  double realtime_factor = 0.0;  // simulated time / wall time
+};
+
+/// Flies `motion` (validated first: a rejected motion never enables the drives)
+/// and fills `summary`, and `log` if asked for.
+/// @retval the validation or configuration error; kOk otherwise (check summary.completed)
+Error run_simulation(const RobotParams& params, const Motion& motion, const SimOptions& options,
+                     SimSummary& summary, std::vector<LogRow>* log);
+
+/// Writes the log as CSV (one header line, one row a tick). @return false on an I/O error.
+bool write_log_csv(const std::string& path, const std::vector<LogRow>& log);
+
+/// The summary as a JSON object (keys of the issue: max_position_error_mm, ...).
+std::string summary_json(const SimSummary& s);
+
+}  // namespace robotenis::host_sim

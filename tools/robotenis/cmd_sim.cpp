@@ -1,0 +1,173 @@
+// robotenis sim: the controller flying a motion against the software plant.
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <sys/stat.h>
+#include <vector>
+
+#include "cli_common.hpp"
+#include "commands.hpp"
+#include "host_sim/simulation.hpp"
+#include "motion_file.hpp"
+
+namespace robotenis::tools {
+namespace {
+
+struct SimCliOptions {
+  std::string motion, robot, control = "ffpd-vel", model = "full", log, plots, json, bus = "direct";
+  std::string vmax = "4", amax = "98.1";
+  std::string mass_scale = "1", friction_viscous = "0", friction_coulomb = "0", encoder_noise = "0";
+  std::string kp, kd, lead;
+  bool compare = false;
+};
+
+std::string shell_quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+double parse_nonnegative(const std::string& text, const std::string& what) {
+  const double v = parse_number(text, what);
+  if (v < 0.0) throw CliError(what + ": must be >= 0, got " + text);
+  return v;
+}
+
+void print_summary(const host_sim::SimSummary& s) {
+  std::printf("RoboTenis simulation: control %s, model %s, %s\n", s.control.c_str(), s.model.c_str(),
+              s.completed ? "motion completed" : ("STOPPED: " + s.stop_reason).c_str());
+  std::printf("  motion %.3f s, %llu ticks of 1 ms, %.0fx faster than real time\n", s.motion_duration_s,
+              static_cast<unsigned long long>(s.ticks), s.realtime_factor);
+  std::printf("  position error   max %.3f mm   rms %.3f mm\n", s.max_position_error_mm, s.rms_position_error_mm);
+  std::printf("  peak speed %.3f m/s, peak acceleration %.2f g\n", s.peak_speed_mps, s.peak_accel_g);
+  for (std::size_t i = 0; i < 3; ++i) {
+    std::printf("  drive %zu: peak torque %7.2f N m, %llu ticks torque-saturated, %llu ticks velocity-clamped\n", i + 1,
+                s.peak_torque_Nm[i], static_cast<unsigned long long>(s.saturated_ticks[i]),
+                static_cast<unsigned long long>(s.clamped_ticks[i]));
+  }
+  std::printf("  segment  max error [mm]  rms error [mm]\n");
+  for (std::size_t k = 0; k < s.segments.size(); ++k) {
+    std::printf("  %7zu  %14.3f  %14.3f\n", k + 1, s.segments[k].max_mm, s.segments[k].rms_mm);
+  }
+  std::printf("  task         min [us]  mean [us]  max [us]\n");
+  for (const auto& t : s.tasks) {
+    std::printf("  %-11s %9.2f %10.2f %9.2f\n", t.name.c_str(), t.min_us, t.mean_us, t.max_us);
+  }
+  std::printf("  deadline overruns: %llu\n", static_cast<unsigned long long>(s.overruns));
+}
+
+void write_text(const std::string& path, const std::string& text) {
+  std::ofstream f(path);
+  f << text << "\n";
+  if (!f) throw CliError("cannot write '" + path + "'");
+}
+
+}  // namespace
+
+void add_sim_command(CLI::App& app) {
+  auto o = std::make_shared<SimCliOptions>();
+  CLI::App* sim = app.add_subcommand("sim", "Fly a motion (default: the table-tennis motion) against the simulated robot");
+  sim->add_option("--motion", o->motion, "motion file (default: the built-in 20-segment table-tennis motion)");
+  sim->add_option("--vmax", o->vmax, "peak speed of every segment [m/s] (default 4)");
+  sim->add_option("--amax", o->amax, "peak acceleration of every segment [m/s^2] (default 98.1)");
+  sim->add_option("--control", o->control, "control law: ffpd (seed eq. 11), ffpd-vel (default), pd");
+  sim->add_option("--model", o->model, "feed-forward model: full (default), lumped, massless");
+  sim->add_option("--kp", o->kp, "position gain Kp [1/s]");
+  sim->add_option("--kd", o->kd, "velocity-error gain Kd [-]");
+  sim->add_option("--lead", o->lead, "feed-forward lead [s] (default 0.0015: one tick of bus delay + half a tick)");
+  sim->add_option("--bus", o->bus, "drive bus: direct (in-process drives)");
+  sim->add_option("--plant-mass-scale", o->mass_scale, "every mass and inertia of the plant times F");
+  sim->add_option("--friction-viscous", o->friction_viscous, "joint viscous friction [N m s/rad]");
+  sim->add_option("--friction-coulomb", o->friction_coulomb, "joint Coulomb friction [N m]");
+  sim->add_option("--encoder-noise", o->encoder_noise, "encoder noise, uniform +-N counts");
+  sim->add_option("--robot", o->robot, "robot file (reference-robot.toml format)");
+  sim->add_option("--log", o->log, "write every tick to this CSV file");
+  sim->add_option("--plots", o->plots, "draw PNG figures into this folder");
+  sim->add_option("--json", o->json, "write the summary (a list with --compare) as JSON");
+  sim->add_flag("--compare", o->compare, "run plain PD and eq. (11) with each model, literal and with velocity feed-forward");
+  sim->callback([o] {
+    const RobotParams params = load_robot(o->robot);
+    const DeltaKinematics kin(params);
+    std::vector<Vec3> waypoints;
+    std::string error;
+    if (o->motion.empty()) {
+      if (!parse_motion_text(builtin_tabletennis_motion_text(), "built-in table-tennis motion", waypoints, error)) {
+        throw CliError(error);
+      }
+    } else if (!load_motion_file(o->motion, waypoints, error)) {
+      throw CliError(error);
+    }
+    static Motion motion;
+    build_valid_motion(waypoints, parse_positive(o->vmax, "--vmax"), parse_positive(o->amax, "--amax"), kin, motion);
+
+    host_sim::SimOptions base;
+    if (parse_control_form(o->control.c_str(), base.controller.gains.form) != Status::kOk) {
+      throw CliError("--control: '" + o->control + "' is not one of ffpd, ffpd-vel, pd");
+    }
+    base.controller.model = parse_model(o->model);
+    if (!o->kp.empty()) base.controller.gains.kp_per_s = parse_nonnegative(o->kp, "--kp");
+    if (!o->kd.empty()) base.controller.gains.kd = parse_nonnegative(o->kd, "--kd");
+    if (!o->lead.empty()) base.controller.feedforward_lead_s = parse_nonnegative(o->lead, "--lead");
+    if (o->bus != "direct") throw CliError("--bus: '" + o->bus + "' is not a bus of this build (direct)");
+    base.plant.mass_scale = parse_positive(o->mass_scale, "--plant-mass-scale");
+    base.plant.friction_viscous_Nms_per_rad = parse_nonnegative(o->friction_viscous, "--friction-viscous");
+    base.plant.friction_coulomb_Nm = parse_nonnegative(o->friction_coulomb, "--friction-coulomb");
+    base.plant.encoder_noise_counts = parse_nonnegative(o->encoder_noise, "--encoder-noise");
+
+    if (o->compare) {
+      struct Case { ControlForm form; DynamicsModel model; };
+      const Case cases[] = {
+          {ControlForm::kPd, DynamicsModel::kFull},          {ControlForm::kFfpd, DynamicsModel::kMassless},
+          {ControlForm::kFfpd, DynamicsModel::kLumped},      {ControlForm::kFfpd, DynamicsModel::kFull},
+          {ControlForm::kFfpdVel, DynamicsModel::kMassless}, {ControlForm::kFfpdVel, DynamicsModel::kLumped},
+          {ControlForm::kFfpdVel, DynamicsModel::kFull},
+      };
+      std::string json = "[";
+      std::printf("%-9s %-10s %14s %14s %18s %10s\n", "control", "model", "max err [mm]", "rms err [mm]",
+                  "peak torque [N m]", "completed");
+      for (const Case& c : cases) {
+        host_sim::SimOptions opt = base;
+        opt.controller.gains.form = c.form;
+        opt.controller.model = c.model;
+        opt.record_log = false;
+        host_sim::SimSummary s;
+        const Error e = host_sim::run_simulation(params, motion, opt, s, nullptr);
+        if (e.code != Status::kOk) throw CliError("simulation refused: " + describe(e));
+        if (c.form == ControlForm::kPd) s.model = "none";
+        const double peak = std::max({s.peak_torque_Nm[0], s.peak_torque_Nm[1], s.peak_torque_Nm[2]});
+        std::printf("%-9s %-10s %14.3f %14.3f %18.2f %10s\n", s.control.c_str(), s.model.c_str(),
+                    s.max_position_error_mm, s.rms_position_error_mm, peak, s.completed ? "yes" : s.stop_reason.c_str());
+        json += (json.size() > 1 ? ",\n " : "") + host_sim::summary_json(s);
+      }
+      if (!o->json.empty()) write_text(o->json, json + "]");
+      return;
+    }
+
+    std::vector<host_sim::LogRow> log;
+    const bool want_log = !o->log.empty() || !o->plots.empty();
+    host_sim::SimSummary s;
+    const Error e = host_sim::run_simulation(params, motion, base, s, want_log ? &log : nullptr);
+    if (e.code != Status::kOk) throw CliError("simulation refused: " + describe(e));
+    print_summary(s);
+    if (!o->json.empty()) write_text(o->json, host_sim::summary_json(s));
+    std::string log_path = o->log;
+    if (!o->plots.empty()) {
+      ::mkdir(o->plots.c_str(), 0755);
+      if (log_path.empty()) log_path = o->plots + "/run.csv";
+    }
+    if (!log_path.empty() && !host_sim::write_log_csv(log_path, log)) throw CliError("cannot write '" + log_path + "'");
+    if (!o->log.empty()) std::printf("log: %s\n", o->log.c_str());
+    if (!o->plots.empty()) {
+      const std::string cmd = "/usr/bin/python3 " + shell_quote(std::string(ROBOTENIS_SOURCE_DIR) + "/tools/plot_run.py") +
+                              " " + shell_quote(log_path) + " " + shell_quote(o->plots);
+      if (std::system(cmd.c_str()) != 0) throw CliError("plotting failed (" + cmd + ")");
+      std::printf("plots: %s\n", o->plots.c_str());
+    }
+    if (!s.completed) throw CliError("the motion was not completed: " + s.stop_reason);
+  });
+}
+
+}  // namespace robotenis::tools
