@@ -189,7 +189,9 @@ Error Plant::reset(const Vec3& p0_m, const Vec3& v0_mps) {
     q(3 + i) = std::cos(a1) >= std::cos(a2) ? a1 : a2;
   }
   Kin kin;
-  arm_kinematics(q, kin);
+  Trig trig;
+  trig_of(q, trig);
+  arm_kinematics(q, trig, kin);
   Vec6 qd;
   qd.head<3>() = v0_mps;
   for (int i = 0; i < kNumArms; ++i) {
@@ -232,14 +234,42 @@ double Plant::encoder_step_rad() const {
   return 2.0 * kPi / (params_.drive.encoder_counts_per_motor_rev * params_.drive.gear_ratio);
 }
 
-void Plant::arm_kinematics(const Vec6& q, Kin& k) const {
+void Plant::trig_of(const Vec6& q, Trig& t) {
+  for (int i = 0; i < kNumArms; ++i) {
+    t.s[idx(i)] = std::sin(q(3 + i));
+    t.c[idx(i)] = std::cos(q(3 + i));
+  }
+}
+
+void Plant::trig_shift(const Trig& base, const Vec6& q_base, const Vec6& q, Trig& t) {
+  // sin/cos at the RK4 stage points from those at the step's start by the
+  // angle-addition formulas: the stage increments δ are tiny (|δ| ≤ h·|α̇|),
+  // and the Taylor series below truncate at |δ|⁹/9! < 3e-24 for |δ| < 0.01,
+  // far below rounding; larger increments take the library functions. This
+  // saves three of the four sin/cos evaluations per step.
+  for (int i = 0; i < kNumArms; ++i) {
+    const double d = q(3 + i) - q_base(3 + i);
+    if (std::fabs(d) < 0.01) {
+      const double d2 = d * d;
+      const double sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0)));
+      const double cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)));
+      t.s[idx(i)] = base.s[idx(i)] * cd + base.c[idx(i)] * sd;
+      t.c[idx(i)] = base.c[idx(i)] * cd - base.s[idx(i)] * sd;
+    } else {
+      t.s[idx(i)] = std::sin(q(3 + i));
+      t.c[idx(i)] = std::cos(q(3 + i));
+    }
+  }
+}
+
+void Plant::arm_kinematics(const Vec6& q, const Trig& t, Kin& k) const {
   const Geometry& geo = params_.geometry;
   const double la = geo.arm_length_m;
   for (int i = 0; i < kNumArms; ++i) {
     const double ct = cos_theta_[idx(i)];
     const double st = sin_theta_[idx(i)];
-    const double ca = std::cos(q(3 + i));
-    const double sa = std::sin(q(3 + i));
+    const double ca = t.c[idx(i)];
+    const double sa = t.s[idx(i)];
     const double rb = geo.base_radius_m + la * ca;
     const Vec3 b(rb * ct, rb * st, la * sa);
     const Vec3 c(q(0) + geo.platform_radius_m * ct, q(1) + geo.platform_radius_m * st, q(2));
@@ -274,11 +304,11 @@ void Plant::constraint_jacobian(const Kin& k, Mat36& g) {
   }
 }
 
-Plant::State Plant::derivative(const State& y, Eval& ev) const {
+Plant::State Plant::derivative(const State& y, const Trig& trig, Eval& ev) const {
   const Vec6 q = y.head<6>();
   const Vec6 qd = y.segment<6>(6);
   Kin kin;
-  arm_kinematics(q, kin);
+  arm_kinematics(q, trig, kin);
 
   Mat66 m;
   mass_matrix(kin, m);
@@ -355,13 +385,22 @@ bool Plant::rk4_step(double h, std::array<bool, kNumArms>& saturated) {
     ok = ok && ev.solved;
     for (int i = 0; i < kNumArms; ++i) saturated[idx(i)] = saturated[idx(i)] || ev.saturated[idx(i)];
   };
-  const State k1 = derivative(y_, ev);
+  const Vec6 q0 = y_.head<6>();
+  Trig t0, t;
+  trig_of(q0, t0);
+  const State k1 = derivative(y_, t0, ev);
   note();
-  const State k2 = derivative(y_ + (0.5 * h) * k1, ev);
+  State ys = y_ + (0.5 * h) * k1;
+  trig_shift(t0, q0, ys.head<6>(), t);
+  const State k2 = derivative(ys, t, ev);
   note();
-  const State k3 = derivative(y_ + (0.5 * h) * k2, ev);
+  ys = y_ + (0.5 * h) * k2;
+  trig_shift(t0, q0, ys.head<6>(), t);
+  const State k3 = derivative(ys, t, ev);
   note();
-  const State k4 = derivative(y_ + h * k3, ev);
+  ys = y_ + h * k3;
+  trig_shift(t0, q0, ys.head<6>(), t);
+  const State k4 = derivative(ys, t, ev);
   note();
   y_ += (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
   return ok;
@@ -379,7 +418,9 @@ void Plant::project() {
   const double lb = params_.geometry.forearm_length_m;
   Kin kin;
   Mat36 g;
-  arm_kinematics(y_.head<6>(), kin);
+  Trig trig;
+  trig_of(y_.head<6>(), trig);
+  arm_kinematics(y_.head<6>(), trig, kin);
   constraint_jacobian(kin, g);
   Mat36 gw = g;
   gw.rightCols<3>() *= 1.0 / (la * la);
@@ -427,7 +468,9 @@ void Plant::tick() {
 
 void Plant::evaluate_now() {
   Eval ev;
-  (void)derivative(y_, ev);
+  Trig t;
+  trig_of(y_.head<6>(), t);
+  (void)derivative(y_, t, ev);
   publish_truth(ev);
 }
 
@@ -489,7 +532,9 @@ double Plant::energy_J() const {
 
 double Plant::constraint_residual_m() const {
   Kin kin;
-  arm_kinematics(y_.head<6>(), kin);
+  Trig trig;
+  trig_of(y_.head<6>(), trig);
+  arm_kinematics(y_.head<6>(), trig, kin);
   double r = 0.0;
   for (int i = 0; i < kNumArms; ++i) {
     r = std::max(r, std::fabs(kin[idx(i)].d.norm() - params_.geometry.forearm_length_m));

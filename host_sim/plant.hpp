@@ -15,9 +15,14 @@
 // Frames and signs follow SPEC section 2: z down, gravity +z, α positive
 // downward, elbow-out branch at reset.
 //
-// Fixed-size Eigen only, no allocation after configure(): one tick costs a
-// few microseconds (see host_sim/ report figures) and is bit-for-bit
-// deterministic for a given configuration, seed and input sequence.
+// Fixed-size Eigen only, no allocation after configure(). One 1 ms tick at
+// 10 substeps (41 evaluations of the dynamics, 10 projections) costs about
+// 7 µs of CPU on a 2.1 GHz x86-64 core, and is bit-for-bit deterministic for
+// a given configuration, seed and input sequence.
+//
+// Not modelled: mechanical end stops (a free arm can swing beyond the joint
+// limits), drive faults, compliance, the drives' own current loops (the
+// velocity servo acts in continuous time inside the tick).
 #pragma once
 
 #include <Eigen/Core>
@@ -113,7 +118,8 @@ class Plant {
   Plant();
 
   /// Takes a robot and plant options (checked), then resets to rest at the
-  /// workspace centre. Also clears statistics, work accumulators and the PRNG.
+  /// workspace centre. Also clears statistics, work accumulators, the drive
+  /// input (disabled), the external torques and the PRNG (to `seed`).
   /// @retval kOk               configured
   /// @retval kInvalidArgument  `what` names the bad parameter or option
   /// @retval kUnreachable      the workspace centre has no IK solution
@@ -192,12 +198,18 @@ class Plant {
     bool solved;  // false: the augmented system was singular
   };
 
-  void arm_kinematics(const Vec6& q, Kin& k) const;
+  struct Trig {
+    std::array<double, kNumArms> s, c;  // sin α_i, cos α_i
+  };
+  static void trig_of(const Vec6& q, Trig& t);
+  // sin/cos at q from those at a nearby q_base (the RK4 stages of one step).
+  static void trig_shift(const Trig& base, const Vec6& q_base, const Vec6& q, Trig& t);
+  void arm_kinematics(const Vec6& q, const Trig& t, Kin& k) const;
   // M = Σ m_k J_kᵀ J_k over the mass points plus the arms' I_t.
   void mass_matrix(const Kin& k, Mat66& m) const;
   // Constraint Jacobian of φ_i = ½(|d_i|² − L_b²): row i = [d_iᵀ, −d_i·e_i at α_i].
   static void constraint_jacobian(const Kin& k, Mat36& g);
-  State derivative(const State& y, Eval& ev) const;
+  State derivative(const State& y, const Trig& trig, Eval& ev) const;
   // Returns false when an evaluation met a singular augmented system.
   bool rk4_step(double h, std::array<bool, kNumArms>& saturated);
   void project();
