@@ -30,6 +30,9 @@ Error Controller::configure(const RobotParams& params, const ControllerConfig& c
   if (!std::isfinite(config.stop_decel_rad_s2) || config.stop_decel_rad_s2 <= 0.0) {
     return Error{Status::kInvalidArgument, 0, "stop deceleration must be > 0 [rad/s^2]", config.stop_decel_rad_s2, 0.0};
   }
+  if (!std::isfinite(config.enable_settle_s) || config.enable_settle_s < 0.0 || config.enable_settle_s > 10.0) {
+    return Error{Status::kInvalidArgument, 0, "enable settle time must be in [0, 10] s", config.enable_settle_s, 10.0};
+  }
   if (!std::isfinite(config.settle_s) || config.settle_s < 0.0) {
     return Error{Status::kInvalidArgument, 0, "settle time must be >= 0 [s]", config.settle_s, 0.0};
   }
@@ -255,6 +258,7 @@ Status Controller::task_supervision(const TickContext& tick) {
       hold_alpha_rad_ = telemetry_.alpha_rad;
       hold_tau_Nm_ = d.ok() ? d->tau_Nm : Vec3::Zero();
       enabling_ticks_ = 0;
+      enabled_ticks_ = 0;
       telemetry_.state = ControllerState::kEnabling;
       break;
     }
@@ -267,7 +271,8 @@ Status Controller::task_supervision(const TickContext& tick) {
       }
       bool all_enabled = true;
       for (const AxisFeedback& a : feedback_.axis) all_enabled = all_enabled && a.enabled;
-      if (!all_enabled) break;
+      enabled_ticks_ = all_enabled ? enabled_ticks_ + 1U : 0U;
+      if (static_cast<double>(enabled_ticks_) * period_s() < config_.enable_settle_s) break;
       const Result<Vec3> p = kin_.forward(telemetry_.alpha_rad);
       const Vec3 start = motion_->segment(0).start();
       if (!p.ok() || (*p - start).norm() > config_.start_tolerance_m) {

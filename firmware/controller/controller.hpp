@@ -46,6 +46,9 @@ struct ControllerConfig {
   double feedforward_lead_s = 0.0015;
   /// Hold after the motion's end before reporting kDone.
   double settle_s = 0.1;
+  /// Hold after the drives report enabled, before the motion starts, so the
+  /// enabling transient has died out.
+  double enable_settle_s = 0.05;
   /// Deceleration of the velocity references in a controlled stop.
   double stop_decel_rad_s2 = 100.0;
   /// The robot must stand within this of the motion's first point to start.
@@ -140,6 +143,7 @@ class Controller {
   Vec3 hold_tau_Nm_ = Vec3::Zero();     // static torque at that pose
   std::uint64_t start_tick_ = 0;        // tick at which the motion time is 0
   std::uint32_t enabling_ticks_ = 0;
+  std::uint32_t enabled_ticks_ = 0;  // consecutive ticks with every drive enabled
   bool start_requested_ = false;
 };
 

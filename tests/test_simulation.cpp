@@ -1,0 +1,221 @@
+// The host-in-the-loop simulation end to end: the closed-loop figures on the
+// table-tennis motion, the paper's comparison, an open-loop cross-check of the
+// plant against the core's inverse dynamics, and no allocation in the loop.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "support/alloc_counter.hpp"
+#include "controller/controller.hpp"
+#include "dynamics/inverse_dynamics.hpp"
+#include "host_sim/direct_drives.hpp"
+#include "host_sim/plant.hpp"
+#include "host_sim/simulation.hpp"
+#include "motion_file.hpp"
+#include "scheduler/clock.hpp"
+#include "scheduler/scheduler.hpp"
+
+#include <CppUTest/TestHarness.h>
+
+using namespace robotenis;
+using robotenis::host_sim::SimOptions;
+using robotenis::host_sim::SimSummary;
+
+namespace {
+
+/// The table-tennis motion at its limits (4 m/s, 10 g), built once.
+const Motion& tabletennis() {
+  static Motion motion;
+  static bool built = false;
+  if (!built) {
+    std::vector<Vec3> w;
+    std::string error;
+    CHECK_TEXT(tools::parse_motion_text(tools::builtin_tabletennis_motion_text(), "builtin", w, error), error.c_str());
+    CHECK(motion.build(w.data(), static_cast<int>(w.size()), 4.0, 98.1).code == Status::kOk);
+    built = true;
+  }
+  return motion;
+}
+
+SimSummary fly(const SimOptions& options) {
+  SimSummary s;
+  const Error e = host_sim::run_simulation(RobotParams{}, tabletennis(), options, s, nullptr);
+  CHECK_TEXT(e.code == Status::kOk, e.what);
+  return s;
+}
+
+}  // namespace
+
+TEST_GROUP(Simulation){};
+
+TEST(Simulation, DefaultControllerTracksTheTableTennisMotionWithinHalfAMillimetre) {
+  const SimSummary s = fly(SimOptions{});
+  std::printf("\n  sim default: max %.4f mm, rms %.4f mm, peak %.3f m/s %.2f g, %.0fx real time\n",
+              s.max_position_error_mm, s.rms_position_error_mm, s.peak_speed_mps, s.peak_accel_g, s.realtime_factor);
+  CHECK(s.completed);
+  LONGS_EQUAL(20, s.segments.size());
+  CHECK(s.max_position_error_mm < 0.5);
+  CHECK(s.rms_position_error_mm <= s.max_position_error_mm);
+  for (const auto& seg : s.segments) CHECK(seg.max_mm <= s.max_position_error_mm && seg.rms_mm > 0.0);
+  // The plant really flew the motion: 4 m/s peaks, within the drives' limits.
+  DOUBLES_EQUAL(4.0, s.peak_speed_mps, 0.05);
+  CHECK(s.peak_accel_g > 6.0);
+  for (std::size_t i = 0; i < 3; ++i) {
+    CHECK(s.peak_torque_Nm[i] > 20.0 && s.peak_torque_Nm[i] < 150.0);
+    LONGS_EQUAL(0, s.saturated_ticks[i]);
+  }
+}
+
+TEST(Simulation, MassErrorOfTwentyPercentStaysWithinTwoAndAHalfMillimetres) {
+  for (double scale : {1.2, 0.8}) {
+    SimOptions o;
+    o.plant.mass_scale = scale;
+    const SimSummary s = fly(o);
+    std::printf("\n  sim mass x%.1f: max %.3f mm, rms %.3f mm\n", scale, s.max_position_error_mm, s.rms_position_error_mm);
+    CHECK(s.completed);
+    CHECK(s.max_position_error_mm < 2.5);
+    // The error is real: a wrong model costs more than the nominal one.
+    CHECK(s.max_position_error_mm > fly(SimOptions{}).max_position_error_mm);
+  }
+}
+
+TEST(Simulation, TheForearmInertiaMatters) {
+  // The paper's claim: feed-forward with the full model beats the lumped and the massless model.
+  double err[3] = {};
+  const DynamicsModel models[3] = {DynamicsModel::kFull, DynamicsModel::kLumped, DynamicsModel::kMassless};
+  for (int m = 0; m < 3; ++m) {
+    SimOptions o;
+    o.controller.model = models[m];
+    err[m] = fly(o).max_position_error_mm;
+  }
+  std::printf("\n  sim ffpd-vel: full %.3f mm, lumped %.3f mm, massless %.3f mm\n", err[0], err[1], err[2]);
+  CHECK(err[0] < err[1]);
+  CHECK(err[1] < err[2]);
+  CHECK(err[2] > 10.0 * err[0]);
+  // Plain PD and the literal eq. (11) lag behind the velocity feed-forward form.
+  SimOptions pd;
+  pd.controller.gains.form = ControlForm::kPd;
+  SimOptions literal;
+  literal.controller.gains.form = ControlForm::kFfpd;
+  const double e_pd = fly(pd).max_position_error_mm;
+  const double e_lit = fly(literal).max_position_error_mm;
+  std::printf("  sim pd %.3f mm, literal eq. (11) %.3f mm\n", e_pd, e_lit);
+  CHECK(e_pd > 5.0 * err[0]);
+  CHECK(e_lit > 5.0 * err[0]);
+}
+
+TEST(Simulation, TwoRunsAreIdentical) {
+  SimOptions o;
+  o.plant.encoder_noise_counts = 3.0;
+  o.plant.friction_coulomb_Nm = 1.0;
+  std::vector<host_sim::LogRow> a, b;
+  SimSummary sa, sb;
+  CHECK(host_sim::run_simulation(RobotParams{}, tabletennis(), o, sa, &a).code == Status::kOk);
+  CHECK(host_sim::run_simulation(RobotParams{}, tabletennis(), o, sb, &b).code == Status::kOk);
+  LONGS_EQUAL(a.size(), b.size());
+  CHECK(a.size() > 4000);
+  bool same = true;
+  for (std::size_t k = 0; k < a.size() && same; ++k) {
+    same = a[k].p_m == b[k].p_m && a[k].alpha_rad == b[k].alpha_rad && a[k].velocity_ref_rad_s == b[k].velocity_ref_rad_s &&
+           a[k].drive_torque_Nm == b[k].drive_torque_Nm;
+  }
+  CHECK(same);
+  DOUBLES_EQUAL(sa.max_position_error_mm, sb.max_position_error_mm, 0.0);
+}
+
+TEST(Simulation, RejectedMotionNeverStarts) {
+  // The second waypoint is outside the workspace box.
+  static Motion bad;
+  const Vec3 w[3] = {{0.0, 0.0, 0.75}, {0.1, 0.0, 0.7}, {0.0, 0.0, 0.95}};
+  CHECK(bad.build(w, 3, 4.0, 98.1).code == Status::kOk);
+  SimSummary s;
+  const Error e = host_sim::run_simulation(RobotParams{}, bad, SimOptions{}, s, nullptr);
+  CHECK(e.code == Status::kOutsideWorkspace);
+  LONGS_EQUAL(2, e.index);
+  LONGS_EQUAL(0, s.ticks);  // not a single tick ran, so the drives were never enabled
+}
+
+TEST_GROUP(PlantAgainstCore){};
+
+TEST(PlantAgainstCore, InverseDynamicsTorquesReproduceTheMotionOpenLoop) {
+  // Two independent formulations: the core's Lagrange-multiplier inverse
+  // dynamics gives tau(t) for the seed's test motion; the plant (mass points,
+  // augmented forward dynamics) is driven open loop by it, drives disabled.
+  // The torque is applied at the midpoint of each 0.1 ms step, so what is
+  // left is the plant's integration error and the torque's variation within a
+  // step: both second order, well under a micrometre over the motion.
+  RobotParams params;
+  params.control_period_s = 1e-4;
+  host_sim::PlantOptions po;
+  po.substeps = 1;
+  host_sim::Plant plant;
+  CHECK(plant.configure(params, po).code == Status::kOk);
+  static Motion motion;
+  const Vec3 w[2] = {{0.0, 0.0, 0.75}, {-0.2, 0.2, 0.75}};
+  CHECK(motion.build(w, 2, 2.0, 39.24).code == Status::kOk);
+  CHECK(plant.reset(w[0]).code == Status::kOk);
+  const DeltaKinematics kin(params);
+  const InverseDynamics dyn(params, DynamicsModel::kFull);
+  double max_err = 0.0;
+  const int steps = static_cast<int>(std::ceil(motion.duration_s() / params.control_period_s));
+  for (int k = 0; k < steps; ++k) {
+    const double t_mid = (k + 0.5) * params.control_period_s;
+    const CartesianSample s = motion.eval(t_mid);
+    const Result<DynamicsResult> d = dyn.compute(kin, s.p_m, s.v_m_s, s.a_m_s2);
+    CHECK(d.ok());
+    CHECK(plant.set_external_torque_Nm({d->tau_Nm[0], d->tau_Nm[1], d->tau_Nm[2]}) == Status::kOk);
+    plant.tick();
+    const Vec3 want = motion.eval((k + 1) * params.control_period_s).p_m;
+    max_err = std::max(max_err, (plant.truth().p_m - want).norm());
+  }
+  std::printf("\n  plant vs core, open loop over %.4f s: max position difference %.3g m\n", motion.duration_s(), max_err);
+  CHECK(max_err < 1e-6);  // measured about 1e-8 m
+  // And the check can fail: the lumped model's torques miss by far more.
+  CHECK(plant.reset(w[0]).code == Status::kOk);
+  const InverseDynamics lumped(params, DynamicsModel::kLumped);
+  double lumped_err = 0.0;
+  for (int k = 0; k < steps; ++k) {
+    const CartesianSample s = motion.eval((k + 0.5) * params.control_period_s);
+    const Result<DynamicsResult> d = lumped.compute(kin, s.p_m, s.v_m_s, s.a_m_s2);
+    CHECK(plant.set_external_torque_Nm({d->tau_Nm[0], d->tau_Nm[1], d->tau_Nm[2]}) == Status::kOk);
+    plant.tick();
+    lumped_err = std::max(lumped_err, (plant.truth().p_m - motion.eval((k + 1) * params.control_period_s).p_m).norm());
+  }
+  std::printf("  with the lumped model's torques instead: %.3g m\n", lumped_err);
+  CHECK(lumped_err > 100.0 * max_err);
+}
+
+TEST_GROUP(SimulationAllocations){};
+
+TEST(SimulationAllocations, NothingAllocatesInTheLoop) {
+  // The pieces of run_simulation(), built here so the counter can be armed
+  // around the loop alone: controller, scheduler, drives and plant ticks.
+  const RobotParams params;
+  auto plant = std::make_unique<host_sim::Plant>();
+  CHECK(plant->configure(params, host_sim::PlantOptions{}).code == Status::kOk);
+  CHECK(plant->reset(tabletennis().segment(0).start()).code == Status::kOk);
+  auto drives = std::make_unique<host_sim::DirectDrives>(*plant);
+  auto controller = std::make_unique<Controller>();
+  CHECK(controller->configure(params, ControllerConfig{}, *drives).code == Status::kOk);
+  CHECK(controller->load_motion(tabletennis()).code == Status::kOk);
+  SimulatedClock clock;
+  auto scheduler = std::make_unique<Scheduler>(clock);
+  CHECK(controller->add_tasks(*scheduler) == Status::kOk);
+  CHECK(scheduler->start() == Status::kOk);
+  CHECK(controller->start() == Status::kOk);
+  std::uint64_t ticks = 0;
+  test::AllocCounter::arm();
+  while (!controller->finished() && ticks < 10000) {
+    clock.advance_ns(1000000);
+    (void)scheduler->tick();
+    drives->advance_one_tick();
+    ++ticks;
+  }
+  test::AllocCounter::disarm();
+  CHECK(controller->state() == ControllerState::kDone);
+  CHECK(ticks > 4500);
+  LONGS_EQUAL(0, test::AllocCounter::count());
+}
