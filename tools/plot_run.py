@@ -81,13 +81,15 @@ def plot_run(log_path, outdir):
     ax2.grid(alpha=0.3)
     save(fig, outdir, "speed.png")
 
-    fig, ax = plt.subplots(figsize=(8, 4.5))
-    for k in range(3):
-        ax.plot(t, d[f"torque{k + 1}"][fly], lw=1, label=f"drive {k + 1} torque")
-        ax.plot(t, d[f"tau_d{k + 1}"][fly], "--", lw=0.8, label=f"feed-forward tau_d{k + 1}")
-    ax.set(xlabel="time [s]", ylabel="torque [N m]", title="Drive torques and feed-forward (paper Figs. 4-5)")
-    ax.legend(ncol=2, fontsize=8)
-    ax.grid(alpha=0.3)
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    for k, ax in enumerate(axes):
+        ax.plot(t, d[f"torque{k + 1}"][fly], lw=1, label="drive torque")
+        ax.plot(t, d[f"tau_d{k + 1}"][fly], "--", lw=0.8, label="feed-forward tau_d")
+        ax.set(ylabel=f"arm {k + 1} [N m]")
+        ax.grid(alpha=0.3)
+    axes[0].set_title("Drive torques and the inverse-dynamics feed-forward (paper Figs. 4-5)")
+    axes[0].legend(ncol=2, fontsize=8)
+    axes[-1].set(xlabel="time [s]")
     save(fig, outdir, "torques.png")
 
 
