@@ -245,3 +245,56 @@ TEST(CliDynamics, ModelsTableListsTheThreeModels) {
   CHECK(r.out.find("massless") != std::string::npos);
   CHECK(r.out.find("0.3094 s") != std::string::npos);
 }
+
+TEST_GROUP(CliSim){};
+
+TEST(CliSim, DefaultRunCompletesAndWritesTheJsonKeys) {
+  const std::string json = temp_dir() + "/summary.json";
+  const Run r = robotenis_cli("sim --json " + json);
+  LONGS_EQUAL(0, r.status);
+  CHECK(r.out.find("motion completed") != std::string::npos);
+  CHECK(r.out.find("deadline overruns: 0") != std::string::npos);
+  const std::string j = slurp(json);
+  for (const char* key : {"\"max_position_error_mm\"", "\"rms_position_error_mm\"", "\"peak_speed_mps\"",
+                          "\"peak_accel_g\"", "\"peak_torque_Nm\"", "\"saturated_ticks\"", "\"overruns\"",
+                          "\"realtime_factor\""}) {
+    CHECK_TEXT(j.find(key) != std::string::npos, key);
+  }
+}
+
+TEST(CliSim, TwoRunsWriteByteIdenticalLogs) {
+  const std::string a = temp_dir() + "/a.csv";
+  const std::string b = temp_dir() + "/b.csv";
+  const std::string opts = " --encoder-noise 2 --friction-viscous 0.2 --plant-mass-scale 1.1";
+  LONGS_EQUAL(0, robotenis_cli("sim --log " + a + opts).status);
+  LONGS_EQUAL(0, robotenis_cli("sim --log " + b + opts).status);
+  const std::string la = slurp(a);
+  CHECK(count_lines(la) > 4500);
+  CHECK(la == slurp(b));
+}
+
+TEST(CliSim, CompareWritesOneSummaryPerController) {
+  const std::string json = temp_dir() + "/compare.json";
+  const Run r = robotenis_cli("sim --compare --json " + json);
+  LONGS_EQUAL(0, r.status);
+  const std::string j = slurp(json);
+  int controls = 0;
+  for (std::size_t at = j.find("\"control\": "); at != std::string::npos; at = j.find("\"control\": ", at + 1)) ++controls;
+  LONGS_EQUAL(7, controls);
+  CHECK(j.find("\"control\": \"pd\"") != std::string::npos);
+  CHECK(j.find("\"control\": \"ffpd\", \"model\": \"massless\"") != std::string::npos);
+  CHECK(j.find("\"control\": \"ffpd-vel\", \"model\": \"full\"") != std::string::npos);
+}
+
+TEST(CliSim, RejectedMotionAndBadOptions) {
+  const std::string far = write_file("far.csv", "x,y,z\n0,0,0.75\n0.2,0.1,0.7\n0.0,0.0,0.95\n");
+  check_rejected("sim --motion " + far, "motion rejected: outside workspace: segment 2: z above the workspace maximum");
+  check_rejected("sim --control pid", "--control: 'pid'");
+  check_rejected("sim --model heavy", "--model: 'heavy'");
+  check_rejected("sim --plant-mass-scale 0", "--plant-mass-scale: must be greater than 0");
+  check_rejected("sim --encoder-noise -1", "--encoder-noise: must be >= 0");
+  check_rejected("sim --friction-coulomb x", "--friction-coulomb: 'x' is not a finite number");
+  check_rejected("sim --kp -5", "--kp: must be >= 0");
+  check_rejected("sim --bus ethercat", "--bus: 'ethercat'");
+  check_rejected("sim --motion /nonexistent.csv", "cannot be opened");
+}
