@@ -1,0 +1,45 @@
+#include "host_sim/canopen/simulated_drive_bus.hpp"
+
+namespace robotenis::host_sim {
+
+SimulatedDriveBus::SimulatedDriveBus(can::MemoryBus& bus, Plant& plant, const RobotParams& params,
+                                     std::uint64_t quick_stop_time_us)
+    : plant_(plant) {
+  for (std::size_t i = 0; i < kNumArms; ++i) {
+    endpoints_[i] = &bus.attach();
+    SimDriveOptions o;
+    o.node_id = params.can.node_ids[i];
+    o.drive = params.drive;
+    o.quick_stop_time_us = quick_stop_time_us;
+    nodes_[i] = std::make_unique<SimulatedCia402Drive>(*endpoints_[i], o);
+    nodes_[i]->set_position_counts(plant.encoder_counts()[i]);
+  }
+}
+
+void SimulatedDriveBus::process_frames(std::uint64_t now_us) {
+  for (auto& n : nodes_) {
+    n->process(now_us);
+  }
+}
+
+void SimulatedDriveBus::publish_feedback() {
+  DriveInput in;
+  for (std::size_t i = 0; i < kNumArms; ++i) {
+    SimulatedCia402Drive& n = *nodes_[i];
+    n.set_position_counts(plant_.encoder_counts()[i]);
+    n.publish_feedback();
+    in.velocity_ref_rad_s[i] = n.velocity_ref_rad_s();
+    in.enabled[i] = n.enabled();
+  }
+  if (plant_.set_drive_input(in) != Status::kOk) {
+    ++input_refused_;
+  }
+}
+
+void SimulatedDriveBus::advance_one_tick(std::uint64_t now_us) {
+  process_frames(now_us);
+  plant_.tick();
+  publish_feedback();
+}
+
+}  // namespace robotenis::host_sim
