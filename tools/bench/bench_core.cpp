@@ -14,12 +14,14 @@
 #include <vector>
 
 #include "control/control_law.hpp"
+#include "host_sim/simulation.hpp"
+#include "motion_file.hpp"
 #include "dynamics/inverse_dynamics.hpp"
 #include "kinematics/kinematics.hpp"
 #include "trajectory/trajectory.hpp"
 
 using namespace robotenis;
-using Clock = std::chrono::steady_clock;
+using BenchClock = std::chrono::steady_clock;
 
 namespace {
 
@@ -39,8 +41,8 @@ struct Figure {
 double clock_overhead_ns() {
   std::vector<double> t(20000);
   for (double& x : t) {
-    const auto a = Clock::now();
-    const auto b = Clock::now();
+    const auto a = BenchClock::now();
+    const auto b = BenchClock::now();
     x = std::chrono::duration<double, std::nano>(b - a).count();
   }
   std::nth_element(t.begin(), t.begin() + static_cast<long>(t.size() / 2), t.end());
@@ -51,9 +53,9 @@ Figure time_it(const std::string& name, long iterations, double overhead_ns, con
   for (long i = 0; i < iterations / 10; ++i) op(i);  // warm-up
   std::vector<double> t(static_cast<std::size_t>(iterations));
   for (long i = 0; i < iterations; ++i) {
-    const auto a = Clock::now();
+    const auto a = BenchClock::now();
     op(i);
-    const auto b = Clock::now();
+    const auto b = BenchClock::now();
     t[static_cast<std::size_t>(i)] = std::max(0.0, std::chrono::duration<double, std::nano>(b - a).count() - overhead_ns);
   }
   std::sort(t.begin(), t.end());
@@ -138,9 +140,43 @@ int main(int argc, char** argv) {
     keep(law->update(in));
   }));
 
+  // The whole host-in-the-loop run of the table-tennis motion, several times:
+  // controller, scheduler and plant (10 RK4 substeps a tick) in lock step.
+  std::vector<Vec3> tt;
+  std::string motion_error;
+  static Motion tabletennis;
+  if (!tools::parse_motion_text(tools::builtin_tabletennis_motion_text(), "builtin", tt, motion_error) ||
+      tabletennis.build(tt.data(), static_cast<int>(tt.size()), 4.0, 98.1).code != Status::kOk) {
+    std::fprintf(stderr, "robotenis_bench: error: table-tennis motion: %s\n", motion_error.c_str());
+    return 1;
+  }
+  const int sim_runs = 15;
+  std::vector<double> run_ns, tick_ns, factor;
+  for (int r = 0; r < sim_runs; ++r) {
+    host_sim::SimSummary sum;
+    host_sim::SimOptions opt;
+    opt.record_log = false;
+    if (host_sim::run_simulation(params, tabletennis, opt, sum, nullptr).code != Status::kOk || !sum.completed) {
+      std::fprintf(stderr, "robotenis_bench: error: the simulation did not complete\n");
+      return 1;
+    }
+    run_ns.push_back(sum.wall_s * 1e9);
+    tick_ns.push_back(sum.wall_s * 1e9 / static_cast<double>(sum.ticks));
+    factor.push_back(sum.realtime_factor);
+  }
+  std::sort(run_ns.begin(), run_ns.end());
+  std::sort(tick_ns.begin(), tick_ns.end());
+  std::sort(factor.begin(), factor.end());
+  figures.push_back({"sim_tick", tick_ns[tick_ns.size() / 2], tick_ns.back(), tick_ns.back()});
+  figures.push_back({"sim_tabletennis_run", run_ns[run_ns.size() / 2], run_ns.back(), run_ns.back()});
+  const double median_factor = factor[factor.size() / 2];
+
   std::printf("%-24s %12s %12s %12s\n", "operation", "median [ns]", "p99 [ns]", "max [ns]");
   for (const Figure& f : figures) std::printf("%-24s %12.0f %12.0f %12.0f\n", f.name.c_str(), f.median_ns, f.p99_ns, f.max_ns);
-  std::printf("(%ld timed calls each; clock overhead %.0f ns subtracted)\n", iterations, overhead);
+  std::printf("(%ld timed calls each; clock overhead %.0f ns subtracted; sim figures over %d whole runs,\n"
+              " sim_tick = one 1 ms tick of controller + plant, averaged over a run)\n", iterations, overhead, sim_runs);
+  std::printf("simulation: %.0fx faster than real time (median of %d runs, worst %.0fx)\n", median_factor, sim_runs,
+              factor.front());
 
   if (!json_path.empty()) {
     FILE* f = std::fopen(json_path.c_str(), "w");
@@ -150,8 +186,13 @@ int main(int argc, char** argv) {
     }
     std::fprintf(f, "[\n");
     for (std::size_t k = 0; k < figures.size(); ++k) {
-      std::fprintf(f, "  {\"name\": \"%s\", \"median_ns\": %.1f, \"p99_ns\": %.1f, \"max_ns\": %.1f}%s\n",
-                   figures[k].name.c_str(), figures[k].median_ns, figures[k].p99_ns, figures[k].max_ns,
+      char extra[96] = "";
+      if (figures[k].name == "sim_tabletennis_run") {
+        std::snprintf(extra, sizeof extra, ", \"realtime_factor_median\": %.1f, \"realtime_factor_min\": %.1f",
+                      median_factor, factor.front());
+      }
+      std::fprintf(f, "  {\"name\": \"%s\", \"median_ns\": %.1f, \"p99_ns\": %.1f, \"max_ns\": %.1f%s}%s\n",
+                   figures[k].name.c_str(), figures[k].median_ns, figures[k].p99_ns, figures[k].max_ns, extra,
                    k + 1 < figures.size() ? "," : "");
     }
     std::fprintf(f, "]\n");
