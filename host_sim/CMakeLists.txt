@@ -9,7 +9,7 @@ target_link_libraries(robotenis_host_sim PUBLIC robotenis_firmware PRIVATE robot
 
 # The lock-step simulation: the controller and its scheduler against the plant.
 add_library(robotenis_simulation STATIC simulation.cpp)
-target_link_libraries(robotenis_simulation PUBLIC robotenis_host_sim PRIVATE robotenis_warnings)
+target_link_libraries(robotenis_simulation PUBLIC robotenis_host_sim robotenis_platform PRIVATE robotenis_warnings)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/canopen/CMakeLists.txt)
   add_subdirectory(canopen)

@@ -1,7 +1,5 @@
 #include "host_sim/simulation.hpp"
 
-#include <time.h>
-
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -9,6 +7,7 @@
 #include <sstream>
 
 #include "host_sim/direct_drives.hpp"
+#include "platform/linux/monotonic_clock.hpp"
 #include "scheduler/scheduler.hpp"
 
 namespace robotenis::host_sim {
@@ -19,12 +18,6 @@ constexpr double kG = 9.80665;
 std::array<double, 3> arr(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 
 }  // namespace
-
-std::uint64_t HostClock::DoNowNs() const {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::uint64_t>(ts.tv_sec) * 1000000000ULL + static_cast<std::uint64_t>(ts.tv_nsec);
-}
 
 Error run_simulation(const RobotParams& params, const Motion& motion, const SimOptions& options,
                      SimSummary& summary, std::vector<LogRow>* log) {
@@ -46,7 +39,7 @@ Error run_simulation(const RobotParams& params, const Motion& motion, const SimO
   const Error me = controller->load_motion(motion);
   if (me.code != Status::kOk) return me;  // rejected: the drives were never enabled
 
-  HostClock clock;
+  platform::MonotonicClock clock;
   SchedulerConfig sc;
   sc.period_ns = static_cast<std::uint64_t>(std::llround(params.control_period_s * 1e9));
   auto scheduler = std::make_unique<Scheduler>(clock, sc);

@@ -18,12 +18,6 @@
 
 namespace robotenis::host_sim {
 
-/// A Clock on the host's monotonic time (CLOCK_MONOTONIC).
-class HostClock final : public Clock {
- private:
-  std::uint64_t DoNowNs() const override;
-};
-
 struct SimOptions {
   ControllerConfig controller{};
   PlantOptions plant{};

@@ -1,1 +1,5 @@
-# (filled in by later work)
+# What drives the tick and talks to the OS: the Linux clock, the real-time
+# periodic loop and signals; the firmware process and its bench peer.
+add_library(robotenis_platform STATIC linux/monotonic_clock.cpp linux/realtime.cpp)
+target_include_directories(robotenis_platform PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(robotenis_platform PUBLIC robotenis_firmware PRIVATE robotenis_warnings)
