@@ -3,3 +3,9 @@
 add_library(robotenis_platform STATIC linux/monotonic_clock.cpp linux/realtime.cpp)
 target_include_directories(robotenis_platform PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(robotenis_platform PUBLIC robotenis_firmware PRIVATE robotenis_warnings)
+
+if(TARGET robotenis_socketcan AND TARGET robotenis_canopen)
+  add_executable(robotenis-fw fw_main.cpp)
+  target_link_libraries(robotenis-fw PRIVATE robotenis_platform robotenis_canopen robotenis_socketcan robotenis_tools
+                        CLI11::CLI11 robotenis_warnings)
+endif()

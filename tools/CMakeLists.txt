@@ -1,6 +1,3 @@
-find_package(tomlplusplus REQUIRED)
-find_package(CLI11 REQUIRED)
-
 # The motion shipped with the project, compiled in so `robotenis sim` runs without files.
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/data/motion-tabletennis.csv ROBOTENIS_TABLETENNIS_CSV)
 configure_file(robotenis/builtin_motion.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/builtin_motion.cpp @ONLY)

@@ -18,6 +18,7 @@ const char* to_string(StopReason r) {
     case StopReason::kConfiguration: return "drive configuration failed";
     case StopReason::kOperatorStop: return "operator stop";
     case StopReason::kStartMismatch: return "robot not at the motion's start";
+    case StopReason::kFinished: return "motion finished";
   }
   return "unknown";
 }

@@ -24,6 +24,7 @@ enum class StopReason : std::uint8_t {
   kConfiguration,     // drive configuration failed
   kOperatorStop,      // stop requested (signal, command)
   kStartMismatch,     // the robot does not stand at the motion's first point
+  kFinished,          // the motion is done; the run ends with a controlled stop
 };
 
 const char* to_string(StopReason r);
