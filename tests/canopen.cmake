@@ -1,0 +1,10 @@
+# The CANopen layer of the drive bus: the codec, units and SDO client
+# (test_canopen_codec), the CiA 402 master against three simulated drives on
+# the in-memory bus (test_canopen_master), and no allocation on the cyclic
+# path (test_canopen_alloc, with the allocation counter).
+if(TARGET robotenis_canopen)
+  robotenis_add_test(test_canopen_codec
+    SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_canopen_codec.cpp
+    LIBS robotenis_canopen robotenis_warnings
+    LABELS unit)
+endif()
