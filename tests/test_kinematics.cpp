@@ -336,8 +336,6 @@ TEST(Kinematics, AllArmsStretchedTogetherIsFlagged) {
   // On the z axis, far below the base, all three arms stretch out at once: J
   // shrinks evenly, so sigma_min / sigma_max alone stays well above its limit.
   // The per-arm alignment check must still flag the pose.
-  const RobotParams params;
-  const DeltaKinematics kin(params);
   double inside = 0.0;
   double outside = 0.0;
   const Vec3 p0(0.0, 0.0, 0.75);
