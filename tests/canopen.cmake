@@ -8,3 +8,10 @@ if(TARGET robotenis_canopen)
     LIBS robotenis_canopen robotenis_warnings
     LABELS unit)
 endif()
+
+if(TARGET robotenis_canopen AND TARGET robotenis_sim_canopen)
+  robotenis_add_test(test_canopen_master
+    SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_canopen_master.cpp
+    LIBS robotenis_canopen robotenis_sim_canopen robotenis_warnings
+    LABELS unit)
+endif()
