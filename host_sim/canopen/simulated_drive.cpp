@@ -466,7 +466,7 @@ void SimulatedCia402Drive::handle_sdo(const can::Frame& f, std::uint64_t now_us)
     if (abort == 0) {
       r.data[0] = static_cast<std::uint8_t>(0x43U | ((4U - size) << 2));
       for (std::size_t b = 0; b < 4; ++b) {
-        r.data[4 + b] = b < size ? static_cast<std::uint8_t>((value >> (8 * b)) & 0xFFU) : 0;
+        r.data[4 + b] = b < size ? static_cast<std::uint8_t>((value >> (8 * b)) & 0xFFU) : std::uint8_t{0};
       }
     }
   } else {
