@@ -57,6 +57,7 @@ ControlInput hand_input() {
   in.alpha_d_rad = Vec3(0.10, 0.20, -0.10);
   in.alpha_rad = Vec3(0.09, 0.21, -0.10);
   in.alpha_dot_d_rad_s = Vec3(1.0, -2.0, 0.5);
+  in.alpha_dot_ff_rad_s = in.alpha_dot_d_rad_s;  // no delay to compensate in the hand case
   in.alpha_dot_rad_s = Vec3(0.8, -1.9, 0.4);
   in.tau_d_Nm = Vec3(45.0, -15.0, 6.0);
   return in;
@@ -108,6 +109,7 @@ LoopResult run_loop(ControlForm form, double kp, const JointProfile& prof) {
     ControlInput in;
     in.alpha_d_rad = Vec3::Constant(prof.pos(t));
     in.alpha_dot_d_rad_s = Vec3::Constant(prof.vel(t));
+    in.alpha_dot_ff_rad_s = in.alpha_dot_d_rad_s;
     in.tau_d_Nm = Vec3::Constant(j * prof.acc(t));
     in.alpha_rad = Vec3::Constant(alpha);
     in.alpha_dot_rad_s = Vec3::Constant(rate);
@@ -177,16 +179,18 @@ TEST(ControlLaw, NonFiniteInputNeverLeavesANonFiniteReference) {
   for (ControlForm f : {ControlForm::kFfpd, ControlForm::kFfpdVel, ControlForm::kPd}) {
     const ControlLaw law = make_law(f, 60.0, 0.5);
     for (double bad : {kNaN, kInf, -kInf}) {
-      for (int field = 0; field < 5; ++field) {
+      for (int field = 0; field < 6; ++field) {
         ControlInput in = hand_input();
-        Vec3* fields[5] = {&in.alpha_d_rad, &in.alpha_dot_d_rad_s, &in.tau_d_Nm, &in.alpha_rad, &in.alpha_dot_rad_s};
+        Vec3* fields[6] = {&in.alpha_d_rad, &in.alpha_dot_d_rad_s, &in.tau_d_Nm, &in.alpha_rad, &in.alpha_dot_rad_s,
+                           &in.alpha_dot_ff_rad_s};
         (*fields[field])[1] = bad;  // arm 2 only
         const ControlOutput out = law.update(in);
         for (int i = 0; i < 3; ++i) {
           CHECK(std::isfinite(out.velocity_ref_rad_s[i]));
           CHECK(std::fabs(out.velocity_ref_rad_s[i]) <= 15.0);
         }
-        const bool used = !(f == ControlForm::kPd && field == 2);  // pd ignores tau_d
+        const bool used = !(f == ControlForm::kPd && field == 2) &&    // pd ignores tau_d
+                          !(f == ControlForm::kFfpd && field == 5);   // the literal form has no w_ff
         if (used) CHECK_TRUE(out.clamped[1]);
         // The other arms are unaffected.
         const ControlOutput clean = law.update(hand_input());

@@ -48,10 +48,10 @@ ControlOutput ControlLaw::update(const ControlInput& in) const {
       ref += in.tau_d_Nm / g.velocity_gain_Nms_per_rad;
       break;
     case ControlForm::kFfpdVel:
-      ref += in.tau_d_Nm / g.velocity_gain_Nms_per_rad + in.alpha_dot_d_rad_s;
+      ref += in.tau_d_Nm / g.velocity_gain_Nms_per_rad + in.alpha_dot_ff_rad_s;
       break;
     case ControlForm::kPd:
-      ref += in.alpha_dot_d_rad_s;
+      ref += in.alpha_dot_ff_rad_s;
       break;
   }
   ControlOutput out;

@@ -5,11 +5,14 @@
 //
 // Forms (the choice is a parameter):
 //   kFfpd     seed eq. (11), literal:  w = Kp (a_d - a) + Kd (w_d - w) + tau_d / K_V
-//   kFfpdVel  eq. (11) plus the desired velocity: w_ref of kFfpd + w_d. With the
+//   kFfpdVel  eq. (11) plus the desired velocity: w_ref of kFfpd + w_ff. With the
 //             drive's tau = K_V (w_ref - w) this cancels the drive's own -K_V w,
 //             so a perfect model and Kp = Kd = 0 track exactly.
-//   kPd       the baseline without model: Kp (a_d - a) + Kd (w_d - w) + w_d.
+//   kPd       the baseline without model: Kp (a_d - a) + Kd (w_d - w) + w_ff.
 // (w = alpha_dot, a = alpha.) The reference is clamped to the drive velocity limit.
+// w_d is the desired rate at the instant the estimate w stands for; w_ff (and
+// tau_d) the desired rate (torque) at the instant the command will act. With no
+// delays to compensate they are the same number.
 #pragma once
 
 #include <array>
@@ -28,15 +31,18 @@ Status parse_control_form(const char* text, ControlForm& out);
 
 struct ControlGains {
   ControlForm form = ControlForm::kFfpdVel;
-  double kp_per_s = 300.0;  // [1/s] position gain; instability sets in near 700 on the reference robot
-  double kd = 0.0;         // [-] velocity-error gain
+  // Defaults tuned on the reference robot in the simulation: the loop goes
+  // unstable near Kp = 2400 /s (with Kd = 2) and near Kd = 12 (with Kp = 400 /s).
+  double kp_per_s = 400.0;  // [1/s] position gain, alpha error to velocity reference
+  double kd = 2.0;          // [-] velocity-error gain; damps the position loop
   double velocity_gain_Nms_per_rad = 30.0;  // K_V of the drives, for tau_d / K_V
   double velocity_limit_rad_s = 15.0;       // clamp of the reference
 };
 
 struct ControlInput {
   Vec3 alpha_d_rad = Vec3::Zero();
-  Vec3 alpha_dot_d_rad_s = Vec3::Zero();
+  Vec3 alpha_dot_d_rad_s = Vec3::Zero();   // desired rate, for the Kd term
+  Vec3 alpha_dot_ff_rad_s = Vec3::Zero();  // desired rate, feed-forward (kFfpdVel, kPd)
   Vec3 tau_d_Nm = Vec3::Zero();
   Vec3 alpha_rad = Vec3::Zero();      // measured / estimated
   Vec3 alpha_dot_rad_s = Vec3::Zero();  // estimated

@@ -33,6 +33,11 @@ Error Controller::configure(const RobotParams& params, const ControllerConfig& c
   if (!std::isfinite(config.enable_settle_s) || config.enable_settle_s < 0.0 || config.enable_settle_s > 10.0) {
     return Error{Status::kInvalidArgument, 0, "enable settle time must be in [0, 10] s", config.enable_settle_s, 10.0};
   }
+  if (!std::isfinite(config.start_tolerance_m) || !std::isfinite(config.approach_tolerance_m) ||
+      config.start_tolerance_m <= 0.0 || config.approach_tolerance_m < config.start_tolerance_m) {
+    return Error{Status::kInvalidArgument, 0, "start tolerances must satisfy 0 < start <= approach [m]",
+                 config.start_tolerance_m, config.approach_tolerance_m};
+  }
   if (!std::isfinite(config.settle_s) || config.settle_s < 0.0) {
     return Error{Status::kInvalidArgument, 0, "settle time must be >= 0 [s]", config.settle_s, 0.0};
   }
@@ -165,20 +170,23 @@ Status Controller::task_dynamics(const TickContext&) {
     // Holding (or idle): no motion, the static torque of the held pose.
     telemetry_.alpha_d_rad = hold_alpha_rad_;
     telemetry_.alpha_dot_d_rad_s = Vec3::Zero();
+    alpha_dot_d_at_estimate_ = Vec3::Zero();
     telemetry_.tau_d_Nm = hold_tau_Nm_;
     return Status::kOk;
   }
   const CartesianSample& now = telemetry_.desired;
-  const Result<Vec3> alpha_d = kin_.inverse(now.p_m);
+  const Result<JointMotion> joint = kin_.inverse_motion(now.p_m, now.v_m_s, now.a_m_s2);
   const Result<JointMotion> lead = kin_.inverse_motion(lead_sample_.p_m, lead_sample_.v_m_s, lead_sample_.a_m_s2);
-  if (!alpha_d.ok() || !lead.ok()) {
+  if (!joint.ok() || !lead.ok()) {
     ++counters_.kinematics_failures;  // cannot happen on a validated motion; stop if it does
-    enter_stop(StopReason::kJointLimit, alpha_d.ok() ? lead.error().arm : alpha_d.error().arm);
+    enter_stop(StopReason::kJointLimit, joint.ok() ? lead.error().arm : joint.error().arm);
     return Status::kUnreachable;
   }
   const Result<DynamicsResult> d =
       dyn_.compute(kin_.pose_terms(lead_sample_.p_m, lead->alpha_rad), *lead, lead_sample_.v_m_s, lead_sample_.a_m_s2);
-  telemetry_.alpha_d_rad = *alpha_d;
+  telemetry_.alpha_d_rad = joint->alpha_rad;
+  // The rate estimate is the mean over the last tick, i.e. half a tick old.
+  alpha_dot_d_at_estimate_ = joint->alpha_dot_rad_s - 0.5 * period_s() * joint->alpha_ddot_rad_s2;
   telemetry_.alpha_dot_d_rad_s = lead->alpha_dot_rad_s;
   if (d.ok()) {
     telemetry_.tau_d_Nm = d->tau_Nm;
@@ -215,7 +223,8 @@ Status Controller::task_control(const TickContext&) {
   }
   ControlInput in;
   in.alpha_d_rad = telemetry_.alpha_d_rad;
-  in.alpha_dot_d_rad_s = telemetry_.alpha_dot_d_rad_s;
+  in.alpha_dot_d_rad_s = alpha_dot_d_at_estimate_;
+  in.alpha_dot_ff_rad_s = telemetry_.alpha_dot_d_rad_s;
   in.tau_d_Nm = telemetry_.tau_d_Nm;
   in.alpha_rad = telemetry_.alpha_rad;
   in.alpha_dot_rad_s = telemetry_.alpha_dot_rad_s;
@@ -248,14 +257,17 @@ Status Controller::task_supervision(const TickContext& tick) {
   switch (s) {
     case ControllerState::kIdle: {
       if (!start_requested_ || !have_previous_) break;
-      // Hold where the robot stands while the drives enable.
+      // The robot must stand near the motion's start before anything is enabled.
+      const Vec3 start = motion_->segment(0).start();
       const Result<Vec3> p = kin_.forward(telemetry_.alpha_rad);
-      if (!p.ok()) {
-        enter_stop(StopReason::kStartMismatch, 0);
+      if (!p.ok() || (*p - start).norm() > config_.approach_tolerance_m) {
+        enter_stop(StopReason::kStartMismatch, 0);  // from idle: stopped, never enabled
         break;
       }
-      const Result<DynamicsResult> d = dyn_.compute(kin_, *p, Vec3::Zero(), Vec3::Zero());
-      hold_alpha_rad_ = telemetry_.alpha_rad;
+      // Enable and hold the motion's first point (its angles and static torque).
+      const Result<Vec3> a = kin_.inverse(start);
+      const Result<DynamicsResult> d = dyn_.compute(kin_, start, Vec3::Zero(), Vec3::Zero());
+      hold_alpha_rad_ = a.ok() ? *a : telemetry_.alpha_rad;
       hold_tau_Nm_ = d.ok() ? d->tau_Nm : Vec3::Zero();
       enabling_ticks_ = 0;
       enabled_ticks_ = 0;
@@ -276,7 +288,6 @@ Status Controller::task_supervision(const TickContext& tick) {
       const Result<Vec3> p = kin_.forward(telemetry_.alpha_rad);
       const Vec3 start = motion_->segment(0).start();
       if (!p.ok() || (*p - start).norm() > config_.start_tolerance_m) {
-        telemetry_.stop_reason = StopReason::kStartMismatch;
         enter_stop(StopReason::kStartMismatch, 0);
         break;
       }

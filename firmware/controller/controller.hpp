@@ -51,7 +51,11 @@ struct ControllerConfig {
   double enable_settle_s = 0.05;
   /// Deceleration of the velocity references in a controlled stop.
   double stop_decel_rad_s2 = 100.0;
-  /// The robot must stand within this of the motion's first point to start.
+  /// Before the drives are enabled the robot must stand within this of the
+  /// motion's first point (free arms sag while the drives come up); otherwise
+  /// the drives are never enabled. Enabled, the controller pulls it to the point.
+  double approach_tolerance_m = 0.010;
+  /// After the enable settle time it must stand within this to start.
   double start_tolerance_m = 0.002;
   SupervisorLimits supervision{};
 };
@@ -66,7 +70,7 @@ struct ControllerTelemetry {
   int segment = 0;             // 1-based segment being flown, 0 outside the motion
   CartesianSample desired{};   // at the tick's own instant
   Vec3 alpha_d_rad = Vec3::Zero();
-  Vec3 alpha_dot_d_rad_s = Vec3::Zero();
+  Vec3 alpha_dot_d_rad_s = Vec3::Zero();  // feed-forward rate (at the lead instant)
   Vec3 tau_d_Nm = Vec3::Zero();  // feed-forward torque (at the lead instant)
   Vec3 alpha_rad = Vec3::Zero();  // measured
   Vec3 alpha_dot_rad_s = Vec3::Zero();  // estimated
@@ -135,11 +139,12 @@ class Controller {
 
   ControllerTelemetry telemetry_{};
   CartesianSample lead_sample_{};  // desired motion at the feed-forward instant
+  Vec3 alpha_dot_d_at_estimate_ = Vec3::Zero();  // desired rate at the rate estimate's instant
   ControllerCounters counters_{};
   DriveFeedback feedback_{};
   Vec3 previous_alpha_rad_ = Vec3::Zero();
   bool have_previous_ = false;
-  Vec3 hold_alpha_rad_ = Vec3::Zero();  // pose held while enabling / done
+  Vec3 hold_alpha_rad_ = Vec3::Zero();  // pose held while enabling (the motion's start) / done (its end)
   Vec3 hold_tau_Nm_ = Vec3::Zero();     // static torque at that pose
   std::uint64_t start_tick_ = 0;        // tick at which the motion time is 0
   std::uint32_t enabling_ticks_ = 0;

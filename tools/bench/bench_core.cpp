@@ -134,6 +134,7 @@ int main(int argc, char** argv) {
     ControlInput in;
     in.alpha_d_rad = j->alpha_rad;
     in.alpha_dot_d_rad_s = j->alpha_dot_rad_s;
+    in.alpha_dot_ff_rad_s = j->alpha_dot_rad_s;
     in.tau_d_Nm = d->tau_Nm;
     in.alpha_rad = alphas[static_cast<std::size_t>(i) & mask];
     in.alpha_dot_rad_s = j->alpha_dot_rad_s;
