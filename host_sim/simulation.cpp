@@ -6,6 +6,9 @@
 #include <memory>
 #include <sstream>
 
+#include "drivers/can/memory_bus.hpp"
+#include "drivers/canopen/cia402_master.hpp"
+#include "host_sim/canopen/simulated_drive_bus.hpp"
 #include "host_sim/direct_drives.hpp"
 #include "platform/linux/monotonic_clock.hpp"
 #include "scheduler/scheduler.hpp"
@@ -17,7 +20,89 @@ constexpr double kG = 9.80665;
 
 std::array<double, 3> arr(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
 
+/// The drives between the controller and the plant: in-process, or the whole
+/// CAN stack. advance() integrates the plant over one tick.
+class SimDrives {
+ public:
+  SimDrives(Plant& plant, const RobotParams& params, SimBus bus) {
+    if (bus == SimBus::kDirect) {
+      direct_ = std::make_unique<DirectDrives>(plant);
+    } else {
+      memory_bus_ = std::make_unique<can::MemoryBus>(64, 64);
+      master_ = std::make_unique<canopen::Cia402Master>(memory_bus_->attach());
+      nodes_ = std::make_unique<SimulatedDriveBus>(*memory_bus_, plant, params);
+    }
+  }
+  Error configure(const RobotParams& params) {
+    return master_ ? master_->configure(params) : Error{};
+  }
+  DrivePort& port() { return direct_ ? static_cast<DrivePort&>(*direct_) : *master_; }
+  void begin_tick(std::uint64_t now_us) {
+    if (memory_bus_) memory_bus_->set_time_us(now_us);
+  }
+  void advance(std::uint64_t now_us) {
+    if (direct_) {
+      direct_->advance_one_tick();
+    } else {
+      nodes_->advance_one_tick(now_us);
+    }
+  }
+  void inject(const BusFault& f, const RobotParams& params) {
+    if (!memory_bus_ || f.axis < 1 || f.axis > kNumArms) return;
+    const std::uint32_t node = params.can.node_ids[static_cast<std::size_t>(f.axis - 1)];
+    can::FaultRule rule;
+    rule.mask = 0x7FF;
+    switch (f.kind) {
+      case BusFault::Kind::kNone: return;
+      case BusFault::Kind::kHeartbeatStop: rule.id = 0x700 + node; break;
+      case BusFault::Kind::kTpdoStop: rule.id = 0x180 + node; break;
+      case BusFault::Kind::kCorruptTpdo:
+        rule.id = 0x180 + node;
+        rule.action = can::FaultAction::kCorruptDlc;
+        rule.count = 2;
+        break;
+      case BusFault::Kind::kEmcy: nodes_->node(f.axis - 1).inject_fault(0x2310); return;  // over-current
+      case BusFault::Kind::kBusOff: memory_bus_->force_bus_off(true); return;
+    }
+    (void)memory_bus_->add_fault(rule);
+  }
+  void report(SimSummary& s) const {
+    if (!master_) return;
+    const canopen::MasterStats& m = master_->stats();
+    s.bus = "can";
+    s.bus_load_percent = 100.0 * m.max_operational_load;
+    s.bus_frames_sent = m.frames_sent;
+    s.bus_frames_received = m.frames_received;
+    s.bus_malformed = m.malformed_frames;
+    s.bus_missed_tpdo = m.missed_tpdo;
+    s.bus_sdo_transfers = m.sdo_transfers;
+  }
+  bool all_disabled() const {
+    if (direct_) return !direct_->due_command().enable;
+    for (int i = 0; i < kNumArms; ++i) {
+      if (nodes_->node(i).enabled()) return false;
+    }
+    return true;
+  }
+
+ private:
+  std::unique_ptr<DirectDrives> direct_;
+  std::unique_ptr<can::MemoryBus> memory_bus_;
+  std::unique_ptr<canopen::Cia402Master> master_;
+  std::unique_ptr<SimulatedDriveBus> nodes_;
+};
+
 }  // namespace
+
+bool parse_bus_fault(const std::string& text, BusFault::Kind& out) {
+  if (text == "heartbeat") out = BusFault::Kind::kHeartbeatStop;
+  else if (text == "tpdo") out = BusFault::Kind::kTpdoStop;
+  else if (text == "emcy") out = BusFault::Kind::kEmcy;
+  else if (text == "bus-off") out = BusFault::Kind::kBusOff;
+  else if (text == "corrupt-tpdo") out = BusFault::Kind::kCorruptTpdo;
+  else return false;
+  return true;
+}
 
 Error run_simulation(const RobotParams& params, const Motion& motion, const SimOptions& options,
                      SimSummary& summary, std::vector<LogRow>* log) {
@@ -32,9 +117,11 @@ Error run_simulation(const RobotParams& params, const Motion& motion, const SimO
   if (pe.code != Status::kOk) return pe;
   const Error re = plant->reset(motion.segment(0).start());
   if (re.code != Status::kOk) return re;
-  auto drives = std::make_unique<DirectDrives>(*plant);
+  auto drives = std::make_unique<SimDrives>(*plant, params, options.bus);
+  const Error de = drives->configure(params);
+  if (de.code != Status::kOk) return de;
   auto controller = std::make_unique<Controller>();
-  const Error ce = controller->configure(params, options.controller, *drives);
+  const Error ce = controller->configure(params, options.controller, drives->port());
   if (ce.code != Status::kOk) return ce;
   const Error me = controller->load_motion(motion);
   if (me.code != Status::kOk) return me;  // rejected: the drives were never enabled
@@ -51,6 +138,8 @@ Error run_simulation(const RobotParams& params, const Motion& motion, const SimO
   const double period = params.control_period_s;
   const auto max_ticks = static_cast<std::uint64_t>(
       std::ceil((motion.duration_s() + options.controller.settle_s + options.timeout_margin_s) / period));
+  const auto period_us = static_cast<std::uint64_t>(std::llround(period * 1e6));
+  const auto fault_tick = static_cast<std::uint64_t>(std::llround(options.fault.at_s / period));
   if (log != nullptr) {
     log->clear();
     log->reserve(static_cast<std::size_t>(max_ticks) + 1);
@@ -65,6 +154,8 @@ Error run_simulation(const RobotParams& params, const Motion& motion, const SimO
   const auto wall_start = std::chrono::steady_clock::now();
   std::uint64_t tick = 0;
   for (; tick < max_ticks && !controller->finished(); ++tick) {
+    drives->begin_tick(tick * period_us);
+    if (options.fault.kind != BusFault::Kind::kNone && tick == fault_tick) drives->inject(options.fault, params);
     (void)scheduler->tick();  // read -> trajectory -> dynamics -> control -> write -> supervision
     const ControllerTelemetry& tm = controller->telemetry();
     const PlantTruth& truth = plant->truth();  // the state at this tick's start
@@ -104,7 +195,7 @@ Error run_simulation(const RobotParams& params, const Motion& motion, const SimO
       r.drive_torque_Nm = truth.drive_torque_Nm;
       log->push_back(r);  // capacity reserved above: no allocation here
     }
-    drives->advance_one_tick();  // the plant integrates this period with the command now due
+    drives->advance(tick * period_us);  // the plant integrates this period with the command now due
   }
   const auto wall_end = std::chrono::steady_clock::now();
 
@@ -125,8 +216,10 @@ Error run_simulation(const RobotParams& params, const Motion& motion, const SimO
                              static_cast<double>(ts->exec.mean_ns()) / 1000.0,
                              static_cast<double>(ts->exec.max_ns) / 1000.0});
   }
+  drives->report(summary);
   const ControllerTelemetry& tm = controller->telemetry();
   summary.completed = tm.state == ControllerState::kDone;
+  summary.drives_disabled_at_end = drives->all_disabled();
   if (!summary.completed) {
     summary.stop_reason = tm.stop_reason != StopReason::kNone ? to_string(tm.stop_reason) : "timed out";
     if (tm.stop_arm != 0) summary.stop_reason += " (arm " + std::to_string(tm.stop_arm) + ")";
@@ -174,7 +267,13 @@ std::string summary_json(const SimSummary& s) {
   for (std::size_t i = 0; i < s.segments.size(); ++i) {
     o << (i ? ", " : "") << "{\"max_mm\": " << s.segments[i].max_mm << ", \"rms_mm\": " << s.segments[i].rms_mm << "}";
   }
-  o << "], \"tasks\": [";
+  o << "], \"bus\": \"" << s.bus << "\"";
+  if (s.bus == "can") {
+    o << ", \"bus_load_percent\": " << s.bus_load_percent << ", \"bus_frames_sent\": " << s.bus_frames_sent
+      << ", \"bus_frames_received\": " << s.bus_frames_received << ", \"bus_malformed_frames\": " << s.bus_malformed
+      << ", \"bus_missed_tpdo\": " << s.bus_missed_tpdo << ", \"bus_sdo_transfers\": " << s.bus_sdo_transfers;
+  }
+  o << ", \"tasks\": [";
   for (std::size_t i = 0; i < s.tasks.size(); ++i) {
     o << (i ? ", " : "") << "{\"name\": \"" << s.tasks[i].name << "\", \"min_us\": " << s.tasks[i].min_us
       << ", \"mean_us\": " << s.tasks[i].mean_us << ", \"max_us\": " << s.tasks[i].max_us << "}";

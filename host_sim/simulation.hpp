@@ -18,9 +18,35 @@
 
 namespace robotenis::host_sim {
 
+/// How the controller reaches the plant's drives.
+enum class SimBus : std::uint8_t {
+  kDirect,  // in-process drives (DirectDrives)
+  kCan,     // CiA 402 master -> in-memory CAN bus -> three simulated CiA 402 drives
+};
+
+/// A fault injected on the CAN bus at a given time (SimBus::kCan only).
+struct BusFault {
+  enum class Kind : std::uint8_t {
+    kNone,
+    kHeartbeatStop,  // the drive's heartbeats are dropped from `at_s` on
+    kTpdoStop,       // the drive's TPDO1 is dropped from `at_s` on
+    kEmcy,           // the drive faults: EMCY and Fault state
+    kBusOff,         // every controller on the bus goes bus-off
+    kCorruptTpdo,    // two consecutive TPDO1 of the drive get a bad DLC (malformed, ignored)
+  };
+  Kind kind = Kind::kNone;
+  int axis = 1;       // 1..3
+  double at_s = 1.0;  // simulation time of the injection
+};
+
+/// Parses "heartbeat", "tpdo", "emcy", "bus-off", "corrupt-tpdo". @return false otherwise.
+bool parse_bus_fault(const std::string& text, BusFault::Kind& out);
+
 struct SimOptions {
   ControllerConfig controller{};
   PlantOptions plant{};
+  SimBus bus = SimBus::kDirect;
+  BusFault fault{};
   bool record_log = true;
   /// Give up (and report) if the run has not finished after the motion's
   /// duration plus this much.
@@ -55,6 +81,7 @@ struct SimSummary {
   std::string model;    // "full", "lumped", "massless"
   bool completed = false;           // the motion was flown to its end
   std::string stop_reason;          // why not, if it was not
+  bool drives_disabled_at_end = false;  // every drive disabled when the run ended
   double motion_duration_s = 0.0;
   double max_position_error_mm = 0.0;  // over the motion, plant truth vs desired
   double rms_position_error_mm = 0.0;
@@ -70,6 +97,11 @@ struct SimSummary {
   double simulated_s = 0.0;
   double wall_s = 0.0;
   double realtime_factor = 0.0;  // simulated time / wall time
+  // Over the CAN bus only (bus == "can"):
+  std::string bus = "direct";
+  double bus_load_percent = 0.0;  // largest share of the 1 Mbit/s bus one operational 1 ms cycle used
+  std::uint64_t bus_frames_sent = 0, bus_frames_received = 0, bus_malformed = 0, bus_missed_tpdo = 0;
+  std::uint64_t bus_sdo_transfers = 0;
 };
 
 /// Flies `motion` (validated first: a rejected motion never enables the drives)

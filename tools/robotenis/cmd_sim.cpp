@@ -21,6 +21,7 @@ struct SimCliOptions {
   std::string vmax = "4", amax = "98.1";
   std::string mass_scale = "1", friction_viscous = "0", friction_coulomb = "0", encoder_noise = "0";
   std::string kp, kd, lead;
+  std::string fault, fault_axis = "1", fault_at = "1.0";
   bool compare = false;
 };
 
@@ -57,6 +58,14 @@ void print_summary(const host_sim::SimSummary& s) {
     std::printf("  %-11s %9.2f %10.2f %9.2f\n", t.name.c_str(), t.min_us, t.mean_us, t.max_us);
   }
   std::printf("  deadline overruns: %llu\n", static_cast<unsigned long long>(s.overruns));
+  if (s.bus == "can") {
+    std::printf("  CAN bus: load %.1f %% of 1 Mbit/s per 1 ms cycle; %llu frames sent, %llu received, %llu malformed,\n"
+                "           %llu missed TPDOs, %llu SDO transfers at start-up\n",
+                s.bus_load_percent, static_cast<unsigned long long>(s.bus_frames_sent),
+                static_cast<unsigned long long>(s.bus_frames_received), static_cast<unsigned long long>(s.bus_malformed),
+                static_cast<unsigned long long>(s.bus_missed_tpdo), static_cast<unsigned long long>(s.bus_sdo_transfers));
+  }
+  if (!s.completed) std::printf("  drives %s at the end\n", s.drives_disabled_at_end ? "all disabled" : "STILL ENABLED");
 }
 
 void write_text(const std::string& path, const std::string& text) {
@@ -78,7 +87,10 @@ void add_sim_command(CLI::App& app) {
   sim->add_option("--kp", o->kp, "position gain Kp [1/s]");
   sim->add_option("--kd", o->kd, "velocity-error gain Kd [-]");
   sim->add_option("--lead", o->lead, "feed-forward lead [s] (default 0.0015: one tick of bus delay + half a tick)");
-  sim->add_option("--bus", o->bus, "drive bus: direct (in-process drives)");
+  sim->add_option("--bus", o->bus, "drive bus: direct (in-process drives, default) or can (CiA 402 over an in-memory CAN bus)");
+  sim->add_option("--fault", o->fault, "with --bus can: inject heartbeat, tpdo, emcy, bus-off or corrupt-tpdo");
+  sim->add_option("--fault-axis", o->fault_axis, "the drive (1..3) the fault concerns (default 1)");
+  sim->add_option("--fault-at", o->fault_at, "when the fault is injected [s] (default 1.0)");
   sim->add_option("--plant-mass-scale", o->mass_scale, "every mass and inertia of the plant times F");
   sim->add_option("--friction-viscous", o->friction_viscous, "joint viscous friction [N m s/rad]");
   sim->add_option("--friction-coulomb", o->friction_coulomb, "joint Coulomb friction [N m]");
@@ -111,7 +123,21 @@ void add_sim_command(CLI::App& app) {
     if (!o->kp.empty()) base.controller.gains.kp_per_s = parse_nonnegative(o->kp, "--kp");
     if (!o->kd.empty()) base.controller.gains.kd = parse_nonnegative(o->kd, "--kd");
     if (!o->lead.empty()) base.controller.feedforward_lead_s = parse_nonnegative(o->lead, "--lead");
-    if (o->bus != "direct") throw CliError("--bus: '" + o->bus + "' is not a bus of this build (direct)");
+    if (o->bus == "can") {
+      base.bus = host_sim::SimBus::kCan;
+    } else if (o->bus != "direct") {
+      throw CliError("--bus: '" + o->bus + "' is not one of direct, can");
+    }
+    if (!o->fault.empty()) {
+      if (base.bus != host_sim::SimBus::kCan) throw CliError("--fault needs --bus can");
+      if (!host_sim::parse_bus_fault(o->fault, base.fault.kind)) {
+        throw CliError("--fault: '" + o->fault + "' is not one of heartbeat, tpdo, emcy, bus-off, corrupt-tpdo");
+      }
+      const double axis = parse_number(o->fault_axis, "--fault-axis");
+      if (axis != 1.0 && axis != 2.0 && axis != 3.0) throw CliError("--fault-axis: must be 1, 2 or 3, got " + o->fault_axis);
+      base.fault.axis = static_cast<int>(axis);
+      base.fault.at_s = parse_nonnegative(o->fault_at, "--fault-at");
+    }
     base.plant.mass_scale = parse_positive(o->mass_scale, "--plant-mass-scale");
     base.plant.friction_viscous_Nms_per_rad = parse_nonnegative(o->friction_viscous, "--friction-viscous");
     base.plant.friction_coulomb_Nm = parse_nonnegative(o->friction_coulomb, "--friction-coulomb");
