@@ -169,6 +169,15 @@ void SimulatedCia402Drive::process(std::uint64_t now_us) {
   if (power_ == SimPowerState::kQuickStopActive && now_us - power_since_us_ >= options_.quick_stop_time_us) {
     enter_power(SimPowerState::kSwitchOnDisabled, now_us);
   }
+  // Communication watchdog: the master's SYNC is this drive's sign of life.
+  if (power_ == SimPowerState::kOperationEnabled && options_.sync_timeout_us > 0) {
+    const std::uint64_t since = power_since_us_ > last_sync_us_ ? power_since_us_ : last_sync_us_;
+    if (now_us > since + options_.sync_timeout_us) {
+      ++stats_.sync_timeouts;
+      inject_fault(0x8130);  // CiA 301: life guard / heartbeat error
+      enter_power(SimPowerState::kFault, now_us);
+    }
+  }
   if (od_.heartbeat_ms > 0 && nmt_ != SimNmtState::kInitialising &&
       now_us - last_heartbeat_us_ >= std::uint64_t{od_.heartbeat_ms} * 1000U) {
     can::Frame hb = frame(kHeartbeatBase + options_.node_id, 1);
@@ -242,6 +251,7 @@ void SimulatedCia402Drive::leave_operational(std::uint64_t now_us) {
 
 void SimulatedCia402Drive::handle_sync(std::uint64_t now_us) {
   ++stats_.syncs;
+  last_sync_us_ = now_us;
   if (nmt_ != SimNmtState::kOperational) {
     return;
   }

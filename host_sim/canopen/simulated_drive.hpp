@@ -24,7 +24,8 @@
 //            the target velocity (0x60FF, counts/s) is latched and converted
 //            to joint rad/s through the gear. Quick stop brakes (velocity 0,
 //            still powered) for quick_stop_time_us, then Switch on disabled.
-//   Faults   inject_fault(code): EMCY (code, error register 0x01) and Fault
+//   Faults   inject_fault(code): EMCY (code, error register 0x01) and Fault;
+//            the same by itself (0x8130) when SYNC stops in Operation enabled;
 //            reaction active -> Fault at the next SYNC; a fault reset (rising
 //            edge of controlword bit 7) clears it, with an EMCY 0x0000.
 //   Heartbeat every producer period (0x1017) in every NMT state but initialising.
@@ -66,6 +67,10 @@ struct SimDriveOptions {
   DriveParams drive{};
   /// Quick stop active lasts this long, then Switch on disabled. [µs]
   std::uint64_t quick_stop_time_us = 100000;
+  /// In Operation enabled, no SYNC for this long is a communication fault:
+  /// EMCY 0x8130 and Fault (the drive powers off by itself, as real drives
+  /// do when their master falls silent, e.g. bus-off). 0 disables. [µs]
+  std::uint64_t sync_timeout_us = 10000;
 };
 
 /// One PDO's communication and mapping parameters (0x14xx/0x16xx, 0x18xx/0x1Axx).
@@ -103,6 +108,7 @@ struct SimDriveStats {
   std::uint64_t emcys_sent = 0;
   std::uint64_t nmt_commands = 0;
   std::uint64_t send_failures = 0;
+  std::uint64_t sync_timeouts = 0;       // the communication watchdog tripped
 };
 
 class SimulatedCia402Drive {
@@ -175,6 +181,7 @@ class SimulatedCia402Drive {
   bool tpdo_due_ = false;
   std::int64_t position_counts_ = 0;
   std::uint64_t last_heartbeat_us_ = 0;
+  std::uint64_t last_sync_us_ = 0;  // last SYNC, or entry into Operation enabled
   SimDriveStats stats_{};
 };
 
