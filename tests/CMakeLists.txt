@@ -19,7 +19,7 @@ function(robotenis_add_test name)
 endfunction()
 
 # Each area keeps its suites in its own fragment, so their owners do not collide.
-file(GLOB _fragments ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
+file(GLOB _fragments CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
 list(SORT _fragments)
 foreach(_f ${_fragments})
   include(${_f})

@@ -58,6 +58,7 @@ Error Controller::configure(const RobotParams& params, const ControllerConfig& c
   telemetry_ = ControllerTelemetry{};
   counters_ = ControllerCounters{};
   have_previous_ = false;
+  ticks_since_fresh_ = {};
   start_requested_ = false;
   configured_ = true;
   return Error{};
@@ -133,21 +134,27 @@ Status Controller::task_read(const TickContext& tick) {
   if (drives_ == nullptr) return Status::kNotReady;
   const Status st = drives_->read(tick_time_us(tick), feedback_);
   bool all_fresh = true;
-  Vec3 alpha = telemetry_.alpha_rad;
   for (int i = 0; i < kNumArms; ++i) {
-    const AxisFeedback& a = feedback_.axis[static_cast<std::size_t>(i)];
+    const auto k = static_cast<std::size_t>(i);
+    const AxisFeedback& a = feedback_.axis[k];
+    ++ticks_since_fresh_[k];
     if (a.fresh && std::isfinite(a.position_rad)) {
-      alpha[i] = a.position_rad;
+      // The rate over the whole gap since the last sample, however many ticks it spans.
+      if (have_previous_) {
+        telemetry_.alpha_dot_rad_s[i] =
+            (a.position_rad - last_fresh_alpha_rad_[i]) / (static_cast<double>(ticks_since_fresh_[k]) * period_s());
+      }
+      telemetry_.alpha_rad[i] = a.position_rad;
+      last_fresh_alpha_rad_[i] = a.position_rad;
+      ticks_since_fresh_[k] = 0;
     } else {
+      // A missing sample: carry the angle on at the last rate (the supervisor
+      // stops the robot if samples stay missing).
       all_fresh = false;
       ++counters_.stale_feedback;
+      telemetry_.alpha_rad[i] += telemetry_.alpha_dot_rad_s[i] * period_s();
     }
   }
-  if (have_previous_) {
-    telemetry_.alpha_dot_rad_s = (alpha - previous_alpha_rad_) / period_s();
-  }
-  telemetry_.alpha_rad = alpha;
-  previous_alpha_rad_ = alpha;
   have_previous_ = have_previous_ || all_fresh;
   return st;
 }

@@ -142,8 +142,9 @@ class Controller {
   Vec3 alpha_dot_d_at_estimate_ = Vec3::Zero();  // desired rate at the rate estimate's instant
   ControllerCounters counters_{};
   DriveFeedback feedback_{};
-  Vec3 previous_alpha_rad_ = Vec3::Zero();
-  bool have_previous_ = false;
+  Vec3 last_fresh_alpha_rad_ = Vec3::Zero();  // the last sample of each axis
+  std::array<std::uint32_t, kNumArms> ticks_since_fresh_{};
+  bool have_previous_ = false;  // every axis has been sampled at least once
   Vec3 hold_alpha_rad_ = Vec3::Zero();  // pose held while enabling (the motion's start) / done (its end)
   Vec3 hold_tau_Nm_ = Vec3::Zero();     // static torque at that pose
   std::uint64_t start_tick_ = 0;        // tick at which the motion time is 0
