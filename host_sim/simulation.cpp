@@ -29,7 +29,8 @@ class SimDrives {
       direct_ = std::make_unique<DirectDrives>(plant);
     } else {
       memory_bus_ = std::make_unique<can::MemoryBus>(64, 64);
-      master_ = std::make_unique<canopen::Cia402Master>(memory_bus_->attach());
+      master_endpoint_ = &memory_bus_->attach();
+      master_ = std::make_unique<canopen::Cia402Master>(*master_endpoint_);
       nodes_ = std::make_unique<SimulatedDriveBus>(*memory_bus_, plant, params);
     }
   }
@@ -66,14 +67,22 @@ class SimDrives {
     }
     (void)memory_bus_->add_fault(rule);
   }
+  /// After the controller's write: this cycle's bus load, once the bus is up.
+  void sample_load() {
+    if (!master_ || !master_->operational()) return;
+    load_sum_ += master_->stats().last_cycle_load;
+    ++load_n_;
+  }
   void report(SimSummary& s) const {
     if (!master_) return;
     const canopen::MasterStats& m = master_->stats();
     s.bus = "can";
-    s.bus_load_percent = 100.0 * m.max_operational_load;
+    s.bus_load_percent = load_n_ > 0 ? 100.0 * load_sum_ / static_cast<double>(load_n_) : 0.0;
+    s.bus_load_max_percent = 100.0 * m.max_operational_load;
     s.bus_frames_sent = m.frames_sent;
     s.bus_frames_received = m.frames_received;
-    s.bus_malformed = m.malformed_frames;
+    // Frames the controller's CAN endpoint refused (bad DLC) and frames the master could not decode.
+    s.bus_malformed = m.malformed_frames + master_endpoint_->counters().malformed;
     s.bus_missed_tpdo = m.missed_tpdo;
     s.bus_sdo_transfers = m.sdo_transfers;
   }
@@ -88,8 +97,11 @@ class SimDrives {
  private:
   std::unique_ptr<DirectDrives> direct_;
   std::unique_ptr<can::MemoryBus> memory_bus_;
+  can::MemoryBus::Endpoint* master_endpoint_ = nullptr;
   std::unique_ptr<canopen::Cia402Master> master_;
   std::unique_ptr<SimulatedDriveBus> nodes_;
+  double load_sum_ = 0.0;
+  std::uint64_t load_n_ = 0;
 };
 
 }  // namespace
@@ -157,6 +169,7 @@ Error run_simulation(const RobotParams& params, const Motion& motion, const SimO
     drives->begin_tick(tick * period_us);
     if (options.fault.kind != BusFault::Kind::kNone && tick == fault_tick) drives->inject(options.fault, params);
     (void)scheduler->tick();  // read -> trajectory -> dynamics -> control -> write -> supervision
+    drives->sample_load();
     const ControllerTelemetry& tm = controller->telemetry();
     const PlantTruth& truth = plant->truth();  // the state at this tick's start
     // The tick on which supervision switches to kRunning has not planned yet: segment 0.
@@ -269,7 +282,8 @@ std::string summary_json(const SimSummary& s) {
   }
   o << "], \"bus\": \"" << s.bus << "\"";
   if (s.bus == "can") {
-    o << ", \"bus_load_percent\": " << s.bus_load_percent << ", \"bus_frames_sent\": " << s.bus_frames_sent
+    o << ", \"bus_load_percent\": " << s.bus_load_percent << ", \"bus_load_max_percent\": " << s.bus_load_max_percent
+      << ", \"bus_frames_sent\": " << s.bus_frames_sent
       << ", \"bus_frames_received\": " << s.bus_frames_received << ", \"bus_malformed_frames\": " << s.bus_malformed
       << ", \"bus_missed_tpdo\": " << s.bus_missed_tpdo << ", \"bus_sdo_transfers\": " << s.bus_sdo_transfers;
   }

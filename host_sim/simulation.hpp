@@ -99,7 +99,8 @@ struct SimSummary {
   double realtime_factor = 0.0;  // simulated time / wall time
   // Over the CAN bus only (bus == "can"):
   std::string bus = "direct";
-  double bus_load_percent = 0.0;  // largest share of the 1 Mbit/s bus one operational 1 ms cycle used
+  double bus_load_percent = 0.0;      // mean share of the bus one operational 1 ms cycle uses (frames sent and received)
+  double bus_load_max_percent = 0.0;  // the busiest cycle (with the drives' heartbeats)
   std::uint64_t bus_frames_sent = 0, bus_frames_received = 0, bus_malformed = 0, bus_missed_tpdo = 0;
   std::uint64_t bus_sdo_transfers = 0;
 };

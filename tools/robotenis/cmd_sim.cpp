@@ -59,9 +59,9 @@ void print_summary(const host_sim::SimSummary& s) {
   }
   std::printf("  deadline overruns: %llu\n", static_cast<unsigned long long>(s.overruns));
   if (s.bus == "can") {
-    std::printf("  CAN bus: load %.1f %% of 1 Mbit/s per 1 ms cycle; %llu frames sent, %llu received, %llu malformed,\n"
-                "           %llu missed TPDOs, %llu SDO transfers at start-up\n",
-                s.bus_load_percent, static_cast<unsigned long long>(s.bus_frames_sent),
+    std::printf("  CAN bus: load %.1f %% of 1 Mbit/s per 1 ms cycle (busiest cycle %.1f %%)\n"
+                "           %llu frames sent, %llu received, %llu malformed, %llu missed TPDOs, %llu SDO transfers\n",
+                s.bus_load_percent, s.bus_load_max_percent, static_cast<unsigned long long>(s.bus_frames_sent),
                 static_cast<unsigned long long>(s.bus_frames_received), static_cast<unsigned long long>(s.bus_malformed),
                 static_cast<unsigned long long>(s.bus_missed_tpdo), static_cast<unsigned long long>(s.bus_sdo_transfers));
   }
