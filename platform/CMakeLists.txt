@@ -9,3 +9,9 @@ if(TARGET robotenis_socketcan AND TARGET robotenis_canopen)
   target_link_libraries(robotenis-fw PRIVATE robotenis_platform robotenis_canopen robotenis_socketcan robotenis_tools
                         CLI11::CLI11 robotenis_warnings)
 endif()
+
+if(TARGET robotenis_socketcan AND TARGET robotenis_sim_canopen)
+  add_executable(robotenis-plant plant_main.cpp)
+  target_link_libraries(robotenis-plant PRIVATE robotenis_platform robotenis_sim_canopen robotenis_socketcan robotenis_tools
+                        CLI11::CLI11 robotenis_warnings)
+endif()

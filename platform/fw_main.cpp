@@ -4,7 +4,7 @@
 //
 //   robotenis-fw --can IFACE [--motion FILE] [--vmax V] [--amax A] [--robot FILE.toml]
 //                [--control ffpd|ffpd-vel|pd] [--model full|lumped|massless]
-//                [--priority N] [--cpu N] [--json FILE]
+//                [--priority N] [--cpu N] [--json FILE] [--fail-above-mm E] [--max-missed-tpdo N]
 //
 // SIGINT / SIGTERM: controlled stop (references ramp down, drives disabled),
 // then NMT stop. Exit status: 0 the motion was flown (or stopped on request),
@@ -36,6 +36,8 @@ struct FwOptions {
   std::string vmax = "4", amax = "98.1";
   int priority = 80;
   int cpu = -1;
+  double fail_above_mm = 0.0;
+  int max_missed = 3;
 };
 
 int run(const FwOptions& o) {
@@ -68,8 +70,12 @@ int run(const FwOptions& o) {
     std::fprintf(stderr, "robotenis-fw: error: %s\n", bus_error.format(msg, sizeof msg));
     return 1;
   }
+  if (o.max_missed < 1 || o.max_missed > 1000) throw tools::CliError("--max-missed-tpdo: must be in 1..1000");
+  canopen::MasterOptions mo;
+  mo.max_missed_tpdo = static_cast<std::uint32_t>(o.max_missed);
+  cfg.supervision.feedback_timeout_ticks = static_cast<std::uint32_t>(o.max_missed);
   auto master = std::make_unique<canopen::Cia402Master>(*bus);
-  const Error me = master->configure(params);
+  const Error me = master->configure(params, mo);
   if (me.code != Status::kOk) throw tools::CliError("drive bus: " + tools::describe(me));
   auto controller = std::make_unique<Controller>();
   const Error ce = controller->configure(params, cfg, *master);
@@ -98,6 +104,8 @@ int run(const FwOptions& o) {
   // The loop: sleep to the deadline, run one tick. Nothing allocates here.
   platform::PeriodicTimer timer(sc.period_ns);
   double max_error_mm = 0.0;
+  double load_sum = 0.0;  // bus load of the operational cycles, for the mean
+  std::uint64_t load_n = 0;
   bool signalled = false;
   bool completed = false;
   std::uint64_t ticks = 0;
@@ -110,6 +118,10 @@ int run(const FwOptions& o) {
     }
     (void)scheduler->tick();
     ++ticks;
+    if (master->operational()) {
+      load_sum += master->stats().last_cycle_load;
+      ++load_n;
+    }
     const ControllerTelemetry& t = controller->telemetry();
     if (t.state == ControllerState::kRunning && t.segment > 0) {
       // The tool position from the encoders, as the paper measured it.
@@ -126,6 +138,7 @@ int run(const FwOptions& o) {
   const ControllerTelemetry& t = controller->telemetry();
   const canopen::MasterStats& ms = master->stats();
   const SchedulerStats& ss = scheduler->stats();
+  const double mean_load = load_n > 0 ? load_sum / static_cast<double>(load_n) : 0.0;
   const bool clean = completed || (signalled && t.stop_reason == StopReason::kOperatorStop);
   std::printf("robotenis-fw: %s (stop reason: %s%s)\n", completed ? "motion completed" : "motion not completed",
               to_string(t.stop_reason), t.stop_arm ? (", arm " + std::to_string(t.stop_arm)).c_str() : "");
@@ -136,16 +149,22 @@ int run(const FwOptions& o) {
   std::printf("  tracking error (encoders + forward kinematics): max %.3f mm\n", max_error_mm);
   std::printf("  bus: %llu frames sent, %llu received, load %.1f %% per cycle (max %.1f %%), %llu malformed, %llu missed TPDOs\n",
               static_cast<unsigned long long>(ms.frames_sent), static_cast<unsigned long long>(ms.frames_received),
-              100.0 * ms.max_operational_load, 100.0 * ms.max_cycle_load,
+              100.0 * mean_load, 100.0 * ms.max_operational_load,
               static_cast<unsigned long long>(ms.malformed_frames), static_cast<unsigned long long>(ms.missed_tpdo));
   if (!o.json.empty()) {
     std::ofstream f(o.json);
     f << "{\"completed\": " << (completed ? "true" : "false") << ", \"stop_reason\": \"" << to_string(t.stop_reason)
       << "\", \"max_position_error_mm\": " << max_error_mm << ", \"ticks\": " << ticks
       << ", \"timer_overruns\": " << timer.overruns() << ", \"overruns\": " << ss.overruns
-      << ", \"bus_load_percent\": " << 100.0 * ms.max_operational_load << ", \"frames_sent\": " << ms.frames_sent
+      << ", \"bus_load_percent\": " << 100.0 * mean_load << ", \"bus_load_max_percent\": " << 100.0 * ms.max_operational_load
+      << ", \"frames_sent\": " << ms.frames_sent
       << ", \"frames_received\": " << ms.frames_received << ", \"malformed_frames\": " << ms.malformed_frames
       << ", \"missed_tpdo\": " << ms.missed_tpdo << "}\n";
+  }
+  if (o.fail_above_mm > 0.0 && max_error_mm > o.fail_above_mm) {
+    std::fprintf(stderr, "robotenis-fw: error: tracking error %.3f mm above the bound of %.3f mm\n", max_error_mm,
+                 o.fail_above_mm);
+    return 1;
   }
   return clean ? 0 : 1;
 }
@@ -165,6 +184,9 @@ int main(int argc, char** argv) {
   app.add_option("--priority", o.priority, "SCHED_FIFO priority, 0 for none (default 80)");
   app.add_option("--cpu", o.cpu, "pin to this CPU (default: no pinning)");
   app.add_option("--json", o.json, "write the run's figures as JSON");
+  app.add_option("--fail-above-mm", o.fail_above_mm, "exit 1 if the tracking error exceeds this [mm] (for tests)");
+  app.add_option("--max-missed-tpdo", o.max_missed,
+                 "consecutive cycles without a drive's feedback before the robot stops (default 3)");
   try {
     app.parse(argc, argv);
     return run(o);

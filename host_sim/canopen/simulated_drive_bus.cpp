@@ -16,6 +16,19 @@ SimulatedDriveBus::SimulatedDriveBus(can::MemoryBus& bus, Plant& plant, const Ro
   }
 }
 
+SimulatedDriveBus::SimulatedDriveBus(const std::array<can::CanBus*, kNumArms>& buses, Plant& plant,
+                                     const RobotParams& params, std::uint64_t quick_stop_time_us)
+    : plant_(plant) {
+  for (std::size_t i = 0; i < kNumArms; ++i) {
+    SimDriveOptions o;
+    o.node_id = params.can.node_ids[i];
+    o.drive = params.drive;
+    o.quick_stop_time_us = quick_stop_time_us;
+    nodes_[i] = std::make_unique<SimulatedCia402Drive>(*buses[i], o);
+    nodes_[i]->set_position_counts(plant.encoder_counts()[i]);
+  }
+}
+
 void SimulatedDriveBus::process_frames(std::uint64_t now_us) {
   for (auto& n : nodes_) {
     n->process(now_us);

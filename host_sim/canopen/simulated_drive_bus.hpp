@@ -36,6 +36,10 @@ class SimulatedDriveBus {
   /// from the plant's current encoder counts.
   SimulatedDriveBus(can::MemoryBus& bus, Plant& plant, const RobotParams& params,
                     std::uint64_t quick_stop_time_us = 100000);
+  /// The same on three buses of the caller's (e.g. one SocketCAN socket per
+  /// drive, as robotenis-plant does); endpoint() is not available then.
+  SimulatedDriveBus(const std::array<can::CanBus*, kNumArms>& buses, Plant& plant, const RobotParams& params,
+                    std::uint64_t quick_stop_time_us = 100000);
 
   /// 1. The drives take their frames (NMT, SDO, RPDO1, SYNC) and send heartbeats.
   void process_frames(std::uint64_t now_us);
@@ -47,7 +51,9 @@ class SimulatedDriveBus {
 
   SimulatedCia402Drive& node(int axis) { return *nodes_[static_cast<std::size_t>(axis)]; }
   const SimulatedCia402Drive& node(int axis) const { return *nodes_[static_cast<std::size_t>(axis)]; }
-  /// The drive endpoints, e.g. to force one bus-off.
+  /// SYNCs drive 1 has taken (every drive sees the same SYNC).
+  std::uint64_t syncs() const { return nodes_[0]->stats().syncs; }
+  /// The drive endpoints, e.g. to force one bus-off (memory-bus construction only).
   can::MemoryBus::Endpoint& endpoint(int axis) { return *endpoints_[static_cast<std::size_t>(axis)]; }
   /// plant.set_drive_input() refusals (a non-finite velocity; never expected).
   std::uint64_t input_refused() const { return input_refused_; }

@@ -44,7 +44,8 @@ vm_fg() {  # vm_fg N COMMAND
 
 vm_bg() {  # vm_bg N K COMMAND: the K-th background command, pid in $BG<K>
   echo "vm: [$1] \$ $3 &"
-  (cd /work && eval "$3") &
+  # exec: $BG<K> is then the program itself, so `kill -TERM $BG<K>` reaches it.
+  (cd /work && eval "exec $3") &
   eval "BG$2=$!"
   bg_pids="$bg_pids $!"
   bg_names="$bg_names $1"

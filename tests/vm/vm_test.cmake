@@ -5,6 +5,7 @@
 #   robotenis_add_vm_test(sil_vcan
 #     TIMEOUT 300                                # CTest timeout (default 600)
 #     VM_TIMEOUT 240                             # run_vm.sh --timeout (default 180)
+#     SMP 2                                      # run_vm.sh --smp (default 1)
 #     PROGS /usr/bin/candump                     # extra programs for /bin
 #     FILES ${CMAKE_SOURCE_DIR}/tools/data/motion-tabletennis.csv   # into /work
 #     COMMANDS $<TARGET_FILE:robotenis-plant> --iface vcan0 &
@@ -19,7 +20,7 @@ set(ROBOTENIS_VM_CACHE ${CMAKE_BINARY_DIR}/vm-cache CACHE PATH
 set(ROBOTENIS_RUN_VM ${CMAKE_CURRENT_LIST_DIR}/run_vm.sh CACHE INTERNAL "")
 
 function(robotenis_add_vm_test name)
-  cmake_parse_arguments(V "" "TIMEOUT;VM_TIMEOUT" "PROGS;FILES;COMMANDS" ${ARGN})
+  cmake_parse_arguments(V "" "TIMEOUT;VM_TIMEOUT;SMP" "PROGS;FILES;COMMANDS" ${ARGN})
   if(NOT V_COMMANDS)
     message(FATAL_ERROR "robotenis_add_vm_test(${name}): no COMMANDS")
   endif()
@@ -29,6 +30,9 @@ function(robotenis_add_vm_test name)
   set(opts --cache ${ROBOTENIS_VM_CACHE})
   if(V_VM_TIMEOUT)
     list(APPEND opts --timeout ${V_VM_TIMEOUT})
+  endif()
+  if(V_SMP)
+    list(APPEND opts --smp ${V_SMP})
   endif()
   foreach(p ${V_PROGS})
     list(APPEND opts --prog ${p})

@@ -1,0 +1,27 @@
+# robotenis-fw and robotenis-plant as two processes on vcan0, inside the VM of
+# tests/vm/run_vm.sh (a real Linux CAN stack; the build machine's kernel has none).
+#  1. the plant in the background; the firmware flies a short motion to completion
+#     with a tracking error under 5 mm (measured by the firmware from the encoders),
+#     then SIGTERM ends the plant (exit 0). The VM's CPU is emulated (TCG) and
+#     gives no real-time guarantee: ticks run up to a few ms late and feedback
+#     misses its cycle now and then (tens of times a run), so this test allows 20
+#     consecutive missed cycles where the default, for a real bus, is 3.
+#  2. the firmware on the long motion, stopped by SIGTERM mid-motion: it must stop
+#     the robot in a controlled way and exit 0; the plant ends after 6 s and
+#     reports its drives stopped.
+if(TARGET robotenis-fw AND TARGET robotenis-plant)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/vm/vm_test.cmake)
+  robotenis_add_vm_test(firmware_plant_vcan
+    TIMEOUT 400 VM_TIMEOUT 240 SMP 2
+    FILES ${CMAKE_CURRENT_SOURCE_DIR}/vm/motion-short.csv
+    COMMANDS $<TARGET_FILE:robotenis-plant> --can vcan0 &
+             --next $<TARGET_FILE:robotenis-fw> --can vcan0 --motion /work/motion-short.csv --vmax 2 --amax 39.24
+                    --fail-above-mm 5 --max-missed-tpdo 20 --json /work/fw.json
+             --next kill -TERM $BG1
+             --next $<TARGET_FILE:robotenis-plant> --can vcan0 --duration 6 &
+             --next $<TARGET_FILE:robotenis-fw> --can vcan0 --max-missed-tpdo 20 &
+             --next sleep 1.5
+             --next kill -TERM $BG3)
+  # Alone on the machine: other tests' load makes the emulated VM's timing worse.
+  set_tests_properties(firmware_plant_vcan PROPERTIES RUN_SERIAL TRUE)
+endif()
