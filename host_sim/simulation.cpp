@@ -37,7 +37,10 @@ class SimDrives {
   Error configure(const RobotParams& params) {
     return master_ ? master_->configure(params) : Error{};
   }
-  DrivePort& port() { return direct_ ? static_cast<DrivePort&>(*direct_) : *master_; }
+  DrivePort& port() {
+    if (direct_) return *direct_;
+    return *master_;
+  }
   void begin_tick(std::uint64_t now_us) {
     if (memory_bus_) memory_bus_->set_time_us(now_us);
   }
