@@ -19,6 +19,7 @@
 #include <CLI/CLI.hpp>
 
 #include "cli_common.hpp"
+#include "cli_main.hpp"
 #include "controller/controller.hpp"
 #include "drivers/can/socketcan_bus.hpp"
 #include "drivers/canopen/cia402_master.hpp"
@@ -187,17 +188,5 @@ int main(int argc, char** argv) {
   app.add_option("--fail-above-mm", o.fail_above_mm, "exit 1 if the tracking error exceeds this [mm] (for tests)");
   app.add_option("--max-missed-tpdo", o.max_missed,
                  "consecutive cycles without a drive's feedback before the robot stops (default 3)");
-  try {
-    app.parse(argc, argv);
-    return run(o);
-  } catch (const CLI::CallForHelp&) {
-    std::fputs(app.help().c_str(), stdout);
-    return 0;
-  } catch (const CLI::ParseError& e) {
-    std::fprintf(stderr, "robotenis-fw: error: %s (see robotenis-fw --help)\n", e.what());
-    return 2;
-  } catch (const tools::CliError& e) {
-    std::fprintf(stderr, "robotenis-fw: error: %s\n", e.what());
-    return 2;
-  }
+  return tools::run_cli(app, argc, argv, "robotenis-fw", [&] { return run(o); });
 }

@@ -21,6 +21,7 @@
 #include <CLI/CLI.hpp>
 
 #include "cli_common.hpp"
+#include "cli_main.hpp"
 #include "drivers/can/socketcan_bus.hpp"
 #include "host_sim/canopen/simulated_drive_bus.hpp"
 #include "host_sim/plant.hpp"
@@ -125,17 +126,5 @@ int main(int argc, char** argv) {
   app.add_option("--encoder-noise", o.encoder_noise, "encoder noise, uniform +-N counts");
   app.add_option("--duration", o.duration, "exit after this many seconds (default: run until SIGINT/SIGTERM)");
   app.add_option("--json", o.json, "write the final state as JSON");
-  try {
-    app.parse(argc, argv);
-    return run(o);
-  } catch (const CLI::CallForHelp&) {
-    std::fputs(app.help().c_str(), stdout);
-    return 0;
-  } catch (const CLI::ParseError& e) {
-    std::fprintf(stderr, "robotenis-plant: error: %s (see robotenis-plant --help)\n", e.what());
-    return 2;
-  } catch (const tools::CliError& e) {
-    std::fprintf(stderr, "robotenis-plant: error: %s\n", e.what());
-    return 2;
-  }
+  return tools::run_cli(app, argc, argv, "robotenis-plant", [&] { return run(o); });
 }

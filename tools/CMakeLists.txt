@@ -8,9 +8,10 @@ add_library(robotenis_tools STATIC
   robotenis/robot_file.cpp
   robotenis/motion_file.cpp
   robotenis/cli_common.cpp
+  robotenis/cli_main.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/builtin_motion.cpp)
 target_include_directories(robotenis_tools PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/robotenis)
-target_link_libraries(robotenis_tools PUBLIC robotenis_firmware PRIVATE tomlplusplus::tomlplusplus robotenis_warnings)
+target_link_libraries(robotenis_tools PUBLIC robotenis_firmware CLI11::CLI11 PRIVATE tomlplusplus::tomlplusplus robotenis_warnings)
 
 add_executable(robotenis
   robotenis/main.cpp
