@@ -36,7 +36,7 @@ bench: build
 	@$(BUILD_DIR)/bin/robotenis_bench --json $(BUILD_DIR)/bench.json
 
 asan: deps
-	@cmake -S . -B build/asan -DCMAKE_BUILD_TYPE=Debug -DROBOTENIS_SANITIZE=ON $(CMAKE_FLAGS) >/dev/null
+	@cmake -S . -B build/asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DROBOTENIS_SANITIZE=ON $(CMAKE_FLAGS) >/dev/null
 	@cmake --build build/asan -j$(JOBS)
 	@ctest --test-dir build/asan --output-on-failure -j$(JOBS) -LE vm
 

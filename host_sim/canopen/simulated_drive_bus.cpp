@@ -7,26 +7,24 @@ SimulatedDriveBus::SimulatedDriveBus(can::MemoryBus& bus, Plant& plant, const Ro
     : plant_(plant) {
   for (std::size_t i = 0; i < kNumArms; ++i) {
     endpoints_[i] = &bus.attach();
-    SimDriveOptions o;
-    o.node_id = params.can.node_ids[i];
-    o.drive = params.drive;
-    o.quick_stop_time_us = quick_stop_time_us;
-    nodes_[i] = std::make_unique<SimulatedCia402Drive>(*endpoints_[i], o);
-    nodes_[i]->set_position_counts(plant.encoder_counts()[i]);
+    add_node(i, *endpoints_[i], params, quick_stop_time_us);
   }
 }
 
 SimulatedDriveBus::SimulatedDriveBus(const std::array<can::CanBus*, kNumArms>& buses, Plant& plant,
                                      const RobotParams& params, std::uint64_t quick_stop_time_us)
     : plant_(plant) {
-  for (std::size_t i = 0; i < kNumArms; ++i) {
-    SimDriveOptions o;
-    o.node_id = params.can.node_ids[i];
-    o.drive = params.drive;
-    o.quick_stop_time_us = quick_stop_time_us;
-    nodes_[i] = std::make_unique<SimulatedCia402Drive>(*buses[i], o);
-    nodes_[i]->set_position_counts(plant.encoder_counts()[i]);
-  }
+  for (std::size_t i = 0; i < kNumArms; ++i) add_node(i, *buses[i], params, quick_stop_time_us);
+}
+
+void SimulatedDriveBus::add_node(std::size_t i, can::CanBus& bus, const RobotParams& params,
+                                 std::uint64_t quick_stop_time_us) {
+  SimDriveOptions o;
+  o.node_id = params.can.node_ids[i];
+  o.drive = params.drive;
+  o.quick_stop_time_us = quick_stop_time_us;
+  nodes_[i] = std::make_unique<SimulatedCia402Drive>(bus, o);
+  nodes_[i]->set_position_counts(plant_.encoder_counts()[i]);
 }
 
 void SimulatedDriveBus::process_frames(std::uint64_t now_us) {

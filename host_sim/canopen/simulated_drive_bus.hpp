@@ -59,6 +59,8 @@ class SimulatedDriveBus {
   std::uint64_t input_refused() const { return input_refused_; }
 
  private:
+  void add_node(std::size_t i, can::CanBus& bus, const RobotParams& params, std::uint64_t quick_stop_time_us);
+
   Plant& plant_;
   std::array<can::MemoryBus::Endpoint*, kNumArms> endpoints_{};
   std::array<std::unique_ptr<SimulatedCia402Drive>, kNumArms> nodes_{};
