@@ -173,7 +173,10 @@ Error run_simulation(const RobotParams& params, const Motion& motion, const SimO
     if (options.fault.kind != BusFault::Kind::kNone && tick == fault_tick) drives->inject(options.fault, params);
     (void)scheduler->tick();  // read -> trajectory -> dynamics -> control -> write -> supervision
     drives->sample_load();
-    const ControllerTelemetry& tm = controller->telemetry();
+    // This tick's record, as the telemetry task published it.
+    TelemetryRecord record;
+    if (!controller->telemetry_buffer().pop(record)) record.telemetry = controller->telemetry();
+    const ControllerTelemetry& tm = record.telemetry;
     const PlantTruth& truth = plant->truth();  // the state at this tick's start
     // The tick on which supervision switches to kRunning has not planned yet: segment 0.
     const bool flying = tm.state == ControllerState::kRunning && tm.segment > 0;

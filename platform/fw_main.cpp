@@ -123,7 +123,9 @@ int run(const FwOptions& o) {
       load_sum += master->stats().last_cycle_load;
       ++load_n;
     }
-    const ControllerTelemetry& t = controller->telemetry();
+    TelemetryRecord record;
+    if (!controller->telemetry_buffer().pop(record)) continue;  // the telemetry task runs every tick
+    const ControllerTelemetry& t = record.telemetry;
     if (t.state == ControllerState::kRunning && t.segment > 0) {
       // The tool position from the encoders, as the paper measured it.
       const Result<Vec3> p = kin.forward(t.alpha_rad);

@@ -239,3 +239,24 @@ TEST(Controller, BadConfigurationIsRefused) {
   STRCMP_CONTAINS("arm_length_m", e.what);
   CHECK(ctl.start() == Status::kNotReady);
 }
+
+TEST(Controller, TelemetryTaskPublishesOneRecordPerTick) {
+  Rig rig;
+  CHECK(rig.ctl.load_motion(rig.motion).code == Status::kOk);
+  CHECK(rig.ctl.start() == Status::kOk);
+  rig.tick(10);
+  TelemetryBuffer& ring = rig.ctl.telemetry_buffer();
+  LONGS_EQUAL(10, ring.size());
+  TelemetryRecord r;
+  for (std::uint64_t k = 0; k < 10; ++k) {  // the scheduler counts ticks from 0
+    CHECK(ring.pop(r));
+    LONGS_EQUAL(k, r.telemetry.tick);  // oldest first, in tick order
+  }
+  CHECK(!ring.pop(r));
+  // A consumer that stops draining loses the newest records, counted; the tick goes on.
+  rig.tick(static_cast<int>(TelemetryBuffer::capacity()) + 5);
+  LONGS_EQUAL(TelemetryBuffer::capacity(), ring.size());
+  LONGS_EQUAL(5, ring.dropped());
+  CHECK(ring.pop(r));
+  LONGS_EQUAL(10, r.telemetry.tick);
+}

@@ -112,6 +112,7 @@ Status Controller::add_tasks(Scheduler& s) {
       {"read", &Controller::task_read},         {"trajectory", &Controller::task_trajectory},
       {"dynamics", &Controller::task_dynamics}, {"control", &Controller::task_control},
       {"write", &Controller::task_write},       {"supervision", &Controller::task_supervision},
+      {"telemetry", &Controller::task_telemetry},
   };
   // One trampoline per task; the member pointer is chosen at compile time.
   static constexpr TaskFn kFns[] = {
@@ -121,8 +122,10 @@ Status Controller::add_tasks(Scheduler& s) {
       [](void* c, const TickContext& t) { return (static_cast<Controller*>(c)->*kTasks[3].fn)(t); },
       [](void* c, const TickContext& t) { return (static_cast<Controller*>(c)->*kTasks[4].fn)(t); },
       [](void* c, const TickContext& t) { return (static_cast<Controller*>(c)->*kTasks[5].fn)(t); },
+      [](void* c, const TickContext& t) { return (static_cast<Controller*>(c)->*kTasks[6].fn)(t); },
   };
-  for (std::size_t i = 0; i < 6; ++i) {
+  static_assert(sizeof kTasks / sizeof kTasks[0] == sizeof kFns / sizeof kFns[0], "one trampoline per task");
+  for (std::size_t i = 0; i < sizeof kTasks / sizeof kTasks[0]; ++i) {
     const Result<std::size_t> r = s.add_task(kTasks[i].name, kFns[i], this);
     if (!r.ok()) return r.status();
   }
@@ -250,6 +253,13 @@ Status Controller::task_write(const TickContext& tick) {
   const Status st = drives_->write(tick_time_us(tick), cmd);
   if (st != Status::kOk) ++counters_.write_failures;
   return st;
+}
+
+Status Controller::task_telemetry(const TickContext&) {
+  TelemetryRecord r;
+  r.telemetry = telemetry_;
+  r.counters = counters_;
+  return telemetry_buffer_.push(r) ? Status::kOk : Status::kCapacityExceeded;  // a drop is counted by the ring
 }
 
 Status Controller::task_supervision(const TickContext& tick) {

@@ -7,6 +7,7 @@
 //   control     the control law -> velocity references
 //   write       velocity references and enable -> the drives
 //   supervision feedback health, following error, limits -> controlled stop
+//   telemetry   the tick's record (telemetry and counters) into a ring
 //
 // Time comes only from the tick index (tick x period), never from a clock, so a
 // run is deterministic. Nothing allocates; nothing blocks.
@@ -23,6 +24,7 @@
 #include "params/robot_params.hpp"
 #include "scheduler/scheduler.hpp"
 #include "supervision/supervisor.hpp"
+#include "telemetry/telemetry_ring.hpp"
 #include "trajectory/trajectory.hpp"
 
 namespace robotenis {
@@ -86,6 +88,15 @@ struct ControllerCounters {
   std::uint64_t write_failures = 0;
 };
 
+/// One tick as the telemetry task publishes it.
+struct TelemetryRecord {
+  ControllerTelemetry telemetry{};
+  ControllerCounters counters{};
+};
+
+/// A quarter of a second of ticks; a consumer that drains less often loses the newest (counted).
+using TelemetryBuffer = TelemetryRing<TelemetryRecord, 256>;
+
 class Controller {
  public:
   Controller() = default;
@@ -104,7 +115,7 @@ class Controller {
   /// Brings the robot to a controlled stop (from any active state).
   void request_stop(StopReason reason);
 
-  /// Adds the six tasks, in order, to `scheduler` (every tick).
+  /// Adds the seven tasks, in order, to `scheduler` (every tick).
   /// @retval the scheduler's error if the table is full or started
   Status add_tasks(Scheduler& scheduler);
 
@@ -115,6 +126,7 @@ class Controller {
   Status task_control(const TickContext& tick);
   Status task_write(const TickContext& tick);
   Status task_supervision(const TickContext& tick);
+  Status task_telemetry(const TickContext& tick);
 
   ControllerState state() const { return telemetry_.state; }
   /// True once the run is over: the motion done, or the robot stopped.
@@ -122,6 +134,8 @@ class Controller {
   const ControllerTelemetry& telemetry() const { return telemetry_; }
   const ControllerCounters& counters() const { return counters_; }
   const Motion* motion() const { return motion_; }
+  /// The records of the telemetry task, oldest first; drain with pop().
+  TelemetryBuffer& telemetry_buffer() { return telemetry_buffer_; }
 
  private:
   void enter_stop(StopReason reason, std::int16_t arm);
@@ -138,6 +152,7 @@ class Controller {
   bool configured_ = false;
 
   ControllerTelemetry telemetry_{};
+  TelemetryBuffer telemetry_buffer_{};
   CartesianSample lead_sample_{};  // desired motion at the feed-forward instant
   Vec3 alpha_dot_d_at_estimate_ = Vec3::Zero();  // desired rate at the rate estimate's instant
   ControllerCounters counters_{};
