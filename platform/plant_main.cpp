@@ -4,7 +4,7 @@
 //
 //   robotenis-plant --can IFACE [--robot FILE.toml] [--start X,Y,Z]
 //                   [--plant-mass-scale F] [--friction-viscous B] [--friction-coulomb C]
-//                   [--encoder-noise N] [--duration S] [--json FILE]
+//                   [--encoder-noise N] [--duration S] [--sync-timeout-ms T] [--json FILE]
 //
 // The plant advances one control period per SYNC it receives, in the same
 // order as the in-process simulation (latch at SYNC k, integrate, answer with
@@ -35,6 +35,7 @@ namespace {
 struct PlantCliOptions {
   std::string iface, robot, start = "0,0,0.75", json;
   std::string mass_scale = "1", friction_viscous = "0", friction_coulomb = "0", encoder_noise = "0", duration = "0";
+  std::string sync_timeout_ms = "10";
 };
 
 int run(const PlantCliOptions& o) {
@@ -68,7 +69,9 @@ int run(const PlantCliOptions& o) {
     buses[i] = sockets[i].get();
     fds[i] = {sockets[i]->fd(), POLLIN, 0};
   }
-  auto drives = std::make_unique<host_sim::SimulatedDriveBus>(buses, *plant, params);
+  const double sync_timeout_ms = tools::parse_positive(o.sync_timeout_ms, "--sync-timeout-ms");
+  auto drives = std::make_unique<host_sim::SimulatedDriveBus>(
+      buses, *plant, params, 100000, static_cast<std::uint64_t>(sync_timeout_ms * 1000.0));
 
   // Above the firmware's 80: the simulated drives stand for hardware, which
   // answers a SYNC at once whatever the controller's CPU is doing.
@@ -126,5 +129,7 @@ int main(int argc, char** argv) {
   app.add_option("--encoder-noise", o.encoder_noise, "encoder noise, uniform +-N counts");
   app.add_option("--duration", o.duration, "exit after this many seconds (default: run until SIGINT/SIGTERM)");
   app.add_option("--json", o.json, "write the final state as JSON");
+  app.add_option("--sync-timeout-ms", o.sync_timeout_ms,
+                 "a drive without SYNC this long in Operation enabled faults and powers off (default 10)");
   return tools::run_cli(app, argc, argv, "robotenis-plant", [&] { return run(o); });
 }

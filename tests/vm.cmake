@@ -5,7 +5,8 @@
 #     then SIGTERM ends the plant (exit 0). The VM's CPU is emulated (TCG) and
 #     gives no real-time guarantee: ticks run up to a few ms late and feedback
 #     misses its cycle now and then (tens of times a run), so this test allows 20
-#     consecutive missed cycles where the default, for a real bus, is 3.
+#     consecutive missed cycles where the default, for a real bus, is 3, and the
+#     drives' SYNC watchdog waits 50 ms instead of 10.
 #  2. the firmware on the long motion, stopped by SIGTERM mid-motion: it must stop
 #     the robot in a controlled way and exit 0; the plant ends after 6 s and
 #     reports its drives stopped.
@@ -14,11 +15,11 @@ if(TARGET robotenis-fw AND TARGET robotenis-plant)
   robotenis_add_vm_test(firmware_plant_vcan
     TIMEOUT 400 VM_TIMEOUT 240 SMP 2
     FILES ${CMAKE_CURRENT_SOURCE_DIR}/vm/motion-short.csv
-    COMMANDS $<TARGET_FILE:robotenis-plant> --can vcan0 &
+    COMMANDS $<TARGET_FILE:robotenis-plant> --can vcan0 --sync-timeout-ms 50 &
              --next $<TARGET_FILE:robotenis-fw> --can vcan0 --motion /work/motion-short.csv --vmax 2 --amax 39.24
                     --fail-above-mm 5 --max-missed-tpdo 20 --json /work/fw.json
              --next kill -TERM $BG1
-             --next $<TARGET_FILE:robotenis-plant> --can vcan0 --duration 6 &
+             --next $<TARGET_FILE:robotenis-plant> --can vcan0 --sync-timeout-ms 50 --duration 6 &
              --next $<TARGET_FILE:robotenis-fw> --can vcan0 --max-missed-tpdo 20 &
              --next sleep 1.5
              --next kill -TERM $BG3)

@@ -7,19 +7,21 @@ SimulatedDriveBus::SimulatedDriveBus(can::MemoryBus& bus, Plant& plant, const Ro
     : plant_(plant) {
   for (std::size_t i = 0; i < kNumArms; ++i) {
     endpoints_[i] = &bus.attach();
-    add_node(i, *endpoints_[i], params, quick_stop_time_us);
+    add_node(i, *endpoints_[i], params, quick_stop_time_us, SimDriveOptions{}.sync_timeout_us);
   }
 }
 
 SimulatedDriveBus::SimulatedDriveBus(const std::array<can::CanBus*, kNumArms>& buses, Plant& plant,
-                                     const RobotParams& params, std::uint64_t quick_stop_time_us)
+                                     const RobotParams& params, std::uint64_t quick_stop_time_us,
+                                     std::uint64_t sync_timeout_us)
     : plant_(plant) {
-  for (std::size_t i = 0; i < kNumArms; ++i) add_node(i, *buses[i], params, quick_stop_time_us);
+  for (std::size_t i = 0; i < kNumArms; ++i) add_node(i, *buses[i], params, quick_stop_time_us, sync_timeout_us);
 }
 
 void SimulatedDriveBus::add_node(std::size_t i, can::CanBus& bus, const RobotParams& params,
-                                 std::uint64_t quick_stop_time_us) {
+                                 std::uint64_t quick_stop_time_us, std::uint64_t sync_timeout_us) {
   SimDriveOptions o;
+  o.sync_timeout_us = sync_timeout_us;
   o.node_id = params.can.node_ids[i];
   o.drive = params.drive;
   o.quick_stop_time_us = quick_stop_time_us;

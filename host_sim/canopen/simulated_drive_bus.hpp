@@ -39,7 +39,7 @@ class SimulatedDriveBus {
   /// The same on three buses of the caller's (e.g. one SocketCAN socket per
   /// drive, as robotenis-plant does); endpoint() is not available then.
   SimulatedDriveBus(const std::array<can::CanBus*, kNumArms>& buses, Plant& plant, const RobotParams& params,
-                    std::uint64_t quick_stop_time_us = 100000);
+                    std::uint64_t quick_stop_time_us = 100000, std::uint64_t sync_timeout_us = 10000);
 
   /// 1. The drives take their frames (NMT, SDO, RPDO1, SYNC) and send heartbeats.
   void process_frames(std::uint64_t now_us);
@@ -59,7 +59,8 @@ class SimulatedDriveBus {
   std::uint64_t input_refused() const { return input_refused_; }
 
  private:
-  void add_node(std::size_t i, can::CanBus& bus, const RobotParams& params, std::uint64_t quick_stop_time_us);
+  void add_node(std::size_t i, can::CanBus& bus, const RobotParams& params, std::uint64_t quick_stop_time_us,
+                std::uint64_t sync_timeout_us);
 
   Plant& plant_;
   std::array<can::MemoryBus::Endpoint*, kNumArms> endpoints_{};
