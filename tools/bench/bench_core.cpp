@@ -10,11 +10,15 @@
 #include <cstdlib>
 #include <cstring>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "control/control_law.hpp"
+#include "controller/controller.hpp"
 #include "host_sim/simulation.hpp"
+#include "scheduler/clock.hpp"
+#include "scheduler/scheduler.hpp"
 #include "motion_file.hpp"
 #include "dynamics/inverse_dynamics.hpp"
 #include "kinematics/kinematics.hpp"
@@ -140,6 +144,60 @@ int main(int argc, char** argv) {
     in.alpha_dot_rad_s = j->alpha_dot_rad_s;
     keep(law->update(in));
   }));
+
+  // One whole tick of the Controller through the Scheduler (all seven tasks,
+  // two inverse kinematics with rates a tick: now and at the feed-forward
+  // instant), against ideal drives that integrate the command.
+  {
+    struct IdealDrives final : DrivePort {
+      Vec3 alpha, due = Vec3::Zero();
+      bool enabled = false;
+      Status DoRead(std::uint64_t, DriveFeedback& out) override {
+        for (int i = 0; i < 3; ++i) out.axis[static_cast<std::size_t>(i)] = {alpha[i], true, enabled, DriveFault::kNone, 0};
+        return Status::kOk;
+      }
+      Status DoWrite(std::uint64_t, const DriveCommand& c) override {
+        alpha += (enabled ? 1e-3 : 0.0) * due;
+        due = Vec3(c.velocity_rad_s[0], c.velocity_rad_s[1], c.velocity_rad_s[2]);
+        enabled = c.enable;
+        return Status::kOk;
+      }
+    };
+    static Motion long_motion;
+    std::vector<Vec3> loop;
+    for (int r = 0; r < 60; ++r) {
+      for (const Vec3& w : waypoints) loop.push_back(w);
+    }
+    loop.push_back(waypoints[0]);
+    if (long_motion.build(loop.data(), static_cast<int>(loop.size()), 4.0, 98.1).code != Status::kOk) return 1;
+    auto drives = std::make_unique<IdealDrives>();
+    drives->alpha = *kin.inverse(waypoints[0]);
+    auto ctl = std::make_unique<Controller>();
+    ControllerConfig cfg;
+    cfg.gains.kd = 0.0;  // ideal drives have no velocity loop to damp
+    SimulatedClock sim_clock;
+    auto sched = std::make_unique<Scheduler>(sim_clock);
+    TelemetryRecord rec;
+    if (ctl->configure(params, cfg, *drives).code != Status::kOk || ctl->load_motion(long_motion).code != Status::kOk ||
+        ctl->add_tasks(*sched) != Status::kOk || sched->start() != Status::kOk || ctl->start() != Status::kOk) {
+      std::fprintf(stderr, "robotenis_bench: error: controller set-up failed\n");
+      return 1;
+    }
+    for (int k = 0; k < 200; ++k) {  // enable and settle before timing
+      (void)sched->tick();
+      while (ctl->telemetry_buffer().pop(rec)) {
+      }
+    }
+    const long ticks = std::min<long>(iterations, static_cast<long>(long_motion.duration_s() * 900.0));
+    figures.push_back(time_it("controller_tick", ticks, overhead, [&](long) {
+      (void)sched->tick();
+      ctl->telemetry_buffer().pop(rec);
+    }));
+    if (ctl->state() != ControllerState::kRunning) {
+      std::fprintf(stderr, "robotenis_bench: error: the controller left the motion (%s)\n", to_string(ctl->state()));
+      return 1;
+    }
+  }
 
   // The whole host-in-the-loop run of the table-tennis motion, several times:
   // controller, scheduler and plant (10 RK4 substeps a tick) in lock step.
