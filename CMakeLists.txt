@@ -18,7 +18,12 @@ set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(PkgConfig REQUIRED)
-find_package(tomlplusplus REQUIRED)
+# toml++ in its header-only form: one fewer shared library, and the same
+# headers serve a cross build for the board.
+find_path(TOMLPLUSPLUS_INCLUDE_DIR toml++/toml.h REQUIRED)
+add_library(robotenis_tomlplusplus INTERFACE)
+target_include_directories(robotenis_tomlplusplus SYSTEM INTERFACE ${TOMLPLUSPLUS_INCLUDE_DIR})
+target_compile_definitions(robotenis_tomlplusplus INTERFACE TOML_HEADER_ONLY=1)
 find_package(CLI11 REQUIRED)
 
 # The strict warning set every target of the project builds with.

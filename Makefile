@@ -7,6 +7,8 @@
 #   make build   the host build only, into build/host/
 #   make asan    the tests again with AddressSanitizer + UBSan, in build/asan/
 #   make lint    cppcheck over firmware/, drivers/, host_sim/, platform/, tools/
+#   make target  cross-build for a 64-bit Arm Linux board into build/target/ (static binaries),
+#                then a smoke test of them under qemu-aarch64
 
 BUILD_DIR ?= build/host
 JOBS ?= 2
@@ -15,7 +17,7 @@ ifeq ($(CI),true)
   CMAKE_FLAGS += -DROBOTENIS_WERROR=ON
 endif
 
-.PHONY: all deps build run test bench asan lint clean
+.PHONY: all deps build run test bench asan lint target clean
 
 all: build
 
@@ -44,6 +46,13 @@ lint: deps
 	@cppcheck --quiet --error-exitcode=1 --std=c++17 --enable=warning,performance,portability \
 	  --inline-suppr --suppress=missingIncludeSystem -I firmware -I . \
 	  firmware drivers host_sim platform tools
+
+target:
+	@tools/install-deps.sh --target
+	@cmake -S . -B build/target -DCMAKE_TOOLCHAIN_FILE=cmake/toolchain-aarch64-linux-gnu.cmake \
+	  -DCMAKE_BUILD_TYPE=Release -DROBOTENIS_BUILD_TESTS=OFF $(CMAKE_FLAGS) >/dev/null
+	@cmake --build build/target -j$(JOBS)
+	@tools/check_target.sh build/target build/host
 
 clean:
 	rm -rf build

@@ -11,7 +11,7 @@ add_library(robotenis_tools STATIC
   robotenis/cli_main.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/builtin_motion.cpp)
 target_include_directories(robotenis_tools PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/robotenis)
-target_link_libraries(robotenis_tools PUBLIC robotenis_firmware CLI11::CLI11 PRIVATE tomlplusplus::tomlplusplus robotenis_warnings)
+target_link_libraries(robotenis_tools PUBLIC robotenis_firmware CLI11::CLI11 PRIVATE robotenis_tomlplusplus robotenis_warnings)
 
 add_executable(robotenis
   robotenis/main.cpp

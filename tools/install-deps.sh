@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages the RoboTenis controller needs to build, test,
 # benchmark and plot. Safe to run again: it installs only what is missing.
-#   tools/install-deps.sh          install what is missing
-#   tools/install-deps.sh --check  only report what is missing (exit 1 if anything is)
+#   tools/install-deps.sh           install what is missing
+#   tools/install-deps.sh --check   only report what is missing (exit 1 if anything is)
+#   tools/install-deps.sh --target  also the cross toolchain for the Arm board (make target)
 set -euo pipefail
 
 PACKAGES=(
@@ -15,6 +16,11 @@ PACKAGES=(
   qemu-system-x86 busybox-static cpio     # the SocketCAN test in a small VM
   can-utils iproute2                      # candump/cansend, ip link for vcan
 )
+
+if [ "${1:-}" = "--target" ]; then
+  PACKAGES+=(g++-aarch64-linux-gnu qemu-user-static)  # cross compiler; qemu-aarch64 runs the smoke test
+  shift
+fi
 
 missing=()
 for p in "${PACKAGES[@]}"; do
