@@ -125,6 +125,7 @@ Error run_simulation(const RobotParams& params, const Motion& motion, const SimO
   summary.control = to_string(options.controller.gains.form);
   summary.model = to_string(options.controller.model);
   summary.motion_duration_s = motion.duration_s();
+  summary.period_s = params.control_period_s;
 
   // Everything is built and allocated here, before the first tick.
   auto plant = std::make_unique<Plant>();

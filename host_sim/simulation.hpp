@@ -83,6 +83,7 @@ struct SimSummary {
   std::string stop_reason;          // why not, if it was not
   bool drives_disabled_at_end = false;  // every drive disabled when the run ended
   double motion_duration_s = 0.0;
+  double period_s = 0.0;  // the control period
   double max_position_error_mm = 0.0;  // over the motion, plant truth vs desired
   double rms_position_error_mm = 0.0;
   std::vector<SegmentError> segments;

@@ -150,6 +150,53 @@ TEST(Controller, RobotAwayFromTheMotionStartDoesNotStart) {
   CHECK(!rig.drives.written.back().enable);
 }
 
+TEST(Controller, AFaultedDriveIsNeverEnabled) {
+  Rig rig;
+  rig.drives.fault_axis3 = DriveFault::kConfiguration;
+  CHECK(rig.ctl.load_motion(rig.motion).code == Status::kOk);
+  CHECK(rig.ctl.start() == Status::kOk);
+  rig.tick(50);
+  CHECK(rig.ctl.state() == ControllerState::kStopped);
+  CHECK(rig.ctl.telemetry().stop_reason == StopReason::kConfiguration);
+  LONGS_EQUAL(3, rig.ctl.telemetry().stop_arm);
+  CHECK(!rig.drives.ever_enabled);
+}
+
+TEST(Controller, NoFeedbackAfterStartAbandonsTheStart) {
+  Rig rig;
+  rig.drives.drop_feedback_axis2 = true;  // axis 2 never reports
+  CHECK(rig.ctl.load_motion(rig.motion).code == Status::kOk);
+  CHECK(rig.ctl.start() == Status::kOk);
+  rig.tick(static_cast<int>(ControllerConfig{}.start_timeout_s / rig.params.control_period_s) - 5);
+  CHECK(rig.ctl.state() == ControllerState::kIdle);  // still waiting, within the timeout
+  rig.tick(10);
+  CHECK(rig.ctl.state() == ControllerState::kStopped);
+  CHECK(rig.ctl.telemetry().stop_reason == StopReason::kFeedbackLost);
+  CHECK(!rig.drives.ever_enabled);
+}
+
+TEST(Controller, EnablingHoldsWhereTheRobotStandsThenApproachesTheStart) {
+  // The robot stands 4 mm from the motion's start (say, sagged while the drives came up).
+  Rig rig(Vec3(0.0, 0.0, 0.754));
+  CHECK(rig.ctl.load_motion(rig.motion).code == Status::kOk);
+  CHECK(rig.ctl.start() == Status::kOk);
+  const Vec3 from = rig.drives.alpha_;
+  const Vec3 to = *rig.kin.inverse(Vec3(0.0, 0.0, 0.75));
+  double max_ref = 0.0;
+  for (int k = 0; k < 400 && rig.ctl.state() != ControllerState::kRunning; ++k) {
+    rig.tick();
+    const ControllerTelemetry& t = rig.ctl.telemetry();
+    max_ref = std::max(max_ref, t.velocity_ref_rad_s.cwiseAbs().maxCoeff());
+    // The held pose moves from where the robot stood towards the start, never beyond.
+    for (int i = 0; i < 3; ++i) CHECK((t.alpha_d_rad[i] - from[i]) * (to[i] - from[i]) >= -1e-12);
+  }
+  CHECK(rig.ctl.state() == ControllerState::kRunning);
+  // No jolt: the references stay near the approach rate (plus the static torque term of the PD drive).
+  const double static_term = rig.ctl.telemetry().tau_d_Nm.cwiseAbs().maxCoeff() / 30.0;
+  CHECK(max_ref < ControllerConfig{}.approach_rate_rad_s + static_term + 0.05);
+  CHECK((rig.drives.alpha_ - to).cwiseAbs().maxCoeff() < 1e-3);
+}
+
 TEST(Controller, DrivesThatNeverEnableTimeOut) {
   Rig rig;
   rig.drives.enable_delay = 100000;
@@ -230,7 +277,7 @@ TEST(Controller, BadConfigurationIsRefused) {
   cfg.gains.kp_per_s = -1.0;
   CHECK(ctl.configure(RobotParams{}, cfg, drives).code == Status::kInvalidArgument);
   cfg = ControllerConfig{};
-  cfg.feedforward_lead_s = NAN;
+  cfg.feedforward_lead_periods = NAN;
   CHECK(ctl.configure(RobotParams{}, cfg, drives).code == Status::kInvalidArgument);
   RobotParams p;
   p.geometry.arm_length_m = -0.4;

@@ -73,6 +73,8 @@ TEST(SimOverCan, TracksLikeTheDirectDrives) {
     CHECK(std::fabs(c.max_position_error_mm - d.max_position_error_mm) <= 0.05 * d.max_position_error_mm + kEncoderFloorMm);
     CHECK(std::fabs(c.rms_position_error_mm - d.rms_position_error_mm) <= 0.05 * d.rms_position_error_mm + kEncoderFloorMm);
     CHECK(std::fabs(c.peak_speed_mps - d.peak_speed_mps) <= 0.05 * d.peak_speed_mps);
+    // Enabling over the bus (24 ticks, arms sagging meanwhile) does not jolt: the same peak torques.
+    for (std::size_t i = 0; i < 3; ++i) CHECK(std::fabs(c.peak_torque_Nm[i] - d.peak_torque_Nm[i]) <= 0.05 * d.peak_torque_Nm[i]);
     LONGS_EQUAL(0, c.bus_malformed);
     LONGS_EQUAL(0, c.bus_missed_tpdo);
   }
@@ -137,6 +139,6 @@ TEST(SimOverCan, MalformedFramesAreCountedAndIgnored) {
   CHECK(s.completed);
   LONGS_EQUAL(2, s.bus_malformed);
   LONGS_EQUAL(2, s.bus_missed_tpdo);
-  // Two stale ticks cost little: the motion is still flown within a few hundredths of a millimetre.
-  CHECK(s.max_position_error_mm < 0.05);  // measured 0.043 mm (0.003 mm without the fault)
+  // Two stale ticks cost little: the angle is carried on at the motion's rate meanwhile.
+  CHECK(s.max_position_error_mm < 0.05);  // measured 0.013-0.019 mm at 1.5-3 s (0.003 mm without the fault)
 }

@@ -24,8 +24,16 @@ const char* to_string(ControllerState s) {
 Error Controller::configure(const RobotParams& params, const ControllerConfig& config, DrivePort& drives) {
   const Error pe = validate(params);
   if (pe.code != Status::kOk) return pe;
-  if (!std::isfinite(config.feedforward_lead_s) || config.feedforward_lead_s < 0.0 || config.feedforward_lead_s > 0.05) {
-    return Error{Status::kInvalidArgument, 0, "feed-forward lead must be in [0, 0.05] s", config.feedforward_lead_s, 0.05};
+  if (!std::isfinite(config.feedforward_lead_periods) || config.feedforward_lead_periods < 0.0 ||
+      config.feedforward_lead_periods > 10.0) {
+    return Error{Status::kInvalidArgument, 0, "feed-forward lead must be in [0, 10] control periods",
+                 config.feedforward_lead_periods, 10.0};
+  }
+  if (!std::isfinite(config.approach_rate_rad_s) || config.approach_rate_rad_s <= 0.0) {
+    return Error{Status::kInvalidArgument, 0, "approach rate must be > 0 [rad/s]", config.approach_rate_rad_s, 0.0};
+  }
+  if (!std::isfinite(config.start_timeout_s) || config.start_timeout_s <= 0.0) {
+    return Error{Status::kInvalidArgument, 0, "start timeout must be > 0 [s]", config.start_timeout_s, 0.0};
   }
   if (!std::isfinite(config.stop_decel_rad_s2) || config.stop_decel_rad_s2 <= 0.0) {
     return Error{Status::kInvalidArgument, 0, "stop deceleration must be > 0 [rad/s^2]", config.stop_decel_rad_s2, 0.0};
@@ -59,6 +67,8 @@ Error Controller::configure(const RobotParams& params, const ControllerConfig& c
   counters_ = ControllerCounters{};
   have_previous_ = false;
   ticks_since_fresh_ = {};
+  idle_wait_ticks_ = 0;
+  segment_hint_ = 0;
   start_requested_ = false;
   configured_ = true;
   return Error{};
@@ -151,11 +161,16 @@ Status Controller::task_read(const TickContext& tick) {
       last_fresh_alpha_rad_[i] = a.position_rad;
       ticks_since_fresh_[k] = 0;
     } else {
-      // A missing sample: carry the angle on at the last rate (the supervisor
-      // stops the robot if samples stay missing).
+      // A missing sample: carry the angle on (the supervisor stops the robot if
+      // samples stay missing). Following a motion, at the rate the motion asks
+      // for over the last tick, which a tracking robot has; else at the last rate.
       all_fresh = false;
       ++counters_.stale_feedback;
-      telemetry_.alpha_rad[i] += telemetry_.alpha_dot_rad_s[i] * period_s();
+      const double rate = state() == ControllerState::kRunning
+                              ? 0.5 * (alpha_dot_d_at_estimate_[i] + telemetry_.alpha_dot_d_rad_s[i])
+                              : telemetry_.alpha_dot_rad_s[i];
+      telemetry_.alpha_rad[i] += rate * period_s();
+      telemetry_.alpha_dot_rad_s[i] = rate;
     }
   }
   have_previous_ = have_previous_ || all_fresh;
@@ -166,9 +181,10 @@ Status Controller::task_trajectory(const TickContext& tick) {
   if (state() == ControllerState::kRunning && motion_ != nullptr) {
     const double t = static_cast<double>(tick.tick - start_tick_) * period_s();
     telemetry_.motion_time_s = t;
-    telemetry_.segment = t <= motion_->duration_s() ? motion_->segment_at(t) + 1 : 0;
-    telemetry_.desired = motion_->eval(t);
-    lead_sample_ = motion_->eval(t + config_.feedforward_lead_s);
+    segment_hint_ = motion_->segment_at(t, segment_hint_);
+    telemetry_.segment = t <= motion_->duration_s() ? segment_hint_ + 1 : 0;
+    telemetry_.desired = motion_->eval(t, segment_hint_);
+    lead_sample_ = motion_->eval(t + config_.feedforward_lead_periods * period_s(), segment_hint_);
   } else {
     telemetry_.segment = 0;
   }
@@ -177,9 +193,9 @@ Status Controller::task_trajectory(const TickContext& tick) {
 
 Status Controller::task_dynamics(const TickContext&) {
   if (state() != ControllerState::kRunning) {
-    // Holding (or idle): no motion, the static torque of the held pose.
+    // Holding (or idle, or approaching the start): the static torque of the held pose.
     telemetry_.alpha_d_rad = hold_alpha_rad_;
-    telemetry_.alpha_dot_d_rad_s = Vec3::Zero();
+    telemetry_.alpha_dot_d_rad_s = hold_rate_rad_s_;
     alpha_dot_d_at_estimate_ = Vec3::Zero();
     telemetry_.tau_d_Nm = hold_tau_Nm_;
     return Status::kOk;
@@ -273,7 +289,22 @@ Status Controller::task_supervision(const TickContext& tick) {
   }
   switch (s) {
     case ControllerState::kIdle: {
-      if (!start_requested_ || !have_previous_) break;
+      if (!start_requested_) break;
+      // A drive that reports a fault is never enabled.
+      for (int i = 0; i < kNumArms; ++i) {
+        const DriveFault f = feedback_.axis[static_cast<std::size_t>(i)].fault;
+        if (f != DriveFault::kNone) {
+          enter_stop(stop_reason_of(f), f == DriveFault::kBusOff ? 0 : static_cast<std::int16_t>(i + 1));
+          return Status::kOk;
+        }
+      }
+      if (!have_previous_) {
+        // Waiting for the drives' first feedback (a CAN bus takes ~20 ticks to come up).
+        if (static_cast<double>(++idle_wait_ticks_) * period_s() > config_.start_timeout_s) {
+          enter_stop(StopReason::kFeedbackLost, 0);
+        }
+        break;
+      }
       // The robot must stand near the motion's start before anything is enabled.
       const Vec3 start = motion_->segment(0).start();
       const Result<Vec3> p = kin_.forward(telemetry_.alpha_rad);
@@ -281,10 +312,12 @@ Status Controller::task_supervision(const TickContext& tick) {
         enter_stop(StopReason::kStartMismatch, 0);  // from idle: stopped, never enabled
         break;
       }
-      // Enable and hold the motion's first point (its angles and static torque).
+      // Enable holding where the robot stands, with the static torque of the start.
       const Result<Vec3> a = kin_.inverse(start);
       const Result<DynamicsResult> d = dyn_.compute(kin_, start, Vec3::Zero(), Vec3::Zero());
-      hold_alpha_rad_ = a.ok() ? *a : telemetry_.alpha_rad;
+      approach_to_rad_ = a.ok() ? *a : telemetry_.alpha_rad;
+      hold_alpha_rad_ = telemetry_.alpha_rad;
+      hold_rate_rad_s_ = Vec3::Zero();
       hold_tau_Nm_ = d.ok() ? d->tau_Nm : Vec3::Zero();
       enabling_ticks_ = 0;
       enabled_ticks_ = 0;
@@ -292,16 +325,32 @@ Status Controller::task_supervision(const TickContext& tick) {
       break;
     }
     case ControllerState::kEnabling: {
-      ++enabling_ticks_;
-      const SupervisorVerdict v = supervisor_.check_enabling(enabling_ticks_);
-      if (v.reason != StopReason::kNone) {
-        enter_stop(v.reason, v.arm);
-        break;
-      }
       bool all_enabled = true;
       for (const AxisFeedback& a : feedback_.axis) all_enabled = all_enabled && a.enabled;
-      enabled_ticks_ = all_enabled ? enabled_ticks_ + 1U : 0U;
-      if (static_cast<double>(enabled_ticks_) * period_s() < config_.enable_settle_s) break;
+      if (!all_enabled) {
+        // Free arms move while the drives come up: follow them, so that enabling does not jolt.
+        enabled_ticks_ = 0;
+        hold_alpha_rad_ = telemetry_.alpha_rad;
+        const SupervisorVerdict v = supervisor_.check_enabling(++enabling_ticks_);
+        if (v.reason != StopReason::kNone) enter_stop(v.reason, v.arm);
+        break;
+      }
+      if (++enabled_ticks_ == 1) {
+        // Every drive holds: now move to the motion's start at the approach rate.
+        approach_from_rad_ = telemetry_.alpha_rad;
+        const double dist = (approach_to_rad_ - approach_from_rad_).cwiseAbs().maxCoeff();
+        approach_ticks_ = static_cast<std::uint32_t>(std::ceil(dist / (config_.approach_rate_rad_s * period_s()))) + 1U;
+      }
+      if (enabled_ticks_ <= approach_ticks_) {
+        const double u = static_cast<double>(enabled_ticks_) / static_cast<double>(approach_ticks_);
+        hold_alpha_rad_ = approach_from_rad_ + u * (approach_to_rad_ - approach_from_rad_);
+        hold_rate_rad_s_ = enabled_ticks_ < approach_ticks_
+                               ? Vec3((approach_to_rad_ - approach_from_rad_) / (approach_ticks_ * period_s()))
+                               : Vec3::Zero();
+        break;
+      }
+      hold_rate_rad_s_ = Vec3::Zero();
+      if (static_cast<double>(enabled_ticks_ - approach_ticks_) * period_s() < config_.enable_settle_s) break;
       const Result<Vec3> p = kin_.forward(telemetry_.alpha_rad);
       const Vec3 start = motion_->segment(0).start();
       if (!p.ok() || (*p - start).norm() > config_.start_tolerance_m) {
@@ -309,6 +358,7 @@ Status Controller::task_supervision(const TickContext& tick) {
         break;
       }
       start_tick_ = tick.tick + 1;
+      segment_hint_ = 0;
       telemetry_.state = ControllerState::kRunning;
       break;
     }
@@ -328,8 +378,17 @@ Status Controller::task_supervision(const TickContext& tick) {
       }
       break;
     }
+    case ControllerState::kStopping: {
+      // The ramp is open loop; should it carry an arm past its limits, cut the power at once.
+      const SupervisorVerdict v = supervisor_.check_tracking(telemetry_.alpha_rad, telemetry_.alpha_rad);
+      if (v.reason == StopReason::kJointLimit) {
+        telemetry_.velocity_ref_rad_s = Vec3::Zero();
+        telemetry_.enable = false;
+        telemetry_.state = ControllerState::kStopped;
+      }
+      break;
+    }
     case ControllerState::kDone:
-    case ControllerState::kStopping:
     case ControllerState::kStopped:
       break;
   }

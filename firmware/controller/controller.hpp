@@ -40,12 +40,14 @@ enum class ControllerState : std::uint8_t {
 
 const char* to_string(ControllerState s);
 
+
 struct ControllerConfig {
   ControlGains gains{};
   DynamicsModel model = DynamicsModel::kFull;
   /// The feed-forward is computed for the instant its command acts: one tick of
-  /// transport delay plus half a tick of zero-order hold. 0 disables it.
-  double feedforward_lead_s = 0.0015;
+  /// transport delay plus half a tick of zero-order hold, in control periods.
+  /// 0 computes it for the tick's own instant.
+  double feedforward_lead_periods = 1.5;
   /// Hold after the motion's end before reporting kDone.
   double settle_s = 0.1;
   /// Hold after the drives report enabled, before the motion starts, so the
@@ -55,8 +57,13 @@ struct ControllerConfig {
   double stop_decel_rad_s2 = 100.0;
   /// Before the drives are enabled the robot must stand within this of the
   /// motion's first point (free arms sag while the drives come up); otherwise
-  /// the drives are never enabled. Enabled, the controller pulls it to the point.
+  /// the drives are never enabled. Enabled, the controller first holds where
+  /// the robot stands, then moves it to the point at approach_rate_rad_s.
   double approach_tolerance_m = 0.010;
+  double approach_rate_rad_s = 0.2;
+  /// After start(), the drives must report feedback within this, or the start
+  /// is abandoned (kFeedbackLost) without enabling anything.
+  double start_timeout_s = 1.0;
   /// After the enable settle time it must stand within this to start.
   double start_tolerance_m = 0.002;
   SupervisorLimits supervision{};
@@ -162,9 +169,15 @@ class Controller {
   bool have_previous_ = false;  // every axis has been sampled at least once
   Vec3 hold_alpha_rad_ = Vec3::Zero();  // pose held while enabling (the motion's start) / done (its end)
   Vec3 hold_tau_Nm_ = Vec3::Zero();     // static torque at that pose
+  Vec3 hold_rate_rad_s_ = Vec3::Zero();  // rate of the held pose while approaching the start
   std::uint64_t start_tick_ = 0;        // tick at which the motion time is 0
   std::uint32_t enabling_ticks_ = 0;
   std::uint32_t enabled_ticks_ = 0;  // consecutive ticks with every drive enabled
+  std::uint32_t idle_wait_ticks_ = 0;  // ticks since start() without usable feedback
+  Vec3 approach_from_rad_ = Vec3::Zero();  // where the robot stood when every drive was enabled
+  Vec3 approach_to_rad_ = Vec3::Zero();    // the motion's first point
+  std::uint32_t approach_ticks_ = 0;       // length of the move between them
+  int segment_hint_ = 0;                   // the segment of the last tick (constant-time lookup)
   bool start_requested_ = false;
 };
 

@@ -23,18 +23,27 @@ const char* to_string(StopReason r) {
   return "unknown";
 }
 
+StopReason stop_reason_of(DriveFault f) {
+  switch (f) {
+    case DriveFault::kNone: return StopReason::kNone;
+    case DriveFault::kDriveFault: return StopReason::kDriveFault;
+    case DriveFault::kHeartbeatLost: return StopReason::kHeartbeatLost;
+    case DriveFault::kFeedbackLost: return StopReason::kFeedbackLost;
+    case DriveFault::kBusOff: return StopReason::kBusOff;
+    case DriveFault::kConfiguration: return StopReason::kConfiguration;
+  }
+  return StopReason::kDriveFault;
+}
+
 SupervisorVerdict Supervisor::check_feedback(const DriveFeedback& fb, bool expect_enabled) {
   for (int i = 0; i < kNumArms; ++i) {
     const auto k = static_cast<std::size_t>(i);
     const AxisFeedback& a = fb.axis[k];
     const auto arm = static_cast<std::int16_t>(i + 1);
-    switch (a.fault) {
-      case DriveFault::kNone: break;
-      case DriveFault::kDriveFault: return {StopReason::kDriveFault, arm, static_cast<double>(a.error_code)};
-      case DriveFault::kHeartbeatLost: return {StopReason::kHeartbeatLost, arm, 0.0};
-      case DriveFault::kFeedbackLost: return {StopReason::kFeedbackLost, arm, 0.0};
-      case DriveFault::kBusOff: return {StopReason::kBusOff, 0, 0.0};
-      case DriveFault::kConfiguration: return {StopReason::kConfiguration, arm, 0.0};
+    if (a.fault != DriveFault::kNone) {
+      // A bus-off concerns the whole robot; the drive's own error code says what faulted.
+      return {stop_reason_of(a.fault), a.fault == DriveFault::kBusOff ? std::int16_t{0} : arm,
+              static_cast<double>(a.error_code)};
     }
     missing_[k] = a.fresh ? 0U : missing_[k] + 1U;
     if (missing_[k] > limits_.feedback_timeout_ticks) {

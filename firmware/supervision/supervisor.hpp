@@ -28,6 +28,8 @@ enum class StopReason : std::uint8_t {
 };
 
 const char* to_string(StopReason r);
+/// The stop a drive's fault calls for (kNone for none).
+StopReason stop_reason_of(DriveFault f);
 
 struct SupervisorLimits {
   double following_error_rad = 0.05;   // ~ 20 mm at the tool

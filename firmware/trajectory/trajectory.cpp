@@ -104,9 +104,21 @@ int Motion::segment_at(double t_s) const {
   return lo;
 }
 
-CartesianSample Motion::eval(double t_s) const {
+int Motion::segment_at(double t_s, int hint) const {
+  if (hint < 0 || hint >= count_) return segment_at(t_s);
+  const auto start = [this](int i) { return start_s_[static_cast<std::size_t>(i)]; };
+  for (int i = hint; i < count_ && i <= hint + 1; ++i) {
+    // Segment i holds [start(i), start(i+1)); the last one also everything after it.
+    if (start(i) <= t_s && (i == count_ - 1 || t_s < start(i + 1))) return i;
+  }
+  return segment_at(t_s);
+}
+
+CartesianSample Motion::eval(double t_s) const { return eval(t_s, -1); }
+
+CartesianSample Motion::eval(double t_s, int hint) const {
   if (count_ == 0) return CartesianSample{};
-  const int i = segment_at(t_s);
+  const int i = segment_at(t_s, hint);
   return segments_[static_cast<std::size_t>(i)].eval(t_s - start_s_[static_cast<std::size_t>(i)]);
 }
 

@@ -63,10 +63,15 @@ class Motion {
   double duration_s() const { return start_s_[static_cast<std::size_t>(count_)]; }
 
   /// Index of the segment active at time t (0-based; clamped to the first and last).
+  /// A binary search over the segment start times (at most 8 steps).
   int segment_at(double t_s) const;
+  /// The same, starting from `hint` (the segment of a nearby earlier time): constant
+  /// time when t is in that segment or the next, as it is tick after tick.
+  int segment_at(double t_s, int hint) const;
   /// Sample at time t from the motion's start; at rest before 0 and after the end.
-  /// Cost: a binary search over the segment start times (at most 8 steps) and one polynomial.
   CartesianSample eval(double t_s) const;
+  /// The same, with segment_at(t, hint): constant time along a motion.
+  CartesianSample eval(double t_s, int hint) const;
 
  private:
   std::array<Segment, kMaxSegments> segments_{};

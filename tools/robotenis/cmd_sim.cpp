@@ -40,8 +40,8 @@ double parse_nonnegative(const std::string& text, const std::string& what) {
 void print_summary(const host_sim::SimSummary& s) {
   std::printf("RoboTenis simulation: control %s, model %s, %s\n", s.control.c_str(), s.model.c_str(),
               s.completed ? "motion completed" : ("STOPPED: " + s.stop_reason).c_str());
-  std::printf("  motion %.3f s, %llu ticks of 1 ms, %.0fx faster than real time\n", s.motion_duration_s,
-              static_cast<unsigned long long>(s.ticks), s.realtime_factor);
+  std::printf("  motion %.3f s, %llu ticks of %g ms, %.0fx faster than real time\n", s.motion_duration_s,
+              static_cast<unsigned long long>(s.ticks), 1000.0 * s.period_s, s.realtime_factor);
   std::printf("  position error   max %.3f mm   rms %.3f mm\n", s.max_position_error_mm, s.rms_position_error_mm);
   std::printf("  peak speed %.3f m/s, peak acceleration %.2f g\n", s.peak_speed_mps, s.peak_accel_g);
   for (std::size_t i = 0; i < 3; ++i) {
@@ -86,7 +86,7 @@ void add_sim_command(CLI::App& app) {
   sim->add_option("--model", o->model, "feed-forward model: full (default), lumped, massless");
   sim->add_option("--kp", o->kp, "position gain Kp [1/s]");
   sim->add_option("--kd", o->kd, "velocity-error gain Kd [-]");
-  sim->add_option("--lead", o->lead, "feed-forward lead [s] (default 0.0015: one tick of bus delay + half a tick)");
+  sim->add_option("--lead", o->lead, "feed-forward lead [s] (default 1.5 control periods: one tick of bus delay + half a tick)");
   sim->add_option("--bus", o->bus, "drive bus: direct (in-process drives, default) or can (CiA 402 over an in-memory CAN bus)");
   sim->add_option("--fault", o->fault, "with --bus can: inject heartbeat, tpdo, emcy, bus-off or corrupt-tpdo");
   sim->add_option("--fault-axis", o->fault_axis, "the drive (1..3) the fault concerns (default 1)");
@@ -122,7 +122,9 @@ void add_sim_command(CLI::App& app) {
     base.controller.model = parse_model(o->model);
     if (!o->kp.empty()) base.controller.gains.kp_per_s = parse_nonnegative(o->kp, "--kp");
     if (!o->kd.empty()) base.controller.gains.kd = parse_nonnegative(o->kd, "--kd");
-    if (!o->lead.empty()) base.controller.feedforward_lead_s = parse_nonnegative(o->lead, "--lead");
+    if (!o->lead.empty()) {
+      base.controller.feedforward_lead_periods = parse_nonnegative(o->lead, "--lead") / params.control_period_s;
+    }
     if (o->bus == "can") {
       base.bus = host_sim::SimBus::kCan;
     } else if (o->bus != "direct") {
