@@ -55,7 +55,7 @@ int run(const FwOptions& o) {
                             kin, motion);
   ControllerConfig cfg;
   if (parse_control_form(o.control.c_str(), cfg.gains.form) != Status::kOk) {
-    throw tools::CliError("--control: '" + o.control + "' is not one of ffpd, ffpd-vel, pd");
+    throw tools::CliError("--control: '" + o.control + "' is not one of ffpd, ffpd-vel, pd-vel, pd");
   }
   cfg.model = tools::parse_model(o.model);
 
@@ -182,7 +182,7 @@ int main(int argc, char** argv) {
   app.add_option("--vmax", o.vmax, "peak speed of every segment [m/s] (default 4)");
   app.add_option("--amax", o.amax, "peak acceleration of every segment [m/s^2] (default 98.1)");
   app.add_option("--robot", o.robot, "robot file (reference-robot.toml format)");
-  app.add_option("--control", o.control, "control law: ffpd, ffpd-vel (default), pd");
+  app.add_option("--control", o.control, "control law: ffpd, ffpd-vel (default), pd-vel, pd");
   app.add_option("--model", o.model, "feed-forward model: full (default), lumped, massless");
   app.add_option("--priority", o.priority, "SCHED_FIFO priority, 0 for none (default 80)");
   app.add_option("--cpu", o.cpu, "pin to this CPU (default: no pinning)");

@@ -235,6 +235,8 @@ TEST(CliDynamics, BadInputs) {
                      " --vmax 2 --amax 39.24",
                  "segment 2: segment has zero length");
   check_rejected("dynamics " + seed + " --motion x.csv --vmax 2 --amax 39.24", "not both");
+  check_rejected("dynamics " + seed + " --vmax 1e-300 --amax 39.24", "segment 1: limits too low");
+  check_rejected("dynamics " + seed + " --vmax 2 --amax 1e-12", "segment 1: limits too low");
 }
 
 TEST(CliDynamics, ModelsTableListsTheThreeModels) {
@@ -281,8 +283,9 @@ TEST(CliSim, CompareWritesOneSummaryPerController) {
   const std::string j = slurp(json);
   int controls = 0;
   for (std::size_t at = j.find("\"control\": "); at != std::string::npos; at = j.find("\"control\": ", at + 1)) ++controls;
-  LONGS_EQUAL(7, controls);
+  LONGS_EQUAL(8, controls);
   CHECK(j.find("\"control\": \"pd\"") != std::string::npos);
+  CHECK(j.find("\"control\": \"pd-vel\"") != std::string::npos);
   CHECK(j.find("\"control\": \"ffpd\", \"model\": \"massless\"") != std::string::npos);
   CHECK(j.find("\"control\": \"ffpd-vel\", \"model\": \"full\"") != std::string::npos);
 }
@@ -296,6 +299,10 @@ TEST(CliSim, RejectedMotionAndBadOptions) {
   check_rejected("sim --encoder-noise -1", "--encoder-noise: must be >= 0");
   check_rejected("sim --friction-coulomb x", "--friction-coulomb: 'x' is not a finite number");
   check_rejected("sim --kp -5", "--kp: must be >= 0");
+  check_rejected("sim --kp 5000", "Kp above its bound");
+  check_rejected("sim --kd 50", "Kd above its bound");
+  // Limits the drives cannot follow: rejected with the segment, the arm and the reason, before anything moves.
+  check_rejected("sim --vmax 200 --amax 3000", "motion rejected: joint limit: segment 1: arm 1: joint velocity above the drive velocity limit");
   check_rejected("sim --bus ethercat", "--bus: 'ethercat'");
   check_rejected("sim --motion /nonexistent.csv", "cannot be opened");
 }

@@ -140,7 +140,8 @@ TEST(ControlLaw, EachFormMatchesAHandComputation) {
   const Case cases[] = {
       {ControlForm::kFfpd, Vec3(2.2, -1.15, 0.25)},     // Kp e + Kd (w_d - w) + tau_d / K_V
       {ControlForm::kFfpdVel, Vec3(3.2, -3.15, 0.75)},  // ... + w_d
-      {ControlForm::kPd, Vec3(1.7, -2.65, 0.55)},       // Kp e + Kd (w_d - w) + w_d
+      {ControlForm::kPdVel, Vec3(1.7, -2.65, 0.55)},    // Kp e + Kd (w_d - w) + w_d
+      {ControlForm::kPd, Vec3(0.7, -0.65, 0.05)},       // Kp e + Kd (w_d - w)
   };
   for (const Case& c : cases) {
     const ControlOutput out = make_law(c.form, 60.0, 0.5).update(hand_input());
@@ -163,7 +164,7 @@ TEST(ControlLaw, ReferenceIsClampedToTheVelocityLimit) {
   CHECK_TRUE(out.clamped[1]);
   CHECK_FALSE(out.clamped[2]);  // on the limit, not beyond it
   // A large position error saturates the same way in every form.
-  for (ControlForm f : {ControlForm::kFfpd, ControlForm::kFfpdVel, ControlForm::kPd}) {
+  for (ControlForm f : {ControlForm::kFfpd, ControlForm::kFfpdVel, ControlForm::kPdVel, ControlForm::kPd}) {
     ControlInput big;
     big.alpha_d_rad = Vec3(1.0, -1.0, 0.1);
     const ControlOutput o = make_law(f, 60.0, 0.0).update(big);
@@ -176,7 +177,7 @@ TEST(ControlLaw, ReferenceIsClampedToTheVelocityLimit) {
 }
 
 TEST(ControlLaw, NonFiniteInputNeverLeavesANonFiniteReference) {
-  for (ControlForm f : {ControlForm::kFfpd, ControlForm::kFfpdVel, ControlForm::kPd}) {
+  for (ControlForm f : {ControlForm::kFfpd, ControlForm::kFfpdVel, ControlForm::kPdVel, ControlForm::kPd}) {
     const ControlLaw law = make_law(f, 60.0, 0.5);
     for (double bad : {kNaN, kInf, -kInf}) {
       for (int field = 0; field < 6; ++field) {
@@ -189,8 +190,9 @@ TEST(ControlLaw, NonFiniteInputNeverLeavesANonFiniteReference) {
           CHECK(std::isfinite(out.velocity_ref_rad_s[i]));
           CHECK(std::fabs(out.velocity_ref_rad_s[i]) <= 15.0);
         }
-        const bool used = !(f == ControlForm::kPd && field == 2) &&    // pd ignores tau_d
-                          !(f == ControlForm::kFfpd && field == 5);   // the literal form has no w_ff
+        const bool no_model = f == ControlForm::kPd || f == ControlForm::kPdVel;
+        const bool used = !(no_model && field == 2) &&                 // the PD forms ignore tau_d
+                          !((f == ControlForm::kFfpd || f == ControlForm::kPd) && field == 5);  // no w_ff there
         if (used) CHECK_TRUE(out.clamped[1]);
         // The other arms are unaffected.
         const ControlOutput clean = law.update(hand_input());
@@ -220,6 +222,8 @@ TEST(ControlLaw, MakeRejectsBadGains) {
       {&ControlGains::kp_per_s, kInf, "Kp"},
       {&ControlGains::kd, -0.1, "Kd"},
       {&ControlGains::kd, kNaN, "Kd"},
+      {&ControlGains::kp_per_s, ControlLaw::kMaxKp_per_s * 1.01, "Kp above its bound"},
+      {&ControlGains::kd, ControlLaw::kMaxKd * 1.01, "Kd above its bound"},
       {&ControlGains::velocity_gain_Nms_per_rad, 0.0, "K_V"},
       {&ControlGains::velocity_gain_Nms_per_rad, -30.0, "K_V"},
       {&ControlGains::velocity_gain_Nms_per_rad, kNaN, "K_V"},
@@ -253,7 +257,7 @@ TEST(ControlLaw, ParseNames) {
     ControlForm form;
   };
   for (const Form& f : {Form{"ffpd", ControlForm::kFfpd}, Form{"ffpd-vel", ControlForm::kFfpdVel},
-                        Form{"pd", ControlForm::kPd}}) {
+                        Form{"pd-vel", ControlForm::kPdVel}, Form{"pd", ControlForm::kPd}}) {
     ControlForm out = f.form == ControlForm::kPd ? ControlForm::kFfpd : ControlForm::kPd;
     CHECK_STATUS(Status::kOk, robotenis::parse_control_form(f.name, out));
     CHECK(out == f.form);

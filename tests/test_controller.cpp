@@ -68,11 +68,11 @@ struct Rig {
   Scheduler sched{clock};
 
   /// Ideal integrating drives need no torque feed-forward and have no velocity
-  /// loop to damp: the rig uses plain PD (with the desired velocity) and Kd = 0
+  /// loop to damp: the rig uses PD with the desired velocity (pd-vel) and Kd = 0
   /// (with a one-tick delay, Kd > 1 would make such drives diverge).
   static ControllerConfig pd_config() {
     ControllerConfig c;
-    c.gains.form = ControlForm::kPd;
+    c.gains.form = ControlForm::kPdVel;
     c.gains.kd = 0.0;
     return c;
   }

@@ -9,6 +9,7 @@ const char* to_string(ControlForm f) {
   switch (f) {
     case ControlForm::kFfpd: return "ffpd";
     case ControlForm::kFfpdVel: return "ffpd-vel";
+    case ControlForm::kPdVel: return "pd-vel";
     case ControlForm::kPd: return "pd";
   }
   return "unknown";
@@ -18,6 +19,7 @@ Status parse_control_form(const char* text, ControlForm& out) {
   if (text == nullptr) return Status::kInvalidArgument;
   if (std::strcmp(text, "ffpd") == 0) { out = ControlForm::kFfpd; return Status::kOk; }
   if (std::strcmp(text, "ffpd-vel") == 0) { out = ControlForm::kFfpdVel; return Status::kOk; }
+  if (std::strcmp(text, "pd-vel") == 0) { out = ControlForm::kPdVel; return Status::kOk; }
   if (std::strcmp(text, "pd") == 0) { out = ControlForm::kPd; return Status::kOk; }
   return Status::kInvalidArgument;
 }
@@ -26,8 +28,14 @@ Result<ControlLaw> ControlLaw::make(const ControlGains& gains) {
   if (!std::isfinite(gains.kp_per_s) || gains.kp_per_s < 0.0) {
     return Error{Status::kInvalidArgument, 0, "Kp must be >= 0 [1/s]", gains.kp_per_s, 0.0};
   }
+  if (gains.kp_per_s > kMaxKp_per_s) {
+    return Error{Status::kInvalidArgument, 0, "Kp above its bound [1/s]", gains.kp_per_s, kMaxKp_per_s};
+  }
   if (!std::isfinite(gains.kd) || gains.kd < 0.0) {
     return Error{Status::kInvalidArgument, 0, "Kd must be >= 0", gains.kd, 0.0};
+  }
+  if (gains.kd > kMaxKd) {
+    return Error{Status::kInvalidArgument, 0, "Kd above its bound", gains.kd, kMaxKd};
   }
   if (!std::isfinite(gains.velocity_gain_Nms_per_rad) || gains.velocity_gain_Nms_per_rad <= 0.0) {
     return Error{Status::kInvalidArgument, 0, "K_V must be > 0 [N m s/rad]", gains.velocity_gain_Nms_per_rad, 0.0};
@@ -50,8 +58,10 @@ ControlOutput ControlLaw::update(const ControlInput& in) const {
     case ControlForm::kFfpdVel:
       ref += in.tau_d_Nm / g.velocity_gain_Nms_per_rad + in.alpha_dot_ff_rad_s;
       break;
-    case ControlForm::kPd:
+    case ControlForm::kPdVel:
       ref += in.alpha_dot_ff_rad_s;
+      break;
+    case ControlForm::kPd:
       break;
   }
   ControlOutput out;

@@ -8,7 +8,8 @@
 //   kFfpdVel  eq. (11) plus the desired velocity: w_ref of kFfpd + w_ff. With the
 //             drive's tau = K_V (w_ref - w) this cancels the drive's own -K_V w,
 //             so a perfect model and Kp = Kd = 0 track exactly.
-//   kPd       the baseline without model: Kp (a_d - a) + Kd (w_d - w) + w_ff.
+//   kPdVel    PD with the desired velocity, no model: Kp (a_d - a) + Kd (w_d - w) + w_ff.
+//   kPd       plain PD, no feed-forward at all: Kp (a_d - a) + Kd (w_d - w).
 // (w = alpha_dot, a = alpha.) The reference is clamped to the drive velocity limit.
 // w_d is the desired rate at the instant the estimate w stands for; w_ff (and
 // tau_d) the desired rate (torque) at the instant the command will act. With no
@@ -23,10 +24,10 @@
 
 namespace robotenis {
 
-enum class ControlForm : std::uint8_t { kFfpd, kFfpdVel, kPd };
+enum class ControlForm : std::uint8_t { kFfpd, kFfpdVel, kPdVel, kPd };
 
 const char* to_string(ControlForm f);
-/// Parses "ffpd", "ffpd-vel" or "pd". @retval kInvalidArgument otherwise.
+/// Parses "ffpd", "ffpd-vel", "pd-vel" or "pd". @retval kInvalidArgument otherwise.
 Status parse_control_form(const char* text, ControlForm& out);
 
 struct ControlGains {
@@ -55,7 +56,13 @@ struct ControlOutput {
 
 class ControlLaw {
  public:
-  /// @retval kInvalidArgument  a gain is negative or not finite, or K_V / limit not > 0
+  /// Upper bounds of the gains, far enough above the defaults to tune, low
+  /// enough that a typing error cannot make the loop violently unstable (on the
+  /// reference robot it rings from Kp ~ 1800 /s, or Kd ~ 11).
+  static constexpr double kMaxKp_per_s = 1000.0;
+  static constexpr double kMaxKd = 8.0;
+
+  /// @retval kInvalidArgument  a gain is negative, above its bound or not finite, or K_V / limit not > 0
   static Result<ControlLaw> make(const ControlGains& gains);
   ControlLaw() = default;
 

@@ -47,6 +47,10 @@ Result<Segment> Segment::make(const Vec3& start_m, const Vec3& end_m, double v_m
   const double t_v = kPeakVelocityFactor * length / v_max_m_s;
   const double t_a = std::sqrt(peak_acceleration_factor() * length / a_max_m_s2);
   s.duration_s_ = t_v > t_a ? t_v : t_a;
+  if (!(s.duration_s_ <= kMaxSegmentDuration_s)) {
+    return Error{Status::kInvalidArgument, 0, "limits too low: the segment would last too long [s]", s.duration_s_,
+                 kMaxSegmentDuration_s};
+  }
   return s;
 }
 
@@ -138,7 +142,11 @@ Error validate_motion(const Motion& motion, const DeltaKinematics& kin, const Mo
         return e;
       }
     }
-    const int steps = static_cast<int>(std::ceil(seg.duration_s() / options.sample_period_s));
+    const double n_samples = std::ceil(seg.duration_s() / options.sample_period_s);
+    if (!(n_samples < 1e7)) {
+      return Error{Status::kInvalidArgument, 0, "too many validation samples in a segment", n_samples, 1e7, index};
+    }
+    const int steps = static_cast<int>(n_samples);
     for (int n = 0; n <= steps; ++n) {
       const double t = n == steps ? seg.duration_s() : n * options.sample_period_s;
       const CartesianSample s = seg.eval(t);

@@ -11,6 +11,10 @@
 
 namespace robotenis {
 
+/// The longest segment the project accepts: limits that would stretch one
+/// segment beyond this are taken for a mistake (a v_max in mm/s, say).
+inline constexpr double kMaxSegmentDuration_s = 600.0;
+
 /// Peak of ds/du, at u = 1/2.
 inline constexpr double kPeakVelocityFactor = 35.0 / 16.0;
 /// Peak of |d2s/du2| = 420 u^2 (1-u)^2 (1-2u), at u* = (5 - sqrt 5) / 10.
@@ -28,7 +32,8 @@ class Segment {
  public:
   /// The shortest segment from `start` to `end` under v_max and a_max:
   /// T = max(2.1875 D / v_max, sqrt(7.5131884 D / a_max)).
-  /// @retval kInvalidArgument  non-finite point, zero length, or a limit that is not > 0
+  /// @retval kInvalidArgument  non-finite point, zero length, a limit that is not > 0,
+  ///                           or limits so low that the segment would last over kMaxSegmentDuration_s
   static Result<Segment> make(const Vec3& start_m, const Vec3& end_m, double v_max_m_s, double a_max_m_s2);
 
   /// Sample at local time t in [0, duration]; clamped outside (at rest at the ends).

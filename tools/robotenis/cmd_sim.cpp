@@ -82,7 +82,8 @@ void add_sim_command(CLI::App& app) {
   sim->add_option("--motion", o->motion, "motion file (default: the built-in 20-segment table-tennis motion)");
   sim->add_option("--vmax", o->vmax, "peak speed of every segment [m/s] (default 4)");
   sim->add_option("--amax", o->amax, "peak acceleration of every segment [m/s^2] (default 98.1)");
-  sim->add_option("--control", o->control, "control law: ffpd (seed eq. 11), ffpd-vel (default), pd");
+  sim->add_option("--control", o->control,
+                  "control law: ffpd (seed eq. 11), ffpd-vel (eq. 11 + desired velocity, default), pd-vel, pd (plain)");
   sim->add_option("--model", o->model, "feed-forward model: full (default), lumped, massless");
   sim->add_option("--kp", o->kp, "position gain Kp [1/s]");
   sim->add_option("--kd", o->kd, "velocity-error gain Kd [-]");
@@ -117,7 +118,7 @@ void add_sim_command(CLI::App& app) {
 
     host_sim::SimOptions base;
     if (parse_control_form(o->control.c_str(), base.controller.gains.form) != Status::kOk) {
-      throw CliError("--control: '" + o->control + "' is not one of ffpd, ffpd-vel, pd");
+      throw CliError("--control: '" + o->control + "' is not one of ffpd, ffpd-vel, pd-vel, pd");
     }
     base.controller.model = parse_model(o->model);
     if (!o->kp.empty()) base.controller.gains.kp_per_s = parse_nonnegative(o->kp, "--kp");
@@ -148,7 +149,8 @@ void add_sim_command(CLI::App& app) {
     if (o->compare) {
       struct Case { ControlForm form; DynamicsModel model; };
       const Case cases[] = {
-          {ControlForm::kPd, DynamicsModel::kFull},          {ControlForm::kFfpd, DynamicsModel::kMassless},
+          {ControlForm::kPd, DynamicsModel::kFull},          {ControlForm::kPdVel, DynamicsModel::kFull},
+          {ControlForm::kFfpd, DynamicsModel::kMassless},
           {ControlForm::kFfpd, DynamicsModel::kLumped},      {ControlForm::kFfpd, DynamicsModel::kFull},
           {ControlForm::kFfpdVel, DynamicsModel::kMassless}, {ControlForm::kFfpdVel, DynamicsModel::kLumped},
           {ControlForm::kFfpdVel, DynamicsModel::kFull},
@@ -164,7 +166,7 @@ void add_sim_command(CLI::App& app) {
         host_sim::SimSummary s;
         const Error e = host_sim::run_simulation(params, motion, opt, s, nullptr);
         if (e.code != Status::kOk) throw CliError("simulation refused: " + describe(e));
-        if (c.form == ControlForm::kPd) s.model = "none";
+        if (c.form == ControlForm::kPd || c.form == ControlForm::kPdVel) s.model = "none";
         const double peak = std::max({s.peak_torque_Nm[0], s.peak_torque_Nm[1], s.peak_torque_Nm[2]});
         std::printf("%-9s %-10s %14.3f %14.3f %18.2f %10s\n", s.control.c_str(), s.model.c_str(),
                     s.max_position_error_mm, s.rms_position_error_mm, peak, s.completed ? "yes" : s.stop_reason.c_str());
