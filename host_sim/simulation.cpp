@@ -107,6 +107,23 @@ class SimDrives {
   std::uint64_t load_n_ = 0;
 };
 
+/// The scheduler's clock in the simulation: the simulated time of the tick,
+/// plus the real time spent since the tick began. Tick intervals are then the
+/// control period exactly (lock step with the plant), while the execution
+/// times of the tasks, and so the overruns, are real measurements.
+class LockstepClock final : public Clock {
+ public:
+  void begin_tick(std::uint64_t sim_ns) {
+    sim_ns_ = sim_ns;
+    host_origin_ns_ = platform::monotonic_now_ns();
+  }
+
+ private:
+  std::uint64_t DoNowNs() const override { return sim_ns_ + (platform::monotonic_now_ns() - host_origin_ns_); }
+  std::uint64_t sim_ns_ = 0;
+  std::uint64_t host_origin_ns_ = 0;
+};
+
 }  // namespace
 
 bool parse_bus_fault(const std::string& text, BusFault::Kind& out) {
@@ -142,7 +159,7 @@ Error run_simulation(const RobotParams& params, const Motion& motion, const SimO
   const Error me = controller->load_motion(motion);
   if (me.code != Status::kOk) return me;  // rejected: the drives were never enabled
 
-  platform::MonotonicClock clock;
+  LockstepClock clock;
   SchedulerConfig sc;
   sc.period_ns = static_cast<std::uint64_t>(std::llround(params.control_period_s * 1e9));
   auto scheduler = std::make_unique<Scheduler>(clock, sc);
@@ -170,6 +187,7 @@ Error run_simulation(const RobotParams& params, const Motion& motion, const SimO
   const auto wall_start = std::chrono::steady_clock::now();
   std::uint64_t tick = 0;
   for (; tick < max_ticks && !controller->finished(); ++tick) {
+    clock.begin_tick(tick * sc.period_ns);
     drives->begin_tick(tick * period_us);
     if (options.fault.kind != BusFault::Kind::kNone && tick == fault_tick) drives->inject(options.fault, params);
     (void)scheduler->tick();  // read -> trajectory -> dynamics -> control -> write -> supervision
@@ -210,6 +228,8 @@ Error run_simulation(const RobotParams& params, const Motion& motion, const SimO
       r.alpha_d_rad = arr(tm.alpha_d_rad);
       r.alpha_rad = arr(tm.alpha_rad);
       r.alpha_dot_rad_s = arr(tm.alpha_dot_rad_s);
+      r.alpha_dot_d_rad_s = arr(tm.alpha_dot_d_rad_s);
+      r.alpha_dot_true_rad_s = truth.alpha_dot_rad_s;
       r.tau_d_Nm = arr(tm.tau_d_Nm);
       r.velocity_ref_rad_s = arr(tm.velocity_ref_rad_s);
       r.drive_torque_Nm = truth.drive_torque_Nm;
@@ -252,12 +272,14 @@ bool write_log_csv(const std::string& path, const std::vector<LogRow>& log) {
   if (f == nullptr) return false;
   std::fputs(
       "t,motion_t,state,segment,xd,yd,zd,x,y,z,vx,vy,vz,ax,ay,az,alpha_d1,alpha_d2,alpha_d3,alpha1,alpha2,alpha3,"
-      "alpha_dot1,alpha_dot2,alpha_dot3,tau_d1,tau_d2,tau_d3,vel_ref1,vel_ref2,vel_ref3,torque1,torque2,torque3\n",
+      "alpha_dot1,alpha_dot2,alpha_dot3,alpha_dot_d1,alpha_dot_d2,alpha_dot_d3,alpha_dot_true1,alpha_dot_true2,"
+      "alpha_dot_true3,tau_d1,tau_d2,tau_d3,vel_ref1,vel_ref2,vel_ref3,torque1,torque2,torque3\n",
       f);
   for (const LogRow& r : log) {
     std::fprintf(f, "%.6f,%.6f,%u,%u", r.t_s, r.motion_time_s, r.state, r.segment);
     for (const auto* v : {&r.p_d_m, &r.p_m, &r.v_m_s, &r.a_m_s2, &r.alpha_d_rad, &r.alpha_rad, &r.alpha_dot_rad_s,
-                          &r.tau_d_Nm, &r.velocity_ref_rad_s, &r.drive_torque_Nm}) {
+                          &r.alpha_dot_d_rad_s, &r.alpha_dot_true_rad_s, &r.tau_d_Nm, &r.velocity_ref_rad_s,
+                          &r.drive_torque_Nm}) {
       std::fprintf(f, ",%.9g,%.9g,%.9g", (*v)[0], (*v)[1], (*v)[2]);
     }
     std::fputc('\n', f);

@@ -2,9 +2,10 @@
 // board (the same Controller, the same Scheduler, the same task order), flying
 // a motion against the software plant in lock step, tick by tick.
 //
-// Time: the controller sees only the tick index; the scheduler measures task
-// execution with the host's monotonic clock (real nanoseconds), so the
-// execution figures are real while the run stays deterministic.
+// Time: the controller sees only the tick index, and the scheduler's clock
+// advances one control period a tick in lock step with the plant; within a
+// tick it runs on the host's monotonic clock, so the task execution times (and
+// overruns) are real measurements while the run stays deterministic.
 #pragma once
 
 #include <array>
@@ -62,7 +63,10 @@ struct LogRow {
   std::array<double, 3> p_d_m, p_m;  // desired and actual (plant truth) platform position
   std::array<double, 3> v_m_s;       // actual platform velocity
   std::array<double, 3> a_m_s2;      // actual platform acceleration
-  std::array<double, 3> alpha_d_rad, alpha_rad, alpha_dot_rad_s;  // desired, measured, estimated rate
+  std::array<double, 3> alpha_d_rad, alpha_rad;  // desired, measured (encoders)
+  std::array<double, 3> alpha_dot_rad_s;         // the controller's rate estimate
+  std::array<double, 3> alpha_dot_d_rad_s;       // desired rate (at the feed-forward instant)
+  std::array<double, 3> alpha_dot_true_rad_s;    // the plant's true rate
   std::array<double, 3> tau_d_Nm, velocity_ref_rad_s, drive_torque_Nm;
 };
 

@@ -59,6 +59,12 @@ int run(const FwOptions& o) {
   }
   cfg.model = tools::parse_model(o.model);
 
+  if (o.max_missed < 1 || o.max_missed > 1000) throw tools::CliError("--max-missed-tpdo: must be in 1..1000");
+  if (o.iface.empty() || o.iface.size() > 15) {
+    throw tools::CliError("--can: '" + o.iface + "' is not an interface name (1 to 15 characters)");
+  }
+  if (o.priority < 0 || o.priority > 99) throw tools::CliError("--priority: must be in 0..99");
+
   // The bus: only the frames the master reads (TPDO1, EMCY, SDO responses, heartbeats).
   std::vector<can::SocketCanBus::Filter> filters;
   for (std::uint8_t id : params.can.node_ids) {
@@ -71,7 +77,6 @@ int run(const FwOptions& o) {
     std::fprintf(stderr, "robotenis-fw: error: %s\n", bus_error.format(msg, sizeof msg));
     return 1;
   }
-  if (o.max_missed < 1 || o.max_missed > 1000) throw tools::CliError("--max-missed-tpdo: must be in 1..1000");
   canopen::MasterOptions mo;
   mo.max_missed_tpdo = static_cast<std::uint32_t>(o.max_missed);
   cfg.supervision.feedback_timeout_ticks = static_cast<std::uint32_t>(o.max_missed);

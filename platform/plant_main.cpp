@@ -46,11 +46,17 @@ int run(const PlantCliOptions& o) {
   po.friction_coulomb_Nm = tools::parse_number(o.friction_coulomb, "--friction-coulomb");
   po.encoder_noise_counts = tools::parse_number(o.encoder_noise, "--encoder-noise");
   const double duration_s = tools::parse_number(o.duration, "--duration");
+  if (duration_s < 0.0) throw tools::CliError("--duration: must be >= 0 (0 runs until a signal), got " + o.duration);
   auto plant = std::make_unique<host_sim::Plant>();
   const Error pe = plant->configure(params, po);
   if (pe.code != Status::kOk) throw tools::CliError("plant: " + tools::describe(pe));
   const Error re = plant->reset(tools::parse_point(o.start, "--start"));
   if (re.code != Status::kOk) throw tools::CliError("--start: " + tools::describe(re));
+
+  const double sync_timeout_ms = tools::parse_positive(o.sync_timeout_ms, "--sync-timeout-ms");
+  if (o.iface.empty() || o.iface.size() > 15) {
+    throw tools::CliError("--can: '" + o.iface + "' is not an interface name (1 to 15 characters)");
+  }
 
   // One socket per drive, each seeing only what a drive receives: NMT, SYNC, its RPDO1 and SDO requests.
   std::array<std::unique_ptr<can::SocketCanBus>, kNumArms> sockets;
@@ -69,7 +75,6 @@ int run(const PlantCliOptions& o) {
     buses[i] = sockets[i].get();
     fds[i] = {sockets[i]->fd(), POLLIN, 0};
   }
-  const double sync_timeout_ms = tools::parse_positive(o.sync_timeout_ms, "--sync-timeout-ms");
   auto drives = std::make_unique<host_sim::SimulatedDriveBus>(
       buses, *plant, params, 100000, static_cast<std::uint64_t>(sync_timeout_ms * 1000.0));
 

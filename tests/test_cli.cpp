@@ -114,6 +114,7 @@ TEST(CliKinematics, BadNumbersAndPoints) {
   check_rejected("ik 0 0", "point: At least 3 required but received 2");
   check_rejected("ik 0 0 abc", "Z: 'abc' is not a finite number");
   check_rejected("ik 0 nan 0.75", "Y: 'nan'");
+  check_rejected("ik 0x1 0 0.75", "X: '0x1' is not a finite number");
   check_rejected("ik 0 0 1.5", "z above the workspace maximum");
   check_rejected("ik 0.31 0 0.75", "x above the workspace maximum");
   check_rejected("fk 0.1 0.1 2.0", "arm 3: alpha above the joint maximum");
@@ -229,6 +230,9 @@ TEST(CliDynamics, BadInputs) {
   check_rejected("dynamics --motion " + write_file("num.csv", "x,y,z\n0,0,0.75\n0.1,zero,0.7\n") +
                      " --vmax 2 --amax 39.24",
                  "line 3: 'zero' is not a number (y)");
+  check_rejected("dynamics --motion " + write_file("comma.csv", "x,y,z\n0,0,0.75\n0.1,0.1,0.75,\n") +
+                     " --vmax 2 --amax 39.24",
+                 "line 3: expected 3 values x,y,z, found a trailing comma");
   check_rejected("dynamics --motion " + write_file("one.csv", "x,y,z\n0,0,0.75\n") + " --vmax 2 --amax 39.24",
                  "at least 2 waypoints");
   check_rejected("dynamics --motion " + write_file("dup.csv", "x,y,z\n0,0,0.75\n0.1,0,0.75\n0.1,0,0.75\n") +
@@ -305,4 +309,10 @@ TEST(CliSim, RejectedMotionAndBadOptions) {
   check_rejected("sim --vmax 200 --amax 3000", "motion rejected: joint limit: segment 1: arm 1: joint velocity above the drive velocity limit");
   check_rejected("sim --bus ethercat", "--bus: 'ethercat'");
   check_rejected("sim --motion /nonexistent.csv", "cannot be opened");
+  check_rejected("sim --bus can --fault emcy --fault-at 1e30", "--fault-at: 1e30 s is after the end of the motion");
+  check_rejected("sim --fault emcy", "--fault needs --bus can");
+  // Output paths are checked before the run: no summary is printed first.
+  check_rejected("sim --log /nonexistent/dir/log.csv", "--log: cannot write '/nonexistent/dir/log.csv'");
+  check_rejected("sim --json /nonexistent/dir/s.json", "--json: cannot write");
+  check_rejected("sim --compare --log " + temp_dir() + "/c.csv", "--log goes with a single run, not with --compare");
 }

@@ -12,8 +12,7 @@ echo "== Table-tennis motion, default controller (robotenis sim) =="
 "$bin" sim --log "$out/log.csv" --json "$out/summary.json" --plots "$out"
 echo
 echo "== Controller comparison (robotenis sim --compare) =="
-"$bin" sim --compare --json "$out/compare.json"
-/usr/bin/python3 "$(dirname "$0")/plot_run.py" --compare "$out/compare.json" "$out" >/dev/null
+"$bin" sim --compare --json "$out/compare.json" --plots "$out"
 echo
 echo "== Model comparison on the seed's test motion (robotenis models) =="
 "$bin" models

@@ -10,6 +10,12 @@
 namespace robotenis::tools {
 
 double parse_number(const std::string& text, const std::string& what) {
+  // Decimal notation only: strtod would also take hex ("0x1"), "inf", leading blanks.
+  for (char c : text) {
+    if (!((c >= '0' && c <= '9') || c == '.' || c == 'e' || c == 'E' || c == '+' || c == '-')) {
+      throw CliError(what + ": '" + text + "' is not a finite number");
+    }
+  }
   char* end = nullptr;
   errno = 0;
   const double v = std::strtod(text.c_str(), &end);

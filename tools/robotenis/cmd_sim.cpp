@@ -1,11 +1,14 @@
 // robotenis sim: the controller flying a motion against the software plant.
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <memory>
 #include <string>
 #include <sys/stat.h>
+#include <unistd.h>
 #include <vector>
 
 #include "cli_common.hpp"
@@ -66,6 +69,32 @@ void print_summary(const host_sim::SimSummary& s) {
                 static_cast<unsigned long long>(s.bus_missed_tpdo), static_cast<unsigned long long>(s.bus_sdo_transfers));
   }
   if (!s.completed) std::printf("  drives %s at the end\n", s.drives_disabled_at_end ? "all disabled" : "STILL ENABLED");
+}
+
+/// Output files are checked before the run, so a bad path costs nothing and prints no summary first.
+void check_writable_file(const std::string& path, const char* option) {
+  if (path.empty()) return;
+  FILE* f = std::fopen(path.c_str(), "w");
+  if (f == nullptr) throw CliError(std::string(option) + ": cannot write '" + path + "': " + std::strerror(errno));
+  std::fclose(f);
+}
+
+void check_plot_dir(const std::string& dir) {
+  if (dir.empty()) return;
+  if (::mkdir(dir.c_str(), 0755) != 0 && errno != EEXIST) {
+    throw CliError("--plots: cannot create '" + dir + "': " + std::strerror(errno));
+  }
+  struct stat st {};
+  if (::stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode) || ::access(dir.c_str(), W_OK) != 0) {
+    throw CliError("--plots: '" + dir + "' is not a writable folder");
+  }
+}
+
+void run_plotter(const std::vector<std::string>& args) {
+  std::string cmd = "/usr/bin/python3 " + shell_quote(std::string(ROBOTENIS_SOURCE_DIR) + "/tools/plot_run.py");
+  for (const std::string& a : args) cmd += " " + shell_quote(a);
+  cmd += " >/dev/null";
+  if (std::system(cmd.c_str()) != 0) throw CliError("plotting failed (" + cmd + ")");
 }
 
 void write_text(const std::string& path, const std::string& text) {
@@ -140,11 +169,20 @@ void add_sim_command(CLI::App& app) {
       if (axis != 1.0 && axis != 2.0 && axis != 3.0) throw CliError("--fault-axis: must be 1, 2 or 3, got " + o->fault_axis);
       base.fault.axis = static_cast<int>(axis);
       base.fault.at_s = parse_nonnegative(o->fault_at, "--fault-at");
+      if (base.fault.at_s > motion.duration_s()) {
+        throw CliError("--fault-at: " + o->fault_at + " s is after the end of the motion (" +
+                       std::to_string(motion.duration_s()) + " s)");
+      }
     }
     base.plant.mass_scale = parse_positive(o->mass_scale, "--plant-mass-scale");
     base.plant.friction_viscous_Nms_per_rad = parse_nonnegative(o->friction_viscous, "--friction-viscous");
     base.plant.friction_coulomb_Nm = parse_nonnegative(o->friction_coulomb, "--friction-coulomb");
     base.plant.encoder_noise_counts = parse_nonnegative(o->encoder_noise, "--encoder-noise");
+
+    if (o->compare && !o->log.empty()) throw CliError("--log goes with a single run, not with --compare");
+    check_writable_file(o->log, "--log");
+    check_writable_file(o->json, "--json");
+    check_plot_dir(o->plots);
 
     if (o->compare) {
       struct Case { ControlForm form; DynamicsModel model; };
@@ -172,7 +210,12 @@ void add_sim_command(CLI::App& app) {
                     s.max_position_error_mm, s.rms_position_error_mm, peak, s.completed ? "yes" : s.stop_reason.c_str());
         json += (json.size() > 1 ? ",\n " : "") + host_sim::summary_json(s);
       }
-      if (!o->json.empty()) write_text(o->json, json + "]");
+      const std::string json_path = !o->json.empty() ? o->json : (o->plots.empty() ? "" : o->plots + "/compare.json");
+      if (!json_path.empty()) write_text(json_path, json + "]");
+      if (!o->plots.empty()) {
+        run_plotter({"--compare", json_path, o->plots});
+        std::printf("plots: %s/comparison.png\n", o->plots.c_str());
+      }
       return;
     }
 
@@ -184,17 +227,12 @@ void add_sim_command(CLI::App& app) {
     print_summary(s);
     if (!o->json.empty()) write_text(o->json, host_sim::summary_json(s));
     std::string log_path = o->log;
-    if (!o->plots.empty()) {
-      ::mkdir(o->plots.c_str(), 0755);
-      if (log_path.empty()) log_path = o->plots + "/run.csv";
-    }
+    if (!o->plots.empty() && log_path.empty()) log_path = o->plots + "/run.csv";
     if (!log_path.empty() && !host_sim::write_log_csv(log_path, log)) throw CliError("cannot write '" + log_path + "'");
     if (!o->log.empty()) std::printf("log: %s\n", o->log.c_str());
     if (!o->plots.empty()) {
-      const std::string cmd = "/usr/bin/python3 " + shell_quote(std::string(ROBOTENIS_SOURCE_DIR) + "/tools/plot_run.py") +
-                              " " + shell_quote(log_path) + " " + shell_quote(o->plots);
-      if (std::system(cmd.c_str()) != 0) throw CliError("plotting failed (" + cmd + ")");
-      std::printf("plots: %s\n", o->plots.c_str());
+      run_plotter({log_path, o->plots});
+      std::printf("plots: %s/position.png, position_error.png, speed.png, torques.png\n", o->plots.c_str());
     }
     if (!s.completed) throw CliError("the motion was not completed: " + s.stop_reason);
   });

@@ -42,6 +42,10 @@ bool parse_motion_text(const std::string& text, const std::string& name, std::ve
       header_seen = true;
       continue;
     }
+    if (t.back() == ',') {
+      error = where + "expected 3 values x,y,z, found a trailing comma";
+      return false;
+    }
     Vec3 p;
     std::istringstream fields(t);
     std::string field;
@@ -55,7 +59,8 @@ bool parse_motion_text(const std::string& text, const std::string& name, std::ve
       char* end = nullptr;
       errno = 0;
       const double v = std::strtod(f.c_str(), &end);
-      if (f.empty() || end == f.c_str() || *end != '\0' || errno == ERANGE || !std::isfinite(v)) {
+      const bool decimal = f.find_first_not_of("0123456789.eE+-") == std::string::npos;
+      if (f.empty() || !decimal || end == f.c_str() || *end != '\0' || errno == ERANGE || !std::isfinite(v)) {
         error = where + "'" + f + "' is not a number (" + "xyz"[k] + ")";
         return false;
       }
