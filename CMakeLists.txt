@@ -38,6 +38,9 @@ if(ROBOTENIS_SANITIZE)
   # UBSan's vptr check needs RTTI, which firmware/ and drivers/ compile without.
   add_compile_options(-fsanitize=address,undefined -fno-sanitize=vptr -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
+  # Keep assertions in this build: EIGEN_NO_MALLOC then really aborts on any
+  # heap use by Eigen, and Eigen's own range checks run.
+  add_compile_options(-UNDEBUG)
 endif()
 
 add_subdirectory(firmware)

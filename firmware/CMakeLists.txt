@@ -13,7 +13,8 @@ add_library(robotenis_firmware STATIC
 )
 target_include_directories(robotenis_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(robotenis_firmware PUBLIC Eigen3::Eigen PRIVATE robotenis_warnings)
-# EIGEN_NO_MALLOC makes any heap use by Eigen an assertion failure.
+# EIGEN_NO_MALLOC makes any heap use by Eigen an assertion failure (in builds
+# with assertions: Debug, and the sanitizer build `make asan`).
 target_compile_definitions(robotenis_firmware PUBLIC EIGEN_NO_MALLOC EIGEN_MPL2_ONLY)
 target_compile_options(robotenis_firmware PRIVATE -fno-exceptions -fno-rtti)
 
