@@ -110,6 +110,7 @@ int run(const FwOptions& o) {
   // The loop: sleep to the deadline, run one tick. Nothing allocates here.
   platform::PeriodicTimer timer(sc.period_ns);
   double max_error_mm = 0.0;
+  double motion_time_s = 0.0;  // how far along the motion the robot got
   double load_sum = 0.0;  // bus load of the operational cycles, for the mean
   std::uint64_t load_n = 0;
   bool signalled = false;
@@ -132,6 +133,7 @@ int run(const FwOptions& o) {
     if (!controller->telemetry_buffer().pop(record)) continue;  // the telemetry task runs every tick
     const ControllerTelemetry& t = record.telemetry;
     if (t.state == ControllerState::kRunning && t.segment > 0) {
+      motion_time_s = t.motion_time_s;
       // The tool position from the encoders, as the paper measured it.
       const Result<Vec3> p = kin.forward(t.alpha_rad);
       if (p.ok()) max_error_mm = std::max(max_error_mm, 1000.0 * (*p - t.desired.p_m).norm());
@@ -162,7 +164,8 @@ int run(const FwOptions& o) {
   if (!o.json.empty()) {
     std::ofstream f(o.json);
     f << "{\"completed\": " << (completed ? "true" : "false") << ", \"stop_reason\": \"" << to_string(t.stop_reason)
-      << "\", \"max_position_error_mm\": " << max_error_mm << ", \"ticks\": " << ticks
+      << "\", \"motion_time_s\": " << motion_time_s << ", \"max_position_error_mm\": " << max_error_mm
+      << ", \"ticks\": " << ticks
       << ", \"timer_overruns\": " << timer.overruns() << ", \"overruns\": " << ss.overruns
       << ", \"bus_load_percent\": " << 100.0 * mean_load << ", \"bus_load_max_percent\": " << 100.0 * ms.max_operational_load
       << ", \"frames_sent\": " << ms.frames_sent

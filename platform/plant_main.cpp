@@ -109,13 +109,16 @@ int run(const PlantCliOptions& o) {
   std::printf("robotenis-plant: %llu control periods simulated; platform at (%.4f, %.4f, %.4f) m; %llu drive inputs refused\n",
               static_cast<unsigned long long>(periods), t.p_m.x(), t.p_m.y(), t.p_m.z(),
               static_cast<unsigned long long>(drives->input_refused()));
+  int enabled = 0;
   for (int i = 0; i < kNumArms; ++i) {
     const host_sim::SimulatedCia402Drive& n = drives->node(i);
+    enabled += n.enabled() ? 1 : 0;
     std::printf("  drive %d: NMT %s, power %s\n", i + 1, host_sim::to_string(n.nmt_state()), host_sim::to_string(n.power_state()));
   }
   if (!o.json.empty()) {
     std::ofstream f(o.json);
-    f << "{\"periods\": " << periods << ", \"p_m\": [" << t.p_m.x() << ", " << t.p_m.y() << ", " << t.p_m.z() << "]}\n";
+    f << "{\"periods\": " << periods << ", \"drives_enabled\": " << enabled << ", \"p_m\": [" << t.p_m.x() << ", "
+      << t.p_m.y() << ", " << t.p_m.z() << "]}\n";
   }
   return 0;
 }

@@ -8,8 +8,8 @@
 #     consecutive missed cycles where the default, for a real bus, is 3, and the
 #     drives' SYNC watchdog waits 50 ms instead of 10.
 #  2. the firmware on the long motion, stopped by SIGTERM mid-motion: it must stop
-#     the robot in a controlled way and exit 0; the plant ends after 6 s and
-#     reports its drives stopped.
+#     the robot in a controlled way and exit 0, having flown part of the motion
+#     (its report says so); the plant ends after 6 s with every drive disabled.
 if(TARGET robotenis-fw AND TARGET robotenis-plant)
   include(${CMAKE_CURRENT_SOURCE_DIR}/vm/vm_test.cmake)
   robotenis_add_vm_test(firmware_plant_vcan
@@ -19,10 +19,14 @@ if(TARGET robotenis-fw AND TARGET robotenis-plant)
              --next $<TARGET_FILE:robotenis-fw> --can vcan0 --motion /work/motion-short.csv --vmax 2 --amax 39.24
                     --fail-above-mm 5 --max-missed-tpdo 20 --json /work/fw.json
              --next kill -TERM $BG1
-             --next $<TARGET_FILE:robotenis-plant> --can vcan0 --sync-timeout-ms 50 --duration 6 &
-             --next $<TARGET_FILE:robotenis-fw> --can vcan0 --max-missed-tpdo 20 &
+             --next $<TARGET_FILE:robotenis-plant> --can vcan0 --sync-timeout-ms 50 --duration 6 --json /work/plant2.json &
+             --next $<TARGET_FILE:robotenis-fw> --can vcan0 --max-missed-tpdo 20 --json /work/fw2.json &
              --next sleep 1.5
-             --next kill -TERM $BG3)
+             --next kill -TERM $BG3
+             --next sleep 5.5
+             --next grep -q "\"stop_reason\": \"operator stop\"" /work/fw2.json
+             --next grep -qv "\"motion_time_s\": 0," /work/fw2.json
+             --next grep -q "\"drives_enabled\": 0," /work/plant2.json)
   # Alone on the machine: other tests' load makes the emulated VM's timing worse.
   set_tests_properties(firmware_plant_vcan PROPERTIES RUN_SERIAL TRUE)
 endif()
