@@ -208,6 +208,28 @@ Status decode_tpdo1(const can::Frame& f, std::uint8_t& node, Tpdo1& out) {
 // Command specifiers, CiA 301 section 7.2.4.3: the top three bits say the
 // service; for initiate download / upload, bits 3..2 = n (bytes not used),
 // bit 1 = e (expedited), bit 0 = s (size indicated).
+namespace {
+
+// An expedited transfer's data: the command byte `base` with n (4 - size,
+// the bytes that hold no data) in bits 3..2, then the multiplexer and the value.
+Status put_expedited(can::Frame& f, std::uint8_t base, const SdoMessage& m) {
+  if (m.size < 1 || m.size > 4) {
+    return Status::kInvalidArgument;
+  }
+  f.data[0] = static_cast<std::uint8_t>(base | ((4U - m.size) << 2));
+  put_multiplexer(f, m);
+  put_u32(f, 4, m.size == 4 ? m.value : (m.value & ((1U << (8U * m.size)) - 1U)));
+  return Status::kOk;
+}
+
+void put_abort(can::Frame& f, const SdoMessage& m) {
+  f.data[0] = 0x80;
+  put_multiplexer(f, m);
+  put_u32(f, 4, m.abort_code);
+}
+
+}  // namespace
+
 Status encode_sdo_request(std::uint8_t node, const SdoMessage& m, can::Frame& out) {
   if (!valid_node(node)) {
     return Status::kInvalidArgument;
@@ -215,21 +237,14 @@ Status encode_sdo_request(std::uint8_t node, const SdoMessage& m, can::Frame& ou
   can::Frame f = make(kCobSdoRequestBase + node, 8);
   switch (m.kind) {
     case SdoKind::kDownloadRequest:
-      if (m.size < 1 || m.size > 4) {
-        return Status::kInvalidArgument;
-      }
-      f.data[0] = static_cast<std::uint8_t>(0x23U | ((4U - m.size) << 2));
-      put_multiplexer(f, m);
-      put_u32(f, 4, m.size == 4 ? m.value : (m.value & ((1U << (8U * m.size)) - 1U)));
+      ROBOTENIS_TRY(put_expedited(f, 0x23, m));
       break;
     case SdoKind::kUploadRequest:
       f.data[0] = 0x40;
       put_multiplexer(f, m);
       break;
     case SdoKind::kAbort:
-      f.data[0] = 0x80;
-      put_multiplexer(f, m);
-      put_u32(f, 4, m.abort_code);
+      put_abort(f, m);
       break;
     default:
       return Status::kInvalidArgument;
@@ -249,17 +264,10 @@ Status encode_sdo_response(std::uint8_t node, const SdoMessage& m, can::Frame& o
       put_multiplexer(f, m);
       break;
     case SdoKind::kUploadResponse:
-      if (m.size < 1 || m.size > 4) {
-        return Status::kInvalidArgument;
-      }
-      f.data[0] = static_cast<std::uint8_t>(0x43U | ((4U - m.size) << 2));
-      put_multiplexer(f, m);
-      put_u32(f, 4, m.size == 4 ? m.value : (m.value & ((1U << (8U * m.size)) - 1U)));
+      ROBOTENIS_TRY(put_expedited(f, 0x43, m));
       break;
     case SdoKind::kAbort:
-      f.data[0] = 0x80;
-      put_multiplexer(f, m);
-      put_u32(f, 4, m.abort_code);
+      put_abort(f, m);
       break;
     default:
       return Status::kInvalidArgument;
