@@ -33,7 +33,7 @@ const char* to_string(DriveFault f);
 
 struct AxisFeedback {
   double position_rad = 0.0;  // joint side, after the gear
-  bool fresh = false;         // a new sample arrived for this tick
+  bool fresh = false;         // a sample arrived for this tick
   bool enabled = false;       // the drive is in Operation Enabled
   DriveFault fault = DriveFault::kNone;
   std::uint16_t error_code = 0;  // CiA 301 / 402 error code, when the drive sent one
