@@ -32,6 +32,7 @@ class SimDrives {
       master_endpoint_ = &memory_bus_->attach();
       master_ = std::make_unique<canopen::Cia402Master>(*master_endpoint_);
       nodes_ = std::make_unique<SimulatedDriveBus>(*memory_bus_, plant, params);
+      nodes_->set_brakes(true);  // the arms are held while the drives come up, as a robot's brakes hold them
     }
   }
   Error configure(const RobotParams& params) {
@@ -214,6 +215,9 @@ Error run_simulation(const RobotParams& params, const Motion& motion, const SimO
     }
     for (std::size_t i = 0; i < 3; ++i) {
       summary.peak_torque_Nm[i] = std::max(summary.peak_torque_Nm[i], std::fabs(truth.drive_torque_Nm[i]));
+      if (tm.state == ControllerState::kEnabling) {
+        summary.peak_enabling_torque_Nm = std::max(summary.peak_enabling_torque_Nm, std::fabs(truth.drive_torque_Nm[i]));
+      }
     }
     if (log != nullptr) {
       LogRow r{};
@@ -298,7 +302,8 @@ std::string summary_json(const SimSummary& s) {
     << (s.completed ? "true" : "false") << ", \"stop_reason\": \"" << s.stop_reason << "\""
     << ", \"motion_duration_s\": " << s.motion_duration_s << ", \"max_position_error_mm\": " << s.max_position_error_mm
     << ", \"rms_position_error_mm\": " << s.rms_position_error_mm << ", \"peak_speed_mps\": " << s.peak_speed_mps
-    << ", \"peak_accel_g\": " << s.peak_accel_g << ", \"peak_torque_Nm\": ";
+    << ", \"peak_accel_g\": " << s.peak_accel_g << ", \"peak_enabling_torque_Nm\": " << s.peak_enabling_torque_Nm
+    << ", \"peak_torque_Nm\": ";
   arr3(s.peak_torque_Nm);
   o << ", \"saturated_ticks\": ";
   arr3(s.saturated_ticks);

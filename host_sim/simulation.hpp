@@ -94,6 +94,7 @@ struct SimSummary {
   double peak_speed_mps = 0.0;
   double peak_accel_g = 0.0;
   std::array<double, 3> peak_torque_Nm{};
+  double peak_enabling_torque_Nm = 0.0;  // largest drive torque while the drives came up and the robot approached the start
   std::array<std::uint64_t, 3> saturated_ticks{};  // drive torque at its limit
   std::array<std::uint64_t, 3> clamped_ticks{};    // velocity reference at its limit
   std::vector<TaskTiming> tasks;

@@ -9,6 +9,8 @@
 // SIGINT / SIGTERM: controlled stop (references ramp down, drives disabled),
 // then NMT stop. Exit status: 0 the motion was flown (or stopped on request),
 // 1 a fault stopped the robot or the bus could not be opened, 2 bad input.
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -64,6 +66,14 @@ int run(const FwOptions& o) {
     throw tools::CliError("--can: '" + o.iface + "' is not an interface name (1 to 15 characters)");
   }
   if (o.priority < 0 || o.priority > 99) throw tools::CliError("--priority: must be in 0..99");
+  const long cpus = ::sysconf(_SC_NPROCESSORS_CONF);
+  if (o.cpu < -1 || o.cpu >= cpus) {
+    throw tools::CliError("--cpu: " + std::to_string(o.cpu) + " is not a CPU of this machine (0.." + std::to_string(cpus - 1) + ")");
+  }
+  if (!std::isfinite(o.fail_above_mm) || o.fail_above_mm < 0.0) {
+    throw tools::CliError("--fail-above-mm: must be a finite number >= 0 (0: no bound)");
+  }
+  tools::check_output_file(o.json, "--json");
 
   // The bus: only the frames the master reads (TPDO1, EMCY, SDO responses, heartbeats).
   std::vector<can::SocketCanBus::Filter> filters;

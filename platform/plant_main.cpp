@@ -41,10 +41,11 @@ struct PlantCliOptions {
 int run(const PlantCliOptions& o) {
   const RobotParams params = tools::load_robot(o.robot);
   host_sim::PlantOptions po;
-  po.mass_scale = tools::parse_positive(o.mass_scale, "--plant-mass-scale");
-  po.friction_viscous_Nms_per_rad = tools::parse_number(o.friction_viscous, "--friction-viscous");
-  po.friction_coulomb_Nm = tools::parse_number(o.friction_coulomb, "--friction-coulomb");
-  po.encoder_noise_counts = tools::parse_number(o.encoder_noise, "--encoder-noise");
+  po.mass_scale = tools::parse_in_range(o.mass_scale, "--plant-mass-scale", 0.01, 10.0);
+  po.friction_viscous_Nms_per_rad = tools::parse_in_range(o.friction_viscous, "--friction-viscous", 0.0, 100.0);
+  po.friction_coulomb_Nm = tools::parse_in_range(o.friction_coulomb, "--friction-coulomb", 0.0, 100.0);
+  po.encoder_noise_counts = tools::parse_in_range(o.encoder_noise, "--encoder-noise", 0.0, 1e6);
+  tools::check_output_file(o.json, "--json");
   const double duration_s = tools::parse_number(o.duration, "--duration");
   if (duration_s < 0.0) throw tools::CliError("--duration: must be >= 0 (0 runs until a signal), got " + o.duration);
   auto plant = std::make_unique<host_sim::Plant>();
@@ -53,7 +54,7 @@ int run(const PlantCliOptions& o) {
   const Error re = plant->reset(tools::parse_point(o.start, "--start"));
   if (re.code != Status::kOk) throw tools::CliError("--start: " + tools::describe(re));
 
-  const double sync_timeout_ms = tools::parse_positive(o.sync_timeout_ms, "--sync-timeout-ms");
+  const double sync_timeout_ms = tools::parse_in_range(o.sync_timeout_ms, "--sync-timeout-ms", 1.0, 10000.0);
   if (o.iface.empty() || o.iface.size() > 15) {
     throw tools::CliError("--can: '" + o.iface + "' is not an interface name (1 to 15 characters)");
   }
@@ -110,14 +111,17 @@ int run(const PlantCliOptions& o) {
               static_cast<unsigned long long>(periods), t.p_m.x(), t.p_m.y(), t.p_m.z(),
               static_cast<unsigned long long>(drives->input_refused()));
   int enabled = 0;
+  int faulted = 0;
   for (int i = 0; i < kNumArms; ++i) {
     const host_sim::SimulatedCia402Drive& n = drives->node(i);
     enabled += n.enabled() ? 1 : 0;
+    faulted += n.power_state() == host_sim::SimPowerState::kFault ? 1 : 0;
     std::printf("  drive %d: NMT %s, power %s\n", i + 1, host_sim::to_string(n.nmt_state()), host_sim::to_string(n.power_state()));
   }
   if (!o.json.empty()) {
     std::ofstream f(o.json);
-    f << "{\"periods\": " << periods << ", \"drives_enabled\": " << enabled << ", \"p_m\": [" << t.p_m.x() << ", "
+    f << "{\"periods\": " << periods << ", \"drives_enabled\": " << enabled << ", \"drives_faulted\": " << faulted
+      << ", \"p_m\": [" << t.p_m.x() << ", "
       << t.p_m.y() << ", " << t.p_m.z() << "]}\n";
   }
   return 0;

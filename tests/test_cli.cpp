@@ -299,8 +299,10 @@ TEST(CliSim, RejectedMotionAndBadOptions) {
   check_rejected("sim --motion " + far, "motion rejected: outside workspace: segment 2: z above the workspace maximum");
   check_rejected("sim --control pid", "--control: 'pid'");
   check_rejected("sim --model heavy", "--model: 'heavy'");
-  check_rejected("sim --plant-mass-scale 0", "--plant-mass-scale: must be greater than 0");
-  check_rejected("sim --encoder-noise -1", "--encoder-noise: must be >= 0");
+  check_rejected("sim --plant-mass-scale 0", "--plant-mass-scale: must be in [0.01, 10], got 0");
+  check_rejected("sim --encoder-noise -1", "--encoder-noise: must be in [0, 1e+06], got -1");
+  check_rejected("sim --lead 0.5", "--lead: must be in [0, 0.01], got 0.5");
+  check_rejected("sim --bus can --fault emcy --fault-at 0", "--fault-at: 0 s is before the drives are up");
   check_rejected("sim --friction-coulomb x", "--friction-coulomb: 'x' is not a finite number");
   check_rejected("sim --kp -5", "--kp: must be >= 0");
   check_rejected("sim --kp 5000", "Kp above its bound");
@@ -315,4 +317,54 @@ TEST(CliSim, RejectedMotionAndBadOptions) {
   check_rejected("sim --log /nonexistent/dir/log.csv", "--log: cannot write '/nonexistent/dir/log.csv'");
   check_rejected("sim --json /nonexistent/dir/s.json", "--json: cannot write");
   check_rejected("sim --compare --log " + temp_dir() + "/c.csv", "--log goes with a single run, not with --compare");
+}
+
+TEST_GROUP(CliFirmwareAndPlant){};
+
+namespace {
+
+/// Runs robotenis-fw or robotenis-plant: bad input is refused before any CAN interface is opened.
+void check_daemon_rejected(const char* program, const std::string& args, const std::string& needle) {
+  const std::string out = temp_dir() + "/d_stdout";
+  const std::string err = temp_dir() + "/d_stderr";
+  const int raw = std::system((std::string(program) + " " + args + " >" + out + " 2>" + err).c_str());
+  const int status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  const std::string e = slurp(err);
+  const std::string ctx = std::string(program) + " " + args + "\nstderr: " + e;
+  LONGS_EQUAL_TEXT(2, status, ctx.c_str());
+  CHECK_TEXT(slurp(out).empty(), ctx.c_str());
+  CHECK_EQUAL_TEXT(1, count_lines(e), ctx.c_str());
+  CHECK_TEXT(e.find(needle) != std::string::npos, ("expected '" + needle + "' in: " + ctx).c_str());
+}
+
+}  // namespace
+
+TEST(CliFirmwareAndPlant, BadInputIsRefusedBeforeTheBusIsOpened) {
+  const char* fw = ROBOTENIS_FW_PATH;
+  const char* plant = ROBOTENIS_PLANT_PATH;
+  check_daemon_rejected(fw, "", "--can is required");
+  check_daemon_rejected(fw, "--can ''", "--can: '' is not an interface name");
+  check_daemon_rejected(fw, "--can abcdefghijklmnopq", "'abcdefghijklmnopq' is not an interface name");
+  check_daemon_rejected(fw, "--can vcan0 --vmax fast", "--vmax: 'fast' is not a finite number");
+  check_daemon_rejected(fw, "--can vcan0 --control pid", "--control: 'pid'");
+  check_daemon_rejected(fw, "--can vcan0 --max-missed-tpdo 0", "--max-missed-tpdo: must be in 1..1000");
+  check_daemon_rejected(fw, "--can vcan0 --cpu 100000", "--cpu: 100000 is not a CPU of this machine");
+  check_daemon_rejected(fw, "--can vcan0 --fail-above-mm -1", "--fail-above-mm: must be a finite number >= 0");
+  check_daemon_rejected(fw, "--can vcan0 --json /nonexistent/dir/f.json", "--json: cannot write");
+  check_daemon_rejected(fw, "--can vcan0 --motion " + write_file("far2.csv", "x,y,z\n0,0,0.75\n0,0,0.95\n"),
+                        "motion rejected: outside workspace: segment 1");
+  check_daemon_rejected(plant, "--can vcan0 --duration -1", "--duration: must be >= 0");
+  check_daemon_rejected(plant, "--can vcan0 --sync-timeout-ms 1e308", "--sync-timeout-ms: must be in [1, 10000]");
+  check_daemon_rejected(plant, "--can vcan0 --plant-mass-scale 0", "--plant-mass-scale: must be in [0.01, 10]");
+  check_daemon_rejected(plant, "--can vcan0 --start 0,0,2", "--start: unreachable");
+  check_daemon_rejected(plant, "--can vcan0 --json /nonexistent/dir/p.json", "--json: cannot write");
+}
+
+TEST(CliFirmwareAndPlant, AMissingInterfaceIsNamed) {
+  // This machine's kernel has no CAN: the interface cannot exist. Exit 1, one line naming it.
+  const std::string err = temp_dir() + "/m_stderr";
+  const int raw = std::system((std::string(ROBOTENIS_FW_PATH) + " --can rtcan7 >/dev/null 2>" + err).c_str());
+  LONGS_EQUAL(1, WIFEXITED(raw) ? WEXITSTATUS(raw) : -1);
+  const std::string e = slurp(err);
+  CHECK_TEXT(e.find("CAN interface 'rtcan7'") != std::string::npos, e.c_str());
 }

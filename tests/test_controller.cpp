@@ -197,6 +197,39 @@ TEST(Controller, EnablingHoldsWhereTheRobotStandsThenApproachesTheStart) {
   CHECK((rig.drives.alpha_ - to).cwiseAbs().maxCoeff() < 1e-3);
 }
 
+TEST(Controller, AFaultWhileTheDrivesComeUpStopsWithoutEnablingTheOthers) {
+  Rig rig;
+  rig.drives.enable_delay = 20;  // the drives take 20 ticks to come up
+  CHECK(rig.ctl.load_motion(rig.motion).code == Status::kOk);
+  CHECK(rig.ctl.start() == Status::kOk);
+  rig.tick(5);
+  CHECK(rig.ctl.state() == ControllerState::kEnabling);
+  rig.drives.fault_axis3 = DriveFault::kDriveFault;
+  rig.tick(1);
+  CHECK(rig.ctl.state() == ControllerState::kStopped);
+  const std::size_t at_fault = rig.drives.written.size();
+  rig.tick(40);
+  for (std::size_t k = at_fault; k < rig.drives.written.size(); ++k) CHECK(!rig.drives.written[k].enable);
+  CHECK(!rig.drives.enabled());
+}
+
+TEST(Controller, AStopRampThatReachesAJointLimitBrakesAtOnce) {
+  Rig rig;
+  CHECK(rig.ctl.load_motion(rig.motion).code == Status::kOk);
+  CHECK(rig.ctl.start() == Status::kOk);
+  rig.run_until_state(ControllerState::kRunning, 200);
+  rig.tick(60);
+  rig.ctl.request_stop(StopReason::kOperatorStop);
+  rig.tick(1);
+  CHECK(rig.ctl.state() == ControllerState::kStopping);
+  CHECK(!rig.ctl.telemetry().velocity_ref_rad_s.isZero());
+  rig.drives.alpha_[1] = rig.params.limits.joint_max_rad + 0.1;  // arm 2 measured past its limit
+  rig.tick(1);
+  CHECK(rig.ctl.telemetry().velocity_ref_rad_s.isZero());
+  rig.tick(2);
+  CHECK(rig.ctl.state() == ControllerState::kStopped);
+}
+
 TEST(Controller, DrivesThatNeverEnableTimeOut) {
   Rig rig;
   rig.drives.enable_delay = 100000;
@@ -278,6 +311,19 @@ TEST(Controller, BadConfigurationIsRefused) {
   CHECK(ctl.configure(RobotParams{}, cfg, drives).code == Status::kInvalidArgument);
   cfg = ControllerConfig{};
   cfg.feedforward_lead_periods = NAN;
+  CHECK(ctl.configure(RobotParams{}, cfg, drives).code == Status::kInvalidArgument);
+  for (double rate : {0.0, 1e-9, 50.0}) {
+    cfg = ControllerConfig{};
+    cfg.approach_rate_rad_s = rate;
+    CHECK(ctl.configure(RobotParams{}, cfg, drives).code == Status::kInvalidArgument);
+  }
+  for (double timeout : {0.0, -1.0, 1e9}) {
+    cfg = ControllerConfig{};
+    cfg.start_timeout_s = timeout;
+    CHECK(ctl.configure(RobotParams{}, cfg, drives).code == Status::kInvalidArgument);
+  }
+  cfg = ControllerConfig{};
+  cfg.start_tolerance_m = 0.02;  // wider than the approach tolerance
   CHECK(ctl.configure(RobotParams{}, cfg, drives).code == Status::kInvalidArgument);
   RobotParams p;
   p.geometry.arm_length_m = -0.4;

@@ -73,8 +73,11 @@ TEST(SimOverCan, TracksLikeTheDirectDrives) {
     CHECK(std::fabs(c.max_position_error_mm - d.max_position_error_mm) <= 0.05 * d.max_position_error_mm + kEncoderFloorMm);
     CHECK(std::fabs(c.rms_position_error_mm - d.rms_position_error_mm) <= 0.05 * d.rms_position_error_mm + kEncoderFloorMm);
     CHECK(std::fabs(c.peak_speed_mps - d.peak_speed_mps) <= 0.05 * d.peak_speed_mps);
-    // Enabling over the bus (24 ticks, arms sagging meanwhile) does not jolt: the same peak torques.
     for (std::size_t i = 0; i < 3; ++i) CHECK(std::fabs(c.peak_torque_Nm[i] - d.peak_torque_Nm[i]) <= 0.05 * d.peak_torque_Nm[i]);
+    // Enabling over the bus (24 ticks of bring-up) does not jolt: while the drives come up and the
+    // robot is brought to the start, no drive needs much more than the static torque (about 9 N m).
+    std::printf(", enabling peak %.1f N m (direct %.1f)", c.peak_enabling_torque_Nm, d.peak_enabling_torque_Nm);
+    CHECK(c.peak_enabling_torque_Nm < 20.0 * scale);
     LONGS_EQUAL(0, c.bus_malformed);
     LONGS_EQUAL(0, c.bus_missed_tpdo);
   }
@@ -140,5 +143,5 @@ TEST(SimOverCan, MalformedFramesAreCountedAndIgnored) {
   LONGS_EQUAL(2, s.bus_malformed);
   LONGS_EQUAL(2, s.bus_missed_tpdo);
   // Two stale ticks cost little: the angle is carried on at the motion's rate meanwhile.
-  CHECK(s.max_position_error_mm < 0.05);  // measured 0.013-0.019 mm at 1.5-3 s (0.003 mm without the fault)
+  CHECK(s.max_position_error_mm < 0.025);  // measured 0.013-0.019 mm at 1.5-3 s (0.003 mm without the fault)
 }

@@ -33,7 +33,7 @@ Status parse_control_form(const char* text, ControlForm& out);
 struct ControlGains {
   ControlForm form = ControlForm::kFfpdVel;
   // Defaults tuned on the reference robot in the simulation: the loop goes
-  // unstable near Kp = 2400 /s (with Kd = 2) and near Kd = 12 (with Kp = 400 /s).
+  // ringing near Kp = 1800 /s (with Kd = 2) and near Kd = 11 (with Kp = 400 /s).
   double kp_per_s = 400.0;  // [1/s] position gain, alpha error to velocity reference
   double kd = 2.0;          // [-] velocity-error gain; damps the position loop
   double velocity_gain_Nms_per_rad = 30.0;  // K_V of the drives, for tau_d / K_V

@@ -29,11 +29,12 @@ Error Controller::configure(const RobotParams& params, const ControllerConfig& c
     return Error{Status::kInvalidArgument, 0, "feed-forward lead must be in [0, 10] control periods",
                  config.feedforward_lead_periods, 10.0};
   }
-  if (!std::isfinite(config.approach_rate_rad_s) || config.approach_rate_rad_s <= 0.0) {
-    return Error{Status::kInvalidArgument, 0, "approach rate must be > 0 [rad/s]", config.approach_rate_rad_s, 0.0};
+  if (!std::isfinite(config.approach_rate_rad_s) || config.approach_rate_rad_s < 0.01 ||
+      config.approach_rate_rad_s > 5.0) {
+    return Error{Status::kInvalidArgument, 0, "approach rate must be in [0.01, 5] rad/s", config.approach_rate_rad_s, 5.0};
   }
-  if (!std::isfinite(config.start_timeout_s) || config.start_timeout_s <= 0.0) {
-    return Error{Status::kInvalidArgument, 0, "start timeout must be > 0 [s]", config.start_timeout_s, 0.0};
+  if (!std::isfinite(config.start_timeout_s) || config.start_timeout_s <= 0.0 || config.start_timeout_s > 60.0) {
+    return Error{Status::kInvalidArgument, 0, "start timeout must be in (0, 60] s", config.start_timeout_s, 60.0};
   }
   if (!std::isfinite(config.stop_decel_rad_s2) || config.stop_decel_rad_s2 <= 0.0) {
     return Error{Status::kInvalidArgument, 0, "stop deceleration must be > 0 [rad/s^2]", config.stop_decel_rad_s2, 0.0};
@@ -97,6 +98,15 @@ void Controller::request_stop(StopReason reason) { enter_stop(reason, 0); }
 void Controller::enter_stop(StopReason reason, std::int16_t arm) {
   switch (state()) {
     case ControllerState::kEnabling:
+      if (enabled_ticks_ == 0) {
+        // Not every drive holds yet: nothing to ramp down, and no drive may come up now.
+        telemetry_.velocity_ref_rad_s = Vec3::Zero();
+        telemetry_.enable = false;
+        telemetry_.state = ControllerState::kStopped;
+      } else {
+        telemetry_.state = ControllerState::kStopping;
+      }
+      break;
     case ControllerState::kRunning:
     case ControllerState::kDone:
       telemetry_.state = ControllerState::kStopping;
@@ -166,9 +176,8 @@ Status Controller::task_read(const TickContext& tick) {
       // for over the last tick, which a tracking robot has; else at the last rate.
       all_fresh = false;
       ++counters_.stale_feedback;
-      const double rate = state() == ControllerState::kRunning
-                              ? 0.5 * (alpha_dot_d_at_estimate_[i] + telemetry_.alpha_dot_d_rad_s[i])
-                              : telemetry_.alpha_dot_rad_s[i];
+      const double rate =
+          state() == ControllerState::kRunning ? rate_over_next_tick_[i] : telemetry_.alpha_dot_rad_s[i];
       telemetry_.alpha_rad[i] += rate * period_s();
       telemetry_.alpha_dot_rad_s[i] = rate;
     }
@@ -213,6 +222,8 @@ Status Controller::task_dynamics(const TickContext&) {
   telemetry_.alpha_d_rad = joint->alpha_rad;
   // The rate estimate is the mean over the last tick, i.e. half a tick old.
   alpha_dot_d_at_estimate_ = joint->alpha_dot_rad_s - 0.5 * period_s() * joint->alpha_ddot_rad_s2;
+  // ... and the desired rate over the coming tick, for carrying on a missing sample.
+  rate_over_next_tick_ = joint->alpha_dot_rad_s + 0.5 * period_s() * joint->alpha_ddot_rad_s2;
   telemetry_.alpha_dot_d_rad_s = lead->alpha_dot_rad_s;
   if (d.ok()) {
     telemetry_.tau_d_Nm = d->tau_Nm;
@@ -298,6 +309,10 @@ Status Controller::task_supervision(const TickContext& tick) {
           return Status::kOk;
         }
       }
+      if (have_previous_ && fb.reason != StopReason::kNone) {
+        enter_stop(fb.reason, fb.arm);  // an axis fell silent again before anything was enabled
+        break;
+      }
       if (!have_previous_) {
         // Waiting for the drives' first feedback (a CAN bus takes ~20 ticks to come up).
         if (static_cast<double>(++idle_wait_ticks_) * period_s() > config_.start_timeout_s) {
@@ -334,6 +349,14 @@ Status Controller::task_supervision(const TickContext& tick) {
         const SupervisorVerdict v = supervisor_.check_enabling(++enabling_ticks_);
         if (v.reason != StopReason::kNone) enter_stop(v.reason, v.arm);
         break;
+      }
+      if (enabled_ticks_ > 0) {
+        // Holding and approaching are supervised like the motion itself.
+        const SupervisorVerdict v = supervisor_.check_tracking(hold_alpha_rad_, telemetry_.alpha_rad);
+        if (v.reason != StopReason::kNone) {
+          enter_stop(v.reason, v.arm);
+          break;
+        }
       }
       if (++enabled_ticks_ == 1) {
         // Every drive holds: now move to the motion's start at the approach rate.
@@ -379,13 +402,13 @@ Status Controller::task_supervision(const TickContext& tick) {
       break;
     }
     case ControllerState::kStopping: {
-      // The ramp is open loop; should it carry an arm past its limits, cut the power at once.
+      // The ramp is open loop; should it carry an arm past its limits (a measured
+      // angle, not one carried on over a missing sample), brake at once: every
+      // reference to zero, which the drives' velocity loops hold until disabled.
+      bool measured = true;
+      for (std::uint32_t n : ticks_since_fresh_) measured = measured && n == 0;
       const SupervisorVerdict v = supervisor_.check_tracking(telemetry_.alpha_rad, telemetry_.alpha_rad);
-      if (v.reason == StopReason::kJointLimit) {
-        telemetry_.velocity_ref_rad_s = Vec3::Zero();
-        telemetry_.enable = false;
-        telemetry_.state = ControllerState::kStopped;
-      }
+      if (measured && v.reason == StopReason::kJointLimit) telemetry_.velocity_ref_rad_s = Vec3::Zero();
       break;
     }
     case ControllerState::kDone:

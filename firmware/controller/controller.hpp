@@ -162,6 +162,7 @@ class Controller {
   TelemetryBuffer telemetry_buffer_{};
   CartesianSample lead_sample_{};  // desired motion at the feed-forward instant
   Vec3 alpha_dot_d_at_estimate_ = Vec3::Zero();  // desired rate at the rate estimate's instant
+  Vec3 rate_over_next_tick_ = Vec3::Zero();      // desired mean rate over the coming tick
   ControllerCounters counters_{};
   DriveFeedback feedback_{};
   Vec3 last_fresh_alpha_rad_ = Vec3::Zero();  // the last sample of each axis

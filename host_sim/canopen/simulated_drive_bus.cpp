@@ -51,7 +51,9 @@ void SimulatedDriveBus::publish_feedback() {
 
 void SimulatedDriveBus::advance_one_tick(std::uint64_t now_us) {
   process_frames(now_us);
-  plant_.tick();
+  bool any_enabled = false;
+  for (const auto& n : nodes_) any_enabled = any_enabled || n->enabled();
+  if (!brakes_ || any_enabled) plant_.tick();
   publish_feedback();
 }
 

@@ -55,6 +55,10 @@ class SimulatedDriveBus {
   std::uint64_t syncs() const { return nodes_[0]->stats().syncs; }
   /// The drive endpoints, e.g. to force one bus-off (memory-bus construction only).
   can::MemoryBus::Endpoint& endpoint(int axis) { return *endpoints_[static_cast<std::size_t>(axis)]; }
+  /// Holding brakes: while no drive is enabled the arms are held and the plant
+  /// does not move (as a real robot's brakes hold it; off by default).
+  void set_brakes(bool on) { brakes_ = on; }
+
   /// plant.set_drive_input() refusals (a non-finite velocity; never expected).
   std::uint64_t input_refused() const { return input_refused_; }
 
@@ -66,6 +70,7 @@ class SimulatedDriveBus {
   std::array<can::MemoryBus::Endpoint*, kNumArms> endpoints_{};
   std::array<std::unique_ptr<SimulatedCia402Drive>, kNumArms> nodes_{};
   std::uint64_t input_refused_ = 0;
+  bool brakes_ = false;
 };
 
 }  // namespace robotenis::host_sim

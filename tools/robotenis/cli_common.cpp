@@ -1,7 +1,12 @@
 #include "cli_common.hpp"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <cerrno>
+#include <cstring>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 
 #include "motion_file.hpp"
@@ -44,6 +49,23 @@ Vec3 parse_point(const std::string& text, const std::string& what) {
     start = comma + 1;
   }
   return p;
+}
+
+void check_output_file(const std::string& path, const std::string& option) {
+  if (path.empty()) return;
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT, 0644);  // no O_TRUNC: an existing file keeps its data
+  if (fd < 0) throw CliError(option + ": cannot write '" + path + "': " + std::strerror(errno));
+  ::close(fd);
+}
+
+double parse_in_range(const std::string& text, const std::string& what, double lo, double hi) {
+  const double v = parse_number(text, what);
+  if (v < lo || v > hi) {
+    char range[96];
+    std::snprintf(range, sizeof range, " must be in [%g, %g], got ", lo, hi);
+    throw CliError(what + ":" + range + text);
+  }
+  return v;
 }
 
 RobotParams load_robot(const std::string& path) {

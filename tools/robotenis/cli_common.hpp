@@ -27,6 +27,13 @@ Vec3 parse_point(const std::string& text, const std::string& what);
 /// A number that must be > 0.
 double parse_positive(const std::string& text, const std::string& what);
 
+/// Checks before any work that `path` (when not empty) can be written, without
+/// touching an existing file's contents; CliError naming `option` otherwise.
+void check_output_file(const std::string& path, const std::string& option);
+
+/// A number in [lo, hi], or CliError naming `what` and the range.
+double parse_in_range(const std::string& text, const std::string& what, double lo, double hi);
+
 /// The robot of --robot FILE, or the reference robot when `path` is empty.
 RobotParams load_robot(const std::string& path);
 

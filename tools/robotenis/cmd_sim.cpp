@@ -71,14 +71,6 @@ void print_summary(const host_sim::SimSummary& s) {
   if (!s.completed) std::printf("  drives %s at the end\n", s.drives_disabled_at_end ? "all disabled" : "STILL ENABLED");
 }
 
-/// Output files are checked before the run, so a bad path costs nothing and prints no summary first.
-void check_writable_file(const std::string& path, const char* option) {
-  if (path.empty()) return;
-  FILE* f = std::fopen(path.c_str(), "w");
-  if (f == nullptr) throw CliError(std::string(option) + ": cannot write '" + path + "': " + std::strerror(errno));
-  std::fclose(f);
-}
-
 void check_plot_dir(const std::string& dir) {
   if (dir.empty()) return;
   if (::mkdir(dir.c_str(), 0755) != 0 && errno != EEXIST) {
@@ -153,7 +145,8 @@ void add_sim_command(CLI::App& app) {
     if (!o->kp.empty()) base.controller.gains.kp_per_s = parse_nonnegative(o->kp, "--kp");
     if (!o->kd.empty()) base.controller.gains.kd = parse_nonnegative(o->kd, "--kd");
     if (!o->lead.empty()) {
-      base.controller.feedforward_lead_periods = parse_nonnegative(o->lead, "--lead") / params.control_period_s;
+      base.controller.feedforward_lead_periods =
+          parse_in_range(o->lead, "--lead", 0.0, 10.0 * params.control_period_s) / params.control_period_s;
     }
     if (o->bus == "can") {
       base.bus = host_sim::SimBus::kCan;
@@ -169,19 +162,22 @@ void add_sim_command(CLI::App& app) {
       if (axis != 1.0 && axis != 2.0 && axis != 3.0) throw CliError("--fault-axis: must be 1, 2 or 3, got " + o->fault_axis);
       base.fault.axis = static_cast<int>(axis);
       base.fault.at_s = parse_nonnegative(o->fault_at, "--fault-at");
+      if (base.fault.at_s < 0.1) {
+        throw CliError("--fault-at: " + o->fault_at + " s is before the drives are up (give at least 0.1 s)");
+      }
       if (base.fault.at_s > motion.duration_s()) {
         throw CliError("--fault-at: " + o->fault_at + " s is after the end of the motion (" +
                        std::to_string(motion.duration_s()) + " s)");
       }
     }
-    base.plant.mass_scale = parse_positive(o->mass_scale, "--plant-mass-scale");
-    base.plant.friction_viscous_Nms_per_rad = parse_nonnegative(o->friction_viscous, "--friction-viscous");
-    base.plant.friction_coulomb_Nm = parse_nonnegative(o->friction_coulomb, "--friction-coulomb");
-    base.plant.encoder_noise_counts = parse_nonnegative(o->encoder_noise, "--encoder-noise");
+    base.plant.mass_scale = parse_in_range(o->mass_scale, "--plant-mass-scale", 0.01, 10.0);
+    base.plant.friction_viscous_Nms_per_rad = parse_in_range(o->friction_viscous, "--friction-viscous", 0.0, 100.0);
+    base.plant.friction_coulomb_Nm = parse_in_range(o->friction_coulomb, "--friction-coulomb", 0.0, 100.0);
+    base.plant.encoder_noise_counts = parse_in_range(o->encoder_noise, "--encoder-noise", 0.0, 1e6);
 
     if (o->compare && !o->log.empty()) throw CliError("--log goes with a single run, not with --compare");
-    check_writable_file(o->log, "--log");
-    check_writable_file(o->json, "--json");
+    check_output_file(o->log, "--log");
+    check_output_file(o->json, "--json");
     check_plot_dir(o->plots);
 
     if (o->compare) {
