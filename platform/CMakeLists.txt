@@ -11,7 +11,7 @@ if(TARGET robotenis_socketcan AND TARGET robotenis_canopen)
 endif()
 
 if(TARGET robotenis_socketcan AND TARGET robotenis_sim_canopen)
-  add_executable(robotenis-plant plant_main.cpp)
+  add_executable(robotenis-plant plant_main.cpp ${CMAKE_SOURCE_DIR}/tools/robotenis/plant_cli.cpp)
   target_link_libraries(robotenis-plant PRIVATE robotenis_platform robotenis_sim_canopen robotenis_socketcan robotenis_tools
                         CLI11::CLI11 robotenis_warnings)
 endif()

@@ -22,6 +22,7 @@
 
 #include "cli_common.hpp"
 #include "cli_main.hpp"
+#include "plant_cli.hpp"
 #include "drivers/can/socketcan_bus.hpp"
 #include "host_sim/canopen/simulated_drive_bus.hpp"
 #include "host_sim/plant.hpp"
@@ -34,17 +35,15 @@ namespace {
 
 struct PlantCliOptions {
   std::string iface, robot, start = "0,0,0.75", json;
-  std::string mass_scale = "1", friction_viscous = "0", friction_coulomb = "0", encoder_noise = "0", duration = "0";
+  tools::PlantOptionText plant;
+  std::string duration = "0";
   std::string sync_timeout_ms = "10";
 };
 
 int run(const PlantCliOptions& o) {
   const RobotParams params = tools::load_robot(o.robot);
   host_sim::PlantOptions po;
-  po.mass_scale = tools::parse_in_range(o.mass_scale, "--plant-mass-scale", 0.01, 10.0);
-  po.friction_viscous_Nms_per_rad = tools::parse_in_range(o.friction_viscous, "--friction-viscous", 0.0, 100.0);
-  po.friction_coulomb_Nm = tools::parse_in_range(o.friction_coulomb, "--friction-coulomb", 0.0, 100.0);
-  po.encoder_noise_counts = tools::parse_in_range(o.encoder_noise, "--encoder-noise", 0.0, 1e6);
+  tools::parse_plant_options(o.plant, po);
   tools::check_output_file(o.json, "--json");
   const double duration_s = tools::parse_number(o.duration, "--duration");
   if (duration_s < 0.0) throw tools::CliError("--duration: must be >= 0 (0 runs until a signal), got " + o.duration);
@@ -135,10 +134,7 @@ int main(int argc, char** argv) {
   app.add_option("--can", o.iface, "CAN interface (e.g. vcan0)")->required();
   app.add_option("--robot", o.robot, "robot file (reference-robot.toml format)");
   app.add_option("--start", o.start, "where the platform stands at start, X,Y,Z [m] (default 0,0,0.75)");
-  app.add_option("--plant-mass-scale", o.mass_scale, "every mass and inertia of the plant times F");
-  app.add_option("--friction-viscous", o.friction_viscous, "joint viscous friction [N m s/rad]");
-  app.add_option("--friction-coulomb", o.friction_coulomb, "joint Coulomb friction [N m]");
-  app.add_option("--encoder-noise", o.encoder_noise, "encoder noise, uniform +-N counts");
+  tools::add_plant_options(&app, o.plant);
   app.add_option("--duration", o.duration, "exit after this many seconds (default: run until SIGINT/SIGTERM)");
   app.add_option("--json", o.json, "write the final state as JSON");
   app.add_option("--sync-timeout-ms", o.sync_timeout_ms,

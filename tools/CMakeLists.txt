@@ -17,7 +17,8 @@ add_executable(robotenis
   robotenis/main.cpp
   robotenis/cmd_kinematics.cpp
   robotenis/cmd_dynamics.cpp
-  robotenis/cmd_sim.cpp)
+  robotenis/cmd_sim.cpp
+  robotenis/plant_cli.cpp)
 target_link_libraries(robotenis PRIVATE robotenis_tools robotenis_simulation CLI11::CLI11 robotenis_warnings)
 target_compile_definitions(robotenis PRIVATE ROBOTENIS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 

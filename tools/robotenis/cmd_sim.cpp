@@ -15,6 +15,7 @@
 #include "commands.hpp"
 #include "host_sim/simulation.hpp"
 #include "motion_file.hpp"
+#include "plant_cli.hpp"
 
 namespace robotenis::tools {
 namespace {
@@ -22,7 +23,7 @@ namespace {
 struct SimCliOptions {
   std::string motion, robot, control = "ffpd-vel", model = "full", log, plots, json, bus = "direct";
   std::string vmax = "4", amax = "98.1";
-  std::string mass_scale = "1", friction_viscous = "0", friction_coulomb = "0", encoder_noise = "0";
+  PlantOptionText plant;
   std::string kp, kd, lead;
   std::string fault, fault_axis = "1", fault_at = "1.0";
   bool compare = false;
@@ -113,10 +114,7 @@ void add_sim_command(CLI::App& app) {
   sim->add_option("--fault", o->fault, "with --bus can: inject heartbeat, tpdo, emcy, bus-off or corrupt-tpdo");
   sim->add_option("--fault-axis", o->fault_axis, "the drive (1..3) the fault concerns (default 1)");
   sim->add_option("--fault-at", o->fault_at, "when the fault is injected [s] (default 1.0)");
-  sim->add_option("--plant-mass-scale", o->mass_scale, "every mass and inertia of the plant times F");
-  sim->add_option("--friction-viscous", o->friction_viscous, "joint viscous friction [N m s/rad]");
-  sim->add_option("--friction-coulomb", o->friction_coulomb, "joint Coulomb friction [N m]");
-  sim->add_option("--encoder-noise", o->encoder_noise, "encoder noise, uniform +-N counts");
+  add_plant_options(sim, o->plant);
   sim->add_option("--robot", o->robot, "robot file (reference-robot.toml format)");
   sim->add_option("--log", o->log, "write every tick to this CSV file");
   sim->add_option("--plots", o->plots, "draw PNG figures into this folder");
@@ -170,10 +168,7 @@ void add_sim_command(CLI::App& app) {
                        std::to_string(motion.duration_s()) + " s)");
       }
     }
-    base.plant.mass_scale = parse_in_range(o->mass_scale, "--plant-mass-scale", 0.01, 10.0);
-    base.plant.friction_viscous_Nms_per_rad = parse_in_range(o->friction_viscous, "--friction-viscous", 0.0, 100.0);
-    base.plant.friction_coulomb_Nm = parse_in_range(o->friction_coulomb, "--friction-coulomb", 0.0, 100.0);
-    base.plant.encoder_noise_counts = parse_in_range(o->encoder_noise, "--encoder-noise", 0.0, 1e6);
+    parse_plant_options(o->plant, base.plant);
 
     if (o->compare && !o->log.empty()) throw CliError("--log goes with a single run, not with --compare");
     check_output_file(o->log, "--log");
