@@ -97,7 +97,7 @@ Plant::Plant() {
   (void)e;
 }
 
-Error Plant::configure(const RobotParams& params, const PlantOptions& options) {
+Result<void> Plant::configure(const RobotParams& params, const PlantOptions& options) {
   const Error pe = validate(params);
   if (pe.code != Status::kOk) return pe;
   const PlantOptions& o = options;
@@ -155,7 +155,7 @@ Error Plant::configure(const RobotParams& params, const PlantOptions& options) {
   return reset(centre);
 }
 
-Error Plant::reset(const Vec3& p0_m, const Vec3& v0_mps) {
+Result<void> Plant::reset(const Vec3& p0_m, const Vec3& v0_mps) {
   if (!p0_m.allFinite()) return bad("plant reset position must be finite", 0.0);
   if (!v0_mps.allFinite()) return bad("plant reset velocity must be finite", 0.0);
   const Geometry& geo = params_.geometry;

@@ -123,7 +123,7 @@ class Plant {
   /// @retval kOk               configured
   /// @retval kInvalidArgument  `what` names the bad parameter or option
   /// @retval kUnreachable      the workspace centre has no IK solution
-  Error configure(const RobotParams& params, const PlantOptions& options);
+  Result<void> configure(const RobotParams& params, const PlantOptions& options);
 
   /// Puts the platform at `p0_m` moving at `v0_mps`, arms on the elbow-out
   /// branch with consistent α̇, drives keep their last input. Clears time,
@@ -132,7 +132,7 @@ class Plant {
   /// @retval kInvalidArgument  a coordinate is not finite
   /// @retval kUnreachable      a forearm cannot reach `p0_m` (state unchanged)
   /// @retval kNearSingular     the arm velocities are undefined there (d·e ≈ 0)
-  Error reset(const Vec3& p0_m, const Vec3& v0_mps = Vec3::Zero());
+  Result<void> reset(const Vec3& p0_m, const Vec3& v0_mps = Vec3::Zero());
 
   /// The drive input used from the next tick() on (held over the tick).
   /// @retval kInvalidArgument  a velocity is not finite (nothing changes)

@@ -35,8 +35,9 @@ class SimDrives {
       nodes_->set_brakes(true);  // the arms are held while the drives come up, as a robot's brakes hold them
     }
   }
-  Error configure(const RobotParams& params) {
-    return master_ ? master_->configure(params) : Error{};
+  Result<void> configure(const RobotParams& params) {
+    if (master_) return master_->configure(params);
+    return {};
   }
   DrivePort& port() {
     if (direct_) return *direct_;
@@ -137,7 +138,7 @@ bool parse_bus_fault(const std::string& text, BusFault::Kind& out) {
   return true;
 }
 
-Error run_simulation(const RobotParams& params, const Motion& motion, const SimOptions& options,
+Result<void> run_simulation(const RobotParams& params, const Motion& motion, const SimOptions& options,
                      SimSummary& summary, std::vector<LogRow>* log) {
   summary = SimSummary{};
   summary.control = to_string(options.controller.gains.form);

@@ -114,7 +114,7 @@ struct SimSummary {
 /// Flies `motion` (validated first: a rejected motion never enables the drives)
 /// and fills `summary`, and `log` if asked for.
 /// @retval the validation or configuration error; kOk otherwise (check summary.completed)
-Error run_simulation(const RobotParams& params, const Motion& motion, const SimOptions& options,
+Result<void> run_simulation(const RobotParams& params, const Motion& motion, const SimOptions& options,
                      SimSummary& summary, std::vector<LogRow>* log);
 
 /// Writes the log as CSV (one header line, one row a tick). @return false on an I/O error.

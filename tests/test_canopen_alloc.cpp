@@ -26,7 +26,7 @@ TEST(CanopenAlloc, NoAllocationInTheCyclicPath) {
   auto plant = std::make_unique<host_sim::Plant>();
   auto bus = std::make_unique<can::MemoryBus>(64);
   auto master = std::make_unique<canopen::Cia402Master>(bus->attach());
-  CHECK(master->configure(params).code == Status::kOk);
+  CHECK(master->configure(params).status() == Status::kOk);
   auto drives = std::make_unique<host_sim::SimulatedDriveBus>(*bus, *plant, params);
   can::FaultRule drop;
   drop.id = 0x701;

@@ -750,20 +750,20 @@ TEST(CanopenMaster, RejectsBadParametersByName) {
   STRCMP_EQUAL("CANopen node id used by two arms", e.what);
   p = RobotParams{};
   p.can.node_ids = {1, 0, 3};
-  STATUS_EQUAL(Status::kInvalidArgument, m.configure(p).code);
+  STATUS_EQUAL(Status::kInvalidArgument, m.configure(p).status());
   p = RobotParams{};
   p.control_period_s = 0.0012345;
-  STATUS_EQUAL(Status::kInvalidArgument, m.configure(p).code);
+  STATUS_EQUAL(Status::kInvalidArgument, m.configure(p).status());
   p = RobotParams{};
   MasterOptions o;
   o.heartbeat_timeout_us = 5000;  // below the 10 ms producer time
-  STATUS_EQUAL(Status::kInvalidArgument, m.configure(p, o).code);
+  STATUS_EQUAL(Status::kInvalidArgument, m.configure(p, o).status());
   // Unconfigured: not ready.
   DriveFeedback fb;
   STATUS_EQUAL(Status::kNotReady, m.read(0, fb));
   STATUS_EQUAL(Status::kNotReady, m.write(0, DriveCommand{}));
   // Configured: a NaN velocity is refused and nothing is sent.
-  STATUS_EQUAL(Status::kOk, m.configure(RobotParams{}).code);
+  STATUS_EQUAL(Status::kOk, m.configure(RobotParams{}).status());
   DriveCommand bad;
   bad.velocity_rad_s[1] = std::nan("");
   STATUS_EQUAL(Status::kInvalidArgument, m.write(0, bad));
@@ -785,7 +785,7 @@ TEST(CanopenPlantLoop, SameDelayAsTheDrivePortContract) {
   auto plant_b = std::make_unique<host_sim::Plant>();
   MemoryBus bus(64);
   Cia402Master master(bus.attach());
-  STATUS_EQUAL(Status::kOk, master.configure(params).code);
+  STATUS_EQUAL(Status::kOk, master.configure(params).status());
   host_sim::SimulatedDriveBus drives(bus, *plant_a, params);
   DriveFeedback fb;
   DriveCommand cmd;

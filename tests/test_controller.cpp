@@ -80,8 +80,8 @@ struct Rig {
   explicit Rig(const Vec3& start = Vec3(0.0, 0.0, 0.75), ControllerConfig cfg = pd_config())
       : drives(*DeltaKinematics(RobotParams{}).inverse(start)) {
     const Vec3 w[3] = {{0.0, 0.0, 0.75}, {0.1, 0.05, 0.8}, {-0.1, 0.0, 0.7}};
-    CHECK(motion.build(w, 3, 2.0, 40.0).code == Status::kOk);
-    CHECK(ctl.configure(params, cfg, drives).code == Status::kOk);
+    CHECK(motion.build(w, 3, 2.0, 40.0).status() == Status::kOk);
+    CHECK(ctl.configure(params, cfg, drives).status() == Status::kOk);
     CHECK(ctl.add_tasks(sched) == Status::kOk);
     CHECK(sched.start() == Status::kOk);
   }
@@ -103,7 +103,7 @@ TEST_GROUP(Controller){};
 
 TEST(Controller, FliesAMotionToTheEndWithIdealDrives) {
   Rig rig;
-  CHECK(rig.ctl.load_motion(rig.motion).code == Status::kOk);
+  CHECK(rig.ctl.load_motion(rig.motion).status() == Status::kOk);
   CHECK(rig.ctl.start() == Status::kOk);
   rig.tick();
   CHECK(rig.ctl.state() == ControllerState::kEnabling);
@@ -130,7 +130,7 @@ TEST(Controller, RejectedMotionNeverEnablesTheDrives) {
   Rig rig;
   static Motion bad;
   const Vec3 w[2] = {{0.0, 0.0, 0.75}, {0.0, 0.0, 0.95}};
-  CHECK(bad.build(w, 2, 2.0, 40.0).code == Status::kOk);
+  CHECK(bad.build(w, 2, 2.0, 40.0).status() == Status::kOk);
   const Error e = rig.ctl.load_motion(bad);
   CHECK(e.code == Status::kOutsideWorkspace);
   LONGS_EQUAL(1, e.index);
@@ -142,7 +142,7 @@ TEST(Controller, RejectedMotionNeverEnablesTheDrives) {
 
 TEST(Controller, RobotAwayFromTheMotionStartDoesNotStart) {
   Rig rig(Vec3(0.05, 0.0, 0.75));
-  CHECK(rig.ctl.load_motion(rig.motion).code == Status::kOk);
+  CHECK(rig.ctl.load_motion(rig.motion).status() == Status::kOk);
   CHECK(rig.ctl.start() == Status::kOk);
   rig.run_until_state(ControllerState::kStopped, 300);
   CHECK(rig.ctl.state() == ControllerState::kStopped);
@@ -153,7 +153,7 @@ TEST(Controller, RobotAwayFromTheMotionStartDoesNotStart) {
 TEST(Controller, AFaultedDriveIsNeverEnabled) {
   Rig rig;
   rig.drives.fault_axis3 = DriveFault::kConfiguration;
-  CHECK(rig.ctl.load_motion(rig.motion).code == Status::kOk);
+  CHECK(rig.ctl.load_motion(rig.motion).status() == Status::kOk);
   CHECK(rig.ctl.start() == Status::kOk);
   rig.tick(50);
   CHECK(rig.ctl.state() == ControllerState::kStopped);
@@ -165,7 +165,7 @@ TEST(Controller, AFaultedDriveIsNeverEnabled) {
 TEST(Controller, NoFeedbackAfterStartAbandonsTheStart) {
   Rig rig;
   rig.drives.drop_feedback_axis2 = true;  // axis 2 never reports
-  CHECK(rig.ctl.load_motion(rig.motion).code == Status::kOk);
+  CHECK(rig.ctl.load_motion(rig.motion).status() == Status::kOk);
   CHECK(rig.ctl.start() == Status::kOk);
   rig.tick(static_cast<int>(ControllerConfig{}.start_timeout_s / rig.params.control_period_s) - 5);
   CHECK(rig.ctl.state() == ControllerState::kIdle);  // still waiting, within the timeout
@@ -178,7 +178,7 @@ TEST(Controller, NoFeedbackAfterStartAbandonsTheStart) {
 TEST(Controller, EnablingHoldsWhereTheRobotStandsThenApproachesTheStart) {
   // The robot stands 4 mm from the motion's start (say, sagged while the drives came up).
   Rig rig(Vec3(0.0, 0.0, 0.754));
-  CHECK(rig.ctl.load_motion(rig.motion).code == Status::kOk);
+  CHECK(rig.ctl.load_motion(rig.motion).status() == Status::kOk);
   CHECK(rig.ctl.start() == Status::kOk);
   const Vec3 from = rig.drives.alpha_;
   const Vec3 to = *rig.kin.inverse(Vec3(0.0, 0.0, 0.75));
@@ -200,7 +200,7 @@ TEST(Controller, EnablingHoldsWhereTheRobotStandsThenApproachesTheStart) {
 TEST(Controller, AFaultWhileTheDrivesComeUpStopsWithoutEnablingTheOthers) {
   Rig rig;
   rig.drives.enable_delay = 20;  // the drives take 20 ticks to come up
-  CHECK(rig.ctl.load_motion(rig.motion).code == Status::kOk);
+  CHECK(rig.ctl.load_motion(rig.motion).status() == Status::kOk);
   CHECK(rig.ctl.start() == Status::kOk);
   rig.tick(5);
   CHECK(rig.ctl.state() == ControllerState::kEnabling);
@@ -215,7 +215,7 @@ TEST(Controller, AFaultWhileTheDrivesComeUpStopsWithoutEnablingTheOthers) {
 
 TEST(Controller, AStopRampThatReachesAJointLimitBrakesAtOnce) {
   Rig rig;
-  CHECK(rig.ctl.load_motion(rig.motion).code == Status::kOk);
+  CHECK(rig.ctl.load_motion(rig.motion).status() == Status::kOk);
   CHECK(rig.ctl.start() == Status::kOk);
   rig.run_until_state(ControllerState::kRunning, 200);
   rig.tick(60);
@@ -233,7 +233,7 @@ TEST(Controller, AStopRampThatReachesAJointLimitBrakesAtOnce) {
 TEST(Controller, DrivesThatNeverEnableTimeOut) {
   Rig rig;
   rig.drives.enable_delay = 100000;
-  CHECK(rig.ctl.load_motion(rig.motion).code == Status::kOk);
+  CHECK(rig.ctl.load_motion(rig.motion).status() == Status::kOk);
   CHECK(rig.ctl.start() == Status::kOk);
   rig.run_until_state(ControllerState::kStopped, 2000);
   CHECK(rig.ctl.telemetry().stop_reason == StopReason::kEnableTimeout);
@@ -245,7 +245,7 @@ namespace {
 /// the references ramp down at the configured deceleration, then disable.
 void check_controlled_stop(void (*fault)(Rig&), StopReason expected, std::int16_t arm) {
   Rig rig;
-  CHECK(rig.ctl.load_motion(rig.motion).code == Status::kOk);
+  CHECK(rig.ctl.load_motion(rig.motion).status() == Status::kOk);
   CHECK(rig.ctl.start() == Status::kOk);
   rig.run_until_state(ControllerState::kRunning, 200);
   rig.tick(60);  // mid-segment, moving fast
@@ -308,23 +308,23 @@ TEST(Controller, BadConfigurationIsRefused) {
   Controller ctl;
   ControllerConfig cfg;
   cfg.gains.kp_per_s = -1.0;
-  CHECK(ctl.configure(RobotParams{}, cfg, drives).code == Status::kInvalidArgument);
+  CHECK(ctl.configure(RobotParams{}, cfg, drives).status() == Status::kInvalidArgument);
   cfg = ControllerConfig{};
   cfg.feedforward_lead_periods = NAN;
-  CHECK(ctl.configure(RobotParams{}, cfg, drives).code == Status::kInvalidArgument);
+  CHECK(ctl.configure(RobotParams{}, cfg, drives).status() == Status::kInvalidArgument);
   for (double rate : {0.0, 1e-9, 50.0}) {
     cfg = ControllerConfig{};
     cfg.approach_rate_rad_s = rate;
-    CHECK(ctl.configure(RobotParams{}, cfg, drives).code == Status::kInvalidArgument);
+    CHECK(ctl.configure(RobotParams{}, cfg, drives).status() == Status::kInvalidArgument);
   }
   for (double timeout : {0.0, -1.0, 1e9}) {
     cfg = ControllerConfig{};
     cfg.start_timeout_s = timeout;
-    CHECK(ctl.configure(RobotParams{}, cfg, drives).code == Status::kInvalidArgument);
+    CHECK(ctl.configure(RobotParams{}, cfg, drives).status() == Status::kInvalidArgument);
   }
   cfg = ControllerConfig{};
   cfg.start_tolerance_m = 0.02;  // wider than the approach tolerance
-  CHECK(ctl.configure(RobotParams{}, cfg, drives).code == Status::kInvalidArgument);
+  CHECK(ctl.configure(RobotParams{}, cfg, drives).status() == Status::kInvalidArgument);
   RobotParams p;
   p.geometry.arm_length_m = -0.4;
   const Error e = ctl.configure(p, ControllerConfig{}, drives);
@@ -335,7 +335,7 @@ TEST(Controller, BadConfigurationIsRefused) {
 
 TEST(Controller, TelemetryTaskPublishesOneRecordPerTick) {
   Rig rig;
-  CHECK(rig.ctl.load_motion(rig.motion).code == Status::kOk);
+  CHECK(rig.ctl.load_motion(rig.motion).status() == Status::kOk);
   CHECK(rig.ctl.start() == Status::kOk);
   rig.tick(10);
   TelemetryBuffer& ring = rig.ctl.telemetry_buffer();

@@ -43,7 +43,7 @@ struct Rig {
   DirectDrives drives{plant};
   std::uint64_t now_us = 0;
 
-  Rig() { CHECK(plant.reset(Vec3(0.0, 0.05, 0.75)).code == Status::kOk); }
+  Rig() { CHECK(plant.reset(Vec3(0.0, 0.05, 0.75)).status() == Status::kOk); }
   DriveFeedback tick(const DriveCommand& cmd) {
     DriveFeedback fb;
     CHECK(drives.read(now_us, fb) == Status::kOk);
@@ -113,7 +113,7 @@ TEST(DirectDrives, EnabledFromTheTickAfterTheEnableCommand) {
 TEST(DirectDrives, DisabledDrivesLeaveTheArmsFree) {
   Rig r;
   Plant free_plant;
-  CHECK(free_plant.reset(Vec3(0.0, 0.05, 0.75)).code == Status::kOk);
+  CHECK(free_plant.reset(Vec3(0.0, 0.05, 0.75)).status() == Status::kOk);
   for (int k = 0; k < 100; ++k) {
     r.tick(command(3.0, -2.0, 5.0, false));
     free_plant.tick();

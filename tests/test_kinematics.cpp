@@ -354,7 +354,7 @@ TEST(Kinematics, AllArmsStretchedTogetherIsFlagged) {
   CHECK_TEXT(contains(message(e).c_str(), "arm 1"), message(e).c_str());
   // 10 cm back up the axis every arm is well bent and the pose passes.
   const Vec3 q = p0 + (inside - 0.10) * dir;
-  CHECK_STATUS(Status::kOk, kin.check_conditioning(kin.pose_terms(q, *kin.inverse(q))).code);
+  CHECK_STATUS(Status::kOk, kin.check_conditioning(kin.pose_terms(q, *kin.inverse(q))).status());
 }
 
 TEST(Kinematics, UnreachablePointNamesItsArm) {
@@ -466,7 +466,7 @@ TEST(Kinematics, JointLimitNamesArmAndLimit) {
   CHECK_STATUS(Status::kJointLimit, below.code);
   LONGS_EQUAL(3, below.arm);
   CHECK(contains(below.what, "below the joint minimum"));
-  CHECK_STATUS(Status::kOk, kin.check_joint_limits(Vec3(-34.9, 87.9, 0.0) * robotenis::kDegToRad).code);
+  CHECK_STATUS(Status::kOk, kin.check_joint_limits(Vec3(-34.9, 87.9, 0.0) * robotenis::kDegToRad).status());
 }
 
 TEST(Kinematics, NonFiniteInputIsRejected) {

@@ -162,7 +162,7 @@ TEST(Plant, ResetUsesElbowOutBranchWithConsistentVelocity) {
   const RobotParams rp;
   const Vec3 p(0.12, -0.2, 0.82);
   const Vec3 v(0.4, 0.3, -0.7);
-  CHECK(plant.reset(p, v).code == Status::kOk);
+  CHECK(plant.reset(p, v).status() == Status::kOk);
   const PlantTruth& t = plant.truth();
   const auto a = ik_half_angle(rp, p);
   for (int i = 0; i < kNumArms; ++i) {
@@ -190,11 +190,11 @@ TEST(Plant, RejectsBadOptionsAndUnreachablePoints) {
   STRCMP_CONTAINS("substeps", e.what);
   o = PlantOptions{};
   o.friction_coulomb_Nm = std::nan("");
-  CHECK(plant.configure(RobotParams{}, o).code == Status::kInvalidArgument);
-  CHECK(plant.configure(RobotParams{}, PlantOptions{}).code == Status::kOk);
+  CHECK(plant.configure(RobotParams{}, o).status() == Status::kInvalidArgument);
+  CHECK(plant.configure(RobotParams{}, PlantOptions{}).status() == Status::kOk);
   e = plant.reset(Vec3(0.0, 0.0, 1.5));
   CHECK(e.code == Status::kUnreachable);
-  CHECK(plant.reset(Vec3(0.0, std::nan(""), 0.7)).code == Status::kInvalidArgument);
+  CHECK(plant.reset(Vec3(0.0, std::nan(""), 0.7)).status() == Status::kInvalidArgument);
   CHECK(plant.set_drive_input(drives(0.0, std::nan(""), 0.0)) == Status::kInvalidArgument);
   CHECK(plant.set_external_torque_Nm({0.0, 0.0, HUGE_VAL}) == Status::kInvalidArgument);
 }
@@ -247,7 +247,7 @@ TEST(Plant, AugmentedSolverMatchesDenseLu) {
 TEST(Plant, FreeMotionWithGravityConservesEnergy) {
   Plant plant;
   const RobotParams rp;
-  CHECK(plant.reset(Vec3(0.0, 0.0, 0.75), Vec3(0.5, -0.3, -1.0)).code == Status::kOk);
+  CHECK(plant.reset(Vec3(0.0, 0.0, 0.75), Vec3(0.5, -0.3, -1.0)).status() == Status::kOk);
   const double e0 = energy_simpson(rp, plant.truth(), 1.0);
   DOUBLES_EQUAL(e0, plant.energy_J(), 1e-12 * std::fabs(e0));
   double max_drift = 0.0, max_res = 0.0, t_max = 0.0, min_eig = 1e9, z_max = 0.0;
@@ -276,8 +276,8 @@ TEST(Plant, FreeCoastWithoutGravityConservesKineticEnergy) {
   Plant plant;
   RobotParams rp;
   rp.inertia.gravity_mps2 = 0.0;
-  CHECK(plant.configure(rp, PlantOptions{}).code == Status::kOk);
-  CHECK(plant.reset(Vec3(0.0, 0.0, 0.75), Vec3(0.1, -0.05, 0.08)).code == Status::kOk);
+  CHECK(plant.configure(rp, PlantOptions{}).status() == Status::kOk);
+  CHECK(plant.reset(Vec3(0.0, 0.0, 0.75), Vec3(0.1, -0.05, 0.08)).status() == Status::kOk);
   const double e0 = energy_simpson(rp, plant.truth(), 1.0);
   double max_drift = 0.0, max_res = 0.0, min_de = 1e9;
   for (int k = 0; k < 2000; ++k) {
@@ -304,8 +304,8 @@ TEST(Plant, PowerBalanceWithDrivesAndFriction) {
   PlantOptions o;
   o.friction_viscous_Nms_per_rad = 0.4;
   o.friction_coulomb_Nm = 0.8;
-  CHECK(plant.configure(rp, o).code == Status::kOk);
-  CHECK(plant.reset(Vec3(0.05, 0.0, 0.75)).code == Status::kOk);
+  CHECK(plant.configure(rp, o).status() == Status::kOk);
+  CHECK(plant.reset(Vec3(0.05, 0.0, 0.75)).status() == Status::kOk);
   CHECK(plant.set_external_torque_Nm({0.0, 0.0, 1.5}) == Status::kOk);
   const auto hold = static_torque(rp, Vec3(0.05, 0.0, 0.75));
   const double kv = rp.drive.velocity_gain_Nms_per_rad;
@@ -361,7 +361,7 @@ TEST(Plant, StaticTorqueFromVirtualWorkHoldsThePlatform) {
   for (const Vec3& p : points) {
     const auto tau = static_torque(rp, p);
     Plant plant;
-    CHECK(plant.reset(p).code == Status::kOk);
+    CHECK(plant.reset(p).status() == Status::kOk);
     // At rest the servo torque is K_V · α̇_ref exactly.
     CHECK(plant.set_drive_input(drives(tau[0] / kv, tau[1] / kv, tau[2] / kv)) == Status::kOk);
     plant.evaluate_now();
@@ -374,7 +374,7 @@ TEST(Plant, StaticTorqueFromVirtualWorkHoldsThePlatform) {
     for (int arm = 0; arm < kNumArms; ++arm) {
       std::array<double, kNumArms> off = tau;
       off[ix(arm)] *= 0.99;
-      CHECK(plant.reset(p).code == Status::kOk);
+      CHECK(plant.reset(p).status() == Status::kOk);
       CHECK(plant.set_drive_input(drives(off[0] / kv, off[1] / kv, off[2] / kv)) == Status::kOk);
       plant.evaluate_now();
       CHECK(plant.truth().a_mps2.norm() > 0.01);
@@ -386,8 +386,8 @@ TEST(Plant, TorqueSaturationIsCountedPerDrive) {
   const RobotParams rp;
   Plant a;
   Plant b;
-  CHECK(a.reset(Vec3(0.0, 0.0, 0.75)).code == Status::kOk);
-  CHECK(b.reset(Vec3(0.0, 0.0, 0.75)).code == Status::kOk);
+  CHECK(a.reset(Vec3(0.0, 0.0, 0.75)).status() == Status::kOk);
+  CHECK(b.reset(Vec3(0.0, 0.0, 0.75)).status() == Status::kOk);
   // Arm 1 asked for 20 rad/s (clamped to 15: K_V·15 = 450 N·m > 150 N·m);
   // arms 2, 3 hold still with small references.
   CHECK(a.set_drive_input(drives(20.0, 0.0, 0.0)) == Status::kOk);
@@ -423,8 +423,8 @@ TEST(Plant, TorqueSaturationIsCountedPerDrive) {
 TEST(Plant, DisabledDrivesProduceNoTorque) {
   Plant a;
   Plant b;
-  CHECK(a.reset(Vec3(0.1, 0.0, 0.7)).code == Status::kOk);
-  CHECK(b.reset(Vec3(0.1, 0.0, 0.7)).code == Status::kOk);
+  CHECK(a.reset(Vec3(0.1, 0.0, 0.7)).status() == Status::kOk);
+  CHECK(b.reset(Vec3(0.1, 0.0, 0.7)).status() == Status::kOk);
   CHECK(a.set_drive_input(drives(5.0, -3.0, 2.0, false)) == Status::kOk);
   for (int k = 0; k < 50; ++k) {
     a.tick();
@@ -444,7 +444,7 @@ TEST(Plant, EncoderQuantisesToOneMotorCount) {
   std::vector<double> seen;
   // Sweep the platform in z by 0.2 µm: α changes by a fraction of a count.
   for (int k = 0; k < 400; ++k) {
-    CHECK(plant.reset(Vec3(0.0, 0.0, 0.75 + 2e-7 * k)).code == Status::kOk);
+    CHECK(plant.reset(Vec3(0.0, 0.0, 0.75 + 2e-7 * k)).status() == Status::kOk);
     for (int i = 0; i < kNumArms; ++i) {
       const double m = plant.measured_joint_rad()[ix(i)];
       const double n = m / step;
@@ -472,10 +472,10 @@ TEST(Plant, EncoderQuantisesToOneMotorCount) {
   o.encoder_noise_counts = 3.0;
   o.seed = 11;
   Plant n1, n2, n3;
-  CHECK(n1.configure(rp, o).code == Status::kOk);
-  CHECK(n2.configure(rp, o).code == Status::kOk);
+  CHECK(n1.configure(rp, o).status() == Status::kOk);
+  CHECK(n2.configure(rp, o).status() == Status::kOk);
   o.seed = 12;
-  CHECK(n3.configure(rp, o).code == Status::kOk);
+  CHECK(n3.configure(rp, o).status() == Status::kOk);
   double max_noise = 0.0;
   bool differs = false;
   for (int k = 0; k < 200; ++k) {
@@ -500,9 +500,9 @@ TEST(Plant, MassScaleScalesTheResponse) {
   // (1) Gravity alone, at rest, drives off: every force scales with the
   // masses, so the accelerations do not change (free-fall-like).
   o.mass_scale = 2.5;
-  CHECK(heavy.configure(rp, o).code == Status::kOk);
-  CHECK(nominal.reset(Vec3(0.1, -0.1, 0.8)).code == Status::kOk);
-  CHECK(heavy.reset(Vec3(0.1, -0.1, 0.8)).code == Status::kOk);
+  CHECK(heavy.configure(rp, o).status() == Status::kOk);
+  CHECK(nominal.reset(Vec3(0.1, -0.1, 0.8)).status() == Status::kOk);
+  CHECK(heavy.reset(Vec3(0.1, -0.1, 0.8)).status() == Status::kOk);
   CHECK(nominal.truth().a_mps2.norm() > 1.0);
   CHECK((heavy.truth().a_mps2 - nominal.truth().a_mps2).norm() < 1e-12 * nominal.truth().a_mps2.norm());
   DOUBLES_EQUAL(2.5 * energy_simpson(rp, nominal.truth(), 1.0), heavy.energy_J(), 1e-9);
@@ -511,11 +511,11 @@ TEST(Plant, MassScaleScalesTheResponse) {
   // (2) Gravity off, the same drive torques at rest: accelerations ∝ 1/F.
   rp.inertia.gravity_mps2 = 0.0;
   o.mass_scale = 1.0;
-  CHECK(nominal.configure(rp, o).code == Status::kOk);
+  CHECK(nominal.configure(rp, o).status() == Status::kOk);
   o.mass_scale = 2.0;
-  CHECK(heavy.configure(rp, o).code == Status::kOk);
+  CHECK(heavy.configure(rp, o).status() == Status::kOk);
   for (Plant* p : {&nominal, &heavy}) {
-    CHECK(p->reset(Vec3(0.1, -0.1, 0.8)).code == Status::kOk);
+    CHECK(p->reset(Vec3(0.1, -0.1, 0.8)).status() == Status::kOk);
     CHECK(p->set_drive_input(drives(0.2, -0.1, 0.05)) == Status::kOk);
     p->evaluate_now();
   }
@@ -535,8 +535,8 @@ TEST(Plant, TwoRunsAreIdenticalBitForBit) {
   o.friction_viscous_Nms_per_rad = 0.1;
   o.seed = 99;
   Plant a, b;
-  CHECK(a.configure(RobotParams{}, o).code == Status::kOk);
-  CHECK(b.configure(RobotParams{}, o).code == Status::kOk);
+  CHECK(a.configure(RobotParams{}, o).status() == Status::kOk);
+  CHECK(b.configure(RobotParams{}, o).status() == Status::kOk);
   for (int k = 0; k < 300; ++k) {
     const double t = 1e-3 * k;
     const DriveInput in = drives(-0.3 + std::sin(20.0 * t), -0.3 + std::cos(11.0 * t), -0.3);

@@ -27,7 +27,7 @@ struct TableTennis {
     std::vector<Vec3> w;
     std::string error;
     ok = tools::parse_motion_text(tools::builtin_tabletennis_motion_text(), "builtin", w, error) &&
-         motion.build(w.data(), static_cast<int>(w.size()), 4.0, 98.1).code == Status::kOk;
+         motion.build(w.data(), static_cast<int>(w.size()), 4.0, 98.1).status() == Status::kOk;
   }
 };
 const TableTennis kTableTennis;
@@ -99,8 +99,8 @@ TEST(SimOverCan, Deterministic) {
   o.plant.encoder_noise_counts = 2.0;
   std::vector<host_sim::LogRow> a, b;
   SimSummary sa, sb;
-  CHECK(host_sim::run_simulation(RobotParams{}, tabletennis(), o, sa, &a).code == Status::kOk);
-  CHECK(host_sim::run_simulation(RobotParams{}, tabletennis(), o, sb, &b).code == Status::kOk);
+  CHECK(host_sim::run_simulation(RobotParams{}, tabletennis(), o, sa, &a).status() == Status::kOk);
+  CHECK(host_sim::run_simulation(RobotParams{}, tabletennis(), o, sb, &b).status() == Status::kOk);
   LONGS_EQUAL(a.size(), b.size());
   bool same = true;
   for (std::size_t k = 0; k < a.size() && same; ++k) same = a[k].p_m == b[k].p_m && a[k].velocity_ref_rad_s == b[k].velocity_ref_rad_s;

@@ -34,7 +34,7 @@ const Motion& tabletennis() {
     std::vector<Vec3> w;
     std::string error;
     CHECK_TEXT(tools::parse_motion_text(tools::builtin_tabletennis_motion_text(), "builtin", w, error), error.c_str());
-    CHECK(motion.build(w.data(), static_cast<int>(w.size()), 4.0, 98.1).code == Status::kOk);
+    CHECK(motion.build(w.data(), static_cast<int>(w.size()), 4.0, 98.1).status() == Status::kOk);
     built = true;
   }
   return motion;
@@ -113,8 +113,8 @@ TEST(Simulation, TwoRunsAreIdentical) {
   o.plant.friction_coulomb_Nm = 1.0;
   std::vector<host_sim::LogRow> a, b;
   SimSummary sa, sb;
-  CHECK(host_sim::run_simulation(RobotParams{}, tabletennis(), o, sa, &a).code == Status::kOk);
-  CHECK(host_sim::run_simulation(RobotParams{}, tabletennis(), o, sb, &b).code == Status::kOk);
+  CHECK(host_sim::run_simulation(RobotParams{}, tabletennis(), o, sa, &a).status() == Status::kOk);
+  CHECK(host_sim::run_simulation(RobotParams{}, tabletennis(), o, sb, &b).status() == Status::kOk);
   LONGS_EQUAL(a.size(), b.size());
   CHECK(a.size() > 4000);
   bool same = true;
@@ -130,7 +130,7 @@ TEST(Simulation, RejectedMotionNeverStarts) {
   // The second waypoint is outside the workspace box.
   static Motion bad;
   const Vec3 w[3] = {{0.0, 0.0, 0.75}, {0.1, 0.0, 0.7}, {0.0, 0.0, 0.95}};
-  CHECK(bad.build(w, 3, 4.0, 98.1).code == Status::kOk);
+  CHECK(bad.build(w, 3, 4.0, 98.1).status() == Status::kOk);
   SimSummary s;
   const Error e = host_sim::run_simulation(RobotParams{}, bad, SimOptions{}, s, nullptr);
   CHECK(e.code == Status::kOutsideWorkspace);
@@ -152,11 +152,11 @@ TEST(PlantAgainstCore, InverseDynamicsTorquesReproduceTheMotionOpenLoop) {
   host_sim::PlantOptions po;
   po.substeps = 1;
   host_sim::Plant plant;
-  CHECK(plant.configure(params, po).code == Status::kOk);
+  CHECK(plant.configure(params, po).status() == Status::kOk);
   static Motion motion;
   const Vec3 w[2] = {{0.0, 0.0, 0.75}, {-0.2, 0.2, 0.75}};
-  CHECK(motion.build(w, 2, 2.0, 39.24).code == Status::kOk);
-  CHECK(plant.reset(w[0]).code == Status::kOk);
+  CHECK(motion.build(w, 2, 2.0, 39.24).status() == Status::kOk);
+  CHECK(plant.reset(w[0]).status() == Status::kOk);
   const DeltaKinematics kin(params);
   const InverseDynamics dyn(params, DynamicsModel::kFull);
   double max_err = 0.0;
@@ -174,7 +174,7 @@ TEST(PlantAgainstCore, InverseDynamicsTorquesReproduceTheMotionOpenLoop) {
   std::printf("\n  plant vs core, open loop over %.4f s: max position difference %.3g m\n", motion.duration_s(), max_err);
   CHECK(max_err < 1e-6);  // measured about 1e-8 m
   // And the check can fail: the lumped model's torques miss by far more.
-  CHECK(plant.reset(w[0]).code == Status::kOk);
+  CHECK(plant.reset(w[0]).status() == Status::kOk);
   const InverseDynamics lumped(params, DynamicsModel::kLumped);
   double lumped_err = 0.0;
   for (int k = 0; k < steps; ++k) {
@@ -195,12 +195,12 @@ TEST(SimulationAllocations, NothingAllocatesInTheLoop) {
   // around the loop alone: controller, scheduler, drives and plant ticks.
   const RobotParams params;
   auto plant = std::make_unique<host_sim::Plant>();
-  CHECK(plant->configure(params, host_sim::PlantOptions{}).code == Status::kOk);
-  CHECK(plant->reset(tabletennis().segment(0).start()).code == Status::kOk);
+  CHECK(plant->configure(params, host_sim::PlantOptions{}).status() == Status::kOk);
+  CHECK(plant->reset(tabletennis().segment(0).start()).status() == Status::kOk);
   auto drives = std::make_unique<host_sim::DirectDrives>(*plant);
   auto controller = std::make_unique<Controller>();
-  CHECK(controller->configure(params, ControllerConfig{}, *drives).code == Status::kOk);
-  CHECK(controller->load_motion(tabletennis()).code == Status::kOk);
+  CHECK(controller->configure(params, ControllerConfig{}, *drives).status() == Status::kOk);
+  CHECK(controller->load_motion(tabletennis()).status() == Status::kOk);
   SimulatedClock clock;
   auto scheduler = std::make_unique<Scheduler>(clock);
   CHECK(controller->add_tasks(*scheduler) == Status::kOk);

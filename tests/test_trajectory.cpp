@@ -224,7 +224,7 @@ TEST(Trajectory, SegmentRejectsBadInput) {
 TEST(Trajectory, ChainedMotionIsContinuousAndRestsAtTheEnds) {
   const Vec3 w[5] = {{0.0, 0.0, 0.75}, {0.2, -0.1, 0.7}, {-0.1, 0.25, 0.85}, {-0.25, -0.2, 0.65}, {0.1, 0.1, 0.8}};
   Motion m;
-  CHECK_STATUS(Status::kOk, m.build(w, 5, 4.0, 98.1).code);
+  CHECK_STATUS(Status::kOk, m.build(w, 5, 4.0, 98.1).status());
   LONGS_EQUAL(4, m.segment_count());
   double sum = 0.0;
   for (int i = 0; i < 4; ++i) {
@@ -283,7 +283,7 @@ TEST(Trajectory, BuildErrors) {
   const Error one = m.build(w, 1, 4.0, 98.1);
   CHECK_STATUS(Status::kInvalidArgument, one.code);
   CHECK(contains(message(one), "at least 2 waypoints"));
-  CHECK_STATUS(Status::kInvalidArgument, m.build(nullptr, 3, 4.0, 98.1).code);
+  CHECK_STATUS(Status::kInvalidArgument, m.build(nullptr, 3, 4.0, 98.1).status());
   // Waypoints 2 and 3 coincide: segment 2 has zero length.
   const Error zero = m.build(w, 4, 4.0, 98.1);
   CHECK_STATUS(Status::kInvalidArgument, zero.code);
@@ -304,7 +304,7 @@ TEST(Trajectory, BuildErrors) {
   for (int i = 0; i <= Motion::kMaxWaypoints; ++i) {
     many[i] = Vec3(i % 2 == 0 ? -0.1 : 0.1, 0.0, 0.75);
   }
-  CHECK_STATUS(Status::kOk, m.build(many, Motion::kMaxWaypoints, 4.0, 98.1).code);
+  CHECK_STATUS(Status::kOk, m.build(many, Motion::kMaxWaypoints, 4.0, 98.1).status());
   LONGS_EQUAL(Motion::kMaxSegments, m.segment_count());
   const Error cap = m.build(many, Motion::kMaxWaypoints + 1, 4.0, 98.1);
   CHECK_STATUS(Status::kCapacityExceeded, cap.code);
@@ -314,7 +314,7 @@ TEST(Trajectory, BuildErrors) {
 TEST(Trajectory, ValidateRejectsAWaypointOutsideTheWorkspace) {
   const Vec3 w[4] = {{0.0, 0.0, 0.75}, {0.1, 0.0, 0.75}, {0.1, 0.0, 0.95}, {0.0, 0.0, 0.75}};
   Motion m;
-  CHECK_STATUS(Status::kOk, m.build(w, 4, 4.0, 98.1).code);
+  CHECK_STATUS(Status::kOk, m.build(w, 4, 4.0, 98.1).status());
   const Error e = robotenis::validate_motion(m, kin);
   CHECK_STATUS(Status::kOutsideWorkspace, e.code);
   LONGS_EQUAL(2, e.index);
@@ -341,7 +341,7 @@ TEST(Trajectory, ValidateRejectsAnUnreachableWaypoint) {
   for (int i = 0; i < 3; ++i) CHECK(reference::arm_roots(params, i, far).reachable == (i != 1));
   const Vec3 w[4] = {{0.0, 0.0, 0.75}, {0.1, 0.0, 0.75}, far, {0.0, 0.0, 0.75}};
   Motion m;
-  CHECK_STATUS(Status::kOk, m.build(w, 4, 4.0, 98.1).code);
+  CHECK_STATUS(Status::kOk, m.build(w, 4, 4.0, 98.1).status());
   // Checked at the waypoints only (a sample period longer than any segment),
   // so that no interior sample trips first on the way there.
   MotionCheckOptions only_ends;
@@ -352,10 +352,10 @@ TEST(Trajectory, ValidateRejectsAnUnreachableWaypoint) {
   LONGS_EQUAL(2, e.arm);
   CHECK_TEXT(contains(message(e), "segment 2: arm 2"), message(e).c_str());
   // Sampled densely, the way there fails too (near the reach boundary or past it).
-  CHECK(robotenis::validate_motion(m, kin_wide).code != Status::kOk);
+  CHECK(robotenis::validate_motion(m, kin_wide).status() != Status::kOk);
   // As the first waypoint, the very first sample fails.
   const Vec3 w2[2] = {far, {0.0, 0.0, 0.75}};
-  CHECK_STATUS(Status::kOk, m.build(w2, 2, 4.0, 98.1).code);
+  CHECK_STATUS(Status::kOk, m.build(w2, 2, 4.0, 98.1).status());
   const Error e2 = robotenis::validate_motion(m, kin_wide);
   CHECK_STATUS(Status::kUnreachable, e2.code);
   LONGS_EQUAL(1, e2.index);
@@ -393,11 +393,11 @@ TEST(Trajectory, ValidateRejectsAnInteriorJointLimitCrossing) {
   CHECK(kin_narrow.inverse_checked(b).ok());
   const Vec3 w[3] = {{0.0, 0.0, 0.75}, a, b};
   Motion m;
-  CHECK_STATUS(Status::kOk, m.build(w, 3, 4.0, 98.1).code);
+  CHECK_STATUS(Status::kOk, m.build(w, 3, 4.0, 98.1).status());
   // ... and at the waypoints alone the motion passes ...
   MotionCheckOptions only_ends;
   only_ends.sample_period_s = 10.0;
-  CHECK_STATUS(Status::kOk, robotenis::validate_motion(m, kin_narrow, only_ends).code);
+  CHECK_STATUS(Status::kOk, robotenis::validate_motion(m, kin_narrow, only_ends).status());
   // ... but the interior of segment 2 crosses the limit.
   const Error e = robotenis::validate_motion(m, kin_narrow);
   CHECK_STATUS(Status::kJointLimit, e.code);
@@ -411,7 +411,7 @@ TEST(Trajectory, ValidateRejectsAnInteriorJointLimitCrossing) {
 TEST(Trajectory, ValidateRejectsTooHighJointVelocity) {
   const Vec3 w[2] = {{0.0, 0.0, 0.75}, {-0.2, 0.2, 0.75}};
   Motion m;
-  CHECK_STATUS(Status::kOk, m.build(w, 2, 2.0, 39.24).code);
+  CHECK_STATUS(Status::kOk, m.build(w, 2, 2.0, 39.24).status());
   // Peak joint rate of this motion, from the reference model.
   double peak = 0.0;
   int peak_arm = 0;
@@ -426,7 +426,7 @@ TEST(Trajectory, ValidateRejectsTooHighJointVelocity) {
       }
     }
   }
-  CHECK_STATUS(Status::kOk, robotenis::validate_motion(m, kin).code);
+  CHECK_STATUS(Status::kOk, robotenis::validate_motion(m, kin).status());
   RobotParams slow = params;
   slow.drive.velocity_limit_rad_s = 0.9 * peak;
   const DeltaKinematics kin_slow(slow);
@@ -440,28 +440,28 @@ TEST(Trajectory, ValidateRejectsTooHighJointVelocity) {
   CHECK_TEXT(contains(message(e), "joint velocity"), message(e).c_str());
   MotionCheckOptions no_rate;
   no_rate.check_joint_velocity = false;
-  CHECK_STATUS(Status::kOk, robotenis::validate_motion(m, kin_slow, no_rate).code);
+  CHECK_STATUS(Status::kOk, robotenis::validate_motion(m, kin_slow, no_rate).status());
   std::printf("\n  trajectory: seed motion peak joint rate %.3f rad/s (arm %d)\n", peak, peak_arm + 1);
 }
 
 TEST(Trajectory, ValidateRejectsBadOptionsAndEmptyMotions) {
   Motion empty;
-  CHECK_STATUS(Status::kInvalidArgument, robotenis::validate_motion(empty, kin).code);
+  CHECK_STATUS(Status::kInvalidArgument, robotenis::validate_motion(empty, kin).status());
   const Vec3 w[2] = {{0.0, 0.0, 0.75}, {0.1, 0.0, 0.75}};
   Motion m;
-  CHECK_STATUS(Status::kOk, m.build(w, 2, 4.0, 98.1).code);
+  CHECK_STATUS(Status::kOk, m.build(w, 2, 4.0, 98.1).status());
   for (double bad : {0.0, -0.001, kNaN}) {
     MotionCheckOptions o;
     o.sample_period_s = bad;
-    CHECK_STATUS(Status::kInvalidArgument, robotenis::validate_motion(m, kin, o).code);
+    CHECK_STATUS(Status::kInvalidArgument, robotenis::validate_motion(m, kin, o).status());
   }
 }
 
 TEST(Trajectory, TableTennisMotion) {
   Motion m;
-  CHECK_STATUS(Status::kOk, m.build(kTableTennis, 21, 4.0, 10.0 * kG).code);
+  CHECK_STATUS(Status::kOk, m.build(kTableTennis, 21, 4.0, 10.0 * kG).status());
   LONGS_EQUAL(20, m.segment_count());
-  CHECK_STATUS(Status::kOk, robotenis::validate_motion(m, kin).code);
+  CHECK_STATUS(Status::kOk, robotenis::validate_motion(m, kin).status());
   double min_len = 1e9;
   for (int i = 0; i < 20; ++i) min_len = std::min(min_len, m.segment(i).length_m());
   CHECK(min_len > 0.35);

@@ -36,7 +36,7 @@ Status Cia402Master::CountingBus::DoSend(const can::Frame& frame) {
   return s;
 }
 
-Error Cia402Master::configure(const RobotParams& params, const MasterOptions& options) {
+Result<void> Cia402Master::configure(const RobotParams& params, const MasterOptions& options) {
   configured_ = false;
   if (units_.configure(params.drive) != Status::kOk) {
     return Error{Status::kInvalidArgument, 0, "drive gear ratio and encoder counts per revolution must be > 0"};

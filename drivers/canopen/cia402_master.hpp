@@ -145,7 +145,7 @@ class Cia402Master final : public DrivePort {
   /// state. The next write() starts the bring-up.
   /// @retval kOk               ready
   /// @retval kInvalidArgument  `what` names the bad parameter or option
-  Error configure(const RobotParams& params, const MasterOptions& options = MasterOptions{});
+  Result<void> configure(const RobotParams& params, const MasterOptions& options = MasterOptions{});
 
   /// For shutdown: every drive that is started gets controlword quick stop
   /// (when in Operation enabled) or disable voltage, target 0, then a SYNC so

@@ -21,7 +21,7 @@ const char* to_string(ControllerState s) {
   return "unknown";
 }
 
-Error Controller::configure(const RobotParams& params, const ControllerConfig& config, DrivePort& drives) {
+Result<void> Controller::configure(const RobotParams& params, const ControllerConfig& config, DrivePort& drives) {
   const Error pe = validate(params);
   if (pe.code != Status::kOk) return pe;
   if (!std::isfinite(config.feedforward_lead_periods) || config.feedforward_lead_periods < 0.0 ||
@@ -75,7 +75,7 @@ Error Controller::configure(const RobotParams& params, const ControllerConfig& c
   return Error{};
 }
 
-Error Controller::load_motion(const Motion& motion) {
+Result<void> Controller::load_motion(const Motion& motion) {
   if (!configured_) return Error{Status::kNotReady, 0, "controller is not configured"};
   if (state() != ControllerState::kIdle) return Error{Status::kNotReady, 0, "a motion can only be loaded while idle"};
   const Error e = validate_motion(motion, kin_);

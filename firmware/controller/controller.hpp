@@ -109,12 +109,12 @@ class Controller {
   Controller() = default;
 
   /// @retval kInvalidArgument  bad parameters or gains (`what` says which)
-  Error configure(const RobotParams& params, const ControllerConfig& config, DrivePort& drives);
+  Result<void> configure(const RobotParams& params, const ControllerConfig& config, DrivePort& drives);
 
   /// The motion to fly; it must outlive the run. Validated here (validate_motion):
   /// a rejected motion is never started, and the drives are never enabled for it.
   /// @retval the validation error (segment and reason), or kNotReady if running
-  Error load_motion(const Motion& motion);
+  Result<void> load_motion(const Motion& motion);
 
   /// Enables the drives and flies the loaded motion once they are enabled.
   /// @retval kNotReady  not configured, no motion, or not idle

@@ -63,6 +63,7 @@ struct [[nodiscard]] Error {
   std::array<char, kErrorContextSize> context{};
 
   bool ok() const { return code == Status::kOk; }
+  Status status() const { return code; }
 };
 
 /// An error whose whole message is `fmt` (printf-style) in the context line:
@@ -126,6 +127,8 @@ class [[nodiscard]] Result<void> {
   bool ok() const { return error_.code == Status::kOk; }
   Status status() const { return error_.code; }
   const Error& error() const { return error_; }
+  /// The error itself (code kOk on success), for code that keeps it.
+  operator const Error&() const { return error_; }  // NOLINT(google-explicit-constructor)
 
  private:
   Error error_{};

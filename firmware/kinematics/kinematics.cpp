@@ -192,7 +192,7 @@ Conditioning DeltaKinematics::conditioning(const PoseTerms& t) const {
   return c;
 }
 
-Error DeltaKinematics::check_workspace(const Vec3& p_m) const {
+Result<void> DeltaKinematics::check_workspace(const Vec3& p_m) const {
   static constexpr const char* kBelow[3] = {"x below the workspace minimum", "y below the workspace minimum",
                                             "z below the workspace minimum"};
   static constexpr const char* kAbove[3] = {"x above the workspace maximum", "y above the workspace maximum",
@@ -209,7 +209,7 @@ Error DeltaKinematics::check_workspace(const Vec3& p_m) const {
   return Error{};
 }
 
-Error DeltaKinematics::check_joint_limits(const Vec3& alpha_rad) const {
+Result<void> DeltaKinematics::check_joint_limits(const Vec3& alpha_rad) const {
   const Limits& l = params_.limits;
   for (int i = 0; i < kNumArms; ++i) {
     if (alpha_rad[i] < l.joint_min_rad) {
@@ -224,7 +224,7 @@ Error DeltaKinematics::check_joint_limits(const Vec3& alpha_rad) const {
   return Error{};
 }
 
-Error DeltaKinematics::check_conditioning(const PoseTerms& t) const {
+Result<void> DeltaKinematics::check_conditioning(const PoseTerms& t) const {
   const Conditioning c = conditioning(t);
   for (int i = 0; i < kNumArms; ++i) {
     if (c.arm_sine[idx(i)] < kMinArmSine) {

@@ -89,11 +89,11 @@ class DeltaKinematics {
   Conditioning conditioning(const PoseTerms& t) const;
 
   /// @retval kOutsideWorkspace  `what` names the axis and the bound
-  Error check_workspace(const Vec3& p_m) const;
+  Result<void> check_workspace(const Vec3& p_m) const;
   /// @retval kJointLimit  `arm` = the first arm out of its limits
-  Error check_joint_limits(const Vec3& alpha_rad) const;
+  Result<void> check_joint_limits(const Vec3& alpha_rad) const;
   /// @retval kNearSingular  `arm` = the stretched arm, or 0 for the whole pose
-  Error check_conditioning(const PoseTerms& t) const;
+  Result<void> check_conditioning(const PoseTerms& t) const;
 
   const RobotParams& params() const { return params_; }
 

@@ -13,7 +13,7 @@ Error bad(const char* what, double value) {
 
 }  // namespace
 
-Error validate(const RobotParams& p) {
+Result<void> validate(const RobotParams& p) {
   const Geometry& g = p.geometry;
   if (!finite(g.base_radius_m) || g.base_radius_m <= 0.0) return bad("geometry.base_radius_m must be > 0", g.base_radius_m);
   if (!finite(g.platform_radius_m) || g.platform_radius_m < 0.0) return bad("geometry.platform_radius_m must be >= 0", g.platform_radius_m);

@@ -65,6 +65,6 @@ struct RobotParams {
 /// (lengths and masses positive, L_b > |R - r|, limits ordered, ...).
 /// @retval kOk               the parameters are usable
 /// @retval kInvalidArgument  `what` names the first bad parameter
-Error validate(const RobotParams& p);
+Result<void> validate(const RobotParams& p);
 
 }  // namespace robotenis

@@ -69,7 +69,7 @@ CartesianSample Segment::eval(double t_s) const {
   return out;
 }
 
-Error Motion::build(const Vec3* waypoints_m, int count, double v_max_m_s, double a_max_m_s2) {
+Result<void> Motion::build(const Vec3* waypoints_m, int count, double v_max_m_s, double a_max_m_s2) {
   count_ = 0;
   start_s_[0] = 0.0;
   if (waypoints_m == nullptr || count < 2) {
@@ -126,7 +126,7 @@ CartesianSample Motion::eval(double t_s, int hint) const {
   return segments_[static_cast<std::size_t>(i)].eval(t_s - start_s_[static_cast<std::size_t>(i)]);
 }
 
-Error validate_motion(const Motion& motion, const DeltaKinematics& kin, const MotionCheckOptions& options) {
+Result<void> validate_motion(const Motion& motion, const DeltaKinematics& kin, const MotionCheckOptions& options) {
   if (motion.segment_count() < 1) return Error{Status::kInvalidArgument, 0, "the motion is empty"};
   if (!(options.sample_period_s > 0.0)) {
     return Error{Status::kInvalidArgument, 0, "sample period must be > 0", options.sample_period_s, 0.0};

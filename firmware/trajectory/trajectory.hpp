@@ -59,7 +59,7 @@ class Motion {
   /// Builds the chained segments. Errors name the segment (`index`, 1-based).
   /// @retval kInvalidArgument  fewer than 2 waypoints, a bad limit, a zero-length segment
   /// @retval kCapacityExceeded more than kMaxWaypoints waypoints
-  Error build(const Vec3* waypoints_m, int count, double v_max_m_s, double a_max_m_s2);
+  Result<void> build(const Vec3* waypoints_m, int count, double v_max_m_s, double a_max_m_s2);
 
   int segment_count() const { return count_; }
   const Segment& segment(int i) const { return segments_[static_cast<std::size_t>(i)]; }
@@ -96,6 +96,6 @@ struct MotionCheckOptions {
 /// The error's `index` is the 1-based segment, `arm` the arm concerned (if any)
 /// and `what` the reason.
 /// @retval kOutsideWorkspace, kUnreachable, kJointLimit, kNearSingular, kInvalidArgument
-Error validate_motion(const Motion& motion, const DeltaKinematics& kin, const MotionCheckOptions& options = {});
+Result<void> validate_motion(const Motion& motion, const DeltaKinematics& kin, const MotionCheckOptions& options = {});
 
 }  // namespace robotenis

@@ -92,7 +92,7 @@ int main(int argc, char** argv) {
   const Result<ControlLaw> law = ControlLaw::make(default_gains(ControlForm::kFfpdVel, params));
   static Motion motion;
   const Vec3 waypoints[] = {{0.0, 0.0, 0.75}, {0.269, -0.261, 0.659}, {-0.035, -0.065, 0.656}, {0.261, 0.192, 0.728}};
-  if (motion.build(waypoints, 4, 4.0, 98.1).code != Status::kOk || !law.ok()) {
+  if (motion.build(waypoints, 4, 4.0, 98.1).status() != Status::kOk || !law.ok()) {
     std::fprintf(stderr, "robotenis_bench: error: benchmark motion rejected\n");
     return 1;
   }
@@ -169,7 +169,7 @@ int main(int argc, char** argv) {
       for (const Vec3& w : waypoints) loop.push_back(w);
     }
     loop.push_back(waypoints[0]);
-    if (long_motion.build(loop.data(), static_cast<int>(loop.size()), 4.0, 98.1).code != Status::kOk) return 1;
+    if (long_motion.build(loop.data(), static_cast<int>(loop.size()), 4.0, 98.1).status() != Status::kOk) return 1;
     auto drives = std::make_unique<IdealDrives>();
     drives->alpha = *kin.inverse(waypoints[0]);
     auto ctl = std::make_unique<Controller>();
@@ -178,7 +178,7 @@ int main(int argc, char** argv) {
     SimulatedClock sim_clock;
     auto sched = std::make_unique<Scheduler>(sim_clock);
     TelemetryRecord rec;
-    if (ctl->configure(params, cfg, *drives).code != Status::kOk || ctl->load_motion(long_motion).code != Status::kOk ||
+    if (ctl->configure(params, cfg, *drives).status() != Status::kOk || ctl->load_motion(long_motion).status() != Status::kOk ||
         ctl->add_tasks(*sched) != Status::kOk || sched->start() != Status::kOk || ctl->start() != Status::kOk) {
       std::fprintf(stderr, "robotenis_bench: error: controller set-up failed\n");
       return 1;
@@ -205,7 +205,7 @@ int main(int argc, char** argv) {
   std::string motion_error;
   static Motion tabletennis;
   if (!tools::parse_motion_text(tools::builtin_tabletennis_motion_text(), "builtin", tt, motion_error) ||
-      tabletennis.build(tt.data(), static_cast<int>(tt.size()), 4.0, 98.1).code != Status::kOk) {
+      tabletennis.build(tt.data(), static_cast<int>(tt.size()), 4.0, 98.1).status() != Status::kOk) {
     std::fprintf(stderr, "robotenis_bench: error: table-tennis motion: %s\n", motion_error.c_str());
     return 1;
   }
@@ -215,7 +215,7 @@ int main(int argc, char** argv) {
     host_sim::SimSummary sum;
     host_sim::SimOptions opt;
     opt.record_log = false;
-    if (host_sim::run_simulation(params, tabletennis, opt, sum, nullptr).code != Status::kOk || !sum.completed) {
+    if (host_sim::run_simulation(params, tabletennis, opt, sum, nullptr).status() != Status::kOk || !sum.completed) {
       std::fprintf(stderr, "robotenis_bench: error: the simulation did not complete\n");
       return 1;
     }
