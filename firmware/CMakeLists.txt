@@ -12,6 +12,7 @@ add_library(robotenis_firmware STATIC
   controller/controller.cpp
   planning/poly_segment.cpp
   planning/pass_through.cpp
+  planning/feasibility.cpp
 )
 target_include_directories(robotenis_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(robotenis_firmware PUBLIC Eigen3::Eigen PRIVATE robotenis_warnings)

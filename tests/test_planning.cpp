@@ -237,3 +237,81 @@ TEST(PassThrough, BadInputNamesTheSegment) {
   neg.v_max_m_s = -1.0;
   CHECK(plan_pass_through(kTableTennis.data(), 21, neg, out.data(), 30).status() == Status::kInvalidArgument);
 }
+
+// ---- Torque and velocity feasibility ------------------------------------------------------------
+
+#include "dynamics/inverse_dynamics.hpp"
+#include "planning/feasibility.hpp"
+
+using robotenis::check_feasibility;
+using robotenis::DeltaKinematics;
+using robotenis::DynamicsModel;
+using robotenis::FeasibilityOptions;
+using robotenis::FeasibilityViolation;
+using robotenis::InverseDynamics;
+using robotenis::Motion;
+using robotenis::RobotParams;
+using robotenis::SegmentFeasibility;
+
+namespace {
+
+// Peak |tau| per drive over the motion, sampled every 10 us.
+Vec3 dense_peak_torque(const Motion& m, const DeltaKinematics& kin, const InverseDynamics& dyn) {
+  Vec3 peak = Vec3::Zero();
+  for (double t = 0.0; t <= m.duration_s(); t += 1e-5) {
+    const CartesianSample c = m.eval(t);
+    const Result<robotenis::DynamicsResult> d = dyn.compute(kin, c.p_m, c.v_m_s, c.a_m_s2);
+    CHECK(d.ok());
+    peak = peak.cwiseMax(d->tau_Nm.cwiseAbs());
+  }
+  return peak;
+}
+
+}  // namespace
+
+TEST_GROUP(Feasibility){};
+
+TEST(Feasibility, PeakTorquesBoundTheDenseOnesClosely) {
+  const RobotParams params;
+  const DeltaKinematics kin(params);
+  const InverseDynamics dyn(params, DynamicsModel::kFull);
+  Motion m;
+  const Vec3 w[] = {{0.0, 0.0, 0.75}, {-0.2, 0.2, 0.75}, {0.25, 0.1, 0.7}};
+  CHECK(m.build(w, 3, 4.0, 98.1).ok());
+  SegmentFeasibility seg[2];
+  const Result<FeasibilityViolation> r = check_feasibility(m, kin, dyn, FeasibilityOptions{}, seg, 2);
+  CHECK(r.ok());
+  LONGS_EQUAL(0, r->segment);
+  const Vec3 dense = dense_peak_torque(m, kin, dyn);
+  for (int k = 0; k < 3; ++k) {
+    const double found = std::max(seg[0].peak_torque_Nm[static_cast<std::size_t>(k)],
+                                  seg[1].peak_torque_Nm[static_cast<std::size_t>(k)]);
+    CHECK(found >= dense[k]);
+    CHECK(found <= dense[k] + 0.5);  // the between-samples margin at 1 ms is small
+  }
+  DOUBLES_EQUAL(m.segment_start_s(1), seg[0].duration_s, 1e-12);
+  CHECK(seg[0].peak_speed_m_s <= 4.0 && seg[0].peak_speed_m_s > 3.9);
+}
+
+TEST(Feasibility, AMotionThatNeedsMoreThanTheMarginIsRefusedNamingWhereAndWhat) {
+  RobotParams params;
+  const DeltaKinematics nominal(params);
+  const InverseDynamics dyn(params, DynamicsModel::kFull);
+  Motion m;
+  const Vec3 w[] = {{0.0, 0.0, 0.75}, {-0.2, 0.2, 0.75}};
+  CHECK(m.build(w, 2, 2.0, 39.24).ok());
+  const Vec3 need = dense_peak_torque(m, nominal, dyn);  // the seed motion: 27.7 / 32.9 / 16.9 N m
+  // Drives whose margin (0.9 of the limit) lies between the needs of arms 1 and 2.
+  params.drive.torque_limit_Nm = 31.0 / 0.9;
+  const DeltaKinematics weak(params);
+  SegmentFeasibility seg[1];
+  const Result<FeasibilityViolation> r = check_feasibility(m, weak, dyn, FeasibilityOptions{}, seg, 1);
+  CHECK(r.ok());
+  LONGS_EQUAL(1, r->segment);
+  LONGS_EQUAL(2, r->arm);
+  CHECK(r->torque);
+  DOUBLES_EQUAL(31.0, r->limit, 1e-9);
+  CHECK(r->needed > 31.0 && r->needed <= need[1] + 0.5);
+  CHECK(r->t_s > 0.0 && r->t_s < m.duration_s());
+  CHECK(!seg[0].feasible);
+}
