@@ -76,19 +76,13 @@ int run(const FwOptions& o) {
   tools::check_output_file(o.json, "--json");
 
   // The bus: only the frames the master reads (TPDO1, EMCY, SDO responses, heartbeats).
-  std::vector<can::SocketCanBus::Filter> filters;
-  for (std::uint8_t id : params.can.node_ids) {
-    for (std::uint32_t base : {0x180U, 0x080U, 0x580U, 0x700U}) filters.push_back({base + id, 0x7FFU, false});
-  }
-  std::unique_ptr<can::SocketCanBus> bus;
-  can::SocketCanError bus_error;
-  if (can::SocketCanBus::open(o.iface.c_str(), filters.data(), filters.size(), bus, &bus_error) != Status::kOk) {
-    char msg[256];
-    std::fprintf(stderr, "robotenis-fw: error: %s\n", bus_error.format(msg, sizeof msg));
+  auto opened = can::SocketCanBus::open(o.iface.c_str(), canopen::master_receive_filters(params.can.node_ids));
+  if (!opened.ok()) {
+    std::fprintf(stderr, "robotenis-fw: error: %s\n", opened.error().context.data());
     return 1;
   }
+  std::unique_ptr<can::SocketCanBus> bus = std::move(opened.value());
   canopen::MasterOptions mo;
-  mo.max_missed_tpdo = static_cast<std::uint32_t>(o.max_missed);
   cfg.supervision.feedback_timeout_ticks = static_cast<std::uint32_t>(o.max_missed);
   auto master = std::make_unique<canopen::Cia402Master>(*bus);
   const Error me = master->configure(params, mo);

@@ -24,6 +24,7 @@
 #include "cli_main.hpp"
 #include "plant_cli.hpp"
 #include "drivers/can/socketcan_bus.hpp"
+#include "drivers/canopen/codec.hpp"
 #include "host_sim/canopen/simulated_drive_bus.hpp"
 #include "host_sim/plant.hpp"
 #include "platform/linux/monotonic_clock.hpp"
@@ -63,15 +64,12 @@ int run(const PlantCliOptions& o) {
   std::array<can::CanBus*, kNumArms> buses{};
   std::array<pollfd, kNumArms> fds{};
   for (std::size_t i = 0; i < kNumArms; ++i) {
-    const std::uint32_t id = params.can.node_ids[i];
-    const can::SocketCanBus::Filter filters[] = {{0x000, 0x7FF, false}, {0x080, 0x7FF, false}, {0x200 + id, 0x7FF, false},
-                                                 {0x600 + id, 0x7FF, false}};
-    can::SocketCanError err;
-    if (can::SocketCanBus::open(o.iface.c_str(), filters, 4, sockets[i], &err) != Status::kOk) {
-      char msg[256];
-      std::fprintf(stderr, "robotenis-plant: error: %s\n", err.format(msg, sizeof msg));
+    auto opened = can::SocketCanBus::open(o.iface.c_str(), canopen::drive_receive_filters(params.can.node_ids[i]));
+    if (!opened.ok()) {
+      std::fprintf(stderr, "robotenis-plant: error: %s\n", opened.error().context.data());
       return 1;
     }
+    sockets[i] = std::move(opened.value());
     buses[i] = sockets[i].get();
     fds[i] = {sockets[i]->fd(), POLLIN, 0};
   }

@@ -9,17 +9,18 @@
 #include <cstdlib>
 #include <cstring>
 #include <memory>
+#include <utility>
 
 #include "drivers/can/can_frame.hpp"
 #include "drivers/can/socketcan_bus.hpp"
 
 #include <CppUTest/TestHarness.h>
 
+using robotenis::Result;
 using robotenis::Status;
 using robotenis::can::ErrorState;
 using robotenis::can::Frame;
 using robotenis::can::SocketCanBus;
-using robotenis::can::SocketCanError;
 
 namespace {
 
@@ -28,14 +29,17 @@ namespace {
 
 std::unique_ptr<SocketCanBus> open_or_fail(const char* iface, const SocketCanBus::Filter* filters = nullptr,
                                            std::size_t n = 0) {
-  std::unique_ptr<SocketCanBus> bus;
-  SocketCanError err;
-  const Status s = SocketCanBus::open(iface, filters, n, bus, &err);
-  if (s != Status::kOk) {
-    char msg[160];
-    FAIL(err.format(msg, sizeof msg));
+  Result<std::unique_ptr<SocketCanBus>> bus = SocketCanBus::open(iface, filters, n);
+  if (!bus.ok()) {
+    FAIL(bus.error().context.data());
   }
-  return bus;
+  return std::move(bus.value());
+}
+
+// The one-line message of a failed open(), printed for the test log.
+const char* message_of(const Result<std::unique_ptr<SocketCanBus>>& r) {
+  std::printf("  (message: %s)\n", r.error().context.data());
+  return r.error().context.data();
 }
 
 std::uint64_t now_us() {
@@ -92,45 +96,40 @@ Frame make(std::uint32_t id, std::initializer_list<std::uint8_t> data, bool exte
 TEST_GROUP(SocketCanOpen){};
 
 TEST(SocketCanOpen, MissingInterfaceIsUnavailableAndNamed) {
-  std::unique_ptr<SocketCanBus> bus;
-  SocketCanError err;
-  STATUS_EQUAL(Status::kUnavailable, SocketCanBus::open("vcan9", nullptr, 0, bus, &err));
-  CHECK(bus == nullptr);
-  STATUS_EQUAL(Status::kUnavailable, err.code);
-  STRCMP_EQUAL("vcan9", err.iface);
-  char msg[160];
-  err.format(msg, sizeof msg);
-  std::printf("  (message: %s)\n", msg);
-  STRCMP_CONTAINS("'vcan9'", msg);
-  STRCMP_CONTAINS("not found", msg);
+  const auto bus = SocketCanBus::open("vcan9");
+  STATUS_EQUAL(Status::kUnavailable, bus.status());
+  CHECK(bus.value() == nullptr);
+  // The interface, the step and the system's reason (ENODEV).
+  STRCMP_EQUAL("CAN interface 'vcan9': not found (No such device)", message_of(bus));
 }
 
 TEST(SocketCanOpen, BadNamesAndFiltersAreInvalidArguments) {
-  std::unique_ptr<SocketCanBus> bus;
-  SocketCanError err;
-  STATUS_EQUAL(Status::kInvalidArgument, SocketCanBus::open("", nullptr, 0, bus, &err));
-  STATUS_EQUAL(Status::kInvalidArgument, SocketCanBus::open("a_name_too_long_for_linux", nullptr, 0, bus, &err));
+  const auto empty = SocketCanBus::open("");
+  STATUS_EQUAL(Status::kInvalidArgument, empty.status());
+  STRCMP_EQUAL("CAN interface '': empty interface name", message_of(empty));
+  const auto long_name = SocketCanBus::open("a_name_too_long_for_linux");
+  STATUS_EQUAL(Status::kInvalidArgument, long_name.status());
+  STRCMP_EQUAL("CAN interface 'a_name_too_long_for_linux': interface name longer than 15 characters",
+               message_of(long_name));
   const SocketCanBus::Filter wide{0x800, 0x7FF, false};  // 12 bits in a standard filter
-  STATUS_EQUAL(Status::kInvalidArgument, SocketCanBus::open("vcan0", &wide, 1, bus, &err));
-  CHECK(bus == nullptr);
+  const auto filtered = SocketCanBus::open("vcan0", &wide, 1);
+  STATUS_EQUAL(Status::kInvalidArgument, filtered.status());
+  STRCMP_CONTAINS("beyond the identifier width", message_of(filtered));
+  CHECK(filtered.value() == nullptr);
 }
 
 TEST(SocketCanOpen, NonCanInterfaceIsUnavailable) {
-  std::unique_ptr<SocketCanBus> bus;
-  SocketCanError err;
-  STATUS_EQUAL(Status::kUnavailable, SocketCanBus::open("lo", nullptr, 0, bus, &err));
-  STRCMP_EQUAL("not a CAN interface", err.what);
+  const auto bus = SocketCanBus::open("lo");
+  STATUS_EQUAL(Status::kUnavailable, bus.status());
+  STRCMP_EQUAL("CAN interface 'lo': not a CAN interface", message_of(bus));
 }
 
 TEST(SocketCanOpen, InterfaceThatIsDownIsUnavailable) {
   LONGS_EQUAL(0, std::system("ip link add dev vcan1 type vcan"));
-  std::unique_ptr<SocketCanBus> bus;
-  SocketCanError err;
-  const Status s = SocketCanBus::open("vcan1", nullptr, 0, bus, &err);
+  const auto bus = SocketCanBus::open("vcan1");
   (void)std::system("ip link del dev vcan1");
-  STATUS_EQUAL(Status::kUnavailable, s);
-  STRCMP_EQUAL("interface is down", err.what);
-  STRCMP_EQUAL("vcan1", err.iface);
+  STATUS_EQUAL(Status::kUnavailable, bus.status());
+  STRCMP_EQUAL("CAN interface 'vcan1': interface is down", message_of(bus));
 }
 
 TEST_GROUP(SocketCan){};
@@ -287,11 +286,11 @@ TEST(SocketCan, CanFdFramesAreCountedAsMalformedAndSkipped) {
 
 TEST(SocketCan, ReceiveOverflowIsCounted) {
   auto a = open_or_fail("vcan0");
-  std::unique_ptr<SocketCanBus> b;
   SocketCanBus::Options small;
   small.receive_buffer_bytes = 4096;  // a handful of frames
-  SocketCanError err;
-  STATUS_EQUAL(Status::kOk, SocketCanBus::open("vcan0", small, b, &err));
+  auto opened = SocketCanBus::open("vcan0", small);
+  STATUS_EQUAL(Status::kOk, opened.status());
+  std::unique_ptr<SocketCanBus> b = std::move(opened.value());
   std::uint64_t sent = 0;
   for (int i = 0; i < 300; ++i) {
     const Status s = a->send(make(0x400, {static_cast<std::uint8_t>(i)}));

@@ -16,6 +16,16 @@ struct Frame {
   std::uint64_t timestamp_us = 0;  // receive time (bus clock); 0 on frames to send
 };
 
+/// A receive filter, the form every backend takes: a frame passes when it has
+/// the filter's format and (frame.id & mask) == (id & mask).
+struct Filter {
+  std::uint32_t id = 0;
+  std::uint32_t mask = 0;
+  bool extended = false;
+
+  bool admits(const Frame& f) const { return f.extended == extended && (f.id & mask) == (id & mask); }
+};
+
 /// Controller error state, as CAN (ISO 11898-1) defines it.
 enum class ErrorState : std::uint8_t { kErrorActive, kErrorPassive, kBusOff };
 

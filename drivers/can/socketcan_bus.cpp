@@ -24,6 +24,18 @@ namespace {
 // Error and malformed frames skipped by one receive() before it gives up the
 // call, so that a flood of error reports cannot hold the control loop.
 constexpr int kMaxSkippedPerReceive = 64;
+// Bytes of an error frame (linux/can/error.h): controller status, error counters.
+constexpr std::size_t kErrCtrlByte = 1;
+constexpr std::size_t kErrTxCounterByte = 6;
+constexpr std::size_t kErrRxCounterByte = 7;
+
+// Characters of a (possibly over-long) interface name quoted in a message.
+constexpr int kMaxQuotedNameChars = 32;
+constexpr std::int64_t kNsPerSecond = 1000000000;
+constexpr std::int64_t kNsPerUs = 1000;
+constexpr std::int64_t kUsPerMs = 1000;
+// poll() takes an int of milliseconds; longer waits are cut to this (11.5 days).
+constexpr std::int64_t kMaxPollMs = 1000000000;
 
 void copy_name(char* dst, std::size_t size, const char* src) {
   std::size_t i = 0;
@@ -33,24 +45,146 @@ void copy_name(char* dst, std::size_t size, const char* src) {
   dst[i] = '\0';
 }
 
-Status fail(SocketCanError* error, const char* iface, Status code, const char* what, int os_errno) {
-  if (error != nullptr) {
-    error->code = code;
-    error->what = what;
-    error->os_errno = os_errno;
-    copy_name(error->iface, sizeof error->iface, iface);
+// "CAN interface 'can0': <what> (<the system's reason>)": the one line a user reads.
+Error open_error(const char* iface, Status code, const char* what, int os_errno) {
+  if (os_errno != 0) {
+    return make_error(code, "CAN interface '%.*s': %s (%s)", kMaxQuotedNameChars, iface, what,
+                      std::strerror(os_errno));
   }
-  return code;
+  return make_error(code, "CAN interface '%.*s': %s", kMaxQuotedNameChars, iface, what);
+}
+
+// The name and the filters, checked; the filters in the kernel's form.
+Result<void> check_request(const char* iface, const SocketCanBus::Options& options, can_filter* kfilters) {
+  if (iface == nullptr || iface[0] == '\0') {
+    return open_error("", Status::kInvalidArgument, "empty interface name", 0);
+  }
+  if (std::strlen(iface) > SocketCanBus::kMaxNameLength) {
+    return open_error(iface, Status::kInvalidArgument, "interface name longer than 15 characters", 0);
+  }
+  if (options.n_filters > SocketCanBus::kMaxFilters) {
+    return open_error(iface, Status::kInvalidArgument, "more than 32 receive filters", 0);
+  }
+  if (options.n_filters > 0 && options.filters == nullptr) {
+    return open_error(iface, Status::kInvalidArgument, "receive filter count without filters", 0);
+  }
+  for (std::size_t i = 0; i < options.n_filters; ++i) {
+    const Filter& f = options.filters[i];
+    const std::uint32_t limit = f.extended ? CAN_EFF_MASK : CAN_SFF_MASK;
+    if (f.id > limit || f.mask > limit) {
+      return open_error(iface, Status::kInvalidArgument, "receive filter id or mask beyond the identifier width", 0);
+    }
+    // The format bit is always compared: a standard filter never passes an
+    // extended frame with the same low bits. Remote frames pass like data frames.
+    kfilters[i].can_id = f.id | (f.extended ? CAN_EFF_FLAG : 0U);
+    kfilters[i].can_mask = f.mask | CAN_EFF_FLAG;
+  }
+  return {};
+}
+
+// Closes the socket unless released: every failure after socket() closes it.
+class SocketGuard {
+ public:
+  explicit SocketGuard(int fd) : fd_(fd) {}
+  ~SocketGuard() {
+    if (fd_ >= 0) {
+      close(fd_);
+    }
+  }
+  SocketGuard(const SocketGuard&) = delete;
+  SocketGuard& operator=(const SocketGuard&) = delete;
+  int get() const { return fd_; }
+  int release() {
+    const int fd = fd_;
+    fd_ = -1;
+    return fd;
+  }
+
+ private:
+  int fd_;
+};
+
+Result<int> open_raw_socket(const char* iface) {
+  const int fd = socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW);
+  if (fd < 0) {
+    const int e = errno;
+    // No CAN support in the kernel (can.ko / can-raw.ko not loaded).
+    const Status code = (e == EAFNOSUPPORT || e == EPROTONOSUPPORT) ? Status::kUnavailable : Status::kIoError;
+    return open_error(iface, code, "cannot open a raw CAN socket", e);
+  }
+  return fd;
+}
+
+// The interface is a CAN interface, and up.
+Result<void> check_interface(int fd, const char* iface) {
+  ifreq ifr{};
+  copy_name(ifr.ifr_name, IFNAMSIZ, iface);
+  if (ioctl(fd, SIOCGIFHWADDR, &ifr) != 0) {
+    return open_error(iface, Status::kIoError, "cannot read the interface type", errno);
+  }
+  if (ifr.ifr_hwaddr.sa_family != ARPHRD_CAN) {
+    return open_error(iface, Status::kUnavailable, "not a CAN interface", 0);
+  }
+  if (ioctl(fd, SIOCGIFFLAGS, &ifr) != 0) {
+    return open_error(iface, Status::kIoError, "cannot read the interface flags", errno);
+  }
+  if ((ifr.ifr_flags & IFF_UP) == 0) {
+    return open_error(iface, Status::kUnavailable, "interface is down", 0);
+  }
+  return {};
+}
+
+// Receive filters, error frames, CAN FD frames (to count them), kernel time
+// stamps, drop counting and the receive buffer.
+Result<void> set_socket_options(int fd, const char* iface, const SocketCanBus::Options& options,
+                                const can_filter* kfilters) {
+  if (options.n_filters > 0) {
+    const auto len = static_cast<socklen_t>(options.n_filters * sizeof(can_filter));
+    if (setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FILTER, kfilters, len) != 0) {
+      return open_error(iface, Status::kIoError, "cannot set the receive filters", errno);
+    }
+  }
+  const can_err_mask_t err_mask = CAN_ERR_MASK;
+  if (setsockopt(fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask) != 0) {
+    return open_error(iface, Status::kIoError, "cannot enable error frames", errno);
+  }
+  // CAN FD frames are read so that they can be counted as malformed on this
+  // classic-CAN bus instead of vanishing unseen. Older kernels lack the option.
+  const int on = 1;
+  (void)setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FD_FRAMES, &on, sizeof on);
+  if (setsockopt(fd, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on) != 0) {
+    return open_error(iface, Status::kIoError, "cannot enable kernel time stamps", errno);
+  }
+  // Drop counting; frames are still received where the kernel lacks it.
+  (void)setsockopt(fd, SOL_SOCKET, SO_RXQ_OVFL, &on, sizeof on);
+  if (options.receive_buffer_bytes > 0 &&
+      setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &options.receive_buffer_bytes, sizeof options.receive_buffer_bytes) !=
+          0) {
+    return open_error(iface, Status::kIoError, "cannot set the receive buffer size", errno);
+  }
+  return {};
+}
+
+Result<void> bind_to(int fd, const char* iface, unsigned int index) {
+  sockaddr_can addr{};
+  addr.can_family = AF_CAN;
+  addr.can_ifindex = static_cast<int>(index);
+  if (bind(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0) {
+    const int e = errno;
+    return open_error(iface, e == ENODEV || e == ENETDOWN ? Status::kUnavailable : Status::kIoError,
+                      "cannot bind the CAN socket", e);
+  }
+  return {};
 }
 
 std::int64_t to_ns(const timespec& t) {
-  return static_cast<std::int64_t>(t.tv_sec) * 1000000000 + static_cast<std::int64_t>(t.tv_nsec);
+  return static_cast<std::int64_t>(t.tv_sec) * kNsPerSecond + static_cast<std::int64_t>(t.tv_nsec);
 }
 
 std::uint64_t monotonic_now_us() {
   timespec mono{};
   clock_gettime(CLOCK_MONOTONIC, &mono);
-  return static_cast<std::uint64_t>(to_ns(mono) / 1000);
+  return static_cast<std::uint64_t>(to_ns(mono) / kNsPerUs);
 }
 
 // The kernel stamps frames on CLOCK_REALTIME; the control loop runs on
@@ -65,22 +199,10 @@ std::uint64_t realtime_stamp_to_monotonic_us(const timespec& stamp) {
     age_ns = 0;
   }
   const std::int64_t t_ns = to_ns(mono) - age_ns;
-  return t_ns > 0 ? static_cast<std::uint64_t>(t_ns / 1000) : 0;
+  return t_ns > 0 ? static_cast<std::uint64_t>(t_ns / kNsPerUs) : 0;
 }
 
 }  // namespace
-
-const char* SocketCanError::format(char* buf, std::size_t size) const {
-  if (buf == nullptr || size == 0) {
-    return buf;
-  }
-  if (os_errno != 0) {
-    std::snprintf(buf, size, "CAN interface '%s': %s (%s)", iface, what, std::strerror(os_errno));
-  } else {
-    std::snprintf(buf, size, "CAN interface '%s': %s", iface, what);
-  }
-  return buf;
-}
 
 SocketCanBus::SocketCanBus(int fd, const char* iface) : fd_(fd) {
   copy_name(iface_, sizeof iface_, iface);
@@ -92,119 +214,36 @@ SocketCanBus::~SocketCanBus() {
   }
 }
 
-Status SocketCanBus::open(const char* iface, const Filter* filters, std::size_t n_filters,
-                          std::unique_ptr<SocketCanBus>& out, SocketCanError* error) {
+Result<std::unique_ptr<SocketCanBus>> SocketCanBus::open(const char* iface, const Filter* filters,
+                                                         std::size_t n_filters) {
   Options o;
   o.filters = filters;
   o.n_filters = n_filters;
-  return open(iface, o, out, error);
+  return open(iface, o);
 }
 
-Status SocketCanBus::open(const char* iface, const Options& options, std::unique_ptr<SocketCanBus>& out,
-                          SocketCanError* error) {
-  out.reset();
-  if (iface == nullptr || iface[0] == '\0') {
-    return fail(error, "", Status::kInvalidArgument, "empty interface name", 0);
-  }
-  if (std::strlen(iface) >= IFNAMSIZ) {
-    return fail(error, iface, Status::kInvalidArgument, "interface name longer than 15 characters", 0);
-  }
-  if (options.n_filters > kMaxFilters) {
-    return fail(error, iface, Status::kInvalidArgument, "more than 32 receive filters", 0);
-  }
-  if (options.n_filters > 0 && options.filters == nullptr) {
-    return fail(error, iface, Status::kInvalidArgument, "receive filter count without filters", 0);
-  }
+Result<std::unique_ptr<SocketCanBus>> SocketCanBus::open(const char* iface, const Options& options) {
   can_filter kfilters[kMaxFilters]{};
-  for (std::size_t i = 0; i < options.n_filters; ++i) {
-    const Filter& f = options.filters[i];
-    const std::uint32_t limit = f.extended ? CAN_EFF_MASK : CAN_SFF_MASK;
-    if (f.id > limit || f.mask > limit) {
-      return fail(error, iface, Status::kInvalidArgument, "receive filter id or mask beyond the identifier width", 0);
-    }
-    // The format bit is always compared: a standard filter never passes an
-    // extended frame with the same low bits. Remote frames pass like data frames.
-    kfilters[i].can_id = f.id | (f.extended ? CAN_EFF_FLAG : 0U);
-    kfilters[i].can_mask = f.mask | CAN_EFF_FLAG;
-  }
-
+  ROBOTENIS_TRY(check_request(iface, options, kfilters));
   const unsigned int index = if_nametoindex(iface);
   if (index == 0) {
-    return fail(error, iface, Status::kUnavailable, "not found", errno);
+    return open_error(iface, Status::kUnavailable, "not found", errno);
   }
-
-  const int fd = socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW);
-  if (fd < 0) {
-    const int e = errno;
-    // No CAN support in the kernel (can.ko / can-raw.ko not loaded).
-    const Status code = (e == EAFNOSUPPORT || e == EPROTONOSUPPORT) ? Status::kUnavailable : Status::kIoError;
-    return fail(error, iface, code, "cannot open a raw CAN socket", e);
-  }
-  // From here the socket is closed on every failure.
-  auto fail_closing = [&](Status code, const char* what, int e) {
-    close(fd);
-    return fail(error, iface, code, what, e);
-  };
-
-  ifreq ifr{};
-  copy_name(ifr.ifr_name, IFNAMSIZ, iface);
-  if (ioctl(fd, SIOCGIFHWADDR, &ifr) != 0) {
-    return fail_closing(Status::kIoError, "cannot read the interface type", errno);
-  }
-  if (ifr.ifr_hwaddr.sa_family != ARPHRD_CAN) {
-    return fail_closing(Status::kUnavailable, "not a CAN interface", 0);
-  }
-  if (ioctl(fd, SIOCGIFFLAGS, &ifr) != 0) {
-    return fail_closing(Status::kIoError, "cannot read the interface flags", errno);
-  }
-  if ((ifr.ifr_flags & IFF_UP) == 0) {
-    return fail_closing(Status::kUnavailable, "interface is down", 0);
-  }
-
-  if (options.n_filters > 0) {
-    const auto len = static_cast<socklen_t>(options.n_filters * sizeof(can_filter));
-    if (setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FILTER, kfilters, len) != 0) {
-      return fail_closing(Status::kIoError, "cannot set the receive filters", errno);
-    }
-  }
-  const can_err_mask_t err_mask = CAN_ERR_MASK;
-  if (setsockopt(fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask) != 0) {
-    return fail_closing(Status::kIoError, "cannot enable error frames", errno);
-  }
-  // CAN FD frames are read so that they can be counted as malformed on this
-  // classic-CAN bus instead of vanishing unseen. Older kernels lack the option.
-  const int on = 1;
-  (void)setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FD_FRAMES, &on, sizeof on);
-  if (setsockopt(fd, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on) != 0) {
-    return fail_closing(Status::kIoError, "cannot enable kernel time stamps", errno);
-  }
-  // Drop counting; frames are still received where the kernel lacks it.
-  (void)setsockopt(fd, SOL_SOCKET, SO_RXQ_OVFL, &on, sizeof on);
-  if (options.receive_buffer_bytes > 0) {
-    if (setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &options.receive_buffer_bytes,
-                   sizeof options.receive_buffer_bytes) != 0) {
-      return fail_closing(Status::kIoError, "cannot set the receive buffer size", errno);
-    }
-  }
-
-  sockaddr_can addr{};
-  addr.can_family = AF_CAN;
-  addr.can_ifindex = static_cast<int>(index);
-  if (bind(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0) {
-    const int e = errno;
-    return fail_closing(e == ENODEV || e == ENETDOWN ? Status::kUnavailable : Status::kIoError,
-                        "cannot bind the CAN socket", e);
-  }
-  out.reset(new SocketCanBus(fd, iface));
-  return Status::kOk;
+  int raw_fd = -1;
+  ROBOTENIS_ASSIGN_OR_RETURN(raw_fd, open_raw_socket(iface));
+  SocketGuard fd(raw_fd);
+  ROBOTENIS_TRY(check_interface(fd.get(), iface));
+  ROBOTENIS_TRY(set_socket_options(fd.get(), iface, options, kfilters));
+  ROBOTENIS_TRY(bind_to(fd.get(), iface, index));
+  return std::unique_ptr<SocketCanBus>(new SocketCanBus(fd.release(), iface));
 }
 
 Status SocketCanBus::wait_readable(std::int64_t timeout_us) {
   pollfd p{};
   p.fd = fd_;
   p.events = POLLIN;
-  const std::int64_t ms = timeout_us <= 0 ? 0 : (timeout_us + 999) / 1000;
-  const int n = poll(&p, 1, ms > 1000000000 ? 1000000000 : static_cast<int>(ms));
+  const std::int64_t ms = timeout_us <= 0 ? 0 : (timeout_us + kUsPerMs - 1) / kUsPerMs;
+  const int n = poll(&p, 1, static_cast<int>(ms > kMaxPollMs ? kMaxPollMs : ms));
   if (n > 0) {
     return Status::kOk;
   }
@@ -323,8 +362,8 @@ void SocketCanBus::on_error_frame(std::uint32_t can_id, const std::uint8_t* data
   stats_.last_error_class = cls;
 #ifdef CAN_ERR_CNT
   if ((cls & CAN_ERR_CNT) != 0) {
-    stats_.tx_error_counter = data[6];
-    stats_.rx_error_counter = data[7];
+    stats_.tx_error_counter = data[kErrTxCounterByte];
+    stats_.rx_error_counter = data[kErrRxCounterByte];
   }
 #endif
   if ((cls & CAN_ERR_BUSOFF) != 0) {
@@ -335,7 +374,7 @@ void SocketCanBus::on_error_frame(std::uint32_t can_id, const std::uint8_t* data
     state_ = ErrorState::kErrorActive;
   }
   if ((cls & CAN_ERR_CRTL) != 0) {
-    const std::uint8_t crtl = data[1];
+    const std::uint8_t crtl = data[kErrCtrlByte];
     if ((crtl & (CAN_ERR_CRTL_RX_PASSIVE | CAN_ERR_CRTL_TX_PASSIVE)) != 0) {
       state_ = ErrorState::kErrorPassive;
     } else if ((crtl & CAN_ERR_CRTL_ACTIVE) != 0) {

@@ -2,12 +2,10 @@
 // (can0, vcan0, ...), non-blocking. socketcan_bus.cpp is the only file of the
 // project that includes <linux/can.h>; this header includes no OS header.
 //
-//   SocketCanBus::Filter tpdo{0x180, 0x780};          // 0x180..0x1FF
-//   std::unique_ptr<SocketCanBus> bus;
-//   SocketCanError err;
-//   if (SocketCanBus::open("can0", &tpdo, 1, bus, &err) != Status::kOk) {
-//     char msg[128];
-//     std::fprintf(stderr, "%s\n", err.format(msg, sizeof msg));
+//   const SocketCanBus::Filter tpdo[] = {{0x180, 0x780, false}};  // 0x180..0x1FF
+//   Result<std::unique_ptr<SocketCanBus>> bus = SocketCanBus::open("can0", tpdo, 1);
+//   if (!bus.ok()) {
+//     // bus.error().context: "CAN interface 'can0': not found (No such device)"
 //   }
 //
 // Received frames carry the kernel's receive time, on CLOCK_MONOTONIC (the
@@ -16,6 +14,7 @@
 // error_state() and count in error_frames; they are never returned as frames.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -23,17 +22,6 @@
 #include "drivers/can/can_bus.hpp"
 
 namespace robotenis::can {
-
-/// Why open() failed, with what it was opening; format() makes one line of it.
-struct SocketCanError {
-  Status code = Status::kOk;
-  const char* what = "";  // the failed step or condition (a string literal)
-  int os_errno = 0;       // errno of the failed call, 0 if none
-  char iface[24]{};       // the interface name as given (truncated)
-
-  /// e.g. "CAN interface 'vcan9': not found (No such device)". Returns `buf`.
-  const char* format(char* buf, std::size_t size) const;
-};
 
 /// Counters of the SocketCAN backend beyond BusCounters.
 struct SocketCanStats {
@@ -46,12 +34,10 @@ struct SocketCanStats {
 class SocketCanBus final : public CanBus {
  public:
   /// Accepts frames with (id & mask) == (this->id & mask) of the given format.
-  struct Filter {
-    std::uint32_t id = 0;
-    std::uint32_t mask = 0;
-    bool extended = false;
-  };
+  using Filter = can::Filter;
   static constexpr std::size_t kMaxFilters = 32;
+  /// Longest interface name Linux takes (IFNAMSIZ - 1).
+  static constexpr std::size_t kMaxNameLength = 15;
 
   struct Options {
     const Filter* filters = nullptr;  // none: every frame
@@ -61,16 +47,21 @@ class SocketCanBus final : public CanBus {
 
   /// Opens a raw CAN socket on `iface`, non-blocking, with the receive filters,
   /// error frames, kernel time stamps and drop counting enabled.
-  /// @retval kOk               `out` holds the open bus
+  /// On failure the error's context is one line that names the interface, the
+  /// failed step and the system's reason, e.g.
+  /// "CAN interface 'vcan9': not found (No such device)".
+  /// @retval kOk               the value holds the open bus
   /// @retval kInvalidArgument  empty or too long name, more than kMaxFilters
   ///                           filters, or an id/mask beyond 11 (29) bits
   /// @retval kUnavailable      no such interface, not a CAN interface, or down
   /// @retval kIoError          the OS refused the socket, an option or bind
-  /// On failure `out` is left empty and `error` (if given) says why.
-  static Status open(const char* iface, const Options& options, std::unique_ptr<SocketCanBus>& out,
-                     SocketCanError* error = nullptr);
-  static Status open(const char* iface, const Filter* filters, std::size_t n_filters,
-                     std::unique_ptr<SocketCanBus>& out, SocketCanError* error = nullptr);
+  static Result<std::unique_ptr<SocketCanBus>> open(const char* iface, const Options& options);
+  static Result<std::unique_ptr<SocketCanBus>> open(const char* iface, const Filter* filters = nullptr,
+                                                    std::size_t n_filters = 0);
+  template <std::size_t N>
+  static Result<std::unique_ptr<SocketCanBus>> open(const char* iface, const std::array<Filter, N>& filters) {
+    return open(iface, filters.data(), N);
+  }
 
   ~SocketCanBus() override;
   SocketCanBus(const SocketCanBus&) = delete;
@@ -102,7 +93,7 @@ class SocketCanBus final : public CanBus {
   void on_error_frame(std::uint32_t can_id, const std::uint8_t* data);
 
   int fd_ = -1;
-  char iface_[24]{};
+  char iface_[kMaxNameLength + 1]{};
   ErrorState state_ = ErrorState::kErrorActive;
   BusCounters counters_;
   SocketCanStats stats_;

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 
 #include "core/status.hpp"
@@ -27,8 +28,47 @@ inline constexpr std::uint32_t kCobSdoRequestBase = 0x600;   // + node id, clien
 inline constexpr std::uint32_t kCobHeartbeatBase = 0x700;  // + node id
 
 inline constexpr std::uint8_t kMaxNodeId = 127;
+/// The function code is the top 4 of the 11 bits, the node id the low 7.
+inline constexpr std::uint32_t kCobFunctionMask = 0x780;
+inline constexpr std::uint32_t kCobNodeMask = 0x07F;
+/// Every bit of a standard identifier: a filter on one exact COB-ID.
+inline constexpr std::uint32_t kCobIdMask = 0x7FF;
 inline constexpr std::uint8_t kRpdo1Dlc = 6;
 inline constexpr std::uint8_t kTpdo1Dlc = 6;
+
+// ---- Receive filters (for any can::CanBus backend that filters) ----
+/// The frames the master takes from each drive: TPDO1, EMCY, SDO response, heartbeat.
+inline constexpr std::size_t kMasterFiltersPerNode = 4;
+/// The frames a drive takes: NMT, SYNC, its RPDO1, its SDO requests.
+inline constexpr std::size_t kDriveFilterCount = 4;
+
+/// One filter that passes exactly the standard frame with this COB-ID.
+constexpr can::Filter exact_cob_filter(std::uint32_t cob_id) { return can::Filter{cob_id, kCobIdMask, false}; }
+
+/// The master's receive filters for the drives `node_ids` (1..127, as
+/// validate(RobotParams) checks them): per node, in this order, its TPDO1, EMCY,
+/// SDO response and heartbeat. Nothing else reaches the master.
+template <std::size_t N>
+constexpr std::array<can::Filter, kMasterFiltersPerNode * N> master_receive_filters(
+    const std::array<std::uint8_t, N>& node_ids) {
+  std::array<can::Filter, kMasterFiltersPerNode * N> f{};
+  std::size_t k = 0;
+  for (const std::uint8_t node : node_ids) {
+    const std::uint32_t id = node;
+    f[k++] = exact_cob_filter(kCobTpdo1Base + id);
+    f[k++] = exact_cob_filter(kCobEmcyBase + id);
+    f[k++] = exact_cob_filter(kCobSdoResponseBase + id);
+    f[k++] = exact_cob_filter(kCobHeartbeatBase + id);
+  }
+  return f;
+}
+
+/// A drive node's receive filters: NMT (to all nodes or to it), SYNC, its RPDO1
+/// and its SDO requests, in this order.
+constexpr std::array<can::Filter, kDriveFilterCount> drive_receive_filters(std::uint8_t node_id) {
+  return {exact_cob_filter(kCobNmt), exact_cob_filter(kCobSync), exact_cob_filter(kCobRpdo1Base + node_id),
+          exact_cob_filter(kCobSdoRequestBase + node_id)};
+}
 
 /// What a received identifier is, from the master's point of view.
 enum class FrameKind : std::uint8_t {
@@ -215,6 +255,27 @@ inline constexpr std::uint16_t kObjModesOfOperationDisplay = 0x6061;  // i8
 inline constexpr std::uint16_t kObjPositionActual = 0x6064;           // i32, counts
 inline constexpr std::uint16_t kObjInterpolationPeriod = 0x60C2;  // sub 1 u8 units, sub 2 i8 index (10^x s)
 inline constexpr std::uint16_t kObjTargetVelocity = 0x60FF;       // i32, counts/s
+
+// Sub-indices of the PDO communication and mapping records.
+inline constexpr std::uint8_t kSubPdoCobId = 1;           // communication: COB-ID, u32
+inline constexpr std::uint8_t kSubPdoTransmissionType = 2;  // communication: type, u8
+inline constexpr std::uint8_t kSubPdoMappingCount = 0;    // mapping: number of entries, u8
+// Sub-indices of 0x60C2.
+inline constexpr std::uint8_t kSubInterpolationUnits = 1;
+inline constexpr std::uint8_t kSubInterpolationIndex = 2;
+
+// Sizes of the object types in SDO transfers [bytes] and in PDO mappings [bits].
+inline constexpr std::uint8_t kSizeU8 = 1;
+inline constexpr std::uint8_t kSizeU16 = 2;
+inline constexpr std::uint8_t kSizeU32 = 4;
+inline constexpr std::uint8_t kBitsPerByte = 8;
+inline constexpr std::uint8_t kBitsU16 = 16;
+inline constexpr std::uint8_t kBitsU32 = 32;
+
+/// The bits of a `size`-byte SDO value (1..4) within its 32-bit field.
+constexpr std::uint32_t sdo_value_mask(std::uint8_t size) {
+  return size >= kSizeU32 ? 0xFFFFFFFFU : ((1U << (kBitsPerByte * size)) - 1U);
+}
 
 inline constexpr std::int8_t kModeCyclicSyncVelocity = 9;
 inline constexpr std::uint32_t kPdoCobIdInvalid = 0x80000000U;  // bit 31: PDO does not exist
