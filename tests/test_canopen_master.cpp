@@ -395,43 +395,66 @@ TEST(CanopenMaster, HeartbeatStoppedGivesHeartbeatLost) {
   LONGS_EQUAL(1, r.master.stats().heartbeat_timeouts);
 }
 
-TEST(CanopenMaster, TpdoMissingForMoreThanThreeCyclesGivesFeedbackLost) {
+TEST(CanopenMaster, MissingTpdoIsStaleAndCountedButNeverAFaultOfTheMaster) {
+  // The feedback-loss threshold belongs to the controller's Supervisor: the
+  // master reports each missing TPDO as stale feedback and counts it, however
+  // long it lasts, and keeps the drive's last known state.
   Rig& r = *rig;
   CHECK(r.bring_up() > 0);
   for (int k = 0; k < 5; ++k) r.step();
+  LONGS_EQUAL(0, r.master.stats().missed_tpdo);
   FaultRule drop;
-  drop.id = 0x181;
-  drop.mask = 0x7FF;
+  drop.id = kCobTpdo1Base + r.params.can.node_ids[0];
+  drop.mask = kCobIdMask;
   drop.action = FaultAction::kDrop;
   STATUS_EQUAL(Status::kOk, r.bus.add_fault(drop));
-  // The TPDO sent before the rule is still read; then missing at reads 1, 2,
-  // 3: stale but not yet a fault; the 4th: kFeedbackLost.
+  // The TPDO sent before the rule is still read; then it is missing at every read.
   r.step();
   CHECK(r.fb.axis[0].fresh);
-  for (int missed = 1; missed <= 3; ++missed) {
+  constexpr std::uint32_t kMissed = 50;
+  for (std::uint32_t missed = 1; missed <= kMissed; ++missed) {
     r.step();
     CHECK_FALSE(r.fb.axis[0].fresh);
     FAULT_EQUAL(DriveFault::kNone, r.fb.axis[0].fault);
-    CHECK(r.fb.axis[0].enabled);
+    CHECK(r.fb.axis[0].enabled);  // last known: Operation enabled
     CHECK(r.fb.axis[1].fresh);
+    CHECK(r.fb.axis[2].fresh);
+    LONGS_EQUAL(missed, r.master.node(0).missed_in_row);
+    LONGS_EQUAL(missed, r.master.stats().missed_tpdo);
+    LONGS_EQUAL(0, r.master.node(1).missed_in_row);
   }
-  r.step();
-  FAULT_EQUAL(DriveFault::kFeedbackLost, r.fb.axis[0].fault);
-  CHECK_FALSE(r.fb.axis[0].enabled);
-  FAULT_EQUAL(DriveFault::kNone, r.fb.axis[1].fault);
-  LONGS_EQUAL(4, r.master.stats().missed_tpdo);
-  // The TPDOs come back: fresh again, the fault stays latched...
+  // The TPDOs come back: fresh at once, the run of misses ends, the total stays.
   r.bus.clear_faults();
   r.step();
   r.step();
   CHECK(r.fb.axis[0].fresh);
-  FAULT_EQUAL(DriveFault::kFeedbackLost, r.fb.axis[0].fault);
-  // ...until enable is asked again (false, then true).
-  r.cmd.enable = false;
-  r.step();
-  const std::uint64_t at = r.bring_up();
-  CHECK(at > 0);
+  LONGS_EQUAL(0, r.master.node(0).missed_in_row);
+  LONGS_EQUAL(kMissed + 1, r.master.stats().missed_tpdo);  // + the read of the cycle the rule was cleared in
   FAULT_EQUAL(DriveFault::kNone, r.fb.axis[0].fault);
+}
+
+TEST(CanopenMaster, NodeThatSendsNoTpdoAfterTheStartFailsItsConfiguration) {
+  Rig& r = *rig;
+  FaultRule drop;
+  drop.id = kCobTpdo1Base + r.params.can.node_ids[1];
+  drop.mask = kCobIdMask;
+  drop.action = FaultAction::kDrop;
+  STATUS_EQUAL(Status::kOk, r.bus.add_fault(drop));
+  r.cmd.enable = true;
+  // The NMT start goes out at tick 20 (see kEnabledAtTick); 100 ms later the
+  // node that never answered with its TPDO1 has failed.
+  const std::uint64_t start_tick = 1 + kSdoTransfersPerNode;
+  const std::uint64_t timeout_ticks = MasterOptions{}.start_timeout_us / 1000U;
+  while (r.tick < start_tick + timeout_ticks) {
+    r.step();
+    FAULT_EQUAL(DriveFault::kNone, r.fb.axis[1].fault);
+  }
+  r.step();
+  FAULT_EQUAL(DriveFault::kConfiguration, r.fb.axis[1].fault);
+  STRCMP_EQUAL(to_string(NodePhase::kFailed), to_string(r.master.node(1).phase));
+  LONGS_EQUAL(1, r.master.stats().start_timeouts);
+  CHECK(r.fb.axis[0].enabled);
+  CHECK(r.fb.axis[2].enabled);
 }
 
 TEST(CanopenMaster, EmcyGivesDriveFaultWithItsCodeAndAFaultResetClearsIt) {
@@ -744,13 +767,15 @@ TEST(CanopenMaster, RejectsBadParametersByName) {
   Cia402Master m(bus.attach());
   RobotParams p;
   p.can.node_ids = {1, 2, 2};
-  Error e = m.configure(p);
-  STATUS_EQUAL(Status::kInvalidArgument, e.code);
-  LONGS_EQUAL(3, e.arm);
-  STRCMP_EQUAL("CANopen node id used by two arms", e.what);
+  // The node ids are the robot parameters' to check: validate()'s own error.
+  Result<void> e = m.configure(p);
+  STATUS_EQUAL(Status::kInvalidArgument, e.status());
+  STRCMP_EQUAL(validate(p).error().what, e.error().what);
+  DOUBLES_EQUAL(2.0, e.error().value, 0.0);
   p = RobotParams{};
   p.can.node_ids = {1, 0, 3};
   STATUS_EQUAL(Status::kInvalidArgument, m.configure(p).status());
+  STRCMP_EQUAL(validate(p).error().what, m.configure(p).error().what);
   p = RobotParams{};
   p.control_period_s = 0.0012345;
   STATUS_EQUAL(Status::kInvalidArgument, m.configure(p).status());

@@ -7,7 +7,29 @@
 namespace robotenis::canopen {
 namespace {
 
+constexpr std::uint64_t kUsPerMs = 1000;
+/// The heartbeat consumer timeout when none is given: this many producer periods.
+constexpr std::uint64_t kHeartbeatTimeoutPeriods = 3;
+// 0x60C2 gives the period as units x 10^index s, units 1..255, index -6..0.
+constexpr int kInterpolationIndexMin = -6;
+constexpr double kInterpolationUnitsMax = 255.0;
+constexpr double kDecimalBase = 10.0;
+/// Relative mismatch below which a period counts as represented exactly.
+constexpr double kPeriodRelativeTolerance = 1e-9;
+
 bool started_phase(NodePhase p) { return p == NodePhase::kStarting || p == NodePhase::kOperational; }
+
+bool fault_state(PowerState p) { return p == PowerState::kFault || p == PowerState::kFaultReactionActive; }
+
+/// Keeps the first failure of a sequence of sends.
+struct FirstFailure {
+  Status status = Status::kOk;
+  void note(Status s) {
+    if (s != Status::kOk && status == Status::kOk) {
+      status = s;
+    }
+  }
+};
 
 }  // namespace
 
@@ -38,62 +60,15 @@ Status Cia402Master::CountingBus::DoSend(const can::Frame& frame) {
 
 Result<void> Cia402Master::configure(const RobotParams& params, const MasterOptions& options) {
   configured_ = false;
+  // The robot's parameters (node ids, bitrate, period, drive units) have one
+  // check, validate(); the master adds only what is its own.
+  ROBOTENIS_TRY(validate(params));
   if (units_.configure(params.drive) != Status::kOk) {
     return Error{Status::kInvalidArgument, 0, "drive gear ratio and encoder counts per revolution must be > 0"};
   }
-  const double period = params.control_period_s;
-  if (!std::isfinite(period) || period <= 0.0) {
-    return Error{Status::kInvalidArgument, 0, "control period [s] must be > 0", period};
-  }
-  // 0x60C2: period = units x 10^index s, units 1..255, index -6..0.
-  bool represented = false;
-  for (int idx = 0; idx >= -6 && !represented; --idx) {
-    const double units = period / std::pow(10.0, idx);
-    const double r = std::nearbyint(units);
-    if (r >= 1.0 && r <= 255.0 && std::fabs(units - r) <= 1e-9 * r) {
-      interp_units_ = static_cast<std::uint8_t>(r);
-      interp_index_ = static_cast<std::int8_t>(idx);
-      represented = true;
-    }
-  }
-  if (!represented) {
-    return Error{Status::kInvalidArgument, 0, "control period [s] is not n x 10^k s (n 1..255, k -6..0) for 0x60C2",
-                 period};
-  }
-  if (params.can.bitrate_bps == 0) {
-    return Error{Status::kInvalidArgument, 0, "CAN bitrate [bit/s] must be > 0"};
-  }
-  for (std::size_t i = 0; i < kNumArms; ++i) {
-    const std::uint8_t id = params.can.node_ids[i];
-    if (id < 1 || id > kMaxNodeId) {
-      return Error{Status::kInvalidArgument, static_cast<std::int16_t>(i + 1), "CANopen node id must be 1..127",
-                   static_cast<double>(id)};
-    }
-    for (std::size_t j = 0; j < i; ++j) {
-      if (params.can.node_ids[j] == id) {
-        return Error{Status::kInvalidArgument, static_cast<std::int16_t>(i + 1),
-                     "CANopen node id used by two arms", static_cast<double>(id)};
-      }
-    }
-  }
-  if (options.heartbeat_producer_ms == 0) {
-    return Error{Status::kInvalidArgument, 0, "heartbeat producer time [ms] must be > 0"};
-  }
-  const std::uint64_t producer_us = std::uint64_t{options.heartbeat_producer_ms} * 1000U;
-  const std::uint64_t hb_timeout = options.heartbeat_timeout_us > 0 ? options.heartbeat_timeout_us : 3 * producer_us;
-  if (hb_timeout <= producer_us) {
-    return Error{Status::kInvalidArgument, 0, "heartbeat timeout [us] must exceed the producer time",
-                 static_cast<double>(hb_timeout), static_cast<double>(producer_us)};
-  }
-  if (options.max_missed_tpdo == 0) {
-    return Error{Status::kInvalidArgument, 0, "max missed TPDO cycles must be >= 1"};
-  }
-  if (options.sdo_timeout_us == 0 || options.start_timeout_us == 0) {
-    return Error{Status::kInvalidArgument, 0, "SDO and start timeouts [us] must be > 0"};
-  }
-  if (options.max_frames_per_read == 0) {
-    return Error{Status::kInvalidArgument, 0, "max frames per read must be >= 1"};
-  }
+  ROBOTENIS_TRY(choose_interpolation_period(params.control_period_s));
+  std::uint64_t hb_timeout = 0;
+  ROBOTENIS_ASSIGN_OR_RETURN(hb_timeout, check_options(options));
 
   params_ = params;
   options_ = options;
@@ -114,7 +89,41 @@ Result<void> Cia402Master::configure(const RobotParams& params, const MasterOpti
     build_steps(n);
   }
   configured_ = true;
-  return Error{};
+  return {};
+}
+
+Result<void> Cia402Master::choose_interpolation_period(double period_s) {
+  for (int idx = 0; idx >= kInterpolationIndexMin; --idx) {
+    const double units = period_s / std::pow(kDecimalBase, idx);
+    const double r = std::nearbyint(units);
+    if (r >= 1.0 && r <= kInterpolationUnitsMax && std::fabs(units - r) <= kPeriodRelativeTolerance * r) {
+      interp_units_ = static_cast<std::uint8_t>(r);
+      interp_index_ = static_cast<std::int8_t>(idx);
+      return {};
+    }
+  }
+  return Error{Status::kInvalidArgument, 0, "control period [s] is not n x 10^k s (n 1..255, k -6..0) for 0x60C2",
+               period_s};
+}
+
+Result<std::uint64_t> Cia402Master::check_options(const MasterOptions& options) {
+  if (options.heartbeat_producer_ms == 0) {
+    return Error{Status::kInvalidArgument, 0, "heartbeat producer time [ms] must be > 0"};
+  }
+  const std::uint64_t producer_us = std::uint64_t{options.heartbeat_producer_ms} * kUsPerMs;
+  const std::uint64_t hb_timeout =
+      options.heartbeat_timeout_us > 0 ? options.heartbeat_timeout_us : kHeartbeatTimeoutPeriods * producer_us;
+  if (hb_timeout <= producer_us) {
+    return Error{Status::kInvalidArgument, 0, "heartbeat timeout [us] must exceed the producer time",
+                 static_cast<double>(hb_timeout), static_cast<double>(producer_us)};
+  }
+  if (options.sdo_timeout_us == 0 || options.start_timeout_us == 0) {
+    return Error{Status::kInvalidArgument, 0, "SDO and start timeouts [us] must be > 0"};
+  }
+  if (options.max_frames_per_read == 0) {
+    return Error{Status::kInvalidArgument, 0, "max frames per read must be >= 1"};
+  }
+  return hb_timeout;
 }
 
 void Cia402Master::build_steps(Node& n) {
@@ -122,29 +131,33 @@ void Cia402Master::build_steps(Node& n) {
   const std::uint32_t rpdo_cob = kCobRpdo1Base + id;
   const std::uint32_t tpdo_cob = kCobTpdo1Base + id;
   auto u8 = [](std::int8_t v) { return static_cast<std::uint32_t>(static_cast<std::uint8_t>(v)); };
+  constexpr std::uint8_t kCob = kSubPdoCobId;
+  constexpr std::uint8_t kType = kSubPdoTransmissionType;
+  constexpr std::uint8_t kCount = kSubPdoMappingCount;
+  constexpr std::uint32_t kEntries = 2;  // each PDO maps two objects
   const ConfigStep steps[] = {
-      {false, kObjModesOfOperation, 0, u8(kModeCyclicSyncVelocity), 1},
-      {false, kObjInterpolationPeriod, 1, interp_units_, 1},
-      {false, kObjInterpolationPeriod, 2, u8(interp_index_), 1},
+      {false, kObjModesOfOperation, 0, u8(kModeCyclicSyncVelocity), kSizeU8},
+      {false, kObjInterpolationPeriod, kSubInterpolationUnits, interp_units_, kSizeU8},
+      {false, kObjInterpolationPeriod, kSubInterpolationIndex, u8(interp_index_), kSizeU8},
       // RPDO1: invalidate, synchronous, remap, validate.
-      {false, kObjRpdo1Communication, 1, kPdoCobIdInvalid | rpdo_cob, 4},
-      {false, kObjRpdo1Communication, 2, kPdoTypeSyncEvery1, 1},
-      {false, kObjRpdo1Mapping, 0, 0, 1},
-      {false, kObjRpdo1Mapping, 1, pdo_mapping(kObjControlword, 0, 16), 4},
-      {false, kObjRpdo1Mapping, 2, pdo_mapping(kObjTargetVelocity, 0, 32), 4},
-      {false, kObjRpdo1Mapping, 0, 2, 1},
-      {false, kObjRpdo1Communication, 1, rpdo_cob, 4},
+      {false, kObjRpdo1Communication, kCob, kPdoCobIdInvalid | rpdo_cob, kSizeU32},
+      {false, kObjRpdo1Communication, kType, kPdoTypeSyncEvery1, kSizeU8},
+      {false, kObjRpdo1Mapping, kCount, 0, kSizeU8},
+      {false, kObjRpdo1Mapping, 1, pdo_mapping(kObjControlword, 0, kBitsU16), kSizeU32},
+      {false, kObjRpdo1Mapping, 2, pdo_mapping(kObjTargetVelocity, 0, kBitsU32), kSizeU32},
+      {false, kObjRpdo1Mapping, kCount, kEntries, kSizeU8},
+      {false, kObjRpdo1Communication, kCob, rpdo_cob, kSizeU32},
       // TPDO1: the same sequence.
-      {false, kObjTpdo1Communication, 1, kPdoCobIdInvalid | tpdo_cob, 4},
-      {false, kObjTpdo1Communication, 2, kPdoTypeSyncEvery1, 1},
-      {false, kObjTpdo1Mapping, 0, 0, 1},
-      {false, kObjTpdo1Mapping, 1, pdo_mapping(kObjStatusword, 0, 16), 4},
-      {false, kObjTpdo1Mapping, 2, pdo_mapping(kObjPositionActual, 0, 32), 4},
-      {false, kObjTpdo1Mapping, 0, 2, 1},
-      {false, kObjTpdo1Communication, 1, tpdo_cob, 4},
-      {false, kObjProducerHeartbeatTime, 0, options_.heartbeat_producer_ms, 2},
+      {false, kObjTpdo1Communication, kCob, kPdoCobIdInvalid | tpdo_cob, kSizeU32},
+      {false, kObjTpdo1Communication, kType, kPdoTypeSyncEvery1, kSizeU8},
+      {false, kObjTpdo1Mapping, kCount, 0, kSizeU8},
+      {false, kObjTpdo1Mapping, 1, pdo_mapping(kObjStatusword, 0, kBitsU16), kSizeU32},
+      {false, kObjTpdo1Mapping, 2, pdo_mapping(kObjPositionActual, 0, kBitsU32), kSizeU32},
+      {false, kObjTpdo1Mapping, kCount, kEntries, kSizeU8},
+      {false, kObjTpdo1Communication, kCob, tpdo_cob, kSizeU32},
+      {false, kObjProducerHeartbeatTime, 0, options_.heartbeat_producer_ms, kSizeU16},
       // Read back: the drive really is in CSV.
-      {true, kObjModesOfOperationDisplay, 0, u8(kModeCyclicSyncVelocity), 1},
+      {true, kObjModesOfOperationDisplay, 0, u8(kModeCyclicSyncVelocity), kSizeU8},
   };
   std::size_t count = 0;
   for (const ConfigStep& s : steps) {
@@ -164,13 +177,13 @@ bool Cia402Master::operational() const {
   return configured_;
 }
 
-int Cia402Master::axis_of(std::uint8_t node_id) const {
-  for (std::size_t i = 0; i < kNumArms; ++i) {
-    if (nodes_[i].status.node_id == node_id) {
-      return static_cast<int>(i);
+Cia402Master::Node* Cia402Master::node_of(std::uint8_t node_id) {
+  for (Node& n : nodes_) {
+    if (n.status.node_id == node_id) {
+      return &n;
     }
   }
-  return -1;
+  return nullptr;
 }
 
 void Cia402Master::latch(Node& n, DriveFault fault, std::uint16_t error_code) {
@@ -220,7 +233,7 @@ void Cia402Master::advance_configuration(Node& n, std::uint64_t now_us) {
     case SdoState::kDone: {
       const ConfigStep& s = n.steps[n.status.config_step];
       if (s.upload) {
-        const std::uint32_t mask = s.size >= 4 ? 0xFFFFFFFFU : ((1U << (8U * s.size)) - 1U);
+        const std::uint32_t mask = sdo_value_mask(s.size);
         if ((n.sdo.value() & mask) != (s.value & mask)) {
           fail_configuration(n, 0);
           return;
@@ -268,99 +281,20 @@ void Cia402Master::handle(const can::Frame& f, std::uint64_t now_us) {
     return;
   }
   const CobId c = classify(f.id);
-  const int axis = axis_of(c.node);
+  Node* n = node_of(c.node);
   switch (c.kind) {
-    case FrameKind::kTpdo1: {
-      std::uint8_t node = 0;
-      Tpdo1 p;
-      if (decode_tpdo1(f, node, p) != Status::kOk) {
-        ++stats_.malformed_frames;
-        return;
-      }
-      if (axis < 0 || stopped_ || !started_phase(nodes_[static_cast<std::size_t>(axis)].status.phase)) {
-        ++stats_.unexpected_frames;
-        return;
-      }
-      Node& n = nodes_[static_cast<std::size_t>(axis)];
-      n.status.statusword = p.statusword;
-      n.status.power = decode_statusword(p.statusword);
-      n.status.position_counts = n.unwrap.update(p.position_counts);
-      n.tpdo_this_cycle = true;
+    case FrameKind::kTpdo1:
+      on_tpdo1(f, n);
       return;
-    }
-    case FrameKind::kHeartbeat: {
-      std::uint8_t node = 0;
-      NmtState state = NmtState::kBootUp;
-      if (decode_heartbeat(f, node, state) != Status::kOk) {
-        ++stats_.malformed_frames;
-        return;
-      }
-      if (axis < 0) {
-        ++stats_.unexpected_frames;
-        return;
-      }
-      Node& n = nodes_[static_cast<std::size_t>(axis)];
-      ++stats_.heartbeats_received;
-      n.status.nmt = state;
-      n.status.heartbeat_seen = true;
-      n.last_heartbeat_us = now_us;
-      if (state == NmtState::kBootUp) {
-        switch (n.status.phase) {
-          case NodePhase::kWaitBoot:
-            n.booted = true;
-            break;
-          case NodePhase::kConfiguring:
-            // Restarted in the middle: what was written is gone.
-            ++stats_.unexpected_bootups;
-            restart_configuration(n, now_us);
-            break;
-          case NodePhase::kStarting:
-          case NodePhase::kOperational:
-            ++stats_.unexpected_bootups;
-            latch(n, DriveFault::kHeartbeatLost, 0);
-            restart_configuration(n, now_us);
-            break;
-          default:
-            break;
-        }
-      }
+    case FrameKind::kHeartbeat:
+      on_heartbeat(f, n, now_us);
       return;
-    }
-    case FrameKind::kEmcy: {
-      std::uint8_t node = 0;
-      Emcy e;
-      if (decode_emcy(f, node, e) != Status::kOk) {
-        ++stats_.malformed_frames;
-        return;
-      }
-      if (axis < 0) {
-        ++stats_.unexpected_frames;
-        return;
-      }
-      Node& n = nodes_[static_cast<std::size_t>(axis)];
-      ++stats_.emcy_received;
-      n.status.last_emcy_code = e.error_code;
-      if (e.error_code != 0 && !stopped_) {
-        latch(n, DriveFault::kDriveFault, e.error_code);
-      }
+    case FrameKind::kEmcy:
+      on_emcy(f, n);
       return;
-    }
-    case FrameKind::kSdoResponse: {
-      std::uint8_t node = 0;
-      SdoMessage m;
-      if (decode_sdo_response(f, node, m) != Status::kOk) {
-        ++stats_.malformed_frames;
-        return;
-      }
-      if (axis < 0) {
-        ++stats_.unexpected_frames;
-        return;
-      }
-      if (!nodes_[static_cast<std::size_t>(axis)].sdo.on_response(m)) {
-        ++stats_.sdo_unexpected;
-      }
+    case FrameKind::kSdoResponse:
+      on_sdo_response(f, n);
       return;
-    }
     default:
       // SYNC, NMT, RPDOs or SDO requests from another master, or foreign ids.
       ++stats_.unexpected_frames;
@@ -368,10 +302,99 @@ void Cia402Master::handle(const can::Frame& f, std::uint64_t now_us) {
   }
 }
 
-Status Cia402Master::DoRead(std::uint64_t now_us, DriveFeedback& out) {
-  if (!configured_) {
-    return Status::kNotReady;
+void Cia402Master::on_tpdo1(const can::Frame& f, Node* n) {
+  std::uint8_t node = 0;
+  Tpdo1 p;
+  if (decode_tpdo1(f, node, p) != Status::kOk) {
+    ++stats_.malformed_frames;
+    return;
   }
+  if (n == nullptr || stopped_ || !started_phase(n->status.phase)) {
+    ++stats_.unexpected_frames;
+    return;
+  }
+  n->status.statusword = p.statusword;
+  n->status.power = decode_statusword(p.statusword);
+  n->status.position_counts = n->unwrap.update(p.position_counts);
+  n->tpdo_this_cycle = true;
+}
+
+void Cia402Master::on_heartbeat(const can::Frame& f, Node* n, std::uint64_t now_us) {
+  std::uint8_t node = 0;
+  NmtState state = NmtState::kBootUp;
+  if (decode_heartbeat(f, node, state) != Status::kOk) {
+    ++stats_.malformed_frames;
+    return;
+  }
+  if (n == nullptr) {
+    ++stats_.unexpected_frames;
+    return;
+  }
+  ++stats_.heartbeats_received;
+  n->status.nmt = state;
+  n->status.heartbeat_seen = true;
+  n->last_heartbeat_us = now_us;
+  if (state == NmtState::kBootUp) {
+    on_bootup(*n, now_us);
+  }
+}
+
+void Cia402Master::on_bootup(Node& n, std::uint64_t now_us) {
+  switch (n.status.phase) {
+    case NodePhase::kWaitBoot:
+      n.booted = true;
+      break;
+    case NodePhase::kConfiguring:
+      // Restarted in the middle: what was written is gone.
+      ++stats_.unexpected_bootups;
+      restart_configuration(n, now_us);
+      break;
+    case NodePhase::kStarting:
+    case NodePhase::kOperational:
+      ++stats_.unexpected_bootups;
+      latch(n, DriveFault::kHeartbeatLost, 0);
+      restart_configuration(n, now_us);
+      break;
+    default:
+      break;
+  }
+}
+
+void Cia402Master::on_emcy(const can::Frame& f, Node* n) {
+  std::uint8_t node = 0;
+  Emcy e;
+  if (decode_emcy(f, node, e) != Status::kOk) {
+    ++stats_.malformed_frames;
+    return;
+  }
+  if (n == nullptr) {
+    ++stats_.unexpected_frames;
+    return;
+  }
+  ++stats_.emcy_received;
+  n->status.last_emcy_code = e.error_code;
+  if (e.error_code != 0 && !stopped_) {
+    latch(*n, DriveFault::kDriveFault, e.error_code);
+  }
+}
+
+void Cia402Master::on_sdo_response(const can::Frame& f, Node* n) {
+  std::uint8_t node = 0;
+  SdoMessage m;
+  if (decode_sdo_response(f, node, m) != Status::kOk) {
+    ++stats_.malformed_frames;
+    return;
+  }
+  if (n == nullptr) {
+    ++stats_.unexpected_frames;
+    return;
+  }
+  if (!n->sdo.on_response(m)) {
+    ++stats_.sdo_unexpected;
+  }
+}
+
+void Cia402Master::take_frames(std::uint64_t now_us) {
   for (Node& n : nodes_) {
     n.tpdo_this_cycle = false;
   }
@@ -385,53 +408,66 @@ Status Cia402Master::DoRead(std::uint64_t now_us, DriveFeedback& out) {
     cycle_bits_ += can::frame_bits_on_wire(f);
     handle(f, now_us);
   }
+}
 
+void Cia402Master::supervise(Node& n, std::uint64_t now_us) {
+  NodeStatus& s = n.status;
+  if (s.phase == NodePhase::kStarting) {
+    if (n.tpdo_this_cycle) {
+      enter(n, NodePhase::kOperational, now_us);
+      s.missed_in_row = 0;
+    } else if (now_us >= n.phase_since_us && now_us - n.phase_since_us >= options_.start_timeout_us) {
+      // Started but sending no TPDO1: its PDO configuration did not take.
+      ++stats_.start_timeouts;
+      fail_configuration(n, 0);
+    }
+  } else if (s.phase == NodePhase::kOperational && sync_sent_) {
+    // A missing TPDO is reported (fresh = false) and counted; how many in a
+    // row are too many is the supervisor's decision, not the bus's.
+    if (n.tpdo_this_cycle) {
+      s.missed_in_row = 0;
+    } else {
+      ++s.missed_in_row;
+      ++stats_.missed_tpdo;
+    }
+  }
+  if (n.heartbeat_supervised && now_us >= n.last_heartbeat_us &&
+      now_us - n.last_heartbeat_us > heartbeat_timeout_us_) {
+    if (s.fault == DriveFault::kNone) {
+      ++stats_.heartbeat_timeouts;
+    }
+    latch(n, DriveFault::kHeartbeatLost, 0);
+  }
+  if (s.phase == NodePhase::kOperational && fault_state(s.power)) {
+    latch(n, DriveFault::kDriveFault, s.last_emcy_code);
+  }
+}
+
+void Cia402Master::report(const Node& n, bool bus_off, AxisFeedback& a) const {
+  const NodeStatus& s = n.status;
+  const bool operational = !stopped_ && s.phase == NodePhase::kOperational;
+  a.position_rad = units_.counts_to_rad(s.position_counts);
+  a.fresh = operational && n.tpdo_this_cycle;
+  a.enabled = operational && !bus_off && s.power == PowerState::kOperationEnabled && s.fault != DriveFault::kBusOff;
+  a.fault = s.fault;
+  a.error_code = s.error_code;
+}
+
+Status Cia402Master::DoRead(std::uint64_t now_us, DriveFeedback& out) {
+  if (!configured_) {
+    return Status::kNotReady;
+  }
+  take_frames(now_us);
   const bool bus_off = bus_.error_state() == can::ErrorState::kBusOff;
   for (std::size_t i = 0; i < kNumArms; ++i) {
     Node& n = nodes_[i];
-    NodeStatus& s = n.status;
     if (bus_off) {
       latch(n, DriveFault::kBusOff, 0);
     }
     if (!stopped_) {
-      if (s.phase == NodePhase::kStarting) {
-        if (n.tpdo_this_cycle) {
-          enter(n, NodePhase::kOperational, now_us);
-          s.missed_in_row = 0;
-        } else if (now_us >= n.phase_since_us && now_us - n.phase_since_us >= options_.start_timeout_us) {
-          latch(n, DriveFault::kFeedbackLost, 0);
-        }
-      } else if (s.phase == NodePhase::kOperational && sync_sent_) {
-        if (n.tpdo_this_cycle) {
-          s.missed_in_row = 0;
-        } else {
-          ++s.missed_in_row;
-          ++stats_.missed_tpdo;
-          if (s.missed_in_row > options_.max_missed_tpdo) {
-            latch(n, DriveFault::kFeedbackLost, 0);
-          }
-        }
-      }
-      if (n.heartbeat_supervised && now_us >= n.last_heartbeat_us &&
-          now_us - n.last_heartbeat_us > heartbeat_timeout_us_) {
-        if (s.fault == DriveFault::kNone) {
-          ++stats_.heartbeat_timeouts;
-        }
-        latch(n, DriveFault::kHeartbeatLost, 0);
-      }
-      if (s.phase == NodePhase::kOperational &&
-          (s.power == PowerState::kFault || s.power == PowerState::kFaultReactionActive)) {
-        latch(n, DriveFault::kDriveFault, s.last_emcy_code);
-      }
+      supervise(n, now_us);
     }
-    AxisFeedback& a = out.axis[i];
-    a.position_rad = units_.counts_to_rad(s.position_counts);
-    a.fresh = !stopped_ && n.tpdo_this_cycle && s.phase == NodePhase::kOperational;
-    a.enabled = !stopped_ && !bus_off && s.phase == NodePhase::kOperational &&
-                s.power == PowerState::kOperationEnabled && s.fault != DriveFault::kFeedbackLost &&
-                s.fault != DriveFault::kBusOff;
-    a.fault = s.fault;
-    a.error_code = s.error_code;
+    report(n, bus_off, out.axis[i]);
   }
   return bus_off ? Status::kBusOff : Status::kOk;
 }
@@ -469,6 +505,80 @@ void Cia402Master::close_cycle() {
   cycle_bits_ = 0;
 }
 
+void Cia402Master::acknowledge_faults(std::uint64_t now_us, bool bus_off) {
+  // A new enable request acknowledges the latched faults; any that still
+  // holds is latched again by the next read.
+  for (Node& n : nodes_) {
+    if (n.status.fault == DriveFault::kBusOff && bus_off) {
+      continue;
+    }
+    n.status.fault = DriveFault::kNone;
+    n.status.error_code = 0;
+    if (n.status.phase == NodePhase::kFailed) {
+      restart_configuration(n, now_us);
+    }
+  }
+}
+
+Status Cia402Master::start_bus(std::uint64_t now_us) {
+  if (started_) {
+    return Status::kOk;
+  }
+  if (!options_.reset_nodes_on_start) {
+    started_ = true;
+    for (Node& n : nodes_) {
+      enter(n, NodePhase::kWaitBoot, now_us);
+      n.booted = true;  // configure at once
+    }
+    return Status::kOk;
+  }
+  const Status s = send(encode_nmt(NmtCommand::kResetCommunication, 0));
+  if (s == Status::kOk) {
+    started_ = true;
+    for (Node& n : nodes_) {
+      enter(n, NodePhase::kWaitBoot, now_us);
+    }
+  }
+  return s;
+}
+
+void Cia402Master::advance_start_up(std::uint64_t now_us) {
+  for (Node& n : nodes_) {
+    if (n.status.phase == NodePhase::kWaitBoot &&
+        (n.booted || (now_us >= n.phase_since_us && now_us - n.phase_since_us >= options_.boot_timeout_us))) {
+      restart_configuration(n, now_us);
+    }
+    if (n.status.phase == NodePhase::kConfiguring) {
+      advance_configuration(n, now_us);
+    }
+  }
+}
+
+Status Cia402Master::send_cyclic(const DriveCommand& cmd) {
+  FirstFailure result;
+  for (std::size_t i = 0; i < kNumArms; ++i) {
+    Node& n = nodes_[i];
+    if (!started_phase(n.status.phase)) {
+      continue;
+    }
+    Rpdo1 p;
+    p.controlword = next_controlword(n, cmd.enable);
+    if (cmd.enable && n.status.power == PowerState::kOperationEnabled && p.controlword == kCwEnableOperation) {
+      (void)units_.rad_s_to_counts_s(cmd.velocity_rad_s[i], p.target_velocity_counts_s);  // finite: checked
+    }
+    const Status s = send(encode_rpdo1(n.status.node_id, p));
+    result.note(s);
+    if (s == Status::kOk) {
+      n.status.controlword = p.controlword;
+      n.status.target_velocity_counts_s = p.target_velocity_counts_s;
+    }
+  }
+  const Status sync = send(encode_sync());
+  result.note(sync);
+  sync_sent_ = sync == Status::kOk;
+  return result.status;
+}
+
 Status Cia402Master::DoWrite(std::uint64_t now_us, const DriveCommand& cmd) {
   if (!configured_) {
     return Status::kNotReady;
@@ -484,22 +594,10 @@ Status Cia402Master::DoWrite(std::uint64_t now_us, const DriveCommand& cmd) {
     return Status::kOk;
   }
   const bool bus_off = bus_.error_state() == can::ErrorState::kBusOff;
-  const bool edge = cmd.enable && !last_enable_;
-  last_enable_ = cmd.enable;
-  if (edge) {
-    // A new enable request acknowledges the latched faults; any that still
-    // holds is latched again by the next read.
-    for (Node& n : nodes_) {
-      if (n.status.fault == DriveFault::kBusOff && bus_off) {
-        continue;
-      }
-      n.status.fault = DriveFault::kNone;
-      n.status.error_code = 0;
-      if (n.status.phase == NodePhase::kFailed) {
-        restart_configuration(n, now_us);
-      }
-    }
+  if (cmd.enable && !last_enable_) {
+    acknowledge_faults(now_us, bus_off);
   }
+  last_enable_ = cmd.enable;
   if (bus_off) {
     ++stats_.bus_off_cycles;
     sync_sent_ = false;
@@ -507,65 +605,13 @@ Status Cia402Master::DoWrite(std::uint64_t now_us, const DriveCommand& cmd) {
     return Status::kBusOff;
   }
   ++stats_.cycles;
-  Status result = Status::kOk;
-  auto note = [&result](Status s) {
-    if (s != Status::kOk && result == Status::kOk) {
-      result = s;
-    }
-  };
-
-  // Start-up and configuration: NMT and SDO frames first.
-  if (!started_) {
-    if (options_.reset_nodes_on_start) {
-      const Status s = send(encode_nmt(NmtCommand::kResetCommunication, 0));
-      note(s);
-      if (s == Status::kOk) {
-        started_ = true;
-        for (Node& n : nodes_) {
-          enter(n, NodePhase::kWaitBoot, now_us);
-        }
-      }
-    } else {
-      started_ = true;
-      for (Node& n : nodes_) {
-        enter(n, NodePhase::kWaitBoot, now_us);
-        n.booted = true;  // configure at once
-      }
-    }
-  }
-  for (Node& n : nodes_) {
-    if (n.status.phase == NodePhase::kWaitBoot &&
-        (n.booted || (now_us >= n.phase_since_us && now_us - n.phase_since_us >= options_.boot_timeout_us))) {
-      restart_configuration(n, now_us);
-    }
-    if (n.status.phase == NodePhase::kConfiguring) {
-      advance_configuration(n, now_us);
-    }
-  }
-
-  // Cyclic: RPDO1 of every started drive, then the SYNC they latch it on.
-  for (std::size_t i = 0; i < kNumArms; ++i) {
-    Node& n = nodes_[i];
-    if (!started_phase(n.status.phase)) {
-      continue;
-    }
-    Rpdo1 p;
-    p.controlword = next_controlword(n, cmd.enable);
-    if (cmd.enable && n.status.power == PowerState::kOperationEnabled && p.controlword == kCwEnableOperation) {
-      (void)units_.rad_s_to_counts_s(cmd.velocity_rad_s[i], p.target_velocity_counts_s);  // finite: checked
-    }
-    const Status s = send(encode_rpdo1(n.status.node_id, p));
-    note(s);
-    if (s == Status::kOk) {
-      n.status.controlword = p.controlword;
-      n.status.target_velocity_counts_s = p.target_velocity_counts_s;
-    }
-  }
-  const Status sync = send(encode_sync());
-  note(sync);
-  sync_sent_ = sync == Status::kOk;
+  // Start-up and configuration first (NMT, SDO), then the cyclic RPDOs and SYNC.
+  FirstFailure result;
+  result.note(start_bus(now_us));
+  advance_start_up(now_us);
+  result.note(send_cyclic(cmd));
   close_cycle();
-  return result;
+  return result.status;
 }
 
 Status Cia402Master::shutdown(std::uint64_t now_us) {
@@ -575,12 +621,7 @@ Status Cia402Master::shutdown(std::uint64_t now_us) {
   if (stopped_) {
     return Status::kOk;
   }
-  Status result = Status::kOk;
-  auto note = [&result](Status s) {
-    if (s != Status::kOk && result == Status::kOk) {
-      result = s;
-    }
-  };
+  FirstFailure result;
   for (Node& n : nodes_) {
     if (!started_phase(n.status.phase)) {
       continue;
@@ -588,14 +629,14 @@ Status Cia402Master::shutdown(std::uint64_t now_us) {
     Rpdo1 p;
     p.controlword = n.status.power == PowerState::kOperationEnabled ? kCwQuickStop : kCwDisableVoltage;
     const Status s = send(encode_rpdo1(n.status.node_id, p));
-    note(s);
+    result.note(s);
     if (s == Status::kOk) {
       n.status.controlword = p.controlword;
       n.status.target_velocity_counts_s = 0;
     }
   }
-  note(send(encode_sync()));
-  note(send(encode_nmt(NmtCommand::kStop, 0)));
+  result.note(send(encode_sync()));
+  result.note(send(encode_nmt(NmtCommand::kStop, 0)));
   for (Node& n : nodes_) {
     enter(n, NodePhase::kStopped, now_us);
     n.sdo.clear();
@@ -603,7 +644,7 @@ Status Cia402Master::shutdown(std::uint64_t now_us) {
   stopped_ = true;
   sync_sent_ = false;
   close_cycle();
-  return result;
+  return result.status;
 }
 
 }  // namespace robotenis::canopen

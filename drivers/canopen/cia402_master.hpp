@@ -5,8 +5,10 @@
 // One tick (the DrivePort contract: read first, write last):
 //   read(now)   drains the bus without blocking: TPDO1 of every drive (sent at
 //               the previous SYNC), heartbeats, EMCYs, SDO responses; updates
-//               the feedback (fresh only when this cycle's TPDO arrived) and
-//               the supervision (heartbeat, missing TPDOs, EMCY, bus-off).
+//               the feedback (fresh only when this cycle's TPDO arrived; a
+//               missing one is counted, and the controller's Supervisor, which
+//               owns the feedback-loss threshold, decides when it is too many)
+//               and the supervision of the bus (heartbeat, EMCY, bus-off).
 //   write(now)  advances start-up (NMT, SDO configuration) and each drive's
 //               power state machine toward cmd.enable, then sends the frames in
 //               this order: SDO / NMT, RPDO1 of drives 1, 2, 3, SYNC. The drives
@@ -30,12 +32,13 @@
 // controller's own controlled stop still acts on it.
 //   kBusOff          the bus's error_state() is bus-off (overrides the others)
 //   kHeartbeatLost   no heartbeat for heartbeat_timeout_us, or an unexpected boot-up
-//   kFeedbackLost    TPDO1 missing for more than max_missed_tpdo cycles in a row
-//                    (or never arriving within start_timeout_us of the NMT start)
 //   kDriveFault      an EMCY with a non-zero code (error_code), or the statusword in
 //                    Fault / Fault reaction active
 //   kConfiguration   an SDO transfer aborted (NodeStatus::last_abort_code), timed out
-//                    after its retries, or a read-back did not match
+//                    after its retries, or a read-back did not match; or, after the
+//                    NMT start, no TPDO1 within start_timeout_us (MasterStats::start_timeouts)
+// The master never declares kFeedbackLost: a missing TPDO1 is `fresh = false`
+// (counted in NodeStatus::missed_in_row and MasterStats::missed_tpdo).
 //
 // Nothing allocates: all state is fixed-size members. No exceptions, no OS.
 #pragma once
@@ -58,8 +61,6 @@ struct MasterOptions {
   std::uint16_t heartbeat_producer_ms = 10;
   /// Heartbeat consumer timeout. [µs] 0: 3 x the producer time.
   std::uint64_t heartbeat_timeout_us = 0;
-  /// TPDO1 missing for more than this many consecutive cycles -> kFeedbackLost. >= 1
-  std::uint32_t max_missed_tpdo = 3;
   /// Time an SDO transfer may wait for its response. [µs] > 0
   std::uint64_t sdo_timeout_us = 20000;
   /// Times a timed-out SDO transfer is sent again before the node fails.
@@ -69,7 +70,8 @@ struct MasterOptions {
   /// Waiting for a boot-up longer than this starts the configuration anyway
   /// (a node that is not there then fails by SDO timeout). [µs]
   std::uint64_t boot_timeout_us = 100000;
-  /// After NMT start, the first TPDO1 must arrive within this. [µs] > 0
+  /// After NMT start, the first TPDO1 must arrive within this, or the node's
+  /// configuration has failed (kConfiguration). [µs] > 0
   std::uint64_t start_timeout_us = 100000;
   /// Frames read() takes from the bus at most in one call (bounds its time).
   std::uint32_t max_frames_per_read = 64;
@@ -121,6 +123,7 @@ struct MasterStats {
   std::uint64_t sdo_aborts = 0;        // aborted by a server
   std::uint64_t sdo_unexpected = 0;    // responses that answered no transfer
   std::uint64_t missed_tpdo = 0;       // axis-cycles without TPDO1 while operational
+  std::uint64_t start_timeouts = 0;    // nodes started that sent no TPDO1 in time
   std::uint64_t emcy_received = 0;     // every EMCY, error resets (code 0) included
   std::uint64_t heartbeats_received = 0;
   std::uint64_t unexpected_bootups = 0;  // a node restarted while configured
@@ -143,6 +146,9 @@ class Cia402Master final : public DrivePort {
 
   /// Takes the robot's drive and bus parameters and the options; resets all
   /// state. The next write() starts the bring-up.
+  /// The parameters are checked by validate(RobotParams) (whose error is
+  /// returned as it is), then what only the master needs: the period as 0x60C2
+  /// can carry it, and the options.
   /// @retval kOk               ready
   /// @retval kInvalidArgument  `what` names the bad parameter or option
   Result<void> configure(const RobotParams& params, const MasterOptions& options = MasterOptions{});
@@ -205,8 +211,28 @@ class Cia402Master final : public DrivePort {
   Status DoRead(std::uint64_t now_us, DriveFeedback& out) override;
   Status DoWrite(std::uint64_t now_us, const DriveCommand& cmd) override;
 
+  Result<void> choose_interpolation_period(double period_s);
+  /// The heartbeat consumer timeout the options give [µs], or why they are wrong.
+  static Result<std::uint64_t> check_options(const MasterOptions& options);
+
+  // read(): take the frames, supervise each node, report its feedback.
+  void take_frames(std::uint64_t now_us);
   void handle(const can::Frame& f, std::uint64_t now_us);
-  int axis_of(std::uint8_t node_id) const;
+  void on_tpdo1(const can::Frame& f, Node* n);
+  void on_heartbeat(const can::Frame& f, Node* n, std::uint64_t now_us);
+  void on_bootup(Node& n, std::uint64_t now_us);
+  void on_emcy(const can::Frame& f, Node* n);
+  void on_sdo_response(const can::Frame& f, Node* n);
+  void supervise(Node& n, std::uint64_t now_us);
+  void report(const Node& n, bool bus_off, AxisFeedback& a) const;
+  Node* node_of(std::uint8_t node_id);
+
+  // write(): faults acknowledged on an enable edge, start-up, cyclic frames.
+  void acknowledge_faults(std::uint64_t now_us, bool bus_off);
+  Status start_bus(std::uint64_t now_us);
+  void advance_start_up(std::uint64_t now_us);
+  Status send_cyclic(const DriveCommand& cmd);
+
   void latch(Node& n, DriveFault fault, std::uint16_t error_code);
   void build_steps(Node& n);
   void enter(Node& n, NodePhase phase, std::uint64_t now_us);
