@@ -4,11 +4,16 @@ namespace robotenis::can {
 
 namespace {
 
+constexpr std::uint8_t kMaxDlc = 8;            // classic CAN
+constexpr std::uint8_t kMaxDlcCode = 15;       // the 4-bit DLC field
+constexpr std::uint32_t kMaxStandardId = 0x7FFU;     // 11 bits
+constexpr std::uint32_t kMaxExtendedId = 0x1FFFFFFFU;  // 29 bits
+
 bool valid_for_sending(const Frame& f) {
-  if (f.dlc > 8) {
+  if (f.dlc > kMaxDlc) {
     return false;
   }
-  return f.extended ? f.id <= 0x1FFFFFFFU : f.id <= 0x7FFU;
+  return f.extended ? f.id <= kMaxExtendedId : f.id <= kMaxStandardId;
 }
 
 bool rule_matches(const FaultRule& r, const Frame& f) {
@@ -26,15 +31,21 @@ bool rule_matches(const FaultRule& r, const Frame& f) {
 MemoryBus::MemoryBus(std::size_t rx_capacity, std::size_t max_in_flight, std::size_t max_rules)
     : rx_capacity_(rx_capacity),
       in_flight_(max_in_flight > 0 ? max_in_flight : rx_capacity),
-      rules_(max_rules) {}
-
-MemoryBus::~MemoryBus() = default;
+      rules_(max_rules) {
+  spare_.state_ = ErrorState::kBusOff;
+}
 
 MemoryBus::Endpoint& MemoryBus::attach() { return attach(rx_capacity_); }
 
 MemoryBus::Endpoint& MemoryBus::attach(std::size_t rx_capacity) {
-  endpoints_.push_back(std::unique_ptr<Endpoint>(new Endpoint(*this, rx_capacity)));
-  return *endpoints_.back();
+  if (endpoint_count_ == endpoints_.size()) {
+    ++attach_refused_;
+    return spare_;
+  }
+  Endpoint& e = endpoints_[endpoint_count_++];
+  e.bus_ = this;
+  e.rx_.reset(rx_capacity);
+  return e;
 }
 
 void MemoryBus::set_time_us(std::uint64_t t_us) {
@@ -61,7 +72,7 @@ void MemoryBus::set_time_us(std::uint64_t t_us) {
 }
 
 Status MemoryBus::add_fault(const FaultRule& rule) {
-  if (rule.first == 0 || rule.bad_dlc > 15) {
+  if (rule.first == 0 || rule.bad_dlc > kMaxDlcCode) {
     return Status::kInvalidArgument;
   }
   if (!rules_.push(RuleSlot{rule, 0})) {
@@ -73,8 +84,8 @@ Status MemoryBus::add_fault(const FaultRule& rule) {
 void MemoryBus::clear_faults() { rules_.clear(); }
 
 void MemoryBus::force_bus_off(bool on) {
-  for (auto& e : endpoints_) {
-    force_bus_off(*e, on);
+  for (std::size_t i = 0; i < endpoint_count_; ++i) {
+    force_bus_off(endpoints_[i], on);
   }
 }
 
@@ -83,6 +94,9 @@ void MemoryBus::force_bus_off(Endpoint& endpoint, bool on) {
 }
 
 void MemoryBus::force_error_state(Endpoint& endpoint, ErrorState state) {
+  if (endpoint.bus_ != this) {
+    return;  // the spare endpoint, or another bus's
+  }
   if (endpoint.state_ != state) {
     endpoint.state_ = state;
     ++endpoint.counters_.error_frames;
@@ -148,29 +162,30 @@ Status MemoryBus::transmit(const Endpoint& from, const Frame& frame) {
 void MemoryBus::deliver(const Endpoint* from, const Frame& frame, std::uint64_t stamp_us) {
   Frame f = frame;
   f.timestamp_us = stamp_us;
-  for (auto& e : endpoints_) {
-    if (e.get() == from || e->state_ == ErrorState::kBusOff) {
+  for (std::size_t i = 0; i < endpoint_count_; ++i) {
+    Endpoint& e = endpoints_[i];
+    if (&e == from || e.state_ == ErrorState::kBusOff) {
       continue;
     }
-    if (f.dlc > 8) {
-      ++e->counters_.malformed;
+    if (f.dlc > kMaxDlc) {
+      ++e.counters_.malformed;
       continue;
     }
-    if (!e->rx_.push(f)) {
-      ++e->counters_.rx_dropped;
+    if (!e.rx_.push(f)) {
+      ++e.counters_.rx_dropped;
     }
   }
 }
 
-Status MemoryBus::Endpoint::DoSend(const Frame& frame) {
+Status MemoryBusEndpoint::DoSend(const Frame& frame) {
   if (!valid_for_sending(frame)) {
     ++counters_.malformed;
     return Status::kInvalidArgument;
   }
-  if (state_ == ErrorState::kBusOff) {
+  if (state_ == ErrorState::kBusOff || bus_ == nullptr) {
     return Status::kBusOff;
   }
-  const Status s = bus_.transmit(*this, frame);
+  const Status s = bus_->transmit(*this, frame);
   if (s == Status::kWouldBlock) {
     ++counters_.tx_queue_full;
     return s;
@@ -178,11 +193,11 @@ Status MemoryBus::Endpoint::DoSend(const Frame& frame) {
   const std::uint32_t bits = frame_bits_on_wire(frame);
   ++counters_.frames_sent;
   counters_.bits_sent += bits;
-  bus_.bits_on_bus_ += bits;
+  bus_->bits_on_bus_ += bits;
   return s;
 }
 
-Status MemoryBus::Endpoint::DoReceive(Frame& out) {
+Status MemoryBusEndpoint::DoReceive(Frame& out) {
   if (!rx_.pop(out)) {
     return Status::kWouldBlock;
   }

@@ -3,8 +3,10 @@
 // like a bus without loopback), stamped with the bus time. The bus never reads
 // a clock: time comes in through set_time_us(), so every run is deterministic.
 //
-// All memory (receive queues, the queue of delayed frames, the fault rules) is
-// allocated at construction and attach(); send and receive never allocate.
+// All memory (the endpoints and their receive queues, the queue of delayed
+// frames, the fault rules) is inside the MemoryBus object, sized by the limits
+// below: nothing is ever allocated, so that the bus can run on a
+// microcontroller too (static storage; it is about 90 KB).
 //
 // Faults are injected by rules that match frames by id and mask and drop,
 // delay or corrupt them; any endpoint, or all of them, can be forced bus-off.
@@ -19,8 +21,6 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
-#include <memory>
-#include <vector>
 
 #include "drivers/can/can_bus.hpp"
 #include "drivers/can/ring_buffer.hpp"
@@ -63,24 +63,61 @@ struct FaultCounters {
   std::uint64_t in_flight_full = 0;  // delayed frames refused: the in-flight queue was full
 };
 
+/// The limits of one MemoryBus, fixed at compile time.
+inline constexpr std::size_t kMaxEndpoints = 8;
+inline constexpr std::size_t kMaxRxFrames = 256;     // per endpoint
+inline constexpr std::size_t kMaxInFlightFrames = 256;
+inline constexpr std::size_t kMaxFaultRules = 16;
+
+class MemoryBus;
+
+/// One node on a MemoryBus.
+class MemoryBusEndpoint final : public CanBus {
+ public:
+  /// Frames waiting in the receive queue.
+  std::size_t pending() const { return rx_.size(); }
+
+ private:
+  friend class MemoryBus;
+
+  /// @retval kOk               delivered (or held, when a delay rule applies)
+  /// @retval kInvalidArgument  dlc > 8 or id out of range (counted as malformed)
+  /// @retval kBusOff           this endpoint is bus-off
+  /// @retval kWouldBlock       a delayed frame found the in-flight queue full
+  Status DoSend(const Frame& frame) override;
+  /// @retval kOk / kWouldBlock
+  Status DoReceive(Frame& out) override;
+  ErrorState DoErrorState() const override { return state_; }
+  const BusCounters& DoCounters() const override { return counters_; }
+
+  MemoryBus* bus_ = nullptr;  // null: not on a bus (attach() refused)
+  RingBuffer<Frame, kMaxRxFrames> rx_;
+  ErrorState state_ = ErrorState::kErrorActive;
+  BusCounters counters_;
+};
+
 class MemoryBus {
  public:
-  class Endpoint;
+  using Endpoint = MemoryBusEndpoint;
 
   /// `rx_capacity`: frames each endpoint's receive queue holds (the default
-  /// for attach()). `max_in_flight`: delayed frames the bus holds at once (0:
-  /// rx_capacity). `max_rules`: fault rules that can be active at once.
+  /// for attach()), 1..kMaxRxFrames. `max_in_flight`: delayed frames the bus
+  /// holds at once (0: rx_capacity), up to kMaxInFlightFrames. `max_rules`:
+  /// fault rules that can be active at once, up to kMaxFaultRules. Larger
+  /// values are cut to the limits.
   explicit MemoryBus(std::size_t rx_capacity, std::size_t max_in_flight = 0,
-                     std::size_t max_rules = 16);
-  ~MemoryBus();
+                     std::size_t max_rules = kMaxFaultRules);
   MemoryBus(const MemoryBus&) = delete;
   MemoryBus& operator=(const MemoryBus&) = delete;
 
-  /// Adds an endpoint (allocating its receive queue). The reference stays
-  /// valid as long as the bus.
+  /// Adds an endpoint. The reference stays valid as long as the bus. Beyond
+  /// kMaxEndpoints it returns a spare endpoint that is not on the bus: it
+  /// is bus-off for good (refuses to send, receives nothing), and counted in
+  /// attach_refused().
   Endpoint& attach();
   Endpoint& attach(std::size_t rx_capacity);
-  std::size_t endpoint_count() const { return endpoints_.size(); }
+  std::size_t endpoint_count() const { return endpoint_count_; }
+  std::size_t attach_refused() const { return attach_refused_; }
 
   /// Advances the bus time and delivers the delayed frames that are due, in
   /// order of arrival time (then of sending). A time earlier than the current
@@ -108,6 +145,8 @@ class MemoryBus {
   std::size_t in_flight() const { return in_flight_.size(); }
 
  private:
+  friend class MemoryBusEndpoint;
+
   struct InFlight {
     Frame frame;
     const Endpoint* from = nullptr;
@@ -122,38 +161,15 @@ class MemoryBus {
   void deliver(const Endpoint* from, const Frame& frame, std::uint64_t stamp_us);
 
   std::size_t rx_capacity_;
-  std::vector<std::unique_ptr<Endpoint>> endpoints_;
-  RingBuffer<InFlight> in_flight_;
-  RingBuffer<RuleSlot> rules_;
+  std::size_t endpoint_count_ = 0;
+  std::size_t attach_refused_ = 0;
+  std::array<Endpoint, kMaxEndpoints> endpoints_;
+  Endpoint spare_;  // what attach() returns when every endpoint is taken
+  RingBuffer<InFlight, kMaxInFlightFrames> in_flight_;
+  RingBuffer<RuleSlot, kMaxFaultRules> rules_;
   std::uint64_t now_us_ = 0;
   std::uint64_t bits_on_bus_ = 0;
   FaultCounters faults_;
-};
-
-/// One node on a MemoryBus.
-class MemoryBus::Endpoint final : public CanBus {
- public:
-  /// Frames waiting in the receive queue.
-  std::size_t pending() const { return rx_.size(); }
-
- private:
-  friend class MemoryBus;
-  Endpoint(MemoryBus& bus, std::size_t rx_capacity) : bus_(bus), rx_(rx_capacity) {}
-
-  /// @retval kOk               delivered (or held, when a delay rule applies)
-  /// @retval kInvalidArgument  dlc > 8 or id out of range (counted as malformed)
-  /// @retval kBusOff           this endpoint is bus-off
-  /// @retval kWouldBlock       a delayed frame found the in-flight queue full
-  Status DoSend(const Frame& frame) override;
-  /// @retval kOk / kWouldBlock
-  Status DoReceive(Frame& out) override;
-  ErrorState DoErrorState() const override { return state_; }
-  const BusCounters& DoCounters() const override { return counters_; }
-
-  MemoryBus& bus_;
-  RingBuffer<Frame> rx_;
-  ErrorState state_ = ErrorState::kErrorActive;
-  BusCounters counters_;
 };
 
 }  // namespace robotenis::can

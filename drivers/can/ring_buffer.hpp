@@ -1,18 +1,23 @@
-// A fixed-capacity FIFO whose storage is allocated once, at construction.
-// push() and pop() never allocate; a full buffer refuses the push.
+// A FIFO with its storage inside it: room for N elements, of which the first
+// `capacity` (1..N, chosen at construction) are used. push() and pop() never
+// allocate; a full buffer refuses the push. No heap at all: it can live in
+// static memory on a microcontroller.
 #pragma once
 
+#include <array>
 #include <cstddef>
-#include <memory>
 
 namespace robotenis::can {
 
-template <typename T>
+template <typename T, std::size_t N>
 class RingBuffer {
- public:
-  explicit RingBuffer(std::size_t capacity)
-      : storage_(new T[capacity > 0 ? capacity : 1]), capacity_(capacity) {}
+  static_assert(N > 0, "a ring buffer holds at least one element");
 
+ public:
+  /// `capacity` is clamped to 1..N.
+  explicit RingBuffer(std::size_t capacity = N) : capacity_(clamp(capacity)) {}
+
+  static constexpr std::size_t max_capacity() { return N; }
   std::size_t capacity() const { return capacity_; }
   std::size_t size() const { return size_; }
   bool empty() const { return size_ == 0; }
@@ -51,13 +56,21 @@ class RingBuffer {
     --size_;
   }
 
+  /// Empties the buffer and sets its capacity (clamped to 1..N).
+  void reset(std::size_t capacity) {
+    capacity_ = clamp(capacity);
+    clear();
+  }
+
   void clear() {
     head_ = 0;
     size_ = 0;
   }
 
  private:
-  std::unique_ptr<T[]> storage_;
+  static constexpr std::size_t clamp(std::size_t capacity) { return capacity == 0 ? 1 : (capacity > N ? N : capacity); }
+
+  std::array<T, N> storage_{};
   std::size_t capacity_;
   std::size_t head_ = 0;
   std::size_t size_ = 0;
