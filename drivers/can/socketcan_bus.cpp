@@ -281,6 +281,43 @@ Status SocketCanBus::DoSend(const Frame& frame) {
   return Status::kIoError;
 }
 
+namespace {
+
+// The kernel's time stamp of a received frame, if it sent one; the running
+// total of frames the socket dropped goes to `rx_dropped`.
+bool read_control_messages(msghdr& msg, timespec& stamp, std::uint64_t& rx_dropped) {
+  bool stamped = false;
+  for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
+    if (c->cmsg_level != SOL_SOCKET) {
+      continue;
+    }
+    if (c->cmsg_type == SCM_TIMESTAMPNS && c->cmsg_len >= CMSG_LEN(sizeof stamp)) {
+      std::memcpy(&stamp, CMSG_DATA(c), sizeof stamp);
+      stamped = true;
+    } else if (c->cmsg_type == SO_RXQ_OVFL && c->cmsg_len >= CMSG_LEN(sizeof(std::uint32_t))) {
+      std::uint32_t drops = 0;
+      std::memcpy(&drops, CMSG_DATA(c), sizeof drops);
+      rx_dropped = drops;  // the kernel reports the socket's running total
+    }
+  }
+  return stamped;
+}
+
+// A classic data or remote frame in the project's form (no time stamp yet).
+Frame from_kernel(const canfd_frame& cf) {
+  Frame out;
+  out.extended = (cf.can_id & CAN_EFF_FLAG) != 0;
+  out.remote = (cf.can_id & CAN_RTR_FLAG) != 0;
+  out.id = cf.can_id & (out.extended ? CAN_EFF_MASK : CAN_SFF_MASK);
+  out.dlc = cf.len;
+  if (!out.remote) {
+    std::memcpy(out.data.data(), cf.data, cf.len);
+  }
+  return out;
+}
+
+}  // namespace
+
 Status SocketCanBus::DoReceive(Frame& out) {
   for (int skipped = 0; skipped < kMaxSkippedPerReceive; ++skipped) {
     canfd_frame cf{};
@@ -304,26 +341,10 @@ Status SocketCanBus::DoReceive(Frame& out) {
       }
       return Status::kIoError;
     }
-
-    bool stamped = false;
     timespec stamp{};
-    for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
-      if (c->cmsg_level != SOL_SOCKET) {
-        continue;
-      }
-      if (c->cmsg_type == SCM_TIMESTAMPNS && c->cmsg_len >= CMSG_LEN(sizeof stamp)) {
-        std::memcpy(&stamp, CMSG_DATA(c), sizeof stamp);
-        stamped = true;
-      } else if (c->cmsg_type == SO_RXQ_OVFL && c->cmsg_len >= CMSG_LEN(sizeof(std::uint32_t))) {
-        std::uint32_t drops = 0;
-        std::memcpy(&drops, CMSG_DATA(c), sizeof drops);
-        // The kernel reports the socket's running total of dropped frames.
-        counters_.rx_dropped = drops;
-      }
-    }
-
+    const bool stamped = read_control_messages(msg, stamp, counters_.rx_dropped);
     if ((msg.msg_flags & MSG_TRUNC) != 0 || n != static_cast<ssize_t>(CAN_MTU)) {
-      // A CAN FD frame (CANFD_MTU) or anything else that is not a classic frame.
+      // A CAN FD frame (CANFD_MTU), or anything else that is not a classic frame.
       ++counters_.malformed;
       continue;
     }
@@ -335,15 +356,7 @@ Status SocketCanBus::DoReceive(Frame& out) {
       ++counters_.malformed;
       continue;
     }
-
-    out = Frame{};
-    out.extended = (cf.can_id & CAN_EFF_FLAG) != 0;
-    out.remote = (cf.can_id & CAN_RTR_FLAG) != 0;
-    out.id = cf.can_id & (out.extended ? CAN_EFF_MASK : CAN_SFF_MASK);
-    out.dlc = cf.len;
-    if (!out.remote) {
-      std::memcpy(out.data.data(), cf.data, cf.len);
-    }
+    out = from_kernel(cf);
     if (stamped) {
       out.timestamp_us = realtime_stamp_to_monotonic_us(stamp);
     } else {
