@@ -22,15 +22,35 @@ std::uint32_t frame_bits_on_wire(const Frame& f) {
 }
 
 namespace wire {
+namespace {
+
+// CRC-15/CAN (ISO 11898-1, section 10.4.2.6).
+constexpr std::uint16_t kCrc15Polynomial = 0x4599U;
+constexpr std::uint16_t kCrc15TopBit = 0x4000U;
+constexpr std::uint16_t kCrc15Mask = 0x7FFFU;
+// Field widths of a classic frame [bits].
+constexpr std::size_t kStandardIdBits = 11;
+constexpr std::size_t kIdExtensionBits = 18;
+constexpr std::uint32_t kIdExtensionMask = (1U << kIdExtensionBits) - 1U;
+constexpr std::size_t kDlcBits = 4;
+constexpr std::uint32_t kDlcMask = (1U << kDlcBits) - 1U;
+constexpr std::size_t kDataByteBits = 8;
+constexpr std::size_t kCrcBits = 15;
+/// After this many equal bits a stuff bit of the other polarity follows.
+constexpr std::size_t kStuffRun = 5;
+/// "No previous bit": neither 0 nor 1.
+constexpr std::uint8_t kNoBit = 2;
+
+}  // namespace
 
 std::uint16_t crc15(const std::uint8_t* bits, std::size_t n) {
   // Shift register form of ISO 11898-1, section 10.4.2.6.
   std::uint16_t crc = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    const bool next = (bits[i] != 0) != ((crc & 0x4000U) != 0);
-    crc = static_cast<std::uint16_t>((static_cast<unsigned>(crc) << 1U) & 0x7FFFU);
+    const bool next = (bits[i] != 0) != ((crc & kCrc15TopBit) != 0);
+    crc = static_cast<std::uint16_t>((static_cast<unsigned>(crc) << 1U) & kCrc15Mask);
     if (next) {
-      crc = static_cast<std::uint16_t>(crc ^ 0x4599U);
+      crc = static_cast<std::uint16_t>(crc ^ kCrc15Polynomial);
     }
   }
   return crc;
@@ -48,42 +68,42 @@ void push(Bits& b, std::uint32_t value, std::size_t width) {
 
 Bits region_bits(const Frame& f) {
   Bits b;
-  const std::uint32_t dlc_code = f.dlc & 0x0FU;
-  const std::size_t n_data = f.remote ? 0 : (dlc_code > 8 ? 8 : dlc_code);
+  const std::uint32_t dlc_code = f.dlc & kDlcMask;
+  const std::size_t n_data = f.remote ? 0 : (dlc_code > kMaxDataBytes ? kMaxDataBytes : dlc_code);
   push(b, 0, 1);  // SOF
   if (f.extended) {
-    const std::uint32_t id = f.id & 0x1FFFFFFFU;
-    push(b, id >> 18, 11);       // base identifier
-    push(b, 1, 1);               // SRR, recessive
-    push(b, 1, 1);               // IDE, recessive: extended
-    push(b, id & 0x3FFFFU, 18);  // identifier extension
-    push(b, f.remote ? 1 : 0, 1);  // RTR
-    push(b, 0, 2);               // r1, r0
+    const std::uint32_t id = f.id & kMaxExtendedId;
+    push(b, id >> kIdExtensionBits, kStandardIdBits);  // base identifier
+    push(b, 1, 1);                                    // SRR, recessive
+    push(b, 1, 1);                                    // IDE, recessive: extended
+    push(b, id & kIdExtensionMask, kIdExtensionBits);  // identifier extension
+    push(b, f.remote ? 1 : 0, 1);                     // RTR
+    push(b, 0, 2);                                    // r1, r0
   } else {
-    push(b, f.id & 0x7FFU, 11);
+    push(b, f.id & kMaxStandardId, kStandardIdBits);
     push(b, f.remote ? 1 : 0, 1);  // RTR
-    push(b, 0, 2);               // IDE dominant: standard; r0
+    push(b, 0, 2);                 // IDE dominant: standard; r0
   }
-  push(b, dlc_code, 4);
+  push(b, dlc_code, kDlcBits);
   for (std::size_t i = 0; i < n_data; ++i) {
-    push(b, f.data[i], 8);
+    push(b, f.data[i], kDataByteBits);
   }
   const std::uint16_t crc = crc15(b.bit.data(), b.size);
-  push(b, crc, 15);
+  push(b, crc, kCrcBits);
   return b;
 }
 
 Bits stuff(const Bits& in) {
   Bits out;
   const std::size_t n = in.size < kMaxRegionBits ? in.size : kMaxRegionBits;
-  std::uint8_t last = 2;  // no previous bit
+  std::uint8_t last = kNoBit;
   std::size_t run = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const std::uint8_t bit = in.bit[i];
     out.bit[out.size++] = bit;
     run = (bit == last) ? run + 1 : 1;
     last = bit;
-    if (run == 5) {
+    if (run == kStuffRun) {
       const std::uint8_t s = static_cast<std::uint8_t>(bit ^ 1U);
       out.bit[out.size++] = s;
       last = s;

@@ -3,16 +3,23 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 
 namespace robotenis::can {
+
+/// Data bytes of a classic CAN frame, at most.
+inline constexpr std::size_t kMaxDataBytes = 8;
+/// Largest 11-bit (standard) and 29-bit (extended) identifiers.
+inline constexpr std::uint32_t kMaxStandardId = 0x7FFU;
+inline constexpr std::uint32_t kMaxExtendedId = 0x1FFFFFFFU;
 
 struct Frame {
   std::uint32_t id = 0;         // 11-bit (standard) or 29-bit (extended) identifier
   bool extended = false;        // 29-bit identifier
   bool remote = false;          // remote transmission request
   std::uint8_t dlc = 0;         // 0..8 data bytes
-  std::array<std::uint8_t, 8> data{};
+  std::array<std::uint8_t, kMaxDataBytes> data{};
   std::uint64_t timestamp_us = 0;  // receive time (bus clock); 0 on frames to send
 };
 

@@ -4,10 +4,7 @@ namespace robotenis::can {
 
 namespace {
 
-constexpr std::uint8_t kMaxDlc = 8;            // classic CAN
-constexpr std::uint8_t kMaxDlcCode = 15;       // the 4-bit DLC field
-constexpr std::uint32_t kMaxStandardId = 0x7FFU;     // 11 bits
-constexpr std::uint32_t kMaxExtendedId = 0x1FFFFFFFU;  // 29 bits
+constexpr std::size_t kMaxDlc = kMaxDataBytes;  // classic CAN
 
 bool valid_for_sending(const Frame& f) {
   if (f.dlc > kMaxDlc) {

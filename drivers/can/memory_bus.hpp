@@ -27,6 +27,9 @@
 
 namespace robotenis::can {
 
+/// The largest value of the 4-bit DLC field (above 8: not a valid classic frame).
+inline constexpr std::uint8_t kMaxDlcCode = 15;
+
 /// What a fault rule does to the frames it acts on.
 enum class FaultAction : std::uint8_t {
   kDrop,         // the frame reaches no endpoint
@@ -51,8 +54,8 @@ struct FaultRule {
   std::uint32_t first = 1;
   std::uint32_t count = 0;
   std::uint64_t delay_us = 0;             // kDelay
-  std::array<std::uint8_t, 8> data_xor{};  // kCorruptData
-  std::uint8_t bad_dlc = 15;              // kCorruptDlc, 0..15
+  std::array<std::uint8_t, kMaxDataBytes> data_xor{};  // kCorruptData
+  std::uint8_t bad_dlc = kMaxDlcCode;                  // kCorruptDlc, 0..15
 };
 
 /// What the fault rules did, over the whole bus.

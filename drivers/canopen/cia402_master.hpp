@@ -248,14 +248,14 @@ class Cia402Master final : public DrivePort {
   RobotParams params_{};
   MasterOptions options_{};
   CountConverter units_{};
-  std::uint64_t heartbeat_timeout_us_ = 30000;
+  std::uint64_t heartbeat_timeout_us_ = 0;  // set by configure()
   bool configured_ = false;
   bool started_ = false;   // the first write() ran
   bool stopped_ = false;   // shutdown() ran
   bool last_enable_ = false;
   bool sync_sent_ = false;  // the previous write() put a SYNC on the bus
-  std::uint8_t interp_units_ = 1;
-  std::int8_t interp_index_ = -3;
+  std::uint8_t interp_units_ = 1;  // 0x60C2, set by configure()
+  std::int8_t interp_index_ = 0;
   std::array<Node, kNumArms> nodes_{};
   MasterStats stats_{};
   std::uint32_t cycle_frames_ = 0;

@@ -3,32 +3,88 @@
 namespace robotenis::canopen {
 namespace {
 
+constexpr std::uint32_t kByteMask = 0xFFU;
+constexpr std::uint32_t kSignBit32 = 0x80000000U;
+
+// Frame layouts (CiA 301): DLCs and byte offsets.
+constexpr std::uint8_t kNmtDlc = 2;
+constexpr std::size_t kNmtNodeByte = 1;  // byte 0: the command
+constexpr std::uint8_t kHeartbeatDlc = 1;
+constexpr std::uint8_t kEmcyDlc = 8;
+constexpr std::size_t kEmcyRegisterByte = 2;  // bytes 0..1: the error code
+constexpr std::size_t kEmcyVendorByte = 3;
+constexpr std::size_t kPdoValueByte = 2;      // bytes 0..1: control/statusword
+constexpr std::uint8_t kSdoDlc = 8;
+constexpr std::size_t kSdoIndexByte = 1;      // byte 0: the command specifier
+constexpr std::size_t kSdoSubindexByte = 3;
+constexpr std::size_t kSdoDataByte = 4;
+
+// SDO command specifiers, CiA 301 section 7.2.4.3: the top three bits say the
+// service; for initiate download / upload, bits 3..2 = n (bytes not used),
+// bit 1 = e (expedited), bit 0 = s (size indicated).
+constexpr unsigned kCsShift = 5;
+constexpr unsigned kCsUnusedShift = 2;
+constexpr unsigned kCsUnusedMask = 0x03U;
+constexpr unsigned kCsExpedited = 0x02U;
+constexpr unsigned kCsSizeIndicated = 0x01U;
+// Client (request) and server (response) services.
+constexpr unsigned kCcsDownloadSegment = 0;
+constexpr unsigned kCcsInitiateDownload = 1;
+constexpr unsigned kCcsInitiateUpload = 2;
+constexpr unsigned kCcsUploadSegment = 3;
+constexpr unsigned kScsUploadSegment = 0;
+constexpr unsigned kScsDownloadSegment = 1;
+constexpr unsigned kScsInitiateUpload = 2;
+constexpr unsigned kScsInitiateDownload = 3;
+constexpr unsigned kCsAbort = 4;
+constexpr unsigned kCsBlockDownload = 5;
+constexpr unsigned kCsBlockUpload = 6;
+// Whole command bytes.
+constexpr std::uint8_t kCmdDownloadExpedited = 0x23;  // ccs 1, e, s
+constexpr std::uint8_t kCmdUploadRequest = 0x40;      // ccs 2
+constexpr std::uint8_t kCmdDownloadResponse = 0x60;   // scs 3
+constexpr std::uint8_t kCmdUploadExpedited = 0x43;    // scs 2, e, s
+constexpr std::uint8_t kCmdAbort = 0x80;              // cs 4
+
+// The statusword bits that tell the power state (CiA 402-2 table 30): bits
+// 0..3 and 6, and with bit 5 (quick stop) where it matters.
+constexpr unsigned kSwStateMask = 0x4FU;
+constexpr unsigned kSwStateMaskWithQuickStop = 0x6FU;
+constexpr unsigned kSwStateNotReadyToSwitchOn = 0x00U;
+constexpr unsigned kSwStateSwitchOnDisabled = 0x40U;
+constexpr unsigned kSwStateReadyToSwitchOn = 0x21U;
+constexpr unsigned kSwStateSwitchedOn = 0x23U;
+constexpr unsigned kSwStateOperationEnabled = 0x27U;
+constexpr unsigned kSwStateQuickStopActive = 0x07U;
+constexpr unsigned kSwStateFaultReactionActive = 0x0FU;
+constexpr unsigned kSwStateFault = 0x08U;
+
 void put_u16(can::Frame& f, std::size_t at, std::uint16_t v) {
-  f.data[at] = static_cast<std::uint8_t>(v & 0xFFU);
-  f.data[at + 1] = static_cast<std::uint8_t>(v >> 8);
+  f.data[at] = static_cast<std::uint8_t>(v & kByteMask);
+  f.data[at + 1] = static_cast<std::uint8_t>(v >> kBitsPerByte);
 }
 
 void put_u32(can::Frame& f, std::size_t at, std::uint32_t v) {
-  for (std::size_t i = 0; i < 4; ++i) {
-    f.data[at + i] = static_cast<std::uint8_t>((v >> (8 * i)) & 0xFFU);
+  for (std::size_t i = 0; i < kSizeU32; ++i) {
+    f.data[at + i] = static_cast<std::uint8_t>((v >> (kBitsPerByte * i)) & kByteMask);
   }
 }
 
 std::uint16_t get_u16(const can::Frame& f, std::size_t at) {
-  return static_cast<std::uint16_t>(f.data[at] | (f.data[at + 1] << 8));
+  return static_cast<std::uint16_t>(f.data[at] | (f.data[at + 1] << kBitsPerByte));
 }
 
 std::uint32_t get_u32(const can::Frame& f, std::size_t at) {
   std::uint32_t v = 0;
-  for (std::size_t i = 0; i < 4; ++i) {
-    v |= std::uint32_t{f.data[at + i]} << (8 * i);
+  for (std::size_t i = 0; i < kSizeU32; ++i) {
+    v |= std::uint32_t{f.data[at + i]} << (kBitsPerByte * i);
   }
   return v;
 }
 
 // Two's complement without implementation-defined conversions.
 std::int32_t to_i32(std::uint32_t v) {
-  return v < 0x80000000U ? static_cast<std::int32_t>(v)
+  return v < kSignBit32 ? static_cast<std::int32_t>(v)
                          : -static_cast<std::int32_t>(~v) - 1;
 }
 
@@ -51,23 +107,56 @@ bool node_frame(const can::Frame& f, std::uint32_t base, std::uint8_t dlc, std::
 bool valid_node(std::uint8_t node) { return node >= 1 && node <= kMaxNodeId; }
 
 bool valid_nmt_state(std::uint8_t s) {
-  return s == 0x00 || s == 0x04 || s == 0x05 || s == 0x7F;
+  switch (static_cast<NmtState>(s)) {
+    case NmtState::kBootUp:
+    case NmtState::kStopped:
+    case NmtState::kOperational:
+    case NmtState::kPreOperational:
+      return true;
+  }
+  return false;
+}
+
+bool valid_nmt_command(std::uint8_t c) {
+  switch (static_cast<NmtCommand>(c)) {
+    case NmtCommand::kStart:
+    case NmtCommand::kStop:
+    case NmtCommand::kEnterPreOperational:
+    case NmtCommand::kResetNode:
+    case NmtCommand::kResetCommunication:
+      return true;
+  }
+  return false;
 }
 
 void put_multiplexer(can::Frame& f, const SdoMessage& m) {
-  put_u16(f, 1, m.index);
-  f.data[3] = m.subindex;
+  put_u16(f, kSdoIndexByte, m.index);
+  f.data[kSdoSubindexByte] = m.subindex;
 }
 
 void get_multiplexer(const can::Frame& f, SdoMessage& m) {
-  m.index = get_u16(f, 1);
-  m.subindex = f.data[3];
+  m.index = get_u16(f, kSdoIndexByte);
+  m.subindex = f.data[kSdoSubindexByte];
+}
+
+// The data size an initiate command gives: 4 - n, or 4 when not indicated.
+std::uint8_t expedited_size(std::uint8_t cs) {
+  return (cs & kCsSizeIndicated) != 0 ? static_cast<std::uint8_t>(kSizeU32 - ((cs >> kCsUnusedShift) & kCsUnusedMask))
+                                      : kSizeU32;
+}
+
+// The value and size of an expedited download request or upload response.
+void get_expedited(const can::Frame& f, SdoMessage& m) {
+  const std::uint8_t cs = f.data[0];
+  m.size_indicated = (cs & kCsSizeIndicated) != 0;
+  m.size = expedited_size(cs);
+  m.value = get_u32(f, kSdoDataByte) & sdo_value_mask(m.size);
 }
 
 }  // namespace
 
 CobId classify(std::uint32_t id) {
-  if (id > 0x7FFU) {
+  if (id > kCobIdMask) {
     return {};
   }
   if (id == kCobNmt) {
@@ -76,8 +165,8 @@ CobId classify(std::uint32_t id) {
   if (id == kCobSync) {
     return {FrameKind::kSync, 0};
   }
-  const std::uint32_t fn = id & 0x780U;
-  const auto node = static_cast<std::uint8_t>(id & 0x7FU);
+  const std::uint32_t fn = id & kCobFunctionMask;
+  const auto node = static_cast<std::uint8_t>(id & kCobNodeMask);
   if (node == 0) {
     return {};
   }
@@ -103,24 +192,20 @@ const char* to_string(NmtState s) {
 }
 
 can::Frame encode_nmt(NmtCommand cmd, std::uint8_t node) {
-  can::Frame f = make(kCobNmt, 2);
+  can::Frame f = make(kCobNmt, kNmtDlc);
   f.data[0] = static_cast<std::uint8_t>(cmd);
-  f.data[1] = node;
+  f.data[kNmtNodeByte] = node;
   return f;
 }
 
 Status decode_nmt(const can::Frame& f, NmtCommand& cmd, std::uint8_t& node) {
-  if (f.extended || f.remote || f.id != kCobNmt || f.dlc != 2 || f.data[1] > kMaxNodeId) {
+  if (f.extended || f.remote || f.id != kCobNmt || f.dlc != kNmtDlc || f.data[kNmtNodeByte] > kMaxNodeId ||
+      !valid_nmt_command(f.data[0])) {
     return Status::kMalformed;
   }
-  switch (f.data[0]) {
-    case 0x01: case 0x02: case 0x80: case 0x81: case 0x82:
-      cmd = static_cast<NmtCommand>(f.data[0]);
-      node = f.data[1];
-      return Status::kOk;
-    default:
-      return Status::kMalformed;
-  }
+  cmd = static_cast<NmtCommand>(f.data[0]);
+  node = f.data[kNmtNodeByte];
+  return Status::kOk;
 }
 
 can::Frame encode_sync() { return make(kCobSync, 0); }
@@ -130,14 +215,14 @@ Status decode_sync(const can::Frame& f) {
 }
 
 can::Frame encode_heartbeat(std::uint8_t node, NmtState state) {
-  can::Frame f = make(kCobHeartbeatBase + node, 1);
+  can::Frame f = make(kCobHeartbeatBase + node, kHeartbeatDlc);
   f.data[0] = static_cast<std::uint8_t>(state);
   return f;
 }
 
 Status decode_heartbeat(const can::Frame& f, std::uint8_t& node, NmtState& state) {
   std::uint8_t n = 0;
-  if (!node_frame(f, kCobHeartbeatBase, 1, n) || !valid_nmt_state(f.data[0])) {
+  if (!node_frame(f, kCobHeartbeatBase, kHeartbeatDlc, n) || !valid_nmt_state(f.data[0])) {
     return Status::kMalformed;
   }
   node = n;
@@ -146,25 +231,25 @@ Status decode_heartbeat(const can::Frame& f, std::uint8_t& node, NmtState& state
 }
 
 can::Frame encode_emcy(std::uint8_t node, const Emcy& e) {
-  can::Frame f = make(kCobEmcyBase + node, 8);
+  can::Frame f = make(kCobEmcyBase + node, kEmcyDlc);
   put_u16(f, 0, e.error_code);
-  f.data[2] = e.error_register;
+  f.data[kEmcyRegisterByte] = e.error_register;
   for (std::size_t i = 0; i < e.vendor.size(); ++i) {
-    f.data[3 + i] = e.vendor[i];
+    f.data[kEmcyVendorByte + i] = e.vendor[i];
   }
   return f;
 }
 
 Status decode_emcy(const can::Frame& f, std::uint8_t& node, Emcy& out) {
   std::uint8_t n = 0;
-  if (!node_frame(f, kCobEmcyBase, 8, n)) {
+  if (!node_frame(f, kCobEmcyBase, kEmcyDlc, n)) {
     return Status::kMalformed;
   }
   node = n;
   out.error_code = get_u16(f, 0);
-  out.error_register = f.data[2];
+  out.error_register = f.data[kEmcyRegisterByte];
   for (std::size_t i = 0; i < out.vendor.size(); ++i) {
-    out.vendor[i] = f.data[3 + i];
+    out.vendor[i] = f.data[kEmcyVendorByte + i];
   }
   return Status::kOk;
 }
@@ -172,7 +257,7 @@ Status decode_emcy(const can::Frame& f, std::uint8_t& node, Emcy& out) {
 can::Frame encode_rpdo1(std::uint8_t node, const Rpdo1& p) {
   can::Frame f = make(kCobRpdo1Base + node, kRpdo1Dlc);
   put_u16(f, 0, p.controlword);
-  put_u32(f, 2, static_cast<std::uint32_t>(p.target_velocity_counts_s));
+  put_u32(f, kPdoValueByte, static_cast<std::uint32_t>(p.target_velocity_counts_s));
   return f;
 }
 
@@ -183,14 +268,14 @@ Status decode_rpdo1(const can::Frame& f, std::uint8_t& node, Rpdo1& out) {
   }
   node = n;
   out.controlword = get_u16(f, 0);
-  out.target_velocity_counts_s = to_i32(get_u32(f, 2));
+  out.target_velocity_counts_s = to_i32(get_u32(f, kPdoValueByte));
   return Status::kOk;
 }
 
 can::Frame encode_tpdo1(std::uint8_t node, const Tpdo1& p) {
   can::Frame f = make(kCobTpdo1Base + node, kTpdo1Dlc);
   put_u16(f, 0, p.statusword);
-  put_u32(f, 2, static_cast<std::uint32_t>(p.position_counts));
+  put_u32(f, kPdoValueByte, static_cast<std::uint32_t>(p.position_counts));
   return f;
 }
 
@@ -201,31 +286,28 @@ Status decode_tpdo1(const can::Frame& f, std::uint8_t& node, Tpdo1& out) {
   }
   node = n;
   out.statusword = get_u16(f, 0);
-  out.position_counts = to_i32(get_u32(f, 2));
+  out.position_counts = to_i32(get_u32(f, kPdoValueByte));
   return Status::kOk;
 }
 
-// Command specifiers, CiA 301 section 7.2.4.3: the top three bits say the
-// service; for initiate download / upload, bits 3..2 = n (bytes not used),
-// bit 1 = e (expedited), bit 0 = s (size indicated).
 namespace {
 
 // An expedited transfer's data: the command byte `base` with n (4 - size,
 // the bytes that hold no data) in bits 3..2, then the multiplexer and the value.
 Status put_expedited(can::Frame& f, std::uint8_t base, const SdoMessage& m) {
-  if (m.size < 1 || m.size > 4) {
+  if (m.size < kSizeU8 || m.size > kSizeU32) {
     return Status::kInvalidArgument;
   }
-  f.data[0] = static_cast<std::uint8_t>(base | ((4U - m.size) << 2));
+  f.data[0] = static_cast<std::uint8_t>(base | ((kSizeU32 - m.size) << kCsUnusedShift));
   put_multiplexer(f, m);
-  put_u32(f, 4, m.size == 4 ? m.value : (m.value & ((1U << (8U * m.size)) - 1U)));
+  put_u32(f, kSdoDataByte, m.value & sdo_value_mask(m.size));
   return Status::kOk;
 }
 
 void put_abort(can::Frame& f, const SdoMessage& m) {
-  f.data[0] = 0x80;
+  f.data[0] = kCmdAbort;
   put_multiplexer(f, m);
-  put_u32(f, 4, m.abort_code);
+  put_u32(f, kSdoDataByte, m.abort_code);
 }
 
 }  // namespace
@@ -234,13 +316,13 @@ Status encode_sdo_request(std::uint8_t node, const SdoMessage& m, can::Frame& ou
   if (!valid_node(node)) {
     return Status::kInvalidArgument;
   }
-  can::Frame f = make(kCobSdoRequestBase + node, 8);
+  can::Frame f = make(kCobSdoRequestBase + node, kSdoDlc);
   switch (m.kind) {
     case SdoKind::kDownloadRequest:
-      ROBOTENIS_TRY(put_expedited(f, 0x23, m));
+      ROBOTENIS_TRY(put_expedited(f, kCmdDownloadExpedited, m));
       break;
     case SdoKind::kUploadRequest:
-      f.data[0] = 0x40;
+      f.data[0] = kCmdUploadRequest;
       put_multiplexer(f, m);
       break;
     case SdoKind::kAbort:
@@ -257,14 +339,14 @@ Status encode_sdo_response(std::uint8_t node, const SdoMessage& m, can::Frame& o
   if (!valid_node(node)) {
     return Status::kInvalidArgument;
   }
-  can::Frame f = make(kCobSdoResponseBase + node, 8);
+  can::Frame f = make(kCobSdoResponseBase + node, kSdoDlc);
   switch (m.kind) {
     case SdoKind::kDownloadResponse:
-      f.data[0] = 0x60;
+      f.data[0] = kCmdDownloadResponse;
       put_multiplexer(f, m);
       break;
     case SdoKind::kUploadResponse:
-      ROBOTENIS_TRY(put_expedited(f, 0x43, m));
+      ROBOTENIS_TRY(put_expedited(f, kCmdUploadExpedited, m));
       break;
     case SdoKind::kAbort:
       put_abort(f, m);
@@ -278,34 +360,32 @@ Status encode_sdo_response(std::uint8_t node, const SdoMessage& m, can::Frame& o
 
 Status decode_sdo_request(const can::Frame& f, std::uint8_t& node, SdoMessage& out) {
   std::uint8_t n = 0;
-  if (!node_frame(f, kCobSdoRequestBase, 8, n)) {
+  if (!node_frame(f, kCobSdoRequestBase, kSdoDlc, n)) {
     return Status::kMalformed;
   }
   SdoMessage m;
   const std::uint8_t cs = f.data[0];
   get_multiplexer(f, m);
-  switch (cs >> 5) {
-    case 1:  // initiate download
-      if ((cs & 0x02U) == 0) {
+  switch (cs >> kCsShift) {
+    case kCcsInitiateDownload:
+      if ((cs & kCsExpedited) == 0) {
         m.kind = SdoKind::kUnsupported;  // segmented download
         break;
       }
       m.kind = SdoKind::kDownloadRequest;
-      m.size_indicated = (cs & 0x01U) != 0;
-      m.size = m.size_indicated ? static_cast<std::uint8_t>(4U - ((cs >> 2) & 0x03U)) : 4;
-      m.value = get_u32(f, 4);
-      if (m.size < 4) {
-        m.value &= (1U << (8U * m.size)) - 1U;
-      }
+      get_expedited(f, m);
       break;
-    case 2:  // initiate upload
+    case kCcsInitiateUpload:
       m.kind = SdoKind::kUploadRequest;
       break;
-    case 4:
+    case kCsAbort:
       m.kind = SdoKind::kAbort;
-      m.abort_code = get_u32(f, 4);
+      m.abort_code = get_u32(f, kSdoDataByte);
       break;
-    case 0: case 3: case 5: case 6:  // segments and block transfers
+    case kCcsDownloadSegment:
+    case kCcsUploadSegment:
+    case kCsBlockDownload:
+    case kCsBlockUpload:
       m.kind = SdoKind::kUnsupported;
       break;
     default:
@@ -318,34 +398,32 @@ Status decode_sdo_request(const can::Frame& f, std::uint8_t& node, SdoMessage& o
 
 Status decode_sdo_response(const can::Frame& f, std::uint8_t& node, SdoMessage& out) {
   std::uint8_t n = 0;
-  if (!node_frame(f, kCobSdoResponseBase, 8, n)) {
+  if (!node_frame(f, kCobSdoResponseBase, kSdoDlc, n)) {
     return Status::kMalformed;
   }
   SdoMessage m;
   const std::uint8_t cs = f.data[0];
   get_multiplexer(f, m);
-  switch (cs >> 5) {
-    case 3:  // initiate download response
+  switch (cs >> kCsShift) {
+    case kScsInitiateDownload:
       m.kind = SdoKind::kDownloadResponse;
       break;
-    case 2:  // initiate upload response
-      if ((cs & 0x02U) == 0) {
+    case kScsInitiateUpload:
+      if ((cs & kCsExpedited) == 0) {
         m.kind = SdoKind::kUnsupported;  // segmented upload
         break;
       }
       m.kind = SdoKind::kUploadResponse;
-      m.size_indicated = (cs & 0x01U) != 0;
-      m.size = m.size_indicated ? static_cast<std::uint8_t>(4U - ((cs >> 2) & 0x03U)) : 4;
-      m.value = get_u32(f, 4);
-      if (m.size < 4) {
-        m.value &= (1U << (8U * m.size)) - 1U;
-      }
+      get_expedited(f, m);
       break;
-    case 4:
+    case kCsAbort:
       m.kind = SdoKind::kAbort;
-      m.abort_code = get_u32(f, 4);
+      m.abort_code = get_u32(f, kSdoDataByte);
       break;
-    case 0: case 1: case 5: case 6:  // segments and block transfers
+    case kScsUploadSegment:
+    case kScsDownloadSegment:
+    case kCsBlockDownload:
+    case kCsBlockUpload:
       m.kind = SdoKind::kUnsupported;
       break;
     default:
@@ -372,17 +450,16 @@ const char* to_string(PowerState s) {
 }
 
 PowerState decode_statusword(std::uint16_t sw) {
-  // CiA 402-2 table 30: bits 0..3 and 6 (and 5 where it matters).
-  const unsigned a = sw & 0x4FU;
-  const unsigned b = sw & 0x6FU;
-  if (a == 0x00U) return PowerState::kNotReadyToSwitchOn;
-  if (a == 0x40U) return PowerState::kSwitchOnDisabled;
-  if (b == 0x21U) return PowerState::kReadyToSwitchOn;
-  if (b == 0x23U) return PowerState::kSwitchedOn;
-  if (b == 0x27U) return PowerState::kOperationEnabled;
-  if (b == 0x07U) return PowerState::kQuickStopActive;
-  if (a == 0x0FU) return PowerState::kFaultReactionActive;
-  if (a == 0x08U) return PowerState::kFault;
+  const unsigned a = sw & kSwStateMask;
+  const unsigned b = sw & kSwStateMaskWithQuickStop;
+  if (a == kSwStateNotReadyToSwitchOn) return PowerState::kNotReadyToSwitchOn;
+  if (a == kSwStateSwitchOnDisabled) return PowerState::kSwitchOnDisabled;
+  if (b == kSwStateReadyToSwitchOn) return PowerState::kReadyToSwitchOn;
+  if (b == kSwStateSwitchedOn) return PowerState::kSwitchedOn;
+  if (b == kSwStateOperationEnabled) return PowerState::kOperationEnabled;
+  if (b == kSwStateQuickStopActive) return PowerState::kQuickStopActive;
+  if (a == kSwStateFaultReactionActive) return PowerState::kFaultReactionActive;
+  if (a == kSwStateFault) return PowerState::kFault;
   return PowerState::kUnknown;
 }
 

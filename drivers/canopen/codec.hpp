@@ -126,10 +126,12 @@ can::Frame encode_heartbeat(std::uint8_t node, NmtState state);
 Status decode_heartbeat(const can::Frame& f, std::uint8_t& node, NmtState& state);
 
 // ---- EMCY ----
+/// Manufacturer-specific bytes of an EMCY, after the code and the error register.
+inline constexpr std::size_t kEmcyVendorBytes = 5;
 struct Emcy {
   std::uint16_t error_code = 0;  // CiA 301 / 402 error code; 0x0000 = error reset
   std::uint8_t error_register = 0;  // object 0x1001
-  std::array<std::uint8_t, 5> vendor{};
+  std::array<std::uint8_t, kEmcyVendorBytes> vendor{};
 };
 
 can::Frame encode_emcy(std::uint8_t node, const Emcy& e);
@@ -165,12 +167,15 @@ enum class SdoKind : std::uint8_t {
   kUnsupported,       // a well-formed segmented or block transfer command
 };
 
+/// Data bytes an expedited transfer carries at most.
+inline constexpr std::uint8_t kSdoExpeditedMaxBytes = 4;
+
 struct SdoMessage {
   SdoKind kind = SdoKind::kAbort;
   std::uint16_t index = 0;
   std::uint8_t subindex = 0;
   std::uint32_t value = 0;      // little endian bytes 4..7, only the first `size` used
-  std::uint8_t size = 4;        // 1..4 data bytes
+  std::uint8_t size = kSdoExpeditedMaxBytes;  // 1..4 data bytes
   bool size_indicated = true;   // upload response: the s bit
   std::uint32_t abort_code = 0;
 };
@@ -274,7 +279,7 @@ inline constexpr std::uint8_t kBitsU32 = 32;
 
 /// The bits of a `size`-byte SDO value (1..4) within its 32-bit field.
 constexpr std::uint32_t sdo_value_mask(std::uint8_t size) {
-  return size >= kSizeU32 ? 0xFFFFFFFFU : ((1U << (kBitsPerByte * size)) - 1U);
+  return size >= kSizeU32 ? UINT32_MAX : ((1U << (kBitsPerByte * size)) - 1U);
 }
 
 inline constexpr std::int8_t kModeCyclicSyncVelocity = 9;
@@ -283,7 +288,7 @@ inline constexpr std::uint8_t kPdoTypeSyncEvery1 = 1;           // synchronous, 
 
 /// A PDO mapping entry: index << 16 | subindex << 8 | length in bits.
 constexpr std::uint32_t pdo_mapping(std::uint16_t index, std::uint8_t subindex, std::uint8_t bits) {
-  return (std::uint32_t{index} << 16) | (std::uint32_t{subindex} << 8) | bits;
+  return (std::uint32_t{index} << kBitsU16) | (std::uint32_t{subindex} << kBitsPerByte) | bits;
 }
 
 }  // namespace robotenis::canopen

@@ -72,7 +72,7 @@ class SdoClient {
   Status start(can::CanBus& bus, std::uint64_t now_us, const SdoMessage& m);
 
   std::uint8_t node_ = 0;
-  std::uint64_t timeout_us_ = 20000;
+  std::uint64_t timeout_us_ = 0;  // set by configure()
   SdoState state_ = SdoState::kIdle;
   SdoKind pending_ = SdoKind::kDownloadRequest;
   std::uint16_t index_ = 0;

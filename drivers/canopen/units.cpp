@@ -27,8 +27,8 @@ Status CountConverter::rad_s_to_counts_s(double rad_s, std::int32_t& out) const 
     return Status::kInvalidArgument;
   }
   const double c = std::nearbyint(rad_s * counts_per_rad_);
-  constexpr double kMax = 2147483647.0;
-  constexpr double kMin = -2147483648.0;
+  constexpr double kMax = static_cast<double>(INT32_MAX);
+  constexpr double kMin = static_cast<double>(INT32_MIN);
   out = c >= kMax ? INT32_MAX : (c <= kMin ? INT32_MIN : static_cast<std::int32_t>(c));
   return Status::kOk;
 }
@@ -39,9 +39,10 @@ std::int64_t PositionUnwrapper::update(std::int32_t raw) {
     value_ = raw;
   } else {
     // The difference modulo 2^32, read as a signed step.
+    constexpr std::int64_t kWrap = std::int64_t{UINT32_MAX} + 1;  // 2^32
     const std::uint32_t diff = static_cast<std::uint32_t>(raw) - static_cast<std::uint32_t>(last_);
-    const std::int64_t step = diff < 0x80000000U ? static_cast<std::int64_t>(diff)
-                                                 : static_cast<std::int64_t>(diff) - (std::int64_t{1} << 32);
+    const std::int64_t step = diff <= static_cast<std::uint32_t>(INT32_MAX) ? static_cast<std::int64_t>(diff)
+                                                                           : static_cast<std::int64_t>(diff) - kWrap;
     value_ += step;
   }
   last_ = raw;

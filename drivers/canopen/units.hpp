@@ -31,7 +31,7 @@ class CountConverter {
   double counts_per_rad() const { return counts_per_rad_; }
 
  private:
-  double counts_per_rad_ = 131072.0 * 10.0 / (2.0 * kPi);
+  double counts_per_rad_ = 1.0;  // until configure() gives the drive's
 };
 
 class PositionUnwrapper {
