@@ -2,6 +2,7 @@
 // 301 / 402 frames written out by hand, round trips, every decoder refusing a
 // wrong DLC, the 32-bit position wrap-around against a 64-bit reference walk,
 // and the SDO client against a scripted server on the in-memory bus.
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <initializer_list>
@@ -309,6 +310,88 @@ TEST(CanopenCodec, StatuswordTableOfCia402) {
   for (const Row& r : rows) {
     STRCMP_EQUAL(to_string(r.s), to_string(decode_statusword(r.sw)));
   }
+}
+
+// ---- Receive filters: each admits exactly one frame, of its function and node ----
+
+TEST_GROUP(CanopenFilters) {
+  // Every frame a filter admits, over all 2048 standard and, as a sample, the
+  // same 2048 low ids as extended frames: it must be exactly `id`, standard.
+  static void check_admits_only(const can::Filter& filter, std::uint32_t id) {
+    std::uint32_t admitted = 0;
+    for (std::uint32_t i = 0; i <= 0x7FFU; ++i) {
+      Frame f;
+      f.id = i;
+      if (filter.admits(f)) {
+        LONGS_EQUAL(id, i);
+        ++admitted;
+      }
+      f.extended = true;
+      CHECK_FALSE(filter.admits(f));
+      f.id = i | 0x1000U;  // an extended id whose low 11 bits are i
+      CHECK_FALSE(filter.admits(f));
+    }
+    LONGS_EQUAL(1, admitted);
+    // A remote frame with the same id passes like a data frame.
+    Frame rtr;
+    rtr.id = id;
+    rtr.remote = true;
+    CHECK(filter.admits(rtr));
+  }
+};
+
+TEST(CanopenFilters, MasterTakesTpdo1EmcySdoResponseAndHeartbeatOfEachNode) {
+  // CiA 301 predefined connection set, written out: 0x180 TPDO1, 0x080 EMCY,
+  // 0x580 SDO server -> client, 0x700 NMT error control, each + node id.
+  const std::array<std::uint8_t, 3> node_sets[] = {{1, 2, 3}, {5, 64, 127}};
+  for (const auto& ids : node_sets) {
+    const auto filters = master_receive_filters(ids);
+    LONGS_EQUAL(12, filters.size());
+    for (std::size_t n = 0; n < ids.size(); ++n) {
+      const std::uint32_t expected[] = {0x180U + ids[n], 0x080U + ids[n], 0x580U + ids[n], 0x700U + ids[n]};
+      const FrameKind kinds[] = {FrameKind::kTpdo1, FrameKind::kEmcy, FrameKind::kSdoResponse, FrameKind::kHeartbeat};
+      for (std::size_t k = 0; k < 4; ++k) {
+        const can::Filter& f = filters[4 * n + k];
+        check_admits_only(f, expected[k]);
+        // ...and the codec reads that id as the same function of the same node.
+        const CobId c = classify(expected[k]);
+        LONGS_EQUAL(static_cast<int>(kinds[k]), static_cast<int>(c.kind));
+        LONGS_EQUAL(ids[n], c.node);
+      }
+    }
+  }
+}
+
+TEST(CanopenFilters, MasterFiltersPassNothingOfTheMastersOwnOrOfOtherNodes) {
+  const auto filters = master_receive_filters(std::array<std::uint8_t, 3>{1, 2, 3});
+  // What the master sends (NMT, SYNC, RPDO1, SDO requests) and node 4's frames.
+  for (const std::uint32_t id : {0x000U, 0x080U, 0x201U, 0x601U, 0x184U, 0x084U, 0x584U, 0x704U}) {
+    Frame f;
+    f.id = id;
+    for (const can::Filter& filter : filters) CHECK_FALSE(filter.admits(f));
+  }
+}
+
+TEST(CanopenFilters, DriveTakesNmtSyncAndItsOwnRpdo1AndSdoRequests) {
+  for (const std::uint8_t node : {std::uint8_t{1}, std::uint8_t{42}, std::uint8_t{127}}) {
+    const auto filters = drive_receive_filters(node);
+    LONGS_EQUAL(4, filters.size());
+    check_admits_only(filters[0], 0x000U);         // NMT, to every node or to this one
+    check_admits_only(filters[1], 0x080U);         // SYNC
+    check_admits_only(filters[2], 0x200U + node);  // RPDO1
+    check_admits_only(filters[3], 0x600U + node);  // SDO client -> server
+    LONGS_EQUAL(static_cast<int>(FrameKind::kRpdo1), static_cast<int>(classify(0x200U + node).kind));
+    LONGS_EQUAL(static_cast<int>(FrameKind::kSdoRequest), static_cast<int>(classify(0x600U + node).kind));
+  }
+}
+
+TEST(CanopenFilters, AreCompileTimeConstants) {
+  // Usable where a backend takes its filters at build time (a bare-metal CAN controller).
+  constexpr auto filters = drive_receive_filters(3);
+  static_assert(filters[2].id == 0x203U && filters[2].mask == 0x7FFU && !filters[2].extended, "RPDO1 of node 3");
+  constexpr auto master = master_receive_filters(std::array<std::uint8_t, 3>{1, 2, 3});
+  static_assert(master[11].id == 0x703U, "heartbeat of node 3 comes last");
+  LONGS_EQUAL(0x203, filters[2].id);
 }
 
 TEST_GROUP(CanopenUnits){};

@@ -746,20 +746,48 @@ TEST(CanopenMaster, BusLoadOfOneCycleFromTheFramesSent) {
       CHECK(b >= 47U + 8U * f.dlc);
       CHECK(b <= 47U + 8U * f.dlc + (34U + 8U * f.dlc - 1U) / 4U);
     }
-    // SPEC section 8: seven frames a 1 ms cycle load a 1 Mbit/s bus to ~60-75 %.
+    // The same seven frames built here from the protocol (drives standing at
+    // count 0 in Operation enabled, statusword 0x0237; the master commanding
+    // enable operation 0x000F at 0 counts/s; the SYNC): the exact bit count.
+    std::uint64_t expected = 0;
+    for (std::uint32_t node = 1; node <= 3; ++node) {
+      Frame tpdo;
+      tpdo.id = 0x180 + node;
+      tpdo.dlc = 6;
+      tpdo.data = {0x37, 0x02, 0, 0, 0, 0, 0, 0};
+      Frame rpdo;
+      rpdo.id = 0x200 + node;
+      rpdo.dlc = 6;
+      rpdo.data = {0x0F, 0x00, 0, 0, 0, 0, 0, 0};
+      expected += can::frame_bits_on_wire(tpdo) + can::frame_bits_on_wire(rpdo);
+    }
+    Frame sync;
+    sync.id = 0x080;
+    expected += can::frame_bits_on_wire(sync);
+    LONGS_EQUAL(expected, hand);
+    // SPEC section 8: seven frames a 1 ms cycle load a 1 Mbit/s bus to 68.3 %.
     std::printf("\n  bus load of one 7-frame cycle: %llu bits = %.1f %% of 1 Mbit/s x 1 ms\n",
                 static_cast<unsigned long long>(hand), 100.0 * s.last_cycle_load);
-    CHECK(s.last_cycle_load >= 0.60);
-    CHECK(s.last_cycle_load <= 0.75);
+    DOUBLES_EQUAL(0.683, s.last_cycle_load, 0.001);
     seven_frame_load = s.last_cycle_load;
     checked = 1;
   }
   LONGS_EQUAL(1, checked);
-  // With the heartbeats of all three drives in the same cycle, more:
+  // The busiest operational cycle adds the heartbeats of all three drives
+  // (0x701..0x703, one byte: operational 0x05), which fall in the same cycle.
   for (int k = 0; k < 20; ++k) r.step();
+  std::uint64_t heartbeats = 0;
+  for (std::uint32_t node = 1; node <= 3; ++node) {
+    Frame hb;
+    hb.id = 0x700 + node;
+    hb.dlc = 1;
+    hb.data[0] = 0x05;
+    heartbeats += can::frame_bits_on_wire(hb);
+  }
   std::printf("  max load, operational (heartbeat cycles): %.1f %%; max over all cycles: %.1f %%\n",
               100.0 * r.master.stats().max_operational_load, 100.0 * r.master.stats().max_cycle_load);
-  CHECK(r.master.stats().max_operational_load > seven_frame_load);
+  DOUBLES_EQUAL(seven_frame_load + static_cast<double>(heartbeats) / 1000.0, r.master.stats().max_operational_load,
+                1e-12);
 }
 
 TEST(CanopenMaster, RejectsBadParametersByName) {
