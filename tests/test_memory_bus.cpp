@@ -1,6 +1,7 @@
 // The in-process CAN bus: delivery to every other endpoint, timestamps from the
 // injected bus time, ordering, each fault kind, bus-off, overflow counting and
 // the bits counted on the wire.
+#include <array>
 #include <cstdint>
 
 #include "drivers/can/can_frame.hpp"
@@ -378,4 +379,36 @@ TEST(MemoryBus, CountsBitsOnTheWire) {
   LONGS_EQUAL(178, bus.bits_on_bus());
   STATUS_EQUAL(Status::kBusOff, (bus.force_bus_off(a, true), a.send(sync)));
   LONGS_EQUAL(51, a.counters().bits_sent);  // refused frames put no bits on the bus
+}
+
+TEST(MemoryBus, HoldsEverythingInsideAndRefusesAnEndpointBeyondItsLimit) {
+  // No heap: the endpoints and their queues are part of the bus object.
+  MemoryBus bus(4);
+  std::array<MemoryBus::Endpoint*, robotenis::can::kMaxEndpoints> ends{};
+  for (auto& e : ends) e = &bus.attach();
+  LONGS_EQUAL(robotenis::can::kMaxEndpoints, bus.endpoint_count());
+  LONGS_EQUAL(0, bus.attach_refused());
+  // One more: a detached endpoint, bus-off for good, counted.
+  MemoryBus::Endpoint& extra = bus.attach();
+  LONGS_EQUAL(1, bus.attach_refused());
+  LONGS_EQUAL(robotenis::can::kMaxEndpoints, bus.endpoint_count());
+  CHECK(extra.error_state() == ErrorState::kBusOff);
+  STATUS_EQUAL(Status::kBusOff, extra.send(frame(0x123)));
+  bus.force_bus_off(extra, false);  // not the bus's: stays off
+  CHECK(extra.error_state() == ErrorState::kBusOff);
+  // The others still talk, and the extra endpoint hears nothing.
+  STATUS_EQUAL(Status::kOk, ends[0]->send(frame(0x124)));
+  for (std::size_t i = 1; i < ends.size(); ++i) LONGS_EQUAL(1, ends[i]->pending());
+  LONGS_EQUAL(0, extra.pending());
+}
+
+TEST(MemoryBus, ReceiveQueueLargerThanTheLimitIsCutToIt) {
+  MemoryBus bus(8);
+  auto& a = bus.attach();
+  auto& b = bus.attach(robotenis::can::kMaxRxFrames + 100);
+  for (std::size_t i = 0; i < robotenis::can::kMaxRxFrames + 10; ++i) {
+    STATUS_EQUAL(Status::kOk, a.send(frame(0x100)));
+  }
+  LONGS_EQUAL(robotenis::can::kMaxRxFrames, b.pending());
+  LONGS_EQUAL(10, b.counters().rx_dropped);
 }

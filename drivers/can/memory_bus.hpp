@@ -6,7 +6,7 @@
 // All memory (the endpoints and their receive queues, the queue of delayed
 // frames, the fault rules) is inside the MemoryBus object, sized by the limits
 // below: nothing is ever allocated, so that the bus can run on a
-// microcontroller too (static storage; it is about 90 KB).
+// microcontroller too (static storage; about 66 KB with these limits).
 //
 // Faults are injected by rules that match frames by id and mask and drop,
 // delay or corrupt them; any endpoint, or all of them, can be forced bus-off.
