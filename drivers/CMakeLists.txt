@@ -1,10 +1,11 @@
 # Drivers: the CAN bus layer (frame, in-process bus, SocketCAN backend) and the
-# protocols built on it. Protocol code follows the firmware rules (no
-# exceptions, no RTTI, no heap after start-up); only the SocketCAN backend
-# touches the operating system.
+# protocols built on it. All but the SocketCAN backend follow the firmware
+# rules (no OS header, no heap, no exceptions, no RTTI), checked by the purity
+# test (tools/check_firmware_purity.sh); only the SocketCAN backend touches the
+# operating system.
 
-# Frame arithmetic and the in-process bus: OS-free, used by the firmware build,
-# the simulator and the tests.
+# Frame arithmetic and the in-process bus: OS-free and heap-free, used by the
+# firmware build, the simulator and the tests.
 add_library(robotenis_can STATIC
   can/can_frame.cpp
   can/memory_bus.cpp
@@ -18,12 +19,10 @@ if(ROBOTENIS_SANITIZE)
 endif()
 
 # The SocketCAN backend: the one place that includes <linux/can.h>.
-if(CMAKE_SYSTEM_NAME STREQUAL "Linux" AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/can/socketcan_bus.cpp)
+if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
   add_library(robotenis_socketcan STATIC can/socketcan_bus.cpp)
   target_link_libraries(robotenis_socketcan PUBLIC robotenis_can PRIVATE robotenis_warnings)
   target_compile_options(robotenis_socketcan PRIVATE -fno-exceptions -fno-rtti)
 endif()
 
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/canopen/CMakeLists.txt)
-  add_subdirectory(canopen)
-endif()
+add_subdirectory(canopen)
