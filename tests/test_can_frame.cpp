@@ -3,7 +3,10 @@
 // independent reference (CRC by polynomial long division, stuffing by scanning
 // the bit string) run outside this code base.
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
+#include <initializer_list>
+#include <string>
 
 #include "drivers/can/can_frame.hpp"
 #include "drivers/can/can_wire.hpp"
@@ -38,6 +41,40 @@ std::uint32_t unstuffed_total(const Frame& f) {
 std::uint32_t worst_case_total(const Frame& f) {
   const std::uint32_t region = unstuffed_total(f) - 13U;
   return unstuffed_total(f) + (region - 1U) / 4U;
+}
+
+// An independent reference for a standard data frame: the bits as a '0'/'1'
+// string, the CRC-15 by polynomial long division (x^15 + x^14 + x^10 + x^8 +
+// x^7 + x^4 + x^3 + 1), the stuff bits by scanning the string.
+std::uint32_t reference_bits_on_wire(std::uint32_t id, std::initializer_list<std::uint8_t> data) {
+  std::string m = "0";  // SOF
+  auto put = [&m](std::uint32_t v, int width) {
+    for (int i = width - 1; i >= 0; --i) m += ((v >> i) & 1U) != 0 ? '1' : '0';
+  };
+  put(id, 11);
+  put(0, 3);  // RTR, IDE, r0: dominant
+  put(static_cast<std::uint32_t>(data.size()), 4);
+  for (const std::uint8_t b : data) put(b, 8);
+  std::string r = m + std::string(15, '0');
+  const std::string generator = "1100010110011001";
+  for (std::size_t i = 0; i + generator.size() <= r.size(); ++i) {
+    if (r[i] != '1') continue;
+    for (std::size_t k = 0; k < generator.size(); ++k) r[i + k] = r[i + k] == generator[k] ? '0' : '1';
+  }
+  const std::string region = m + r.substr(r.size() - 15);
+  std::uint32_t stuff = 0;
+  char last = 'x';
+  int run = 0;
+  for (const char c : region) {
+    run = c == last ? run + 1 : 1;
+    last = c;
+    if (run == 5) {
+      ++stuff;
+      last = c == '0' ? '1' : '0';
+      run = 1;
+    }
+  }
+  return static_cast<std::uint32_t>(region.size()) + stuff + 13U;  // + CRC delimiter, ACK, EOF, IFS
 }
 
 }  // namespace
@@ -209,15 +246,27 @@ TEST(CanFrame, BoundsOfEveryLength) {
 }
 
 TEST(CanFrame, SevenControlFramesPerMillisecondLoadTheBus) {
-  // SPEC: SYNC + 3 RPDO1 (6 bytes) + 3 TPDO1 (6 bytes) per 1 ms at 1 Mbit/s is
-  // roughly 60..75 % of the bus. Lower bound: no stuff bits; upper: worst case.
+  // SPEC: SYNC + 3 RPDO1 (6 bytes) + 3 TPDO1 (6 bytes) per 1 ms at 1 Mbit/s:
+  // each frame's exact length against the independent reference above, and
+  // the cycle between its unstuffed length and its worst-case stuffing.
+  LONGS_EQUAL(53, reference_bits_on_wire(0, {}));  // the reference itself, on the frame counted by hand
   std::uint32_t bits = frame_bits_on_wire(make(0x080, {}));
+  std::uint32_t reference = reference_bits_on_wire(0x080, {});
+  LONGS_EQUAL(reference, bits);
+  std::uint32_t worst = worst_case_total(make(0x080, {}));
   for (std::uint32_t node = 1; node <= 3; ++node) {
-    bits += frame_bits_on_wire(make(0x200 + node, {0x0F, 0x00, 0x10, 0x27, 0x00, 0x00}));
-    bits += frame_bits_on_wire(make(0x180 + node, {0x37, 0x06, 0xA0, 0x86, 0x01, 0x00}));
+    const Frame rpdo = make(0x200 + node, {0x0F, 0x00, 0x10, 0x27, 0x00, 0x00});
+    const Frame tpdo = make(0x180 + node, {0x37, 0x06, 0xA0, 0x86, 0x01, 0x00});
+    LONGS_EQUAL(reference_bits_on_wire(0x200 + node, {0x0F, 0x00, 0x10, 0x27, 0x00, 0x00}), frame_bits_on_wire(rpdo));
+    LONGS_EQUAL(reference_bits_on_wire(0x180 + node, {0x37, 0x06, 0xA0, 0x86, 0x01, 0x00}), frame_bits_on_wire(tpdo));
+    bits += frame_bits_on_wire(rpdo) + frame_bits_on_wire(tpdo);
+    reference += reference_bits_on_wire(0x200 + node, {0x0F, 0x00, 0x10, 0x27, 0x00, 0x00}) +
+                 reference_bits_on_wire(0x180 + node, {0x37, 0x06, 0xA0, 0x86, 0x01, 0x00});
+    worst += worst_case_total(rpdo) + worst_case_total(tpdo);
   }
-  CHECK(bits >= 47U + 6U * (47U + 48U));
-  CHECK(bits <= 1000U);
-  CHECK(bits >= 600U);
-  CHECK(bits <= 750U);
+  LONGS_EQUAL(reference, bits);
+  CHECK(bits >= 47U + 6U * (47U + 48U));  // 617: no stuff bit at all
+  CHECK(bits <= worst);
+  std::printf("\n  7-frame cycle: %u bits = %.1f %% of 1 Mbit/s x 1 ms (unstuffed 617, worst %u)\n", bits,
+              static_cast<double>(bits) / 10.0, worst);
 }
