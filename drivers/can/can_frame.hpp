@@ -3,17 +3,34 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 
 namespace robotenis::can {
+
+/// Data bytes of a classic CAN frame, at most.
+inline constexpr std::size_t kMaxDataBytes = 8;
+/// Largest 11-bit (standard) and 29-bit (extended) identifiers.
+inline constexpr std::uint32_t kMaxStandardId = 0x7FFU;
+inline constexpr std::uint32_t kMaxExtendedId = 0x1FFFFFFFU;
 
 struct Frame {
   std::uint32_t id = 0;         // 11-bit (standard) or 29-bit (extended) identifier
   bool extended = false;        // 29-bit identifier
   bool remote = false;          // remote transmission request
   std::uint8_t dlc = 0;         // 0..8 data bytes
-  std::array<std::uint8_t, 8> data{};
+  std::array<std::uint8_t, kMaxDataBytes> data{};
   std::uint64_t timestamp_us = 0;  // receive time (bus clock); 0 on frames to send
+};
+
+/// A receive filter, the form every backend takes: a frame passes when it has
+/// the filter's format and (frame.id & mask) == (id & mask).
+struct Filter {
+  std::uint32_t id = 0;
+  std::uint32_t mask = 0;
+  bool extended = false;
+
+  bool admits(const Frame& f) const { return f.extended == extended && (f.id & mask) == (id & mask); }
 };
 
 /// Controller error state, as CAN (ISO 11898-1) defines it.

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 
 #include "core/status.hpp"
@@ -27,8 +28,47 @@ inline constexpr std::uint32_t kCobSdoRequestBase = 0x600;   // + node id, clien
 inline constexpr std::uint32_t kCobHeartbeatBase = 0x700;  // + node id
 
 inline constexpr std::uint8_t kMaxNodeId = 127;
+/// The function code is the top 4 of the 11 bits, the node id the low 7.
+inline constexpr std::uint32_t kCobFunctionMask = 0x780;
+inline constexpr std::uint32_t kCobNodeMask = 0x07F;
+/// Every bit of a standard identifier: a filter on one exact COB-ID.
+inline constexpr std::uint32_t kCobIdMask = 0x7FF;
 inline constexpr std::uint8_t kRpdo1Dlc = 6;
 inline constexpr std::uint8_t kTpdo1Dlc = 6;
+
+// ---- Receive filters (for any can::CanBus backend that filters) ----
+/// The frames the master takes from each drive: TPDO1, EMCY, SDO response, heartbeat.
+inline constexpr std::size_t kMasterFiltersPerNode = 4;
+/// The frames a drive takes: NMT, SYNC, its RPDO1, its SDO requests.
+inline constexpr std::size_t kDriveFilterCount = 4;
+
+/// One filter that passes exactly the standard frame with this COB-ID.
+constexpr can::Filter exact_cob_filter(std::uint32_t cob_id) { return can::Filter{cob_id, kCobIdMask, false}; }
+
+/// The master's receive filters for the drives `node_ids` (1..127, as
+/// validate(RobotParams) checks them): per node, in this order, its TPDO1, EMCY,
+/// SDO response and heartbeat. Nothing else reaches the master.
+template <std::size_t N>
+constexpr std::array<can::Filter, kMasterFiltersPerNode * N> master_receive_filters(
+    const std::array<std::uint8_t, N>& node_ids) {
+  std::array<can::Filter, kMasterFiltersPerNode * N> f{};
+  std::size_t k = 0;
+  for (const std::uint8_t node : node_ids) {
+    const std::uint32_t id = node;
+    f[k++] = exact_cob_filter(kCobTpdo1Base + id);
+    f[k++] = exact_cob_filter(kCobEmcyBase + id);
+    f[k++] = exact_cob_filter(kCobSdoResponseBase + id);
+    f[k++] = exact_cob_filter(kCobHeartbeatBase + id);
+  }
+  return f;
+}
+
+/// A drive node's receive filters: NMT (to all nodes or to it), SYNC, its RPDO1
+/// and its SDO requests, in this order.
+constexpr std::array<can::Filter, kDriveFilterCount> drive_receive_filters(std::uint8_t node_id) {
+  return {exact_cob_filter(kCobNmt), exact_cob_filter(kCobSync), exact_cob_filter(kCobRpdo1Base + node_id),
+          exact_cob_filter(kCobSdoRequestBase + node_id)};
+}
 
 /// What a received identifier is, from the master's point of view.
 enum class FrameKind : std::uint8_t {
@@ -86,10 +126,12 @@ can::Frame encode_heartbeat(std::uint8_t node, NmtState state);
 Status decode_heartbeat(const can::Frame& f, std::uint8_t& node, NmtState& state);
 
 // ---- EMCY ----
+/// Manufacturer-specific bytes of an EMCY, after the code and the error register.
+inline constexpr std::size_t kEmcyVendorBytes = 5;
 struct Emcy {
   std::uint16_t error_code = 0;  // CiA 301 / 402 error code; 0x0000 = error reset
   std::uint8_t error_register = 0;  // object 0x1001
-  std::array<std::uint8_t, 5> vendor{};
+  std::array<std::uint8_t, kEmcyVendorBytes> vendor{};
 };
 
 can::Frame encode_emcy(std::uint8_t node, const Emcy& e);
@@ -125,12 +167,15 @@ enum class SdoKind : std::uint8_t {
   kUnsupported,       // a well-formed segmented or block transfer command
 };
 
+/// Data bytes an expedited transfer carries at most.
+inline constexpr std::uint8_t kSdoExpeditedMaxBytes = 4;
+
 struct SdoMessage {
   SdoKind kind = SdoKind::kAbort;
   std::uint16_t index = 0;
   std::uint8_t subindex = 0;
   std::uint32_t value = 0;      // little endian bytes 4..7, only the first `size` used
-  std::uint8_t size = 4;        // 1..4 data bytes
+  std::uint8_t size = kSdoExpeditedMaxBytes;  // 1..4 data bytes
   bool size_indicated = true;   // upload response: the s bit
   std::uint32_t abort_code = 0;
 };
@@ -216,13 +261,34 @@ inline constexpr std::uint16_t kObjPositionActual = 0x6064;           // i32, co
 inline constexpr std::uint16_t kObjInterpolationPeriod = 0x60C2;  // sub 1 u8 units, sub 2 i8 index (10^x s)
 inline constexpr std::uint16_t kObjTargetVelocity = 0x60FF;       // i32, counts/s
 
+// Sub-indices of the PDO communication and mapping records.
+inline constexpr std::uint8_t kSubPdoCobId = 1;           // communication: COB-ID, u32
+inline constexpr std::uint8_t kSubPdoTransmissionType = 2;  // communication: type, u8
+inline constexpr std::uint8_t kSubPdoMappingCount = 0;    // mapping: number of entries, u8
+// Sub-indices of 0x60C2.
+inline constexpr std::uint8_t kSubInterpolationUnits = 1;
+inline constexpr std::uint8_t kSubInterpolationIndex = 2;
+
+// Sizes of the object types in SDO transfers [bytes] and in PDO mappings [bits].
+inline constexpr std::uint8_t kSizeU8 = 1;
+inline constexpr std::uint8_t kSizeU16 = 2;
+inline constexpr std::uint8_t kSizeU32 = 4;
+inline constexpr std::uint8_t kBitsPerByte = 8;
+inline constexpr std::uint8_t kBitsU16 = 16;
+inline constexpr std::uint8_t kBitsU32 = 32;
+
+/// The bits of a `size`-byte SDO value (1..4) within its 32-bit field.
+constexpr std::uint32_t sdo_value_mask(std::uint8_t size) {
+  return size >= kSizeU32 ? UINT32_MAX : ((1U << (kBitsPerByte * size)) - 1U);
+}
+
 inline constexpr std::int8_t kModeCyclicSyncVelocity = 9;
 inline constexpr std::uint32_t kPdoCobIdInvalid = 0x80000000U;  // bit 31: PDO does not exist
 inline constexpr std::uint8_t kPdoTypeSyncEvery1 = 1;           // synchronous, every SYNC
 
 /// A PDO mapping entry: index << 16 | subindex << 8 | length in bits.
 constexpr std::uint32_t pdo_mapping(std::uint16_t index, std::uint8_t subindex, std::uint8_t bits) {
-  return (std::uint32_t{index} << 16) | (std::uint32_t{subindex} << 8) | bits;
+  return (std::uint32_t{index} << kBitsU16) | (std::uint32_t{subindex} << kBitsPerByte) | bits;
 }
 
 }  // namespace robotenis::canopen
