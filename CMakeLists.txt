@@ -25,6 +25,8 @@ add_library(robotenis_tomlplusplus INTERFACE)
 target_include_directories(robotenis_tomlplusplus SYSTEM INTERFACE ${TOMLPLUSPLUS_INCLUDE_DIR})
 target_compile_definitions(robotenis_tomlplusplus INTERFACE TOML_HEADER_ONLY=1)
 find_package(CLI11 REQUIRED)
+# JSON output of the programs (tools/ only; the firmware stays free of it).
+find_package(nlohmann_json 3 REQUIRED)
 
 # The strict warning set every target of the project builds with.
 add_library(robotenis_warnings INTERFACE)
@@ -43,10 +45,14 @@ if(ROBOTENIS_SANITIZE)
   add_compile_options(-UNDEBUG)
 endif()
 
+# The layers, each including only from the ones before it (tools/check_layers.sh):
+# firmware <- drivers <- host_sim, platform, config <- tools.
 add_subdirectory(firmware)
+add_subdirectory(firmware/system)
 add_subdirectory(drivers)
 add_subdirectory(host_sim)
 add_subdirectory(platform)
+add_subdirectory(config)
 add_subdirectory(tools)
 
 if(ROBOTENIS_BUILD_TESTS)

@@ -7,11 +7,12 @@ add_library(robotenis_host_sim STATIC
 target_include_directories(robotenis_host_sim PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(robotenis_host_sim PUBLIC robotenis_firmware PRIVATE robotenis_warnings)
 
-# The lock-step simulation: the controller and its scheduler against the plant.
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/canopen/CMakeLists.txt)
-  add_subdirectory(canopen)
-endif()
+# Simulated CiA 402 drives on a CAN bus.
+add_subdirectory(canopen)
 
-add_library(robotenis_simulation STATIC simulation.cpp)
-target_link_libraries(robotenis_simulation PUBLIC robotenis_host_sim robotenis_sim_canopen robotenis_canopen robotenis_platform
+# The simulated robot as a controller sees it (in-process drives or the CAN
+# stack, and robotenis-plant's peer on real buses), and the lock-step
+# simulation: the controller stack against it. The wall clock is injected.
+add_library(robotenis_simulation STATIC drive_side.cpp simulation.cpp)
+target_link_libraries(robotenis_simulation PUBLIC robotenis_host_sim robotenis_sim_canopen robotenis_canopen robotenis_system
                       PRIVATE robotenis_warnings)

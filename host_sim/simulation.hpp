@@ -4,44 +4,23 @@
 //
 // Time: the controller sees only the tick index, and the scheduler's clock
 // advances one control period a tick in lock step with the plant; within a
-// tick it runs on the host's monotonic clock, so the task execution times (and
-// overruns) are real measurements while the run stays deterministic.
+// tick it runs on the wall clock the caller injects (SimOptions::wall_clock),
+// so the task execution times (and overruns) are real measurements while the
+// run stays deterministic.
 #pragma once
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
 #include "controller/controller.hpp"
+#include "host_sim/drive_side.hpp"
 #include "host_sim/plant.hpp"
 #include "scheduler/clock.hpp"
 
 namespace robotenis::host_sim {
-
-/// How the controller reaches the plant's drives.
-enum class SimBus : std::uint8_t {
-  kDirect,  // in-process drives (DirectDrives)
-  kCan,     // CiA 402 master -> in-memory CAN bus -> three simulated CiA 402 drives
-};
-
-/// A fault injected on the CAN bus at a given time (SimBus::kCan only).
-struct BusFault {
-  enum class Kind : std::uint8_t {
-    kNone,
-    kHeartbeatStop,  // the drive's heartbeats are dropped from `at_s` on
-    kTpdoStop,       // the drive's TPDO1 is dropped from `at_s` on
-    kEmcy,           // the drive faults: EMCY and Fault state
-    kBusOff,         // every controller on the bus goes bus-off
-    kCorruptTpdo,    // two consecutive TPDO1 of the drive get a bad DLC (malformed, ignored)
-  };
-  Kind kind = Kind::kNone;
-  int axis = 1;       // 1..3
-  double at_s = 1.0;  // simulation time of the injection
-};
-
-/// Parses "heartbeat", "tpdo", "emcy", "bus-off", "corrupt-tpdo". @return false otherwise.
-bool parse_bus_fault(const std::string& text, BusFault::Kind& out);
 
 struct SimOptions {
   ControllerConfig controller{};
@@ -52,6 +31,13 @@ struct SimOptions {
   /// Give up (and report) if the run has not finished after the motion's
   /// duration plus this much.
   double timeout_margin_s = 2.0;
+  /// The host's clock, for the task execution times, the overruns and the
+  /// real-time factor; nullptr: none of them is measured (they read 0). It
+  /// never changes what is simulated.
+  const Clock* wall_clock = nullptr;
+  /// Called just before the first tick and just after the last one, with
+  /// everything built: e.g. to count allocations in the loop alone.
+  std::function<void()> on_loop_start, on_loop_end;
 };
 
 /// One row of the per-tick log.
@@ -105,22 +91,16 @@ struct SimSummary {
   double realtime_factor = 0.0;  // simulated time / wall time
   // Over the CAN bus only (bus == "can"):
   std::string bus = "direct";
-  double bus_load_percent = 0.0;      // mean share of the bus one operational 1 ms cycle uses (frames sent and received)
-  double bus_load_max_percent = 0.0;  // the busiest cycle (with the drives' heartbeats)
-  std::uint64_t bus_frames_sent = 0, bus_frames_received = 0, bus_malformed = 0, bus_missed_tpdo = 0;
-  std::uint64_t bus_sdo_transfers = 0;
+  BusReport can{};  // mean and busiest cycle's load, frames sent and received, malformed, missed TPDOs, SDO transfers
 };
 
 /// Flies `motion` (validated first: a rejected motion never enables the drives)
 /// and fills `summary`, and `log` if asked for.
 /// @retval the validation or configuration error; kOk otherwise (check summary.completed)
 Result<void> run_simulation(const RobotParams& params, const Motion& motion, const SimOptions& options,
-                     SimSummary& summary, std::vector<LogRow>* log);
+                            SimSummary& summary, std::vector<LogRow>* log);
 
-/// Writes the log as CSV (one header line, one row a tick). @return false on an I/O error.
-bool write_log_csv(const std::string& path, const std::vector<LogRow>& log);
-
-/// The summary as a JSON object (keys of the issue: max_position_error_mm, ...).
-std::string summary_json(const SimSummary& s);
+/// Writes the log as CSV (one header line, one row a tick); the error names the file.
+Result<void> write_log_csv(const std::string& path, const std::vector<LogRow>& log);
 
 }  // namespace robotenis::host_sim

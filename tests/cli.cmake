@@ -1,4 +1,4 @@
-robotenis_add_test(test_cli SOURCES test_cli.cpp LIBS robotenis_firmware)
+robotenis_add_test(test_cli SOURCES test_cli.cpp LIBS robotenis_firmware nlohmann_json::nlohmann_json)
 add_dependencies(test_cli robotenis robotenis-fw robotenis-plant)
 target_compile_definitions(test_cli PRIVATE
   ROBOTENIS_CLI_PATH="$<TARGET_FILE:robotenis>"

@@ -1,1 +1,1 @@
-robotenis_add_test(test_sim_can SOURCES test_sim_can.cpp LIBS robotenis_simulation robotenis_tools robotenis_warnings LABELS sim)
+robotenis_add_test(test_sim_can SOURCES test_sim_can.cpp LIBS robotenis_simulation robotenis_config robotenis_warnings LABELS sim)

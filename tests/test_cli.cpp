@@ -11,6 +11,8 @@
 #include <unistd.h>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "kinematics/kinematics.hpp"
 #include "trajectory/trajectory.hpp"
 
@@ -261,12 +263,15 @@ TEST(CliSim, DefaultRunCompletesAndWritesTheJsonKeys) {
   CHECK(r.out.find("motion completed") != std::string::npos);
   // The count itself depends on the machine's load (execution is timed on the real clock): only its presence is checked.
   CHECK(r.out.find("deadline overruns: ") != std::string::npos);
-  const std::string j = slurp(json);
-  for (const char* key : {"\"max_position_error_mm\"", "\"rms_position_error_mm\"", "\"peak_speed_mps\"",
-                          "\"peak_accel_g\"", "\"peak_torque_Nm\"", "\"saturated_ticks\"", "\"overruns\"",
-                          "\"realtime_factor\""}) {
-    CHECK_TEXT(j.find(key) != std::string::npos, key);
+  const nlohmann::json j = nlohmann::json::parse(slurp(json));
+  for (const char* key : {"max_position_error_mm", "rms_position_error_mm", "peak_speed_mps", "peak_accel_g",
+                          "peak_torque_Nm", "saturated_ticks", "overruns", "realtime_factor"}) {
+    CHECK_TEXT(j.contains(key), key);
   }
+  CHECK(j.at("completed").get<bool>());
+  CHECK(j.at("max_position_error_mm").get<double>() < 0.005);
+  LONGS_EQUAL(3, j.at("peak_torque_Nm").size());
+  LONGS_EQUAL(20, j.at("segments").size());
 }
 
 TEST(CliSim, TwoRunsWriteByteIdenticalLogs) {
@@ -284,14 +289,14 @@ TEST(CliSim, CompareWritesOneSummaryPerController) {
   const std::string json = temp_dir() + "/compare.json";
   const Run r = robotenis_cli("sim --compare --json " + json);
   LONGS_EQUAL(0, r.status);
-  const std::string j = slurp(json);
-  int controls = 0;
-  for (std::size_t at = j.find("\"control\": "); at != std::string::npos; at = j.find("\"control\": ", at + 1)) ++controls;
-  LONGS_EQUAL(8, controls);
-  CHECK(j.find("\"control\": \"pd\"") != std::string::npos);
-  CHECK(j.find("\"control\": \"pd-vel\"") != std::string::npos);
-  CHECK(j.find("\"control\": \"ffpd\", \"model\": \"massless\"") != std::string::npos);
-  CHECK(j.find("\"control\": \"ffpd-vel\", \"model\": \"full\"") != std::string::npos);
+  const nlohmann::json j = nlohmann::json::parse(slurp(json));
+  CHECK(j.is_array());
+  LONGS_EQUAL(8, j.size());
+  std::vector<std::string> runs;
+  for (const nlohmann::json& r : j) runs.push_back(r.at("control").get<std::string>() + "/" + r.at("model").get<std::string>());
+  const std::vector<std::string> want = {"pd/none",        "pd-vel/none",     "ffpd/massless",  "ffpd/lumped",
+                                         "ffpd/full",      "ffpd-vel/massless", "ffpd-vel/lumped", "ffpd-vel/full"};
+  CHECK(runs == want);
 }
 
 TEST(CliSim, RejectedMotionAndBadOptions) {

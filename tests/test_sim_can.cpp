@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "config/motion_file.hpp"
 #include "host_sim/simulation.hpp"
-#include "motion_file.hpp"
 
 #include <CppUTest/TestHarness.h>
 
@@ -24,10 +24,8 @@ struct TableTennis {
   Motion motion;
   bool ok = false;
   TableTennis() {
-    std::vector<Vec3> w;
-    std::string error;
-    ok = tools::parse_motion_text(tools::builtin_tabletennis_motion_text(), "builtin", w, error) &&
-         motion.build(w.data(), static_cast<int>(w.size()), 4.0, 98.1).status() == Status::kOk;
+    const Result<std::vector<Vec3>> w = config::load_waypoints("");
+    ok = w.ok() && motion.build(w->data(), static_cast<int>(w->size()), 4.0, 98.1).ok();
   }
 };
 const TableTennis kTableTennis;
@@ -39,8 +37,8 @@ const Motion& tabletennis() {
 
 SimSummary fly(const SimOptions& o) {
   SimSummary s;
-  const Error e = host_sim::run_simulation(RobotParams{}, tabletennis(), o, s, nullptr);
-  CHECK_TEXT(e.code == Status::kOk, e.what);
+  const Result<void> r = host_sim::run_simulation(RobotParams{}, tabletennis(), o, s, nullptr);
+  CHECK_TEXT(r.ok(), r.error().what);
   return s;
 }
 
@@ -78,20 +76,41 @@ TEST(SimOverCan, TracksLikeTheDirectDrives) {
     // robot is brought to the start, no drive needs much more than the static torque (about 9 N m).
     std::printf(", enabling peak %.1f N m (direct %.1f)", c.peak_enabling_torque_Nm, d.peak_enabling_torque_Nm);
     CHECK(c.peak_enabling_torque_Nm < 20.0 * scale);
-    LONGS_EQUAL(0, c.bus_malformed);
-    LONGS_EQUAL(0, c.bus_missed_tpdo);
+    LONGS_EQUAL(0, c.can.malformed);
+    LONGS_EQUAL(0, c.can.missed_tpdo);
   }
 }
 
+namespace {
+
+/// Bits on the wire of a classical CAN frame with an 11-bit id and `dlc` data
+/// bytes (3-bit interframe space included): 47 + 8 dlc without stuff bits, and
+/// at most one stuff bit per 4 bits of the 34 + 8 dlc bits from SOF to CRC.
+constexpr double frame_bits(int dlc, bool worst_stuffing) {
+  return 47.0 + 8.0 * dlc + (worst_stuffing ? static_cast<double>((34 + 8 * dlc - 1) / 4) : 0.0);
+}
+
+}  // namespace
+
 TEST(SimOverCan, BusLoadOfTheSevenFrameCycle) {
   const SimSummary c = fly(over_can());
-  std::printf("\n  bus load %.1f %% per cycle, busiest cycle %.1f %%, %llu frames sent\n", c.bus_load_percent,
-              c.bus_load_max_percent, static_cast<unsigned long long>(c.bus_frames_sent));
-  // SPEC section 8: seven frames per 1 ms cycle load a 1 Mbit/s bus to roughly 60-75 %.
-  CHECK(c.bus_load_percent > 60.0 && c.bus_load_percent < 75.0);
-  CHECK(c.bus_load_max_percent >= c.bus_load_percent);
+  std::printf("\n  bus load %.3f %% per cycle, busiest cycle %.3f %%, %llu frames sent\n", c.can.load_percent,
+              c.can.load_max_percent, static_cast<unsigned long long>(c.can.frames_sent));
+  // One operational 1 ms cycle at 1 Mbit/s: 3 RPDO1 and 3 TPDO1 of 6 bytes and an empty SYNC. Its
+  // share of the bus lies between the frames without a stuff bit and with every stuff bit possible.
+  const double bits_per_percent = 1e6 * 1e-3 / 100.0;
+  const double least = (6.0 * frame_bits(6, false) + frame_bits(0, false)) / bits_per_percent;  // 61.7 %
+  const double most = (6.0 * frame_bits(6, true) + frame_bits(0, true)) / bits_per_percent;     // 74.5 %
+  CHECK(c.can.load_percent > least && c.can.load_percent < most);
+  // Where in that band the stuffing of this motion's frames puts it: deterministic, measured 68.0 %.
+  DOUBLES_EQUAL(68.0, c.can.load_percent, 0.05);
+  // The busiest cycles carry the three drives' heartbeats (1 byte) too: measured 84.5 %.
+  const double heartbeats_least = 3.0 * frame_bits(1, false) / bits_per_percent;
+  const double heartbeats_most = 3.0 * frame_bits(1, true) / bits_per_percent;
+  CHECK(c.can.load_max_percent > least + heartbeats_least && c.can.load_max_percent < most + heartbeats_most);
+  DOUBLES_EQUAL(84.5, c.can.load_max_percent, 0.05);
   // 4 frames a tick from the master (3 RPDOs + SYNC) at the least.
-  CHECK(c.bus_frames_sent >= 4 * (c.ticks - 100));
+  CHECK(c.can.frames_sent >= 4 * (c.ticks - 100));
 }
 
 TEST(SimOverCan, Deterministic) {
@@ -140,8 +159,8 @@ TEST(SimOverCan, MalformedFramesAreCountedAndIgnored) {
   o.fault.at_s = 2.0;
   const SimSummary s = fly(o);
   CHECK(s.completed);
-  LONGS_EQUAL(2, s.bus_malformed);
-  LONGS_EQUAL(2, s.bus_missed_tpdo);
+  LONGS_EQUAL(2, s.can.malformed);
+  LONGS_EQUAL(2, s.can.missed_tpdo);
   // Two stale ticks cost little: the angle is carried on at the motion's rate meanwhile.
   CHECK(s.max_position_error_mm < 0.025);  // measured 0.013-0.019 mm at 1.5-3 s (0.003 mm without the fault)
 }

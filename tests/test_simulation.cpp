@@ -9,14 +9,12 @@
 #include <vector>
 
 #include "support/alloc_counter.hpp"
+#include "config/motion_file.hpp"
 #include "controller/controller.hpp"
 #include "dynamics/inverse_dynamics.hpp"
-#include "host_sim/direct_drives.hpp"
 #include "host_sim/plant.hpp"
 #include "host_sim/simulation.hpp"
-#include "motion_file.hpp"
-#include "scheduler/clock.hpp"
-#include "scheduler/scheduler.hpp"
+#include "platform/linux/monotonic_clock.hpp"
 
 #include <CppUTest/TestHarness.h>
 
@@ -26,43 +24,86 @@ using robotenis::host_sim::SimSummary;
 
 namespace {
 
+constexpr double kVmax = 4.0;   // [m/s]
+constexpr double kAmax = 98.1;  // [m/s^2], 10 g of the reference robot (g = 9.81)
+
+/// The waypoints of the table-tennis motion, read before main() so CppUTest's
+/// leak checker does not count them against a test.
+const std::vector<Vec3> kTableTennisWaypoints = [] {
+  const Result<std::vector<Vec3>> w = config::load_waypoints("");
+  return w.ok() ? *w : std::vector<Vec3>{};
+}();
+
 /// The table-tennis motion at its limits (4 m/s, 10 g), built once.
 const Motion& tabletennis() {
   static Motion motion;
   static bool built = false;
   if (!built) {
-    std::vector<Vec3> w;
-    std::string error;
-    CHECK_TEXT(tools::parse_motion_text(tools::builtin_tabletennis_motion_text(), "builtin", w, error), error.c_str());
-    CHECK(motion.build(w.data(), static_cast<int>(w.size()), 4.0, 98.1).status() == Status::kOk);
+    const std::vector<Vec3>& w = kTableTennisWaypoints;
+    CHECK(w.size() == 21);
+    CHECK(motion.build(w.data(), static_cast<int>(w.size()), kVmax, kAmax).ok());
     built = true;
   }
   return motion;
 }
 
-SimSummary fly(const SimOptions& options) {
+const platform::MonotonicClock kWallClock;
+
+SimSummary fly(SimOptions options) {
+  options.wall_clock = &kWallClock;  // for the real-time factor printed
   SimSummary s;
-  const Error e = host_sim::run_simulation(RobotParams{}, tabletennis(), options, s, nullptr);
-  CHECK_TEXT(e.code == Status::kOk, e.what);
+  const Result<void> r = host_sim::run_simulation(RobotParams{}, tabletennis(), options, s, nullptr);
+  CHECK_TEXT(r.ok(), r.error().what);
   return s;
+}
+
+/// The motion's duration in closed form, from the waypoints alone: each
+/// segment takes T = max(2.1875 D / v, sqrt(7.5131884 D / a)) (the profile's
+/// peak-speed and peak-acceleration factors); and the peak acceleration
+/// 7.5131884 D / T^2 of the segment that needs most.
+struct ClosedForm {
+  double duration_s = 0.0;
+  double peak_accel_mps2 = 0.0;
+};
+
+ClosedForm closed_form(const std::vector<Vec3>& w, double v, double a) {
+  ClosedForm c;
+  for (std::size_t k = 1; k < w.size(); ++k) {
+    const double d = (w[k] - w[k - 1]).norm();
+    const double t = std::max(2.1875 * d / v, std::sqrt(7.5131884 * d / a));
+    c.duration_s += t;
+    c.peak_accel_mps2 = std::max(c.peak_accel_mps2, 7.5131884 * d / (t * t));
+  }
+  return c;
 }
 
 }  // namespace
 
 TEST_GROUP(Simulation){};
 
-TEST(Simulation, DefaultControllerTracksTheTableTennisMotionWithinHalfAMillimetre) {
+TEST(Simulation, DefaultControllerTracksTheTableTennisMotionToTheEncoderResolution) {
   const SimSummary s = fly(SimOptions{});
-  std::printf("\n  sim default: max %.4f mm, rms %.4f mm, peak %.3f m/s %.2f g, %.0fx real time\n",
-              s.max_position_error_mm, s.rms_position_error_mm, s.peak_speed_mps, s.peak_accel_g, s.realtime_factor);
+  std::printf("\n  sim default: max %.4f mm, rms %.4f mm, peak %.3f m/s %.3f g, %.4f s, %.0fx real time\n",
+              s.max_position_error_mm, s.rms_position_error_mm, s.peak_speed_mps, s.peak_accel_g,
+              s.motion_duration_s, s.realtime_factor);
   CHECK(s.completed);
   LONGS_EQUAL(20, s.segments.size());
-  CHECK(s.max_position_error_mm < 0.5);
-  CHECK(s.rms_position_error_mm <= s.max_position_error_mm);
-  for (const auto& seg : s.segments) CHECK(seg.max_mm <= s.max_position_error_mm && seg.rms_mm > 0.0);
-  // The plant really flew the motion: 4 m/s peaks, within the drives' limits.
-  DOUBLES_EQUAL(4.0, s.peak_speed_mps, 0.05);
-  CHECK(s.peak_accel_g > 6.0);
+  // Measured 0.003 mm max, 0.001 mm rms: one encoder count is about 0.004 mm at the tool.
+  CHECK(s.max_position_error_mm < 0.005);
+  CHECK(s.rms_position_error_mm < 0.002);
+  for (const auto& seg : s.segments) CHECK(seg.rms_mm > 0.0);  // every segment was flown and measured
+  // The motion flown is the one the limits give in closed form (4.509 s).
+  const ClosedForm c = closed_form(kTableTennisWaypoints, kVmax, kAmax);
+  DOUBLES_EQUAL(4.509, c.duration_s, 0.0005);
+  DOUBLES_EQUAL(c.duration_s, s.motion_duration_s, 1e-9);
+  // The plant really flew it: 4 m/s peaks, and the peak acceleration of the
+  // shortest segment (7.08 g), in the robot's own g (9.81 m/s^2). The plant's
+  // acceleration is sampled at the tick's start, just as the velocity servo
+  // takes its new reference: measured 6.93 g, 2.1 % under the mean over the tick.
+  DOUBLES_EQUAL(kVmax, s.peak_speed_mps, 0.01);
+  const double peak_g = c.peak_accel_mps2 / RobotParams{}.inertia.gravity_mps2;
+  DOUBLES_EQUAL(7.082, peak_g, 0.001);
+  DOUBLES_EQUAL(peak_g, s.peak_accel_g, 0.03 * peak_g);
   for (std::size_t i = 0; i < 3; ++i) {
     CHECK(s.peak_torque_Nm[i] > 20.0 && s.peak_torque_Nm[i] < 150.0);
     LONGS_EQUAL(0, s.saturated_ticks[i]);
@@ -132,9 +173,9 @@ TEST(Simulation, RejectedMotionNeverStarts) {
   const Vec3 w[3] = {{0.0, 0.0, 0.75}, {0.1, 0.0, 0.7}, {0.0, 0.0, 0.95}};
   CHECK(bad.build(w, 3, 4.0, 98.1).status() == Status::kOk);
   SimSummary s;
-  const Error e = host_sim::run_simulation(RobotParams{}, bad, SimOptions{}, s, nullptr);
-  CHECK(e.code == Status::kOutsideWorkspace);
-  LONGS_EQUAL(2, e.index);
+  const Result<void> r = host_sim::run_simulation(RobotParams{}, bad, SimOptions{}, s, nullptr);
+  CHECK(r.status() == Status::kOutsideWorkspace);
+  LONGS_EQUAL(2, r.error().index);
   LONGS_EQUAL(0, s.ticks);  // not a single tick ran, so the drives were never enabled
 }
 
@@ -190,32 +231,44 @@ TEST(PlantAgainstCore, InverseDynamicsTorquesReproduceTheMotionOpenLoop) {
 
 TEST_GROUP(SimulationAllocations){};
 
-TEST(SimulationAllocations, NothingAllocatesInTheLoop) {
-  // The pieces of run_simulation(), built here so the counter can be armed
-  // around the loop alone: controller, scheduler, drives and plant ticks.
-  const RobotParams params;
-  auto plant = std::make_unique<host_sim::Plant>();
-  CHECK(plant->configure(params, host_sim::PlantOptions{}).status() == Status::kOk);
-  CHECK(plant->reset(tabletennis().segment(0).start()).status() == Status::kOk);
-  auto drives = std::make_unique<host_sim::DirectDrives>(*plant);
-  auto controller = std::make_unique<Controller>();
-  CHECK(controller->configure(params, ControllerConfig{}, *drives).status() == Status::kOk);
-  CHECK(controller->load_motion(tabletennis()).status() == Status::kOk);
-  SimulatedClock clock;
-  auto scheduler = std::make_unique<Scheduler>(clock);
-  CHECK(controller->add_tasks(*scheduler) == Status::kOk);
-  CHECK(scheduler->start() == Status::kOk);
-  CHECK(controller->start() == Status::kOk);
-  std::uint64_t ticks = 0;
-  test::AllocCounter::arm();
-  while (!controller->finished() && ticks < 10000) {
-    clock.advance_ns(1000000);
-    (void)scheduler->tick();
-    drives->advance_one_tick();
-    ++ticks;
-  }
-  test::AllocCounter::disarm();
-  CHECK(controller->state() == ControllerState::kDone);
-  CHECK(ticks > 4500);
-  LONGS_EQUAL(0, test::AllocCounter::count());
+namespace {
+
+/// Runs the real run_simulation() with the allocation counter armed around its loop alone.
+std::uint64_t allocations_in_the_loop(SimOptions o, std::vector<host_sim::LogRow>* log, SimSummary& s) {
+  o.on_loop_start = [] { test::AllocCounter::arm(); };
+  o.on_loop_end = [] { test::AllocCounter::disarm(); };
+  CHECK(host_sim::run_simulation(RobotParams{}, tabletennis(), o, s, log).ok());
+  return test::AllocCounter::count();
+}
+
+}  // namespace
+
+TEST(SimulationAllocations, NothingAllocatesInTheLoopWithDirectDrives) {
+  SimSummary s;
+  std::vector<host_sim::LogRow> log;
+  LONGS_EQUAL(0, allocations_in_the_loop(SimOptions{}, &log, s));
+  CHECK(s.completed);
+  CHECK(s.ticks > 4500);
+  LONGS_EQUAL(s.ticks, log.size());
+}
+
+TEST(SimulationAllocations, NothingAllocatesInTheLoopOverTheCanBus) {
+  SimOptions o;
+  o.bus = host_sim::SimBus::kCan;
+  SimSummary s;
+  LONGS_EQUAL(0, allocations_in_the_loop(o, nullptr, s));
+  CHECK(s.completed);
+  CHECK(s.can.sdo_transfers > 0);  // the bring-up by SDO ran inside the counted loop
+}
+
+TEST(SimulationAllocations, NothingAllocatesInTheLoopThroughAFaultAndTheStop) {
+  SimOptions o;
+  o.bus = host_sim::SimBus::kCan;
+  o.fault.kind = host_sim::BusFault::Kind::kHeartbeatStop;
+  o.fault.axis = 2;
+  o.fault.at_s = 1.5;
+  SimSummary s;
+  LONGS_EQUAL(0, allocations_in_the_loop(o, nullptr, s));
+  CHECK(!s.completed);
+  CHECK(s.drives_disabled_at_end);
 }

@@ -1,25 +1,33 @@
-# The motion shipped with the project, compiled in so `robotenis sim` runs without files.
-file(READ ${CMAKE_CURRENT_SOURCE_DIR}/data/motion-tabletennis.csv ROBOTENIS_TABLETENNIS_CSV)
-configure_file(robotenis/builtin_motion.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/builtin_motion.cpp @ONLY)
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS data/motion-tabletennis.csv)
+# The programs, at the top of the layers (firmware <- drivers <- host_sim,
+# platform, config <- tools): the robotenis command line, the board's
+# robotenis-fw and its bench peer robotenis-plant, and the benchmark.
 
-# What the command line and the simulation share: robot and motion files.
-add_library(robotenis_tools STATIC
-  robotenis/robot_file.cpp
-  robotenis/motion_file.cpp
-  robotenis/cli_common.cpp
-  robotenis/cli_main.cpp
-  ${CMAKE_CURRENT_BINARY_DIR}/builtin_motion.cpp)
-target_include_directories(robotenis_tools PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/robotenis)
-target_link_libraries(robotenis_tools PUBLIC robotenis_firmware CLI11::CLI11 PRIVATE robotenis_tomlplusplus robotenis_warnings)
+# What the three programs share: run_cli (one error line, exit 2 on bad
+# input), output and interface checks, the plant's options.
+add_library(robotenis_cli STATIC
+  cli/cli_main.cpp
+  cli/cli_common.cpp
+  cli/plant_cli.cpp)
+target_include_directories(robotenis_cli PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(robotenis_cli PUBLIC robotenis_config robotenis_host_sim CLI11::CLI11 PRIVATE robotenis_warnings)
 
 add_executable(robotenis
   robotenis/main.cpp
   robotenis/cmd_kinematics.cpp
   robotenis/cmd_dynamics.cpp
-  robotenis/cmd_sim.cpp
-  robotenis/plant_cli.cpp)
-target_link_libraries(robotenis PRIVATE robotenis_tools robotenis_simulation CLI11::CLI11 robotenis_warnings)
+  robotenis/cmd_sim.cpp)
+target_link_libraries(robotenis PRIVATE robotenis_cli robotenis_config robotenis_simulation robotenis_platform
+                      nlohmann_json::nlohmann_json robotenis_warnings)
 target_compile_definitions(robotenis PRIVATE ROBOTENIS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
+# The firmware as a Linux real-time process on a SocketCAN bus.
+add_executable(robotenis-fw fw/fw_main.cpp)
+target_link_libraries(robotenis-fw PRIVATE robotenis_cli robotenis_config robotenis_system robotenis_canopen
+                      robotenis_socketcan robotenis_platform nlohmann_json::nlohmann_json robotenis_warnings)
+
+# Simulated CiA 402 drives and the plant on a SocketCAN bus.
+add_executable(robotenis-plant plant/plant_main.cpp)
+target_link_libraries(robotenis-plant PRIVATE robotenis_cli robotenis_config robotenis_simulation robotenis_socketcan
+                      robotenis_platform nlohmann_json::nlohmann_json robotenis_warnings)
 
 add_subdirectory(bench)

@@ -12,6 +12,7 @@ PACKAGES=(
   cpputest                                # unit tests, run under CTest
   libtomlplusplus-dev                     # robot files (reference-robot.toml format)
   libcli11-dev                            # the robotenis command line
+  nlohmann-json3-dev                      # the programs' JSON output
   python3-matplotlib python3-numpy        # plots (tools/plot_run.py)
   qemu-system-x86 busybox-static cpio     # the SocketCAN test in a small VM
   can-utils iproute2                      # candump/cansend, ip link for vcan

@@ -9,17 +9,21 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
 #include <functional>
 #include <memory>
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
+#include "config/motion_file.hpp"
 #include "control/control_law.hpp"
 #include "controller/controller.hpp"
 #include "host_sim/simulation.hpp"
+#include "platform/linux/monotonic_clock.hpp"
 #include "scheduler/clock.hpp"
-#include "scheduler/scheduler.hpp"
-#include "motion_file.hpp"
+#include "system/controller_stack.hpp"
 #include "dynamics/inverse_dynamics.hpp"
 #include "kinematics/kinematics.hpp"
 #include "trajectory/trajectory.hpp"
@@ -172,49 +176,49 @@ int main(int argc, char** argv) {
     if (long_motion.build(loop.data(), static_cast<int>(loop.size()), 4.0, 98.1).status() != Status::kOk) return 1;
     auto drives = std::make_unique<IdealDrives>();
     drives->alpha = *kin.inverse(waypoints[0]);
-    auto ctl = std::make_unique<Controller>();
     ControllerConfig cfg;
     cfg.gains.kd = 0.0;  // ideal drives have no velocity loop to damp
     SimulatedClock sim_clock;
-    auto sched = std::make_unique<Scheduler>(sim_clock);
+    auto stack = std::make_unique<ControllerStack>();
     TelemetryRecord rec;
-    if (ctl->configure(params, cfg, *drives).status() != Status::kOk || ctl->load_motion(long_motion).status() != Status::kOk ||
-        ctl->add_tasks(*sched) != Status::kOk || sched->start() != Status::kOk || ctl->start() != Status::kOk) {
+    if (!stack->assemble(params, cfg, *drives, sim_clock).ok() || !stack->load_motion(long_motion).ok() ||
+        !stack->start().ok()) {
       std::fprintf(stderr, "robotenis_bench: error: controller set-up failed\n");
       return 1;
     }
+    Controller& ctl = stack->controller();
     for (int k = 0; k < 200; ++k) {  // enable and settle before timing
-      (void)sched->tick();
-      while (ctl->telemetry_buffer().pop(rec)) {
+      (void)stack->tick();
+      while (ctl.telemetry_buffer().pop(rec)) {
       }
     }
     const long ticks = std::min<long>(iterations, static_cast<long>(long_motion.duration_s() * 900.0));
     figures.push_back(time_it("controller_tick", ticks, overhead, [&](long) {
-      (void)sched->tick();
-      ctl->telemetry_buffer().pop(rec);
+      (void)stack->tick();
+      (void)ctl.telemetry_buffer().pop(rec);
     }));
-    if (ctl->state() != ControllerState::kRunning) {
-      std::fprintf(stderr, "robotenis_bench: error: the controller left the motion (%s)\n", to_string(ctl->state()));
+    if (ctl.state() != ControllerState::kRunning) {
+      std::fprintf(stderr, "robotenis_bench: error: the controller left the motion (%s)\n", to_string(ctl.state()));
       return 1;
     }
   }
 
   // The whole host-in-the-loop run of the table-tennis motion, several times:
   // controller, scheduler and plant (10 RK4 substeps a tick) in lock step.
-  std::vector<Vec3> tt;
-  std::string motion_error;
   static Motion tabletennis;
-  if (!tools::parse_motion_text(tools::builtin_tabletennis_motion_text(), "builtin", tt, motion_error) ||
-      tabletennis.build(tt.data(), static_cast<int>(tt.size()), 4.0, 98.1).status() != Status::kOk) {
-    std::fprintf(stderr, "robotenis_bench: error: table-tennis motion: %s\n", motion_error.c_str());
+  const Result<std::vector<Vec3>> tt = config::load_waypoints("");
+  if (!tt.ok() || !tabletennis.build(tt->data(), static_cast<int>(tt->size()), 4.0, 98.1).ok()) {
+    std::fprintf(stderr, "robotenis_bench: error: the table-tennis motion was refused\n");
     return 1;
   }
+  const platform::MonotonicClock wall_clock;
   const int sim_runs = 15;
   std::vector<double> run_ns, tick_ns, factor;
   for (int r = 0; r < sim_runs; ++r) {
     host_sim::SimSummary sum;
     host_sim::SimOptions opt;
     opt.record_log = false;
+    opt.wall_clock = &wall_clock;
     if (host_sim::run_simulation(params, tabletennis, opt, sum, nullptr).status() != Status::kOk || !sum.completed) {
       std::fprintf(stderr, "robotenis_bench: error: the simulation did not complete\n");
       return 1;
@@ -238,24 +242,21 @@ int main(int argc, char** argv) {
               factor.front());
 
   if (!json_path.empty()) {
-    FILE* f = std::fopen(json_path.c_str(), "w");
-    if (f == nullptr) {
+    nlohmann::ordered_json list = nlohmann::ordered_json::array();
+    for (const Figure& f : figures) {
+      nlohmann::ordered_json j{{"name", f.name}, {"median_ns", f.median_ns}, {"p99_ns", f.p99_ns}, {"max_ns", f.max_ns}};
+      if (f.name == "sim_tabletennis_run") {
+        j["realtime_factor_median"] = median_factor;
+        j["realtime_factor_min"] = factor.front();
+      }
+      list.push_back(j);
+    }
+    std::ofstream out(json_path);
+    out << list.dump(2) << "\n";
+    if (!out) {
       std::fprintf(stderr, "robotenis_bench: error: cannot write '%s'\n", json_path.c_str());
       return 1;
     }
-    std::fprintf(f, "[\n");
-    for (std::size_t k = 0; k < figures.size(); ++k) {
-      char extra[96] = "";
-      if (figures[k].name == "sim_tabletennis_run") {
-        std::snprintf(extra, sizeof extra, ", \"realtime_factor_median\": %.1f, \"realtime_factor_min\": %.1f",
-                      median_factor, factor.front());
-      }
-      std::fprintf(f, "  {\"name\": \"%s\", \"median_ns\": %.1f, \"p99_ns\": %.1f, \"max_ns\": %.1f%s}%s\n",
-                   figures[k].name.c_str(), figures[k].median_ns, figures[k].p99_ns, figures[k].max_ns, extra,
-                   k + 1 < figures.size() ? "," : "");
-    }
-    std::fprintf(f, "]\n");
-    std::fclose(f);
     std::printf("wrote %s\n", json_path.c_str());
   }
   return 0;

@@ -7,8 +7,13 @@
 #include <string>
 #include <vector>
 
-#include "cli_common.hpp"
 #include "commands.hpp"
+#include "config/motion_file.hpp"
+#include "config/parse.hpp"
+#include "config/robot_file.hpp"
+#include "dynamics/inverse_dynamics.hpp"
+#include "kinematics/kinematics.hpp"
+#include "trajectory/trajectory.hpp"
 
 namespace robotenis::tools {
 namespace {
@@ -32,7 +37,7 @@ struct TorqueRow {
 };
 
 /// The motion's torques at every control period and exactly at its end.
-std::vector<TorqueRow> torque_profile(const Motion& motion, const DeltaKinematics& kin, const InverseDynamics& dyn,
+Result<std::vector<TorqueRow>> torque_profile(const Motion& motion, const DeltaKinematics& kin, const InverseDynamics& dyn,
                                       double period_s) {
   std::vector<TorqueRow> rows;
   const double duration = motion.duration_s();
@@ -43,46 +48,97 @@ std::vector<TorqueRow> torque_profile(const Motion& motion, const DeltaKinematic
     if (t > duration - 1e-12) t = duration;
     const CartesianSample s = motion.eval(t);
     const Result<JointMotion> j = kin.inverse_motion(s.p_m, s.v_m_s, s.a_m_s2);
-    if (!j.ok()) throw CliError("inverse kinematics failed at t = " + std::to_string(t) + ": " + describe(j.error()));
+    if (!j.ok()) return with_context(j.error(), "inverse kinematics failed at t = %g", t);
     const Result<DynamicsResult> d = dyn.compute(kin.pose_terms(s.p_m, j->alpha_rad), *j, s.v_m_s, s.a_m_s2);
-    if (!d.ok()) throw CliError("inverse dynamics failed at t = " + std::to_string(t) + ": " + describe(d.error()));
+    if (!d.ok()) return with_context(d.error(), "inverse dynamics failed at t = %g", t);
     rows.push_back({t, s.p_m, j->alpha_rad, d->tau_Nm});
     if (t == duration) break;
   }
   return rows;
 }
 
-Motion& motion_from(const MotionOptions& o, const DeltaKinematics& kin, Motion& motion) {
-  const double vmax = parse_positive(o.vmax, "--vmax");
-  const double amax = parse_positive(o.amax, "--amax");
-  build_valid_motion(waypoints_from_options(o.motion, o.from, o.to), vmax, amax, kin, motion);
-  return motion;
+/// Waypoints from --motion FILE, or from --from/--to; an error if neither or both.
+Result<std::vector<Vec3>> waypoints_from_options(const MotionOptions& o) {
+  const bool have_file = !o.motion.empty();
+  const bool have_points = !o.from.empty() || !o.to.empty();
+  if (have_file && have_points) return make_error(Status::kInvalidArgument, "give either --motion FILE or --from/--to, not both");
+  if (have_file) return config::load_motion_file(o.motion);
+  if (o.from.empty() || o.to.empty()) {
+    return make_error(Status::kInvalidArgument, "a motion needs --motion FILE, or both --from X,Y,Z and --to X,Y,Z");
+  }
+  ROBOTENIS_ASSIGN_OR_RETURN(const Vec3 from, config::parse_point(o.from, "--from"));
+  ROBOTENIS_ASSIGN_OR_RETURN(const Vec3 to, config::parse_point(o.to, "--to"));
+  return std::vector<Vec3>{from, to};
+}
+
+Result<void> motion_from(const MotionOptions& o, const DeltaKinematics& kin, Motion& motion) {
+  ROBOTENIS_ASSIGN_OR_RETURN(const double vmax, config::parse_positive(o.vmax, "--vmax"));
+  ROBOTENIS_ASSIGN_OR_RETURN(const double amax, config::parse_positive(o.amax, "--amax"));
+  ROBOTENIS_ASSIGN_OR_RETURN(const std::vector<Vec3> waypoints, waypoints_from_options(o));
+  return config::build_valid_motion(waypoints, vmax, amax, kin, motion);
+}
+
+Result<int> run_dynamics(const MotionOptions& o) {
+  ROBOTENIS_ASSIGN_OR_RETURN(const RobotParams params, config::load_robot(o.robot));
+  ROBOTENIS_ASSIGN_OR_RETURN(const DynamicsModel model, config::parse_model(o.model));
+  const DeltaKinematics kin(params);
+  static Motion motion;  // large fixed-capacity object: keep it off the stack
+  ROBOTENIS_TRY(motion_from(o, kin, motion));
+  ROBOTENIS_ASSIGN_OR_RETURN(const std::vector<TorqueRow> rows,
+                             torque_profile(motion, kin, InverseDynamics(params, model), params.control_period_s));
+  std::string out = "t,x,y,z,alpha1,alpha2,alpha3,tau1,tau2,tau3\n";
+  out.reserve(rows.size() * 160);
+  char line[320];
+  for (const TorqueRow& r : rows) {
+    std::snprintf(line, sizeof line, "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n", r.t, r.p.x(), r.p.y(),
+                  r.p.z(), r.alpha.x(), r.alpha.y(), r.alpha.z(), r.tau.x(), r.tau.y(), r.tau.z());
+    out += line;
+  }
+  std::fwrite(out.data(), 1, out.size(), stdout);
+  return 0;
+}
+
+Result<int> run_models(MotionOptions o) {
+  if (!o.motion.empty()) o.from = o.to = "";
+  ROBOTENIS_ASSIGN_OR_RETURN(const RobotParams params, config::load_robot(o.robot));
+  const DeltaKinematics kin(params);
+  static Motion motion;
+  ROBOTENIS_TRY(motion_from(o, kin, motion));
+  const DynamicsModel models[3] = {DynamicsModel::kFull, DynamicsModel::kLumped, DynamicsModel::kMassless};
+  std::vector<TorqueRow> profile[3];
+  for (int m = 0; m < 3; ++m) {
+    ROBOTENIS_ASSIGN_OR_RETURN(profile[m], torque_profile(motion, kin, InverseDynamics(params, models[m]),
+                                                          params.control_period_s));
+  }
+  double full_peak = 0.0;
+  for (const TorqueRow& r : profile[0]) full_peak = std::max(full_peak, r.tau.cwiseAbs().maxCoeff());
+  std::printf("Model comparison: %d segment(s), %.4f s, v_max %s m/s, a_max %s m/s^2\n", motion.segment_count(),
+              motion.duration_s(), o.vmax.c_str(), o.amax.c_str());
+  std::printf("%-9s %12s %12s %12s %22s\n", "model", "peak tau1", "peak tau2", "peak tau3", "max diff from full");
+  std::printf("%-9s %12s %12s %12s %22s\n", "", "[N m]", "[N m]", "[N m]", "[% of full peak]");
+  for (int m = 0; m < 3; ++m) {
+    Vec3 peak = Vec3::Zero();
+    double diff = 0.0;
+    for (std::size_t k = 0; k < profile[m].size(); ++k) {
+      peak = peak.cwiseMax(profile[m][k].tau.cwiseAbs());
+      diff = std::max(diff, (profile[m][k].tau - profile[0][k].tau).cwiseAbs().maxCoeff());
+    }
+    char diff_text[32] = "-";
+    if (m > 0) std::snprintf(diff_text, sizeof diff_text, "%.1f %%", 100.0 * diff / full_peak);
+    std::printf("%-9s %12.3f %12.3f %12.3f %22s\n", to_string(models[m]), peak.x(), peak.y(), peak.z(), diff_text);
+  }
+  std::printf("(paper, against a multibody model: its model within 12 %%, negligible forearms off by 48 %%)\n");
+  return 0;
 }
 
 }  // namespace
 
-void add_dynamics_commands(CLI::App& app) {
+void add_dynamics_commands(CLI::App& app, Commands& commands) {
   auto dyn_opt = std::make_shared<MotionOptions>();
   CLI::App* dyn = app.add_subcommand("dynamics", "Inverse dynamics of a motion: CSV t,x,y,z,alpha1..3,tau1..3 every 1 ms");
   add_motion_options(dyn, *dyn_opt);
   dyn->add_option("--model", dyn_opt->model, "forearm model: full, lumped or massless");
-  dyn->callback([dyn_opt] {
-    const RobotParams params = load_robot(dyn_opt->robot);
-    const DynamicsModel model = parse_model(dyn_opt->model);
-    const DeltaKinematics kin(params);
-    static Motion motion;  // large fixed-capacity object: keep it off the stack
-    motion_from(*dyn_opt, kin, motion);
-    const std::vector<TorqueRow> rows = torque_profile(motion, kin, InverseDynamics(params, model), params.control_period_s);
-    std::string out = "t,x,y,z,alpha1,alpha2,alpha3,tau1,tau2,tau3\n";
-    out.reserve(rows.size() * 160);
-    char line[320];
-    for (const TorqueRow& r : rows) {
-      std::snprintf(line, sizeof line, "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n", r.t, r.p.x(), r.p.y(),
-                    r.p.z(), r.alpha.x(), r.alpha.y(), r.alpha.z(), r.tau.x(), r.tau.y(), r.tau.z());
-      out += line;
-    }
-    std::fwrite(out.data(), 1, out.size(), stdout);
-  });
+  commands.push_back({dyn, [dyn_opt] { return run_dynamics(*dyn_opt); }});
 
   auto cmp_opt = std::make_shared<MotionOptions>();
   cmp_opt->from = "0,0,0.75";
@@ -94,34 +150,7 @@ void add_dynamics_commands(CLI::App& app) {
   add_motion_options(cmp, *cmp_opt);
   cmp->get_option("--vmax")->required(false);
   cmp->get_option("--amax")->required(false);
-  cmp->callback([cmp_opt] {
-    if (!cmp_opt->motion.empty()) cmp_opt->from = cmp_opt->to = "";
-    const RobotParams params = load_robot(cmp_opt->robot);
-    const DeltaKinematics kin(params);
-    static Motion motion;
-    motion_from(*cmp_opt, kin, motion);
-    const DynamicsModel models[3] = {DynamicsModel::kFull, DynamicsModel::kLumped, DynamicsModel::kMassless};
-    std::vector<TorqueRow> profile[3];
-    for (int m = 0; m < 3; ++m) profile[m] = torque_profile(motion, kin, InverseDynamics(params, models[m]), params.control_period_s);
-    double full_peak = 0.0;
-    for (const TorqueRow& r : profile[0]) full_peak = std::max(full_peak, r.tau.cwiseAbs().maxCoeff());
-    std::printf("Model comparison: %d segment(s), %.4f s, v_max %s m/s, a_max %s m/s^2\n", motion.segment_count(),
-                motion.duration_s(), cmp_opt->vmax.c_str(), cmp_opt->amax.c_str());
-    std::printf("%-9s %12s %12s %12s %22s\n", "model", "peak tau1", "peak tau2", "peak tau3", "max diff from full");
-    std::printf("%-9s %12s %12s %12s %22s\n", "", "[N m]", "[N m]", "[N m]", "[% of full peak]");
-    for (int m = 0; m < 3; ++m) {
-      Vec3 peak = Vec3::Zero();
-      double diff = 0.0;
-      for (std::size_t k = 0; k < profile[m].size(); ++k) {
-        peak = peak.cwiseMax(profile[m][k].tau.cwiseAbs());
-        diff = std::max(diff, (profile[m][k].tau - profile[0][k].tau).cwiseAbs().maxCoeff());
-      }
-      char diff_text[32] = "-";
-      if (m > 0) std::snprintf(diff_text, sizeof diff_text, "%.1f %%", 100.0 * diff / full_peak);
-      std::printf("%-9s %12.3f %12.3f %12.3f %22s\n", to_string(models[m]), peak.x(), peak.y(), peak.z(), diff_text);
-    }
-    std::printf("(paper, against a multibody model: its model within 12 %%, negligible forearms off by 48 %%)\n");
-  });
+  commands.push_back({cmp, [cmp_opt] { return run_models(*cmp_opt); }});
 }
 
 }  // namespace robotenis::tools

@@ -1,13 +1,25 @@
-// Each subcommand of `robotenis` registers itself on the CLI11 app. A
-// subcommand's callback throws CliError on bad input; main() prints it.
+// Each subcommand of `robotenis` registers itself on the CLI11 app with the
+// function that runs it; main() runs the one that was parsed. A subcommand
+// returns its exit status, or the error that run_cli prints (exit 2).
 #pragma once
+
+#include <functional>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
+#include "core/status.hpp"
+
 namespace robotenis::tools {
 
-void add_kinematics_commands(CLI::App& app);  // ik, fk
-void add_dynamics_commands(CLI::App& app);    // dynamics, models
-void add_sim_command(CLI::App& app);          // sim
+struct Command {
+  CLI::App* app = nullptr;
+  std::function<Result<int>()> run;
+};
+using Commands = std::vector<Command>;
+
+void add_kinematics_commands(CLI::App& app, Commands& commands);  // ik, fk
+void add_dynamics_commands(CLI::App& app, Commands& commands);    // dynamics, models
+void add_sim_command(CLI::App& app, Commands& commands);          // sim
 
 }  // namespace robotenis::tools

@@ -1,14 +1,21 @@
 // robotenis: the command line of the RoboTenis controller.
 #include <CLI/CLI.hpp>
 
-#include "cli_main.hpp"
 #include "commands.hpp"
+#include "tools/cli/cli_main.hpp"
 
 int main(int argc, char** argv) {
+  using namespace robotenis;
   CLI::App app{"robotenis: kinematics, dynamics and simulation of the RoboTenis Delta robot"};
   app.require_subcommand(1);
-  robotenis::tools::add_kinematics_commands(app);
-  robotenis::tools::add_dynamics_commands(app);
-  robotenis::tools::add_sim_command(app);
-  return robotenis::tools::run_cli(app, argc, argv, "robotenis", [] { return 0; });
+  tools::Commands commands;
+  tools::add_kinematics_commands(app, commands);
+  tools::add_dynamics_commands(app, commands);
+  tools::add_sim_command(app, commands);
+  return tools::run_cli(app, argc, argv, "robotenis", [&]() -> Result<int> {
+    for (const tools::Command& c : commands) {
+      if (c.app->parsed()) return c.run();
+    }
+    return make_error(Status::kInvalidArgument, "no subcommand (see robotenis --help)");
+  });
 }

@@ -1,16 +1,18 @@
-#include "cli_main.hpp"
+#include "tools/cli/cli_main.hpp"
 
 #include <cstdio>
-#include <exception>
 
-#include "cli_common.hpp"
+#include "config/parse.hpp"
 
 namespace robotenis::tools {
 
-int run_cli(CLI::App& app, int argc, char** argv, const char* prog, const std::function<int()>& body) {
+void print_error(const char* prog, const Error& e) {
+  std::fprintf(stderr, "%s: error: %s\n", prog, config::describe(e).c_str());
+}
+
+int run_cli(CLI::App& app, int argc, char** argv, const char* prog, const std::function<Result<int>()>& body) {
   try {
     app.parse(argc, argv);
-    return body();
   } catch (const CLI::CallForHelp&) {
     std::fputs(app.help().c_str(), stdout);
     return 0;
@@ -24,17 +26,17 @@ int run_cli(CLI::App& app, int argc, char** argv, const char* prog, const std::f
     } else {
       std::fprintf(stderr, "%s: error: %s (see %s --help)\n", prog, e.what(), prog);
     }
-    return 2;
+    return kExitBadInput;
   } catch (const CLI::ParseError& e) {
     std::fprintf(stderr, "%s: error: %s (see %s --help)\n", prog, e.what(), prog);
-    return 2;
-  } catch (const CliError& e) {
-    std::fprintf(stderr, "%s: error: %s\n", prog, e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "%s: error: %s\n", prog, e.what());
-    return 1;
+    return kExitBadInput;
   }
+  const Result<int> status = body();
+  if (!status.ok()) {
+    print_error(prog, status.error());
+    return kExitBadInput;
+  }
+  return *status;
 }
 
 }  // namespace robotenis::tools

@@ -1,17 +1,21 @@
-#include "robot_file.hpp"
+#include "config/robot_file.hpp"
 
 #include <array>
 #include <cmath>
 #include <functional>
 #include <map>
-#include <sstream>
 
 #include <toml++/toml.h>
 
-namespace robotenis::tools {
+namespace robotenis::config {
 namespace {
 
+/// Sets one parameter from a TOML value; on a wrong value returns false with `why`.
 using Setter = std::function<bool(const toml::node&, std::string&)>;
+using Schema = std::map<std::string, std::map<std::string, Setter>>;
+
+constexpr double kMaxNodeId = 127.0;   // CANopen node ids are 1..127
+constexpr double kMaxBitrate = 1e6;    // classical CAN: at most 1 Mbit/s
 
 bool read_number(const toml::node& n, double& out) {
   if (auto v = n.value<double>()) {
@@ -67,26 +71,9 @@ Setter range(double& lo, double& hi, double scale = 1.0) {
   };
 }
 
-}  // namespace
-
-bool load_robot_file(const std::string& path, RobotParams& out, std::string& error) {
-  toml::table root;
-  try {
-    root = toml::parse_file(path);
-  } catch (const toml::parse_error& e) {
-    std::ostringstream msg;
-    msg << "robot file '" << path << "': " << e.description();
-    if (e.source().begin.line != 0) msg << " (line " << e.source().begin.line << ")";
-    error = msg.str();
-    return false;
-  }
-
-  RobotParams p;  // starts as the reference robot
-  double bitrate = p.can.bitrate_bps;
-  std::array<double, kNumArms> node_ids{};
-  for (int i = 0; i < kNumArms; ++i) node_ids[static_cast<std::size_t>(i)] = p.can.node_ids[static_cast<std::size_t>(i)];
-
-  const std::map<std::string, std::map<std::string, Setter>> schema = {
+/// The keys of every section, each writing into `p` (and the CAN numbers, checked after).
+Schema make_schema(RobotParams& p, double& bitrate, std::array<double, kNumArms>& node_ids) {
+  return {
       {"geometry",
        {{"base_radius_m", number(p.geometry.base_radius_m)},
         {"platform_radius_m", number(p.geometry.platform_radius_m)},
@@ -113,55 +100,79 @@ bool load_robot_file(const std::string& path, RobotParams& out, std::string& err
       {"control", {{"period_s", number(p.control_period_s)}}},
       {"can", {{"bitrate_bps", number(bitrate)}, {"node_ids", numbers(node_ids)}}},
   };
+}
 
+/// Every key of `root` through the schema; "<section>.<key>: <why>" on the first bad one.
+Result<void> apply_schema(const toml::table& root, const Schema& schema) {
   for (const auto& [section_name, section_node] : root) {
     const std::string section(section_name.str());
     const auto known = schema.find(section);
-    if (known == schema.end()) {
-      error = "robot file '" + path + "': unknown section [" + section + "]";
-      return false;
-    }
+    if (known == schema.end()) return make_error(Status::kInvalidArgument, "unknown section [%s]", section.c_str());
     const toml::table* table = section_node.as_table();
-    if (table == nullptr) {
-      error = "robot file '" + path + "': '" + section + "' must be a table";
-      return false;
-    }
+    if (table == nullptr) return make_error(Status::kInvalidArgument, "'%s' must be a table", section.c_str());
     for (const auto& [key_name, value] : *table) {
       const std::string key(key_name.str());
       const auto setter = known->second.find(key);
       if (setter == known->second.end()) {
-        error = "robot file '" + path + "': unknown key " + section + "." + key;
-        return false;
+        return make_error(Status::kInvalidArgument, "unknown key %s.%s", section.c_str(), key.c_str());
       }
       std::string why;
       if (!setter->second(value, why)) {
-        error = "robot file '" + path + "': " + section + "." + key + ": " + why;
-        return false;
+        return make_error(Status::kInvalidArgument, "%s.%s: %s", section.c_str(), key.c_str(), why.c_str());
       }
     }
   }
+  return {};
+}
 
+Result<void> set_can(double bitrate, const std::array<double, kNumArms>& node_ids, RobotParams& p) {
   for (double id : node_ids) {
-    if (id != std::floor(id) || id < 1 || id > 127) {
-      error = "robot file '" + path + "': can.node_ids: each id must be an integer in 1..127";
-      return false;
+    if (id != std::floor(id) || id < 1 || id > kMaxNodeId) {
+      return make_error(Status::kInvalidArgument, "can.node_ids: each id must be an integer in 1..127");
     }
   }
-  if (bitrate != std::floor(bitrate) || bitrate <= 0 || bitrate > 1e6) {
-    error = "robot file '" + path + "': can.bitrate_bps: expected an integer in 1..1000000";
-    return false;
+  if (bitrate != std::floor(bitrate) || bitrate <= 0 || bitrate > kMaxBitrate) {
+    return make_error(Status::kInvalidArgument, "can.bitrate_bps: expected an integer in 1..1000000");
   }
   p.can.bitrate_bps = static_cast<std::uint32_t>(bitrate);
   for (std::size_t i = 0; i < node_ids.size(); ++i) p.can.node_ids[i] = static_cast<std::uint8_t>(node_ids[i]);
-
-  const Error e = validate(p);
-  if (e.code != Status::kOk) {
-    char buf[256];
-    error = "robot file '" + path + "': " + format_error(e, "", buf, sizeof buf);
-    return false;
-  }
-  out = p;
-  return true;
+  return {};
 }
 
-}  // namespace robotenis::tools
+Result<RobotParams> read_robot(const toml::table& root) {
+  RobotParams p;  // starts as the reference robot
+  double bitrate = p.can.bitrate_bps;
+  std::array<double, kNumArms> node_ids{};
+  for (std::size_t i = 0; i < node_ids.size(); ++i) node_ids[i] = p.can.node_ids[i];
+  ROBOTENIS_TRY(apply_schema(root, make_schema(p, bitrate, node_ids)));
+  ROBOTENIS_TRY(set_can(bitrate, node_ids, p));
+  ROBOTENIS_TRY(validate(p));
+  return p;
+}
+
+}  // namespace
+
+Result<RobotParams> load_robot_file(const std::string& path) {
+  toml::table root;
+  try {
+    root = toml::parse_file(path);
+  } catch (const toml::parse_error& e) {
+    // The line first: a long description is what gets cut from a long message.
+    const std::string description(e.description());
+    if (e.source().begin.line != 0) {
+      return make_error(Status::kMalformed, "robot file '%s' line %u: %s", path.c_str(),
+                        static_cast<unsigned>(e.source().begin.line), description.c_str());
+    }
+    return make_error(Status::kMalformed, "robot file '%s': %s", path.c_str(), description.c_str());
+  }
+  const Result<RobotParams> p = read_robot(root);
+  if (!p.ok()) return with_context(p.error(), "robot file '%s'", path.c_str());
+  return p;
+}
+
+Result<RobotParams> load_robot(const std::string& path) {
+  if (path.empty()) return RobotParams{};
+  return load_robot_file(path);
+}
+
+}  // namespace robotenis::config

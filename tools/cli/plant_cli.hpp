@@ -6,6 +6,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "core/status.hpp"
 #include "host_sim/plant.hpp"
 
 namespace robotenis::tools {
@@ -17,7 +18,7 @@ struct PlantOptionText {
 /// --plant-mass-scale, --friction-viscous, --friction-coulomb, --encoder-noise.
 void add_plant_options(CLI::App* app, PlantOptionText& text);
 
-/// The options into `out`, each checked against its bound; CliError naming the option otherwise.
-void parse_plant_options(const PlantOptionText& text, host_sim::PlantOptions& out);
+/// The options, each checked against its bound; the error names the option.
+Result<host_sim::PlantOptions> parse_plant_options(const PlantOptionText& text);
 
 }  // namespace robotenis::tools

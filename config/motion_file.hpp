@@ -1,0 +1,30 @@
+// Motions: the waypoint file format of motion-tabletennis.csv ('#' comment
+// lines, a header line "x,y,z", then one waypoint in metres a line), the
+// built-in table-tennis motion, and a motion built and validated from waypoints.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "core/status.hpp"
+#include "kinematics/kinematics.hpp"
+#include "trajectory/trajectory.hpp"
+
+namespace robotenis::config {
+
+/// The waypoints of the file at `path`; the error names the file and line.
+Result<std::vector<Vec3>> load_motion_file(const std::string& path);
+/// The same from text already in memory; `name` is used in messages.
+Result<std::vector<Vec3>> parse_motion_text(const std::string& text, const std::string& name);
+
+/// The table-tennis benchmark motion shipped with the project (tools/data/motion-tabletennis.csv).
+const std::string& builtin_tabletennis_motion_text();
+/// The waypoints of the file at `path`, or of the built-in motion when `path` is empty.
+Result<std::vector<Vec3>> load_waypoints(const std::string& path);
+
+/// Builds `motion` through `waypoints` and validates it against the robot
+/// (validate_motion); "motion rejected: <reason>" with the segment otherwise.
+Result<void> build_valid_motion(const std::vector<Vec3>& waypoints, double v_max, double a_max,
+                                const DeltaKinematics& kin, Motion& motion);
+
+}  // namespace robotenis::config

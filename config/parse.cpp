@@ -1,0 +1,79 @@
+#include "config/parse.hpp"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+
+namespace robotenis::config {
+
+Result<double> parse_number(const std::string& text, const std::string& what) {
+  // Decimal notation only: strtod would also take hex ("0x1"), "inf", leading blanks.
+  const bool decimal = text.find_first_not_of("0123456789.eE+-") == std::string::npos;
+  char* end = nullptr;
+  errno = 0;
+  const double v = decimal ? std::strtod(text.c_str(), &end) : 0.0;
+  if (!decimal || text.empty() || end == text.c_str() || *end != '\0' || errno == ERANGE || !std::isfinite(v)) {
+    return make_error(Status::kInvalidArgument, "%s: '%s' is not a finite number", what.c_str(), text.c_str());
+  }
+  return v;
+}
+
+Result<double> parse_positive(const std::string& text, const std::string& what) {
+  ROBOTENIS_ASSIGN_OR_RETURN(const double v, parse_number(text, what));
+  if (!(v > 0.0)) return make_error(Status::kInvalidArgument, "%s: must be greater than 0, got %s", what.c_str(), text.c_str());
+  return v;
+}
+
+Result<double> parse_nonnegative(const std::string& text, const std::string& what) {
+  ROBOTENIS_ASSIGN_OR_RETURN(const double v, parse_number(text, what));
+  if (v < 0.0) return make_error(Status::kInvalidArgument, "%s: must be >= 0, got %s", what.c_str(), text.c_str());
+  return v;
+}
+
+Result<double> parse_in_range(const std::string& text, const std::string& what, double lo, double hi) {
+  ROBOTENIS_ASSIGN_OR_RETURN(const double v, parse_number(text, what));
+  if (v < lo || v > hi) {
+    return make_error(Status::kInvalidArgument, "%s: must be in [%g, %g], got %s", what.c_str(), lo, hi, text.c_str());
+  }
+  return v;
+}
+
+Result<Vec3> parse_point(const std::string& text, const std::string& what) {
+  Vec3 p;
+  std::size_t start = 0;
+  for (int k = 0; k < 3; ++k) {
+    const std::size_t comma = text.find(',', start);
+    if ((k < 2) != (comma != std::string::npos)) {
+      return make_error(Status::kInvalidArgument, "%s: expected X,Y,Z (three numbers in metres), got '%s'", what.c_str(),
+                        text.c_str());
+    }
+    const std::string field = text.substr(start, k < 2 ? comma - start : std::string::npos);
+    ROBOTENIS_ASSIGN_OR_RETURN(p[k], parse_number(field, what + " " + "xyz"[k]));
+    start = comma + 1;
+  }
+  return p;
+}
+
+Result<DynamicsModel> parse_model(const std::string& text, const std::string& what) {
+  DynamicsModel m = DynamicsModel::kFull;
+  if (parse_dynamics_model(text.c_str(), m) != Status::kOk) {
+    return make_error(Status::kInvalidArgument, "%s: '%s' is not one of full, lumped, massless", what.c_str(), text.c_str());
+  }
+  return m;
+}
+
+Result<ControlForm> parse_control(const std::string& text, const std::string& what) {
+  ControlForm f = ControlForm::kFfpdVel;
+  if (parse_control_form(text.c_str(), f) != Status::kOk) {
+    return make_error(Status::kInvalidArgument, "%s: '%s' is not one of ffpd, ffpd-vel, pd-vel, pd", what.c_str(),
+                      text.c_str());
+  }
+  return f;
+}
+
+std::string describe(const Error& e, const char* index_name) {
+  char buf[320];
+  return format_error(e, index_name, buf, sizeof buf);
+}
+
+}  // namespace robotenis::config

@@ -1,0 +1,35 @@
+// Strict parsing of the numbers, points and names that users type, for the
+// command-line programs and the files they read: decimal notation only (no
+// hex, no "inf", no blanks), every failure a Result whose message names what
+// was being read and quotes the text.
+#pragma once
+
+#include <string>
+
+#include "control/control_law.hpp"
+#include "core/status.hpp"
+#include "dynamics/inverse_dynamics.hpp"
+#include "kinematics/kinematics.hpp"
+
+namespace robotenis::config {
+
+/// A finite number in decimal notation; "<what>: '<text>' is not a finite number" otherwise.
+Result<double> parse_number(const std::string& text, const std::string& what);
+/// A number > 0.
+Result<double> parse_positive(const std::string& text, const std::string& what);
+/// A number >= 0.
+Result<double> parse_nonnegative(const std::string& text, const std::string& what);
+/// A number in [lo, hi].
+Result<double> parse_in_range(const std::string& text, const std::string& what, double lo, double hi);
+/// "X,Y,Z" in metres.
+Result<Vec3> parse_point(const std::string& text, const std::string& what);
+
+/// "full", "lumped", "massless" (named `what` in the message).
+Result<DynamicsModel> parse_model(const std::string& text, const std::string& what = "--model");
+/// "ffpd", "ffpd-vel", "pd-vel", "pd".
+Result<ControlForm> parse_control(const std::string& text, const std::string& what = "--control");
+
+/// One line describing an error; `index_name` names Error::index.
+std::string describe(const Error& e, const char* index_name = "segment");
+
+}  // namespace robotenis::config

@@ -1,0 +1,140 @@
+// The simulated side of the drives: the software plant and the drives that
+// connect it to a controller. One builder for every program that needs a
+// simulated robot:
+//   SimulatedRobot  in-process, for the lock-step simulation (robotenis sim,
+//                   the benchmark, the tests): the plant behind in-process
+//                   drives (SimBus::kDirect), or behind the whole CAN stack -
+//                   a CiA 402 master, an in-memory bus and three simulated
+//                   CiA 402 drives (SimBus::kCan). port() is the controller's
+//                   DrivePort.
+//   PlantPeer       the plant behind three simulated CiA 402 drives on the
+//                   caller's buses (robotenis-plant: one SocketCAN socket per
+//                   drive), advancing one control period per SYNC.
+// Everything is allocated by the make() functions; nothing afterwards.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "core/status.hpp"
+#include "drive/drive_port.hpp"
+#include "drivers/can/can_bus.hpp"
+#include "drivers/can/memory_bus.hpp"
+#include "drivers/canopen/cia402_master.hpp"
+#include "host_sim/canopen/simulated_drive_bus.hpp"
+#include "host_sim/direct_drives.hpp"
+#include "host_sim/plant.hpp"
+#include "params/robot_params.hpp"
+
+namespace robotenis::host_sim {
+
+/// How the controller reaches the plant's drives.
+enum class SimBus : std::uint8_t {
+  kDirect,  // in-process drives (DirectDrives)
+  kCan,     // CiA 402 master -> in-memory CAN bus -> three simulated CiA 402 drives
+};
+
+/// A fault injected on the CAN bus at a given time (SimBus::kCan only).
+struct BusFault {
+  enum class Kind : std::uint8_t {
+    kNone,
+    kHeartbeatStop,  // the drive's heartbeats are dropped from `at_s` on
+    kTpdoStop,       // the drive's TPDO1 is dropped from `at_s` on
+    kEmcy,           // the drive faults: EMCY and Fault state
+    kBusOff,         // every controller on the bus goes bus-off
+    kCorruptTpdo,    // two consecutive TPDO1 of the drive get a bad DLC (malformed, ignored)
+  };
+  Kind kind = Kind::kNone;
+  int axis = 1;       // 1..3
+  double at_s = 1.0;  // simulation time of the injection
+};
+
+/// "heartbeat", "tpdo", "emcy", "bus-off", "corrupt-tpdo".
+Result<BusFault::Kind> parse_bus_fault(const std::string& text);
+
+/// The plant, configured for `params` and `options`, at rest at `start_m`.
+Result<std::unique_ptr<Plant>> make_plant(const RobotParams& params, const PlantOptions& options, const Vec3& start_m);
+
+/// What the CAN side of a simulation measured (SimBus::kCan).
+struct BusReport {
+  double load_percent = 0.0;      // mean share of the bus one operational 1 ms cycle uses
+  double load_max_percent = 0.0;  // the busiest operational cycle
+  std::uint64_t frames_sent = 0, frames_received = 0, malformed = 0, missed_tpdo = 0, sdo_transfers = 0;
+};
+
+class SimulatedRobot {
+ public:
+  /// The plant at rest at `start_m` behind the drives of `bus`. Over CAN, the
+  /// master is configured and the arms are braked until the drives are enabled.
+  static Result<std::unique_ptr<SimulatedRobot>> make(const RobotParams& params, const PlantOptions& plant_options,
+                                                       const Vec3& start_m, SimBus bus);
+
+  /// The controller's drives.
+  DrivePort& port();
+  Plant& plant() { return *plant_; }
+  const Plant& plant() const { return *plant_; }
+  bool over_can() const { return master_ != nullptr; }
+
+  /// Before the controller's tick at `now_us`: the bus's clock.
+  void begin_tick(std::uint64_t now_us);
+  /// After the controller's tick: this cycle's bus load, once the bus is up.
+  void sample_load();
+  /// After the controller's tick: the plant integrates one period with the command now due.
+  void advance(std::uint64_t now_us);
+  /// Injects `fault` now (no effect with SimBus::kDirect or kNone).
+  void inject(const BusFault& fault, const RobotParams& params);
+
+  /// True when every drive is disabled.
+  bool all_disabled() const;
+  /// The bus figures (all zero with SimBus::kDirect).
+  BusReport bus_report() const;
+
+ private:
+  SimulatedRobot() = default;
+  Result<void> build_can(const RobotParams& params);
+
+  std::unique_ptr<Plant> plant_;
+  std::unique_ptr<DirectDrives> direct_;
+  std::unique_ptr<can::MemoryBus> memory_bus_;
+  can::MemoryBus::Endpoint* master_endpoint_ = nullptr;
+  std::unique_ptr<canopen::Cia402Master> master_;
+  std::unique_ptr<SimulatedDriveBus> nodes_;
+  double load_sum_ = 0.0;
+  std::uint64_t load_n_ = 0;
+};
+
+/// robotenis-plant's timing of the simulated drives.
+struct PlantPeerOptions {
+  std::uint64_t quick_stop_time_us = 100000;  // quick stop ramp of a drive
+  std::uint64_t sync_timeout_us = 10000;      // a drive without SYNC this long in Operation enabled faults
+};
+
+class PlantPeer {
+ public:
+  /// `plant` (from make_plant()) behind three simulated CiA 402 drives, drive i on `buses[i]`.
+  static Result<std::unique_ptr<PlantPeer>> make(const RobotParams& params, std::unique_ptr<Plant> plant,
+                                                 const std::array<can::CanBus*, kNumArms>& buses,
+                                                 const PlantPeerOptions& options);
+
+  /// The drives take their frames and send heartbeats; for every SYNC seen
+  /// since the last call the plant integrates one period (in order, one by
+  /// one after a stall), then the drives publish their feedback.
+  /// @return the periods integrated by this call
+  std::uint64_t service(std::uint64_t now_us);
+
+  const Plant& plant() const { return *plant_; }
+  const SimulatedDriveBus& drives() const { return *drives_; }
+  std::uint64_t periods() const { return periods_; }
+
+ private:
+  PlantPeer() = default;
+
+  std::unique_ptr<Plant> plant_;
+  std::unique_ptr<SimulatedDriveBus> drives_;
+  std::uint64_t syncs_seen_ = 0;
+  std::uint64_t periods_ = 0;
+};
+
+}  // namespace robotenis::host_sim
