@@ -93,13 +93,11 @@ bool solve_augmented(const Mat66& m, const Mat36& g, const Vec6& r, const Vec3& 
 
 Plant::Plant() {
   // The defaults are valid by construction; a failure here is a programmer error.
-  const Error e = configure(RobotParams{}, PlantOptions{});
-  (void)e;
+  (void)configure(RobotParams{}, PlantOptions{});
 }
 
 Result<void> Plant::configure(const RobotParams& params, const PlantOptions& options) {
-  const Error pe = validate(params);
-  if (pe.code != Status::kOk) return pe;
+  ROBOTENIS_TRY(validate(params));
   const PlantOptions& o = options;
   if (!std::isfinite(o.mass_scale) || o.mass_scale <= 0.0) return bad("plant.mass_scale must be > 0", o.mass_scale);
   if (!std::isfinite(o.friction_viscous_Nms_per_rad) || o.friction_viscous_Nms_per_rad < 0.0) {
@@ -211,7 +209,7 @@ Result<void> Plant::reset(const Vec3& p0_m, const Vec3& v0_mps) {
   stats_.max_constraint_drift_m = 0.0;
   evaluate_now();
   sample_encoders();
-  return Error{};
+  return {};
 }
 
 Status Plant::set_drive_input(const DriveInput& in) {
