@@ -9,7 +9,7 @@
 #     drives' SYNC watchdog waits 50 ms instead of 10.
 #  2. the firmware on the long motion, stopped by SIGTERM mid-motion: it must stop
 #     the robot in a controlled way and exit 0, having flown part of the motion
-#     (its report says so); the plant ends after 6 s with every drive disabled by
+#     (its JSON report, one key a line, has a motion_time_s above 0); the plant ends after 6 s with every drive disabled by
 #     the firmware (none faulted, as its SYNC watchdog would leave them).
 if(TARGET robotenis-fw AND TARGET robotenis-plant)
   include(${CMAKE_CURRENT_SOURCE_DIR}/vm/vm_test.cmake)
@@ -26,8 +26,9 @@ if(TARGET robotenis-fw AND TARGET robotenis-plant)
              --next kill -TERM $BG3
              --next sleep 5.5
              --next grep -q "\"stop_reason\": \"operator stop\"" /work/fw2.json
-             --next grep -qv "\"motion_time_s\": 0," /work/fw2.json
-             --next grep -q "\"drives_enabled\": 0, \"drives_faulted\": 0," /work/plant2.json)
+             --next grep -qE "\"motion_time_s\": ([1-9]|0\\.[0-9]*[1-9])" /work/fw2.json
+             --next grep -q "\"drives_enabled\": 0," /work/plant2.json
+             --next grep -q "\"drives_faulted\": 0," /work/plant2.json)
   # Alone on the machine: other tests' load makes the emulated VM's timing worse.
   set_tests_properties(firmware_plant_vcan PROPERTIES RUN_SERIAL TRUE)
 endif()
