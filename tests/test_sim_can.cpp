@@ -48,8 +48,8 @@ SimOptions over_can() {
   return o;
 }
 
-/// One encoder count of the reference robot, at the tool: about 4 um.
-constexpr double kEncoderFloorMm = 0.005;
+/// A quarter of one encoder count of the reference robot at the tool (one count: about 4 um).
+constexpr double kQuarterCountMm = 0.001;
 
 }  // namespace
 
@@ -67,11 +67,13 @@ TEST(SimOverCan, TracksLikeTheDirectDrives) {
                 d.rms_position_error_mm, c.max_position_error_mm, c.rms_position_error_mm);
     CHECK(c.completed);
     CHECK_EQUAL("can", c.bus);
-    // Within 5 %; the nominal figures sit at the encoder's resolution, so 5 % of them plus one count.
-    CHECK(std::fabs(c.max_position_error_mm - d.max_position_error_mm) <= 0.05 * d.max_position_error_mm + kEncoderFloorMm);
-    CHECK(std::fabs(c.rms_position_error_mm - d.rms_position_error_mm) <= 0.05 * d.rms_position_error_mm + kEncoderFloorMm);
-    CHECK(std::fabs(c.peak_speed_mps - d.peak_speed_mps) <= 0.05 * d.peak_speed_mps);
-    for (std::size_t i = 0; i < 3; ++i) CHECK(std::fabs(c.peak_torque_Nm[i] - d.peak_torque_Nm[i]) <= 0.05 * d.peak_torque_Nm[i]);
+    // The same run but for the bring-up over the bus: measured within 0.0001 mm and 0.2 % of
+    // each other. Within 1 %, plus a quarter of an encoder count for the nominal figures,
+    // which sit at the encoder's resolution.
+    CHECK(std::fabs(c.max_position_error_mm - d.max_position_error_mm) <= 0.01 * d.max_position_error_mm + kQuarterCountMm);
+    CHECK(std::fabs(c.rms_position_error_mm - d.rms_position_error_mm) <= 0.01 * d.rms_position_error_mm + kQuarterCountMm);
+    CHECK(std::fabs(c.peak_speed_mps - d.peak_speed_mps) <= 0.01 * d.peak_speed_mps);
+    for (std::size_t i = 0; i < 3; ++i) CHECK(std::fabs(c.peak_torque_Nm[i] - d.peak_torque_Nm[i]) <= 0.01 * d.peak_torque_Nm[i]);
     // Enabling over the bus (24 ticks of bring-up) does not jolt: while the drives come up and the
     // robot is brought to the start, no drive needs much more than the static torque (about 9 N m).
     std::printf(", enabling peak %.1f N m (direct %.1f)", c.peak_enabling_torque_Nm, d.peak_enabling_torque_Nm);

@@ -110,14 +110,14 @@ TEST(Simulation, DefaultControllerTracksTheTableTennisMotionToTheEncoderResoluti
   }
 }
 
-TEST(Simulation, MassErrorOfTwentyPercentStaysWithinTwoAndAHalfMillimetres) {
+TEST(Simulation, MassErrorOfTwentyPercentStaysUnderOnePointOneMillimetres) {
   for (double scale : {1.2, 0.8}) {
     SimOptions o;
     o.plant.mass_scale = scale;
     const SimSummary s = fly(o);
     std::printf("\n  sim mass x%.1f: max %.3f mm, rms %.3f mm\n", scale, s.max_position_error_mm, s.rms_position_error_mm);
     CHECK(s.completed);
-    CHECK(s.max_position_error_mm < 2.5);
+    CHECK(s.max_position_error_mm < 1.1);  // measured 0.976 mm (x1.2) and 0.925 mm (x0.8)
     // The error is real: a wrong model costs more than the nominal one.
     CHECK(s.max_position_error_mm > fly(SimOptions{}).max_position_error_mm);
   }
