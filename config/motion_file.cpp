@@ -15,8 +15,14 @@ std::string trim(const std::string& s) {
   return s.substr(b, e - b + 1);
 }
 
-Error malformed(const std::string& where, const std::string& what) {
-  return make_error(Status::kMalformed, "%s%s", where.c_str(), what.c_str());
+/// "motion file '<name>'<where><what>", the name shortened if the line would not fit.
+struct Where {
+  const std::string& name;
+  std::string at;  // " line 3: " or ": "
+};
+
+Error malformed(const Where& where, const std::string& what) {
+  return file_error(Status::kMalformed, "motion file", where.name, where.at + what);
 }
 
 bool is_header(const std::string& line) {
@@ -28,7 +34,7 @@ bool is_header(const std::string& line) {
 }
 
 /// One waypoint line "x,y,z"; `where` prefixes the messages.
-Result<Vec3> parse_waypoint(const std::string& line, const std::string& where) {
+Result<Vec3> parse_waypoint(const std::string& line, const Where& where) {
   if (line.back() == ',') return malformed(where, "expected 3 values x,y,z, found a trailing comma");
   Vec3 p;
   std::istringstream fields(line);
@@ -57,7 +63,7 @@ Result<std::vector<Vec3>> parse_motion_text(const std::string& text, const std::
     ++line_no;
     const std::string t = trim(line);
     if (t.empty() || t[0] == '#') continue;
-    const std::string where = "motion file '" + name + "' line " + std::to_string(line_no) + ": ";
+    const Where where{name, " line " + std::to_string(line_no) + ": "};
     if (!header_seen) {
       if (!is_header(t)) return malformed(where, "expected the header 'x,y,z', found '" + t + "'");
       header_seen = true;
@@ -66,7 +72,7 @@ Result<std::vector<Vec3>> parse_motion_text(const std::string& text, const std::
     ROBOTENIS_ASSIGN_OR_RETURN(const Vec3 p, parse_waypoint(t, where));
     points.push_back(p);
   }
-  const std::string file = "motion file '" + name + "': ";
+  const Where file{name, ": "};
   if (!header_seen) return malformed(file, "no header 'x,y,z' and no waypoints");
   if (points.size() < 2) {
     return malformed(file, "a motion needs at least 2 waypoints, found " + std::to_string(points.size()));
@@ -76,10 +82,10 @@ Result<std::vector<Vec3>> parse_motion_text(const std::string& text, const std::
 
 Result<std::vector<Vec3>> load_motion_file(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
-  if (!f) return make_error(Status::kIoError, "motion file '%s': cannot be opened", path.c_str());
+  if (!f) return file_error(Status::kIoError, "motion file", path, ": cannot be opened");
   std::ostringstream buf;
   buf << f.rdbuf();
-  if (f.bad()) return make_error(Status::kIoError, "motion file '%s': read error", path.c_str());
+  if (f.bad()) return file_error(Status::kIoError, "motion file", path, ": read error");
   return parse_motion_text(buf.str(), path);
 }
 

@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <algorithm>
 
 namespace robotenis::config {
 
@@ -69,6 +70,32 @@ Result<ControlForm> parse_control(const std::string& text, const std::string& wh
                       text.c_str());
   }
   return f;
+}
+
+namespace {
+
+/// `path`, or its last characters after "..." so that it takes at most `room` characters.
+std::string fit_path(const std::string& path, std::size_t room) {
+  constexpr std::size_t kMinShown = 24;  // a path is never cut below this
+  const std::string ellipsis = "...";
+  room = std::max(room, kMinShown);
+  if (path.size() <= room) return path;
+  return ellipsis + path.substr(path.size() - (room - ellipsis.size()));
+}
+
+}  // namespace
+
+Error file_error(Status code, const char* kind, const std::string& path, const std::string& rest) {
+  const std::size_t fixed = std::string(kind).size() + 3 + rest.size();  // the kind, a blank, two quotes, the rest
+  const std::size_t room = kErrorContextSize - 1 > fixed ? kErrorContextSize - 1 - fixed : 0;
+  return make_error(code, "%s '%s'%s", kind, fit_path(path, room).c_str(), rest.c_str());
+}
+
+Error in_file(const Error& e, const char* kind, const std::string& path) {
+  const std::string own(e.context.data());
+  Error joined = e;  // the code, arm, index, quantity and values stay
+  joined.context = file_error(e.code, kind, path, own.empty() ? "" : ": " + own).context;
+  return joined;
 }
 
 std::string describe(const Error& e, const char* index_name) {

@@ -29,6 +29,14 @@ Result<DynamicsModel> parse_model(const std::string& text, const std::string& wh
 /// "ffpd", "ffpd-vel", "pd-vel", "pd".
 Result<ControlForm> parse_control(const std::string& text, const std::string& what = "--control");
 
+/// An error about the file at `path`: "<kind> '<path>'<rest>", where `rest`
+/// starts with its own separator (": cannot be opened", " line 3: ..."). A
+/// path too long for the error's context line is shortened from the left
+/// ("'...folder/file.toml'"), so that the reason is never the part cut.
+Error file_error(Status code, const char* kind, const std::string& path, const std::string& rest);
+/// `e` (its own context, if any, after a ": ") said of the file at `path`, shortened the same way.
+Error in_file(const Error& e, const char* kind, const std::string& path);
+
 /// One line describing an error; `index_name` names Error::index.
 std::string describe(const Error& e, const char* index_name = "segment");
 

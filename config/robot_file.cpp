@@ -7,6 +7,8 @@
 
 #include <toml++/toml.h>
 
+#include "config/parse.hpp"
+
 namespace robotenis::config {
 namespace {
 
@@ -157,16 +159,15 @@ Result<RobotParams> load_robot_file(const std::string& path) {
   try {
     root = toml::parse_file(path);
   } catch (const toml::parse_error& e) {
-    // The line first: a long description is what gets cut from a long message.
     const std::string description(e.description());
     if (e.source().begin.line != 0) {
-      return make_error(Status::kMalformed, "robot file '%s' line %u: %s", path.c_str(),
-                        static_cast<unsigned>(e.source().begin.line), description.c_str());
+      return config::file_error(Status::kMalformed, "robot file", path,
+                                " line " + std::to_string(e.source().begin.line) + ": " + description);
     }
-    return make_error(Status::kMalformed, "robot file '%s': %s", path.c_str(), description.c_str());
+    return config::file_error(Status::kMalformed, "robot file", path, ": " + description);
   }
   const Result<RobotParams> p = read_robot(root);
-  if (!p.ok()) return with_context(p.error(), "robot file '%s'", path.c_str());
+  if (!p.ok()) return in_file(p.error(), "robot file", path);
   return p;
 }
 
