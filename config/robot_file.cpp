@@ -16,8 +16,8 @@ namespace {
 using Setter = std::function<bool(const toml::node&, std::string&)>;
 using Schema = std::map<std::string, std::map<std::string, Setter>>;
 
-constexpr double kMaxNodeId = 127.0;   // CANopen node ids are 1..127
-constexpr double kMaxBitrate = 1e6;    // classical CAN: at most 1 Mbit/s
+constexpr double kMaxByte = 255.0;          // what a node id field holds
+constexpr double kMaxUint32 = 4294967295.0;  // what the bitrate field holds
 
 bool read_number(const toml::node& n, double& out) {
   if (auto v = n.value<double>()) {
@@ -127,14 +127,16 @@ Result<void> apply_schema(const toml::table& root, const Schema& schema) {
   return {};
 }
 
+/// The CAN numbers into their integer fields. Their domain (node ids 1..127,
+/// distinct; a bitrate up to 1 Mbit/s) is validate()'s to check, once.
 Result<void> set_can(double bitrate, const std::array<double, kNumArms>& node_ids, RobotParams& p) {
   for (double id : node_ids) {
-    if (id != std::floor(id) || id < 1 || id > kMaxNodeId) {
-      return make_error(Status::kInvalidArgument, "can.node_ids: each id must be an integer in 1..127");
+    if (id != std::floor(id) || id < 0 || id > kMaxByte) {
+      return make_error(Status::kInvalidArgument, "can.node_ids: each id must be a whole number (a CANopen node id)");
     }
   }
-  if (bitrate != std::floor(bitrate) || bitrate <= 0 || bitrate > kMaxBitrate) {
-    return make_error(Status::kInvalidArgument, "can.bitrate_bps: expected an integer in 1..1000000");
+  if (bitrate != std::floor(bitrate) || bitrate < 0 || bitrate > kMaxUint32) {
+    return make_error(Status::kInvalidArgument, "can.bitrate_bps: expected a whole number of bit/s");
   }
   p.can.bitrate_bps = static_cast<std::uint32_t>(bitrate);
   for (std::size_t i = 0; i < node_ids.size(); ++i) p.can.node_ids[i] = static_cast<std::uint8_t>(node_ids[i]);

@@ -161,6 +161,11 @@ TEST(CliRobotFile, BadRobotFiles) {
   check_rejected("ik 0 0 0.75 --robot " + write_file("ids.toml", "[can]\nnode_ids = [1, 2]\n"),
                  "can.node_ids: expected an array of 3 numbers");
   check_rejected("ik 0 0 0.75 --robot " + write_file("section.toml", "[gemoetry]\n"), "unknown section [gemoetry]");
+  // The node ids' range has one owner, validate(): a byte that is no node id is not wrapped into one.
+  check_rejected("ik 0 0 0.75 --robot " + write_file("id300.toml", "[can]\nnode_ids = [1, 2, 300]\n"),
+                 "can.node_ids: each id must be a whole number");
+  check_rejected("ik 0 0 0.75 --robot " + write_file("id200.toml", "[can]\nnode_ids = [1, 2, 200]\n"),
+                 "can.node_ids must be in 1..127 (value 200");
 }
 
 TEST_GROUP(CliDynamics){};
