@@ -106,11 +106,12 @@ TEST(SimOverCan, BusLoadOfTheSevenFrameCycle) {
   CHECK(c.can.load_percent > least && c.can.load_percent < most);
   // Where in that band the stuffing of this motion's frames puts it: deterministic, measured 68.0 %.
   DOUBLES_EQUAL(68.0, c.can.load_percent, 0.05);
-  // The busiest cycles carry the three drives' heartbeats (1 byte) too: measured 84.5 %.
+  // The busiest cycles carry the three drives' heartbeats (1 byte) too: measured 84.5 %; which
+  // cycle it is, and so its stuff bits, depends on the commands' values (84.6 % with other gains).
   const double heartbeats_least = 3.0 * frame_bits(1, false) / bits_per_percent;
   const double heartbeats_most = 3.0 * frame_bits(1, true) / bits_per_percent;
   CHECK(c.can.load_max_percent > least + heartbeats_least && c.can.load_max_percent < most + heartbeats_most);
-  DOUBLES_EQUAL(84.5, c.can.load_max_percent, 0.05);
+  DOUBLES_EQUAL(84.5, c.can.load_max_percent, 0.3);
   // 4 frames a tick from the master (3 RPDOs + SYNC) at the least.
   CHECK(c.can.frames_sent >= 4 * (c.ticks - 100));
 }
