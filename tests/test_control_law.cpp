@@ -39,9 +39,10 @@ ControlLaw make_law(ControlForm form, double kp, double kd) {
   g.form = form;
   g.kp_per_s = kp;
   g.kd = kd;
-  g.velocity_gain_Nms_per_rad = 30.0;
-  g.velocity_limit_rad_s = 15.0;
-  const Result<ControlLaw> law = ControlLaw::make(g);
+  robotenis::DriveParams drive;
+  drive.velocity_gain_Nms_per_rad = 30.0;
+  drive.velocity_limit_rad_s = 15.0;
+  const Result<ControlLaw> law = ControlLaw::make(g, drive);
   CHECK(law.ok());
   return *law;
 }
@@ -205,12 +206,13 @@ TEST(ControlLaw, NonFiniteInputNeverLeavesANonFiniteReference) {
 }
 
 TEST(ControlLaw, MakeRejectsBadGains) {
+  const robotenis::DriveParams drive;
   ControlGains ok;
-  CHECK(ControlLaw::make(ok).ok());
+  CHECK(ControlLaw::make(ok, drive).ok());
   ControlGains zero = ok;
   zero.kp_per_s = 0.0;
   zero.kd = 0.0;
-  CHECK(ControlLaw::make(zero).ok());  // a pure feed-forward law is allowed
+  CHECK(ControlLaw::make(zero, drive).ok());  // a pure feed-forward law is allowed
   struct Case {
     double ControlGains::*field;
     double value;
@@ -224,31 +226,58 @@ TEST(ControlLaw, MakeRejectsBadGains) {
       {&ControlGains::kd, kNaN, "Kd"},
       {&ControlGains::kp_per_s, ControlLaw::kMaxKp_per_s * 1.01, "Kp above its bound"},
       {&ControlGains::kd, ControlLaw::kMaxKd * 1.01, "Kd above its bound"},
-      {&ControlGains::velocity_gain_Nms_per_rad, 0.0, "K_V"},
-      {&ControlGains::velocity_gain_Nms_per_rad, -30.0, "K_V"},
-      {&ControlGains::velocity_gain_Nms_per_rad, kNaN, "K_V"},
-      {&ControlGains::velocity_limit_rad_s, 0.0, "velocity limit"},
-      {&ControlGains::velocity_limit_rad_s, -15.0, "velocity limit"},
-      {&ControlGains::velocity_limit_rad_s, kInf, "velocity limit"},
   };
   for (const Case& c : cases) {
     ControlGains g = ok;
     g.*c.field = c.value;
-    const Result<ControlLaw> r = ControlLaw::make(g);
+    const Result<ControlLaw> r = ControlLaw::make(g, drive);
     CHECK_STATUS(Status::kInvalidArgument, r.status());
     CHECK_TEXT(message(r.error()).find(c.name) != std::string::npos, message(r.error()).c_str());
   }
 }
 
-TEST(ControlLaw, DefaultGainsTakeTheDriveParameters) {
-  robotenis::RobotParams p;
-  p.drive.velocity_gain_Nms_per_rad = 25.0;
-  p.drive.velocity_limit_rad_s = 12.0;
-  const ControlGains g = robotenis::default_gains(ControlForm::kPd, p);
-  CHECK(g.form == ControlForm::kPd);
-  DOUBLES_EQUAL(25.0, g.velocity_gain_Nms_per_rad, 0.0);
-  DOUBLES_EQUAL(12.0, g.velocity_limit_rad_s, 0.0);
-  CHECK(ControlLaw::make(g).ok());
+TEST(ControlLaw, MakeRejectsBadDriveParameters) {
+  struct Case {
+    double robotenis::DriveParams::*field;
+    double value;
+    const char* name;
+  };
+  const Case cases[] = {
+      {&robotenis::DriveParams::velocity_gain_Nms_per_rad, 0.0, "K_V"},
+      {&robotenis::DriveParams::velocity_gain_Nms_per_rad, -30.0, "K_V"},
+      {&robotenis::DriveParams::velocity_gain_Nms_per_rad, kNaN, "K_V"},
+      {&robotenis::DriveParams::velocity_limit_rad_s, 0.0, "velocity limit"},
+      {&robotenis::DriveParams::velocity_limit_rad_s, -15.0, "velocity limit"},
+      {&robotenis::DriveParams::velocity_limit_rad_s, kInf, "velocity limit"},
+  };
+  for (const Case& c : cases) {
+    robotenis::DriveParams drive;
+    drive.*c.field = c.value;
+    const Result<ControlLaw> r = ControlLaw::make(ControlGains{}, drive);
+    CHECK_STATUS(Status::kInvalidArgument, r.status());
+    CHECK_TEXT(message(r.error()).find(c.name) != std::string::npos, message(r.error()).c_str());
+  }
+}
+
+TEST(ControlLaw, KvAndTheLimitAreTheDrivesOwn) {
+  // The drive parameters are the one owner of K_V and the velocity limit: a
+  // torque feed-forward of 50 N m at K_V = 25 is 2 rad/s, clamped at 12 rad/s.
+  robotenis::DriveParams drive;
+  drive.velocity_gain_Nms_per_rad = 25.0;
+  drive.velocity_limit_rad_s = 12.0;
+  ControlGains g;
+  g.form = ControlForm::kFfpd;
+  const Result<ControlLaw> law = ControlLaw::make(g, drive);
+  CHECK(law.ok());
+  DOUBLES_EQUAL(25.0, law->velocity_gain_Nms_per_rad(), 0.0);
+  DOUBLES_EQUAL(12.0, law->velocity_limit_rad_s(), 0.0);
+  ControlInput in;
+  in.tau_d_Nm = Vec3(50.0, 1000.0, -1000.0);
+  const ControlOutput out = law->update(in);
+  DOUBLES_EQUAL(2.0, out.velocity_ref_rad_s[0], 1e-15);
+  DOUBLES_EQUAL(12.0, out.velocity_ref_rad_s[1], 0.0);
+  DOUBLES_EQUAL(-12.0, out.velocity_ref_rad_s[2], 0.0);
+  CHECK(!out.clamped[0] && out.clamped[1] && out.clamped[2]);
 }
 
 TEST(ControlLaw, ParseNames) {

@@ -24,7 +24,7 @@ Status parse_control_form(const char* text, ControlForm& out) {
   return Status::kInvalidArgument;
 }
 
-Result<ControlLaw> ControlLaw::make(const ControlGains& gains) {
+Result<ControlLaw> ControlLaw::make(const ControlGains& gains, const DriveParams& drive) {
   if (!std::isfinite(gains.kp_per_s) || gains.kp_per_s < 0.0) {
     return Error{Status::kInvalidArgument, 0, "Kp must be >= 0 [1/s]", gains.kp_per_s, 0.0};
   }
@@ -37,14 +37,16 @@ Result<ControlLaw> ControlLaw::make(const ControlGains& gains) {
   if (gains.kd > kMaxKd) {
     return Error{Status::kInvalidArgument, 0, "Kd above its bound", gains.kd, kMaxKd};
   }
-  if (!std::isfinite(gains.velocity_gain_Nms_per_rad) || gains.velocity_gain_Nms_per_rad <= 0.0) {
-    return Error{Status::kInvalidArgument, 0, "K_V must be > 0 [N m s/rad]", gains.velocity_gain_Nms_per_rad, 0.0};
+  if (!std::isfinite(drive.velocity_gain_Nms_per_rad) || drive.velocity_gain_Nms_per_rad <= 0.0) {
+    return Error{Status::kInvalidArgument, 0, "K_V must be > 0 [N m s/rad]", drive.velocity_gain_Nms_per_rad, 0.0};
   }
-  if (!std::isfinite(gains.velocity_limit_rad_s) || gains.velocity_limit_rad_s <= 0.0) {
-    return Error{Status::kInvalidArgument, 0, "velocity limit must be > 0 [rad/s]", gains.velocity_limit_rad_s, 0.0};
+  if (!std::isfinite(drive.velocity_limit_rad_s) || drive.velocity_limit_rad_s <= 0.0) {
+    return Error{Status::kInvalidArgument, 0, "velocity limit must be > 0 [rad/s]", drive.velocity_limit_rad_s, 0.0};
   }
   ControlLaw law;
   law.gains_ = gains;
+  law.velocity_gain_Nms_per_rad_ = drive.velocity_gain_Nms_per_rad;
+  law.velocity_limit_rad_s_ = drive.velocity_limit_rad_s;
   return law;
 }
 
@@ -53,10 +55,10 @@ ControlOutput ControlLaw::update(const ControlInput& in) const {
   Vec3 ref = g.kp_per_s * (in.alpha_d_rad - in.alpha_rad) + g.kd * (in.alpha_dot_d_rad_s - in.alpha_dot_rad_s);
   switch (g.form) {
     case ControlForm::kFfpd:
-      ref += in.tau_d_Nm / g.velocity_gain_Nms_per_rad;
+      ref += in.tau_d_Nm / velocity_gain_Nms_per_rad_;
       break;
     case ControlForm::kFfpdVel:
-      ref += in.tau_d_Nm / g.velocity_gain_Nms_per_rad + in.alpha_dot_ff_rad_s;
+      ref += in.tau_d_Nm / velocity_gain_Nms_per_rad_ + in.alpha_dot_ff_rad_s;
       break;
     case ControlForm::kPdVel:
       ref += in.alpha_dot_ff_rad_s;
@@ -64,6 +66,7 @@ ControlOutput ControlLaw::update(const ControlInput& in) const {
     case ControlForm::kPd:
       break;
   }
+  const double limit = velocity_limit_rad_s_;
   ControlOutput out;
   for (int i = 0; i < kNumArms; ++i) {
     double v = ref[i];
@@ -71,24 +74,16 @@ ControlOutput ControlLaw::update(const ControlInput& in) const {
     if (!std::isfinite(v)) {
       v = 0.0;  // never forward a non-finite reference to a drive
       out.clamped[k] = true;
-    } else if (v > g.velocity_limit_rad_s) {
-      v = g.velocity_limit_rad_s;
+    } else if (v > limit) {
+      v = limit;
       out.clamped[k] = true;
-    } else if (v < -g.velocity_limit_rad_s) {
-      v = -g.velocity_limit_rad_s;
+    } else if (v < -limit) {
+      v = -limit;
       out.clamped[k] = true;
     }
     out.velocity_ref_rad_s[i] = v;
   }
   return out;
-}
-
-ControlGains default_gains(ControlForm form, const RobotParams& params) {
-  ControlGains g;
-  g.form = form;
-  g.velocity_gain_Nms_per_rad = params.drive.velocity_gain_Nms_per_rad;
-  g.velocity_limit_rad_s = params.drive.velocity_limit_rad_s;
-  return g;
 }
 
 }  // namespace robotenis

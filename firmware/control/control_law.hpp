@@ -21,6 +21,7 @@
 
 #include "core/status.hpp"
 #include "kinematics/kinematics.hpp"
+#include "params/robot_params.hpp"
 
 namespace robotenis {
 
@@ -36,8 +37,8 @@ struct ControlGains {
   // ringing near Kp = 1800 /s (with Kd = 2) and near Kd = 11 (with Kp = 400 /s).
   double kp_per_s = 400.0;  // [1/s] position gain, alpha error to velocity reference
   double kd = 2.0;          // [-] velocity-error gain; damps the position loop
-  double velocity_gain_Nms_per_rad = 30.0;  // K_V of the drives, for tau_d / K_V
-  double velocity_limit_rad_s = 15.0;       // clamp of the reference
+  // K_V (for tau_d / K_V) and the clamp of the reference are the drives' own:
+  // ControlLaw::make takes them from RobotParams::drive, their one owner.
 };
 
 struct ControlInput {
@@ -62,18 +63,20 @@ class ControlLaw {
   static constexpr double kMaxKp_per_s = 1000.0;
   static constexpr double kMaxKd = 8.0;
 
+  /// The law of `gains` for the drives `drive` (their K_V and velocity limit).
   /// @retval kInvalidArgument  a gain is negative, above its bound or not finite, or K_V / limit not > 0
-  static Result<ControlLaw> make(const ControlGains& gains);
+  static Result<ControlLaw> make(const ControlGains& gains, const DriveParams& drive);
   ControlLaw() = default;
 
   ControlOutput update(const ControlInput& in) const;
   const ControlGains& gains() const { return gains_; }
+  double velocity_gain_Nms_per_rad() const { return velocity_gain_Nms_per_rad_; }
+  double velocity_limit_rad_s() const { return velocity_limit_rad_s_; }
 
  private:
   ControlGains gains_{};
+  double velocity_gain_Nms_per_rad_ = DriveParams{}.velocity_gain_Nms_per_rad;
+  double velocity_limit_rad_s_ = DriveParams{}.velocity_limit_rad_s;
 };
-
-/// The gains of `form` with the drive parameters of `params` (K_V, velocity limit).
-ControlGains default_gains(ControlForm form, const RobotParams& params);
 
 }  // namespace robotenis

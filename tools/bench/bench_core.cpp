@@ -89,7 +89,7 @@ int main(int argc, char** argv) {
   const RobotParams params;
   const DeltaKinematics kin(params);
   const InverseDynamics dyn(params, DynamicsModel::kFull);
-  const Result<ControlLaw> law = ControlLaw::make(default_gains(ControlForm::kFfpdVel, params));
+  const Result<ControlLaw> law = ControlLaw::make(ControlGains{ControlForm::kFfpdVel}, params.drive);
   static Motion motion;
   const Vec3 waypoints[] = {{0.0, 0.0, 0.75}, {0.269, -0.261, 0.659}, {-0.035, -0.065, 0.656}, {0.261, 0.192, 0.728}};
   if (motion.build(waypoints, 4, 4.0, 98.1).status() != Status::kOk || !law.ok()) {
