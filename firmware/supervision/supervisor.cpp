@@ -19,6 +19,7 @@ const char* to_string(StopReason r) {
     case StopReason::kOperatorStop: return "operator stop";
     case StopReason::kStartMismatch: return "robot not at the motion's start";
     case StopReason::kFinished: return "motion finished";
+    case StopReason::kKinematics: return "unreachable desired pose";
   }
   return "unknown";
 }
@@ -55,17 +56,27 @@ SupervisorVerdict Supervisor::check_feedback(const DriveFeedback& fb, bool expec
   return {};
 }
 
-SupervisorVerdict Supervisor::check_tracking(const Vec3& alpha_d_rad, const Vec3& alpha_rad) const {
+SupervisorVerdict Supervisor::check_following(const Vec3& alpha_d_rad, const Vec3& alpha_rad) const {
   for (int i = 0; i < kNumArms; ++i) {
-    const auto arm = static_cast<std::int16_t>(i + 1);
     const double err = std::fabs(alpha_d_rad[i] - alpha_rad[i]);
-    if (err > limits_.following_error_rad) return {StopReason::kFollowingError, arm, err};
-    if (alpha_rad[i] < joint_.joint_min_rad - limits_.joint_margin_rad ||
-        alpha_rad[i] > joint_.joint_max_rad + limits_.joint_margin_rad) {
-      return {StopReason::kJointLimit, arm, alpha_rad[i]};
-    }
+    if (err > limits_.following_error_rad) return {StopReason::kFollowingError, static_cast<std::int16_t>(i + 1), err};
   }
   return {};
+}
+
+SupervisorVerdict Supervisor::check_joint_limits(const Vec3& alpha_rad) const {
+  for (int i = 0; i < kNumArms; ++i) {
+    // Written so that a NaN angle counts as outside.
+    const bool inside = alpha_rad[i] >= joint_.joint_min_rad - limits_.joint_margin_rad &&
+                        alpha_rad[i] <= joint_.joint_max_rad + limits_.joint_margin_rad;
+    if (!inside) return {StopReason::kJointLimit, static_cast<std::int16_t>(i + 1), alpha_rad[i]};
+  }
+  return {};
+}
+
+SupervisorVerdict Supervisor::check_tracking(const Vec3& alpha_d_rad, const Vec3& alpha_rad) const {
+  const SupervisorVerdict f = check_following(alpha_d_rad, alpha_rad);
+  return f.reason != StopReason::kNone ? f : check_joint_limits(alpha_rad);
 }
 
 SupervisorVerdict Supervisor::check_enabling(std::uint32_t ticks_enabling) const {

@@ -25,6 +25,7 @@ enum class StopReason : std::uint8_t {
   kOperatorStop,      // stop requested (signal, command)
   kStartMismatch,     // the robot does not stand at the motion's first point
   kFinished,          // the motion is done; the run ends with a controlled stop
+  kKinematics,        // the desired pose has no inverse kinematics (unreachable)
 };
 
 const char* to_string(StopReason r);
@@ -51,7 +52,11 @@ class Supervisor {
 
   /// Feedback health; call every tick with the feedback just read.
   SupervisorVerdict check_feedback(const DriveFeedback& fb, bool expect_enabled);
-  /// Tracking and joint-limit checks while the robot follows a motion.
+  /// |alpha_d - alpha| within the following-error limit on every arm.
+  SupervisorVerdict check_following(const Vec3& alpha_d_rad, const Vec3& alpha_rad) const;
+  /// Every measured angle within the joint limits widened by the margin.
+  SupervisorVerdict check_joint_limits(const Vec3& alpha_rad) const;
+  /// Both (the following error first), while the robot follows a reference.
   SupervisorVerdict check_tracking(const Vec3& alpha_d_rad, const Vec3& alpha_rad) const;
   /// Counts ticks spent enabling; kEnableTimeout once over the limit.
   SupervisorVerdict check_enabling(std::uint32_t ticks_enabling) const;
