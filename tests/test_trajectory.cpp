@@ -9,13 +9,16 @@
 #include <limits>
 #include <random>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include "core/status.hpp"
 #include "kinematics/kinematics.hpp"
 #include "params/robot_params.hpp"
 #include "support/reference_dynamics.hpp"
+#include "trajectory/path_stop.hpp"
 #include "trajectory/trajectory.hpp"
 
 #include <CppUTest/TestHarness.h>
@@ -27,6 +30,7 @@ using robotenis::Motion;
 using robotenis::MotionCheckOptions;
 using robotenis::Result;
 using robotenis::RobotParams;
+using robotenis::PathStop;
 using robotenis::Segment;
 using robotenis::Status;
 using robotenis::Vec3;
@@ -490,4 +494,98 @@ TEST(Trajectory, TableTennisMotion) {
   // Every segment is longer than the crossover (about 0.256 m), so the speed
   // limit binds everywhere and the acceleration peak stays below 10 g.
   CHECK(peak_a > 5.0 * kG);
+}
+
+// ---- The stop along the path (PathStop) ----
+
+TEST_GROUP(PathStop){};
+
+namespace {
+
+/// Runs a stop of `seg` begun at path time `t0` with the speed of the sample a
+/// tick before; returns the samples until at rest.
+std::vector<CartesianSample> stop_samples(const Segment& seg, double t0, double decel, double period) {
+  PathStop stop(decel, period, 1.5 * period);
+  stop.begin(t0, seg.eval(t0 - period).v_m_s.norm());
+  std::vector<CartesianSample> out;
+  for (int k = 0; k < 100000 && !stop.at_rest(); ++k) out.push_back(stop.step([&](double t) { return seg.eval(t); }).now);
+  return out;
+}
+
+}  // namespace
+
+TEST(PathStop, StopsOnTheLineWithinTheBoundDecelerating) {
+  // 0.5 m at 4 m/s: the speed limit binds, the segment peaks at 4 m/s in its
+  // middle and slows there at most 7.51 D / T^2 = 50.3 m/s^2 by itself.
+  const double period = 1e-3;
+  const double decel = 50.0;
+  const Vec3 a(-0.25, 0.0, 0.75), b(0.25, 0.0, 0.75);
+  const Segment seg = *Segment::make(a, b, 4.0, 98.1);
+  const double t0 = 0.5 * seg.duration_s();
+  const double v0 = seg.eval(t0 - period).v_m_s.norm();
+  const std::vector<CartesianSample> s = stop_samples(seg, t0, decel, period);
+  const Vec3 along = (b - a).normalized();
+  double off_line = 0.0, worst_decel_excess = 0.0, consistency = 0.0;
+  double prev_speed = v0;
+  for (std::size_t k = 0; k < s.size(); ++k) {
+    off_line = std::max(off_line, ((s[k].p_m - a).cross(along)).norm());
+    const double speed = s[k].v_m_s.norm();
+    CHECK(speed <= prev_speed);  // never speeds up
+    worst_decel_excess = std::max(worst_decel_excess, (prev_speed - speed) / period - decel);
+    if (speed > 0.0) CHECK(s[k].v_m_s.dot(along) > 0.0);  // forwards along the path
+    if (k + 1 < s.size()) {
+      // The position moves by the mean of two ticks' velocities (finite differences).
+      const Vec3 mean_v = 0.5 * (s[k].v_m_s + s[k + 1].v_m_s);
+      consistency = std::max(consistency, ((s[k + 1].p_m - s[k].p_m) / period - mean_v).norm());
+    }
+    prev_speed = speed;
+  }
+  // From the desired position at the switch (the first sample of the stop).
+  const double distance = (s.back().p_m - s.front().p_m).norm();
+  const double bound = v0 * v0 / (2.0 * decel);
+  std::printf("\n  path stop from %.3f m/s at %.0f m/s^2: %.2f mm in %zu ticks (bound %.2f mm), off the line %.2g m, "
+              "velocity against position %.2g m/s",
+              v0, decel, 1000.0 * distance, s.size(), 1000.0 * bound, off_line, consistency);
+  CHECK(off_line < 1e-15);
+  DOUBLES_EQUAL(0.0, s.back().v_m_s.norm(), 0.0);
+  DOUBLES_EQUAL(0.0, worst_decel_excess, 1e-9);  // the speed falls by D dt a tick, never more here
+  std::printf(", %.4f mm under v0^2/(2D)", 1000.0 * (bound - distance));
+  CHECK(distance <= bound);
+  CHECK(distance > bound - 1.5 * v0 * period);  // and the stop uses it, to within a tick and a half
+  CHECK(static_cast<double>(s.size()) <= v0 / (decel * period) + 1.0);
+  CHECK(consistency < 5e-4);  // measured 3.2e-4 m/s
+}
+
+TEST(PathStop, ASlowerPathIsFlownAsItIs) {
+  // Stopped late in a segment, the segment itself slows faster than D: the stop
+  // flies it unchanged (rate 1) to its end, and rests there.
+  const double period = 1e-3;
+  const Vec3 a(0.0, 0.0, 0.75), b(0.0, 0.1, 0.75);
+  const Segment seg = *Segment::make(a, b, 1.0, 10.0);
+  const double t0 = 0.9 * seg.duration_s();
+  const std::vector<CartesianSample> s = stop_samples(seg, t0, 50.0, period);
+  for (std::size_t k = 0; k + 1 < s.size(); ++k) {
+    const CartesianSample raw = seg.eval(t0 + static_cast<double>(k) * period);
+    CHECK((s[k].p_m - raw.p_m).norm() < 1e-15);
+    CHECK((s[k].v_m_s - raw.v_m_s).norm() < 1e-15);
+  }
+  // It comes to rest once the segment is slower than about D dt (5 cm/s): short
+  // of its end, but past where the segment was that slow.
+  double t = t0;
+  while (seg.eval(t).v_m_s.norm() > 50.0 * period) t += period;
+  const double short_of_end = (b - s.back().p_m).norm();
+  std::printf("\n  a slower path: at rest %.3g mm short of the segment's end (%.3g mm where at D dt)",
+              1000.0 * short_of_end, 1000.0 * (b - seg.eval(t).p_m).norm());
+  CHECK(short_of_end <= (b - seg.eval(t).p_m).norm());
+  CHECK(s.back().v_m_s.isZero());
+}
+
+TEST(PathStop, AtRestItStaysThere) {
+  const Segment seg = *Segment::make(Vec3(0.0, 0.0, 0.75), Vec3(0.1, 0.0, 0.75), 1.0, 10.0);
+  PathStop stop(50.0, 1e-3, 1.5e-3);
+  stop.begin(0.0, 0.0);
+  const PathStop::Samples s = stop.step([&](double t) { return seg.eval(t); });
+  CHECK(stop.at_rest());
+  CHECK(s.now.v_m_s.isZero() && s.lead.v_m_s.isZero() && s.now.a_m_s2.isZero());
+  CHECK((s.now.p_m - seg.start()).norm() == 0.0);
 }

@@ -1,0 +1,32 @@
+#include "trajectory/path_stop.hpp"
+
+namespace robotenis {
+
+void PathStop::begin(double tau_s, double speed_m_s) {
+  tau_ = tau_s;
+  tau_now_ = tau_s;
+  speed_ = speed_m_s > 0.0 ? speed_m_s : 0.0;
+  at_rest_ = false;
+}
+
+CartesianSample PathStop::scale(const CartesianSample& raw, double cap, double& rate) const {
+  CartesianSample out;
+  out.p_m = raw.p_m;
+  if (!(cap > 0.0)) {
+    rate = 0.0;  // at rest where the path stands now
+    return out;
+  }
+  const double speed = raw.v_m_s.norm();
+  if (speed <= cap) {
+    rate = 1.0;  // the path is slower than the stop here: fly it as it is
+    return raw;
+  }
+  // Slowed to the cap, and decelerating along the path (straight: along v).
+  rate = cap / speed;
+  const Vec3 along = raw.v_m_s / speed;
+  out.v_m_s = along * cap;
+  out.a_m_s2 = along * -decel_;
+  return out;
+}
+
+}  // namespace robotenis
