@@ -7,8 +7,14 @@ add_library(robotenis_firmware STATIC
   kinematics/kinematics.cpp
   dynamics/inverse_dynamics.cpp
   trajectory/trajectory.cpp
+  trajectory/path_stop.cpp
   control/control_law.cpp
   supervision/supervisor.cpp
+  controller/controller_config.cpp
+  controller/feedback_estimator.cpp
+  controller/reference_generator.cpp
+  controller/joint_reference.cpp
+  controller/sequencer.cpp
   controller/controller.cpp
 )
 target_include_directories(robotenis_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

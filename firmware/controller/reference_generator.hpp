@@ -1,0 +1,44 @@
+// The trajectory task: the desired Cartesian motion of the tick, now and at the
+// feed-forward lead instant, from the reference the sequencer plans (a hold, the
+// approach segment, the motion) and, when the plan says stop, slowed along that
+// path to rest (PathStop).
+//
+// Reads:  tick, plan.   Writes: reference_valid, desired, lead, path_time_s,
+//         motion_time_s, segment, path_speed_m_s, path_at_rest.
+#pragma once
+
+#include <cstdint>
+
+#include "controller/tick_signals.hpp"
+#include "trajectory/path_stop.hpp"
+#include "trajectory/trajectory.hpp"
+
+namespace robotenis {
+
+class ReferenceGenerator {
+ public:
+  ReferenceGenerator() = default;
+  /// lead_s: how far ahead the feed-forward sample is; stop_decel_m_s2 > 0.
+  ReferenceGenerator(double period_s, double lead_s, double stop_decel_m_s2)
+      : period_(period_s), lead_(lead_s), stop_(stop_decel_m_s2, period_s, lead_s) {}
+
+  void set_motion(const Motion* motion) { motion_ = motion; }
+  void update(TickSignals& pins);
+
+ private:
+  CartesianSample path_at(const ReferencePlan& plan, double tau_s) const;
+  void fly(TickSignals& pins);
+
+  double period_ = 0.0;
+  double lead_ = 0.0;
+  PathStop stop_{};
+  const Motion* motion_ = nullptr;
+  int hint_ = 0;  // the motion segment of the last sample (constant-time lookup)
+  ReferenceKind kind_ = ReferenceKind::kNone;
+  std::uint64_t start_tick_ = 0;
+  bool stopping_ = false;
+  double last_tau_ = 0.0;    // path time of the last tick's sample
+  double last_speed_ = 0.0;  // its speed
+};
+
+}  // namespace robotenis

@@ -1,0 +1,239 @@
+#include "controller/sequencer.hpp"
+
+#include <cmath>
+
+namespace robotenis {
+
+Sequencer::Sequencer(const RobotParams& params, const ControllerConfig& config)
+    : config_(config),
+      kin_(params),
+      supervisor_(config.supervision, params.limits),
+      period_(params.control_period_s) {}
+
+ControllerState Sequencer::state() const {
+  switch (mode_) {
+    case SequencerMode::kIdle: return ControllerState::kIdle;
+    case SequencerMode::kEnabling:
+    case SequencerMode::kApproach:
+    case SequencerMode::kHolding: return ControllerState::kEnabling;
+    case SequencerMode::kMotion: return ControllerState::kRunning;
+    case SequencerMode::kDone: return ControllerState::kDone;
+    case SequencerMode::kStopping: return ControllerState::kStopping;
+    case SequencerMode::kStopped: return ControllerState::kStopped;
+  }
+  return ControllerState::kStopped;
+}
+
+Status Sequencer::request_start() {
+  if (motion_ == nullptr || mode_ != SequencerMode::kIdle) return Status::kNotReady;
+  start_requested_ = true;
+  return Status::kOk;
+}
+
+bool Sequencer::active() const {
+  return mode_ == SequencerMode::kEnabling || mode_ == SequencerMode::kApproach || mode_ == SequencerMode::kHolding ||
+         mode_ == SequencerMode::kMotion || mode_ == SequencerMode::kDone;
+}
+
+void Sequencer::enter(SequencerMode m) {
+  mode_ = m;
+  mode_ticks_ = 0;
+}
+
+void Sequencer::hold_at(Vec3 p_m) {
+  plan_ = ReferencePlan{};
+  plan_.kind = ReferenceKind::kHold;
+  plan_.hold_p_m = p_m;
+}
+
+bool Sequencer::check(const SupervisorVerdict& v, TickSignals& pins) {
+  if (v.reason == StopReason::kNone) return false;
+  request_stop(v.reason, v.arm, pins);
+  return true;
+}
+
+void Sequencer::request_stop(StopReason reason, std::int16_t arm, TickSignals& pins) {
+  if (mode_ == SequencerMode::kStopping || mode_ == SequencerMode::kStopped) return;  // the first reason stands
+  const SequencerMode from = mode_;
+  start_requested_ = false;
+  reason_ = reason;
+  arm_ = arm;
+  enter(SequencerMode::kStopping);
+  if (from == SequencerMode::kIdle) {
+    mode_ = SequencerMode::kStopped;  // nothing was ever enabled
+    phase_ = StopPhase::kNone;
+    plan_ = ReferencePlan{};
+  } else if (from == SequencerMode::kEnabling) {
+    phase_ = StopPhase::kDisable;  // not every drive holds yet: none may come up now
+    plan_ = ReferencePlan{};
+  } else if (reason == StopReason::kKinematics || reason == StopReason::kFollowingError) {
+    // No reference can be computed, or the arms are not where the reference is
+    // (closing the loop would yank them back at the velocity limit): brake.
+    phase_ = StopPhase::kBrake;
+    plan_ = ReferencePlan{};
+  } else {
+    phase_ = StopPhase::kPath;  // decelerate along the path being flown (a hold is at rest)
+    plan_.stop = true;
+  }
+  publish(pins);
+}
+
+void Sequencer::update(TickSignals& pins) {
+  const bool expect_enabled = mode_ == SequencerMode::kApproach || mode_ == SequencerMode::kHolding ||
+                              mode_ == SequencerMode::kMotion || mode_ == SequencerMode::kDone;
+  const SupervisorVerdict fb = supervisor_.check_feedback(pins.feedback, expect_enabled);
+  ++mode_ticks_;
+  if (active() && check(fb, pins)) return;
+  if (active() && !pins.kinematics_ok) {
+    request_stop(StopReason::kKinematics, pins.kinematics_arm, pins);
+    return;
+  }
+  switch (mode_) {
+    case SequencerMode::kIdle: on_idle(pins, fb); break;
+    case SequencerMode::kEnabling: on_enabling(pins); break;
+    case SequencerMode::kApproach: on_approach(pins); break;
+    case SequencerMode::kHolding: on_holding(pins); break;
+    case SequencerMode::kMotion: on_motion(pins); break;
+    case SequencerMode::kStopping: on_stopping(pins); break;
+    case SequencerMode::kDone:
+    case SequencerMode::kStopped: break;
+  }
+  publish(pins);
+}
+
+void Sequencer::on_idle(TickSignals& pins, const SupervisorVerdict& feedback) {
+  if (!start_requested_) return;
+  // A drive that reports a fault is never enabled.
+  for (int i = 0; i < kNumArms; ++i) {
+    const DriveFault f = pins.feedback.axis[static_cast<std::size_t>(i)].fault;
+    if (f != DriveFault::kNone) {
+      request_stop(stop_reason_of(f), f == DriveFault::kBusOff ? 0 : static_cast<std::int16_t>(i + 1), pins);
+      return;
+    }
+  }
+  if (pins.have_feedback) {
+    if (check(feedback, pins)) return;  // an axis fell silent again before anything was enabled
+  } else {
+    // Waiting for the drives' first feedback (a CAN bus takes ~20 ticks to come up).
+    if (static_cast<double>(++idle_wait_ticks_) * period_ > config_.start_timeout_s) {
+      request_stop(StopReason::kFeedbackLost, 0, pins);
+    }
+    return;
+  }
+  // The robot must stand near the motion's start before anything is enabled.
+  const Result<Vec3> p = kin_.forward(pins.alpha_rad);
+  if (!p.ok() || (*p - motion_->segment(0).start()).norm() > config_.approach_tolerance_m) {
+    request_stop(StopReason::kStartMismatch, 0, pins);  // from idle: stopped, never enabled
+    return;
+  }
+  enabling_ticks_ = 0;
+  hold_at(*p);  // enable holding where the robot stands
+  enter(SequencerMode::kEnabling);
+}
+
+void Sequencer::on_enabling(TickSignals& pins) {
+  bool all_enabled = true;
+  for (const AxisFeedback& a : pins.feedback.axis) all_enabled = all_enabled && a.enabled;
+  if (!all_enabled) {
+    // Free arms move while the drives come up: follow them, so that enabling does not jolt.
+    const Result<Vec3> p = kin_.forward(pins.alpha_rad);
+    if (p.ok()) hold_at(*p);
+    (void)check(supervisor_.check_enabling(++enabling_ticks_), pins);  // a stop is all there is to do
+    return;
+  }
+  // Every drive holds: move to the motion's start along a straight segment.
+  const Vec3 start = motion_->segment(0).start();
+  const Result<Segment> seg =
+      Segment::make(plan_.hold_p_m, start, config_.approach_speed_m_s, config_.approach_accel_m_s2);
+  if (!seg.ok()) {
+    hold_at(start);  // standing on it already (a segment of zero length)
+    enter(SequencerMode::kHolding);
+    return;
+  }
+  plan_ = ReferencePlan{};
+  plan_.kind = ReferenceKind::kApproach;
+  plan_.approach = *seg;
+  plan_.start_tick = pins.tick + 1;
+  enter(SequencerMode::kApproach);
+}
+
+void Sequencer::on_approach(TickSignals& pins) {
+  // The approach is supervised like the motion itself.
+  if (check(supervisor_.check_tracking(pins.alpha_d_rad, pins.alpha_rad), pins)) return;
+  if (pins.path_time_s >= plan_.approach.duration_s()) {
+    hold_at(plan_.approach.end());
+    enter(SequencerMode::kHolding);
+  }
+}
+
+void Sequencer::on_holding(TickSignals& pins) {
+  if (check(supervisor_.check_tracking(pins.alpha_d_rad, pins.alpha_rad), pins)) return;
+  if (elapsed_s() < config_.enable_settle_s) return;
+  const Result<Vec3> p = kin_.forward(pins.alpha_rad);
+  if (!p.ok() || (*p - motion_->segment(0).start()).norm() > config_.start_tolerance_m) {
+    request_stop(StopReason::kStartMismatch, 0, pins);
+    return;
+  }
+  plan_ = ReferencePlan{};
+  plan_.kind = ReferenceKind::kMotion;
+  plan_.start_tick = pins.tick + 1;
+  enter(SequencerMode::kMotion);
+}
+
+void Sequencer::on_motion(TickSignals& pins) {
+  if (check(supervisor_.check_tracking(pins.alpha_d_rad, pins.alpha_rad), pins)) return;
+  if (pins.motion_time_s >= motion_->duration_s() + config_.settle_s) {
+    hold_at(motion_->segment(motion_->segment_count() - 1).end());
+    enter(SequencerMode::kDone);
+  }
+}
+
+void Sequencer::on_stopping(TickSignals& pins) {
+  const auto next = [this](StopPhase p) {
+    phase_ = p;
+    mode_ticks_ = 0;
+    if (p == StopPhase::kBrake || p == StopPhase::kDisable) plan_ = ReferencePlan{};
+  };
+  switch (phase_) {
+    case StopPhase::kPath:
+    case StopPhase::kSettle: {
+      // A measured angle (not one carried on over a missing sample) past the joint limits: brake at once.
+      if (pins.all_measured && supervisor_.check_joint_limits(pins.alpha_rad).reason != StopReason::kNone) {
+        next(StopPhase::kBrake);
+      } else if (phase_ == StopPhase::kPath) {
+        if (pins.path_at_rest) next(StopPhase::kSettle);
+      } else {
+        const bool still = pins.alpha_dot_rad_s.cwiseAbs().maxCoeff() <= config_.stop_settle_rate_rad_s;
+        if (still || elapsed_s() >= config_.stop_settle_s) next(StopPhase::kDisable);
+      }
+      break;
+    }
+    case StopPhase::kBrake: next(StopPhase::kDisable); break;
+    case StopPhase::kDisable:
+      if (!pins.enable) {  // this tick's command disabled the drives
+        enter(SequencerMode::kStopped);
+        phase_ = StopPhase::kNone;
+      }
+      break;
+    case StopPhase::kNone: break;
+  }
+}
+
+void Sequencer::publish(TickSignals& pins) const {
+  pins.mode = mode_;
+  pins.stop_phase = phase_;
+  pins.state = state();
+  pins.plan = plan_;
+  DriveOutput out = DriveOutput::kClosedLoop;
+  if (mode_ == SequencerMode::kIdle || mode_ == SequencerMode::kStopped || phase_ == StopPhase::kDisable) {
+    out = DriveOutput::kDisabled;
+  } else if (phase_ == StopPhase::kBrake) {
+    out = DriveOutput::kBrake;
+  }
+  pins.drive_output = out;
+  pins.following_path = out == DriveOutput::kClosedLoop && plan_.kind != ReferenceKind::kNone;
+  pins.stop_reason = reason_;
+  pins.stop_arm = arm_;
+}
+
+}  // namespace robotenis

@@ -1,0 +1,84 @@
+// The supervision task: the controller's state machine. It owns the mode
+//
+//   idle -> enabling -> approach -> holding -> motion -> done
+//      \________\__________\__________\_________\_______\__-> stopping -> stopped
+//
+// checks the feedback, the following error and the joint limits, plans the
+// reference the trajectory task is to produce (ReferencePlan) and tells the
+// control task what to send (DriveOutput). Its decisions take effect from the
+// next tick (it runs after the write).
+//
+// The stop: from the approach or the motion, a deceleration along the path being
+// flown (PathStop), closed loop; from holding or done, the pose held. At rest,
+// once the arms are still, the drives are disabled. A measured joint-limit
+// breach during a stop, a following error, or a desired pose without inverse
+// kinematics brakes at once (every reference zero, then disable). While the drives come up (not every
+// one enabled yet) a stop disables them at once: none may come up then.
+//
+// Reads:  tick, feedback, alpha_rad, alpha_dot_rad_s, all_measured, have_feedback,
+//         alpha_d_rad, kinematics_ok, kinematics_arm, path_time_s, motion_time_s,
+//         path_at_rest, enable.
+// Writes: mode, stop_phase, state, plan, drive_output, following_path, stop_reason, stop_arm.
+#pragma once
+
+#include <cstdint>
+
+#include "controller/controller_config.hpp"
+#include "controller/tick_signals.hpp"
+#include "kinematics/kinematics.hpp"
+#include "supervision/supervisor.hpp"
+#include "trajectory/trajectory.hpp"
+
+namespace robotenis {
+
+class Sequencer {
+ public:
+  Sequencer() = default;
+  Sequencer(const RobotParams& params, const ControllerConfig& config);
+
+  void set_motion(const Motion* motion) { motion_ = motion; }
+  /// @retval kNotReady  no motion, or not idle
+  Status request_start();
+  /// Brings the robot to a controlled stop from any active mode; the first reason stands.
+  void request_stop(StopReason reason, std::int16_t arm, TickSignals& pins);
+
+  /// The supervision task.
+  void update(TickSignals& pins);
+
+  SequencerMode mode() const { return mode_; }
+  StopPhase stop_phase() const { return phase_; }
+  ControllerState state() const;
+  StopReason stop_reason() const { return reason_; }
+  std::int16_t stop_arm() const { return arm_; }
+
+ private:
+  bool active() const;
+  bool check(const SupervisorVerdict& v, TickSignals& pins);
+  void enter(SequencerMode m);
+  void hold_at(Vec3 p_m);  // by value: p_m may point into plan_
+  void on_idle(TickSignals& pins, const SupervisorVerdict& feedback);
+  void on_enabling(TickSignals& pins);
+  void on_approach(TickSignals& pins);
+  void on_holding(TickSignals& pins);
+  void on_motion(TickSignals& pins);
+  void on_stopping(TickSignals& pins);
+  void publish(TickSignals& pins) const;
+  double elapsed_s() const { return static_cast<double>(mode_ticks_) * period_; }
+
+  ControllerConfig config_{};
+  DeltaKinematics kin_{RobotParams{}};
+  Supervisor supervisor_{};
+  double period_ = 0.0;
+  const Motion* motion_ = nullptr;
+  SequencerMode mode_ = SequencerMode::kIdle;
+  StopPhase phase_ = StopPhase::kNone;
+  ReferencePlan plan_{};
+  StopReason reason_ = StopReason::kNone;
+  std::int16_t arm_ = 0;
+  bool start_requested_ = false;
+  std::uint32_t mode_ticks_ = 0;       // ticks in the current mode (or stop phase)
+  std::uint32_t idle_wait_ticks_ = 0;  // ticks since start() without usable feedback
+  std::uint32_t enabling_ticks_ = 0;   // ticks spent bringing the drives up
+};
+
+}  // namespace robotenis
