@@ -31,12 +31,16 @@ const char* to_string(ControlForm f);
 /// Parses "ffpd", "ffpd-vel", "pd-vel" or "pd". @retval kInvalidArgument otherwise.
 Status parse_control_form(const char* text, ControlForm& out);
 
+/// The default gains, tuned on the reference robot in the simulation.
+inline constexpr double kDefaultKp_per_s = 400.0;
+inline constexpr double kDefaultKd = 2.0;
+
 struct ControlGains {
   ControlForm form = ControlForm::kFfpdVel;
   // Defaults tuned on the reference robot in the simulation: the loop goes
   // ringing near Kp = 1800 /s (with Kd = 2) and near Kd = 11 (with Kp = 400 /s).
-  double kp_per_s = 400.0;  // [1/s] position gain, alpha error to velocity reference
-  double kd = 2.0;          // [-] velocity-error gain; damps the position loop
+  double kp_per_s = kDefaultKp_per_s;  // [1/s] position gain, alpha error to velocity reference
+  double kd = kDefaultKd;          // [-] velocity-error gain; damps the position loop
   // K_V (for tau_d / K_V) and the clamp of the reference are the drives' own:
   // ControlLaw::make takes them from RobotParams::drive, their one owner.
 };

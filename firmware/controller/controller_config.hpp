@@ -9,39 +9,52 @@
 
 namespace robotenis {
 
+// The defaults (see the fields below for what each means and why).
+inline constexpr double kDefaultFeedforwardLeadPeriods = 1.5;
+inline constexpr double kDefaultSettle_s = 0.1;
+inline constexpr double kDefaultEnableSettle_s = 0.05;
+inline constexpr double kDefaultStopDecel_m_s2 = 50.0;
+inline constexpr double kDefaultStopSettle_s = 0.05;
+inline constexpr double kDefaultStopSettleRate_rad_s = 0.02;
+inline constexpr double kDefaultApproachTolerance_m = 0.010;
+inline constexpr double kDefaultApproachSpeed_m_s = 0.05;
+inline constexpr double kDefaultApproachAccel_m_s2 = 0.5;
+inline constexpr double kDefaultStartTimeout_s = 1.0;
+inline constexpr double kDefaultStartTolerance_m = 0.002;
+
 struct ControllerConfig {
   ControlGains gains{};
   DynamicsModel model = DynamicsModel::kFull;
   /// The feed-forward is computed for the instant its command acts: one tick of
   /// transport delay plus half a tick of zero-order hold, in control periods.
   /// 0 computes it for the tick's own instant.
-  double feedforward_lead_periods = 1.5;
+  double feedforward_lead_periods = kDefaultFeedforwardLeadPeriods;
   /// Hold after the motion's end before reporting kDone.
-  double settle_s = 0.1;
+  double settle_s = kDefaultSettle_s;
   /// Hold at the motion's start, after the approach, so that the enabling
   /// transient has died out before the motion starts.
-  double enable_settle_s = 0.05;
+  double enable_settle_s = kDefaultEnableSettle_s;
   /// Deceleration along the path in a controlled stop [m/s^2]: from 4 m/s the
   /// robot stops within (4 m/s)^2 / (2 x 50 m/s^2) = 160 mm and 80 ms, at about
   /// the torques of the motion itself.
-  double stop_decel_m_s2 = 50.0;
+  double stop_decel_m_s2 = kDefaultStopDecel_m_s2;
   /// At rest after a stop, the drives are disabled once every arm is slower
   /// than stop_settle_rate_rad_s, or after stop_settle_s at the latest.
-  double stop_settle_s = 0.05;
-  double stop_settle_rate_rad_s = 0.02;
+  double stop_settle_s = kDefaultStopSettle_s;
+  double stop_settle_rate_rad_s = kDefaultStopSettleRate_rad_s;
   /// Before the drives are enabled the robot must stand within this of the
   /// motion's first point (free arms sag while the drives come up); otherwise
   /// the drives are never enabled. Enabled, the controller first holds where
   /// the robot stands, then moves it to the point along a straight segment
   /// under approach_speed_m_s and approach_accel_m_s2.
-  double approach_tolerance_m = 0.010;
-  double approach_speed_m_s = 0.05;
-  double approach_accel_m_s2 = 0.5;
+  double approach_tolerance_m = kDefaultApproachTolerance_m;
+  double approach_speed_m_s = kDefaultApproachSpeed_m_s;
+  double approach_accel_m_s2 = kDefaultApproachAccel_m_s2;
   /// After start(), the drives must report feedback within this, or the start
   /// is abandoned (kFeedbackLost) without enabling anything.
-  double start_timeout_s = 1.0;
+  double start_timeout_s = kDefaultStartTimeout_s;
   /// After the enable settle time it must stand within this to start.
-  double start_tolerance_m = 0.002;
+  double start_tolerance_m = kDefaultStartTolerance_m;
   SupervisorLimits supervision{};
 };
 

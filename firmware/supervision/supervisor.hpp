@@ -32,11 +32,17 @@ const char* to_string(StopReason r);
 /// The stop a drive's fault calls for (kNone for none).
 StopReason stop_reason_of(DriveFault f);
 
+// The default limits (see the fields below).
+inline constexpr double kDefaultFollowingError_rad = 0.05;
+inline constexpr double kDefaultJointMargin_rad = 0.02;
+inline constexpr std::uint32_t kDefaultFeedbackTimeoutTicks = 3;
+inline constexpr std::uint32_t kDefaultEnableTimeoutTicks = 500;
+
 struct SupervisorLimits {
-  double following_error_rad = 0.05;   // ~ 20 mm at the tool
-  double joint_margin_rad = 0.02;      // beyond the joint limits before stopping
-  std::uint32_t feedback_timeout_ticks = 3;  // consecutive ticks without fresh feedback
-  std::uint32_t enable_timeout_ticks = 500;
+  double following_error_rad = kDefaultFollowingError_rad;   // ~ 20 mm at the tool
+  double joint_margin_rad = kDefaultJointMargin_rad;      // beyond the joint limits before stopping
+  std::uint32_t feedback_timeout_ticks = kDefaultFeedbackTimeoutTicks;  // consecutive ticks without fresh feedback
+  std::uint32_t enable_timeout_ticks = kDefaultEnableTimeoutTicks;
 };
 
 struct SupervisorVerdict {

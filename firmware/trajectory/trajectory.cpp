@@ -7,6 +7,22 @@ namespace {
 
 bool all_finite(const Vec3& v) { return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z()); }
 
+// The 4-5-6-7 polynomial s(u) = 35u^4 - 84u^5 + 70u^6 - 20u^7 and its derivatives
+// s' = 140 u^3 (1-u)^3, s'' = 420 u^2 (1-u)^2 (1-2u), s''' = 840 u (1-u) (1 - 5u + 5u^2).
+constexpr double kS4 = 35.0;
+constexpr double kS5 = -84.0;
+constexpr double kS6 = 70.0;
+constexpr double kS7 = -20.0;
+constexpr double kDs = 140.0;
+constexpr double kD2s = 420.0;
+constexpr double kD3s = 840.0;
+constexpr double kD3sRoot = 5.0;  // the 5 of 1 - 5u + 5u^2
+/// The peak of |s''| is at u* = (5 - sqrt 5) / 10.
+constexpr double kPeakAccelRootA = 5.0;
+constexpr double kPeakAccelRootB = 10.0;
+/// A segment is validated at most at this many sample points.
+constexpr double kMaxValidationSamples = 1e7;
+
 // s and its derivatives with respect to u.
 struct Profile {
   double s, ds, d2s, d3s;
@@ -17,18 +33,18 @@ Profile profile(double u) {
   const double u3 = u2 * u;
   const double w = 1.0 - u;
   Profile pr;
-  pr.s = u2 * u2 * (35.0 + u * (-84.0 + u * (70.0 - 20.0 * u)));
-  pr.ds = 140.0 * u3 * w * w * w;
-  pr.d2s = 420.0 * u2 * w * w * (1.0 - 2.0 * u);
-  pr.d3s = 840.0 * u * w * (1.0 + u * (-5.0 + 5.0 * u));
+  pr.s = u2 * u2 * (kS4 + u * (kS5 + u * (kS6 + kS7 * u)));
+  pr.ds = kDs * u3 * w * w * w;
+  pr.d2s = kD2s * u2 * w * w * (1.0 - 2.0 * u);
+  pr.d3s = kD3s * u * w * (1.0 + u * (-kD3sRoot + kD3sRoot * u));
   return pr;
 }
 
 }  // namespace
 
 double peak_acceleration_factor() {
-  const double u = (5.0 - std::sqrt(5.0)) / 10.0;
-  return 420.0 * u * u * (1.0 - u) * (1.0 - u) * (1.0 - 2.0 * u);
+  const double u = (kPeakAccelRootA - std::sqrt(kPeakAccelRootA)) / kPeakAccelRootB;
+  return kD2s * u * u * (1.0 - u) * (1.0 - u) * (1.0 - 2.0 * u);
 }
 
 Result<Segment> Segment::make(const Vec3& start_m, const Vec3& end_m, double v_max_m_s, double a_max_m_s2) {
@@ -87,7 +103,7 @@ Result<void> Motion::build(const Vec3* waypoints_m, int count, double v_max_m_s,
       return e;
     }
     segments_[static_cast<std::size_t>(i)] = *s;
-    start_s_[static_cast<std::size_t>(i + 1)] = start_s_[static_cast<std::size_t>(i)] + s->duration_s();
+    start_s_[static_cast<std::size_t>(i) + 1U] = start_s_[static_cast<std::size_t>(i)] + s->duration_s();
   }
   count_ = count - 1;
   return Error{};
@@ -143,8 +159,9 @@ Result<void> validate_motion(const Motion& motion, const DeltaKinematics& kin, c
       }
     }
     const double n_samples = std::ceil(seg.duration_s() / options.sample_period_s);
-    if (!(n_samples < 1e7)) {
-      return Error{Status::kInvalidArgument, 0, "too many validation samples in a segment", n_samples, 1e7, index};
+    if (!(n_samples < kMaxValidationSamples)) {
+      return Error{Status::kInvalidArgument, 0, "too many validation samples in a segment", n_samples,
+                   kMaxValidationSamples, index};
     }
     const int steps = static_cast<int>(n_samples);
     for (int n = 0; n <= steps; ++n) {
