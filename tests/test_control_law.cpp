@@ -334,11 +334,12 @@ TEST(ControlLaw, ClosedLoopVelocityFeedForwardTracksAndLiteralFormLags) {
   CHECK(vel.max_torque_Nm < 150.0 && lit.max_torque_Nm < 150.0);
   // Literal eq. (11): a lag of about alpha_dot_d / Kp, behind the motion.
   CHECK(lit.error_at_peak_rad > 0.0);
-  DOUBLES_EQUAL(1.0, lit.error_at_peak_rad / lag, 0.10);
-  DOUBLES_EQUAL(1.0, lit.max_error_rad / lag, 0.10);
+  DOUBLES_EQUAL(1.0, lit.error_at_peak_rad / lag, 0.005);  // measured 0.9988
+  DOUBLES_EQUAL(1.0, lit.max_error_rad / lag, 0.005);
   // With the desired rate fed forward the error is a sampling residue.
-  CHECK(vel.max_error_rad < 0.01 * lag);
+  CHECK(vel.max_error_rad < 1e-3 * lag);  // measured 1.56e-5 rad, 8.6e-4 of the lag
   // The lag scales as 1/Kp: doubling Kp halves it.
   const LoopResult lit2 = run_loop(ControlForm::kFfpd, 2.0 * kp, prof);
-  DOUBLES_EQUAL(0.5, lit2.error_at_peak_rad / lit.error_at_peak_rad, 0.05);
+  std::printf("  doubled Kp: lag ratio %.5f\n", lit2.error_at_peak_rad / lit.error_at_peak_rad);
+  DOUBLES_EQUAL(0.5, lit2.error_at_peak_rad / lit.error_at_peak_rad, 0.005);
 }

@@ -208,9 +208,12 @@ TEST(Trajectory, SeedTestMotionDuration) {
   const Result<Segment> seg = Segment::make(Vec3(0.0, 0.0, 0.75), Vec3(-0.2, 0.2, 0.75), 2.0, 4.0 * kG);
   CHECK(seg.ok());
   std::printf("\n  trajectory: seed test motion lasts %.6f s\n", seg->duration_s());
-  DOUBLES_EQUAL(0.3094, seg->duration_s(), 0.0005);
+  // The speed limit binds: T = (35/16) L / v_max, L = 0.2 sqrt(2) m (the paper's 0.3094 s).
+  DOUBLES_EQUAL(35.0 / 16.0 * 0.2 * std::sqrt(2.0) / 2.0, seg->duration_s(), 1e-15);
+  DOUBLES_EQUAL(0.3094, seg->duration_s(), 0.00005);
   const Peaks pk = sample_peaks(*seg, 20000);
-  DOUBLES_EQUAL(2.0, pk.v, 2.0 * 1e-3);
+  std::printf("  sampled peak speed %.9f m/s\n", pk.v);
+  DOUBLES_EQUAL(2.0, pk.v, 1e-8);  // 20000 samples include u = 1/2
 }
 
 TEST(Trajectory, SegmentRejectsBadInput) {
@@ -487,13 +490,19 @@ TEST(Trajectory, TableTennisMotion) {
   std::printf("\n  trajectory: table tennis: %.6f s rest to rest, shortest segment %.4f m, peaks %.4f m/s, "
               "%.3f m/s^2 (%.2f g), joint rate %.2f rad/s\n",
               m.duration_s(), min_len, peak_v, peak_a, peak_a / kG, peak_rate);
-  DOUBLES_EQUAL(4.5, m.duration_s(), 0.25);
-  DOUBLES_EQUAL(4.0, peak_v, 4.0 * 1e-3);
+  // Every segment is speed-bound: the duration in closed form is (35/16) sum(L) / v_max.
+  double length = 0.0;
+  for (int i = 0; i < 20; ++i) length += m.segment(i).length_m();
+  DOUBLES_EQUAL(35.0 / 16.0 * length / 4.0, m.duration_s(), 1e-12);
+  DOUBLES_EQUAL(4.509, m.duration_s(), 0.0005);
+  DOUBLES_EQUAL(4.0, peak_v, 1e-6);  // sampled every 10 us
   CHECK(peak_v <= 4.0 * (1.0 + 1e-12));
   CHECK(peak_a <= 10.0 * kG * (1.0 + 1e-12));
   // Every segment is longer than the crossover (about 0.256 m), so the speed
-  // limit binds everywhere and the acceleration peak stays below 10 g.
-  CHECK(peak_a > 5.0 * kG);
+  // limit binds everywhere and the acceleration peaks, below 10 g, on the
+  // shortest: 7.5131884 L / T^2 with T = (35/16) L / v_max.
+  const double t_min = robotenis::kPeakVelocityFactor * min_len / 4.0;
+  DOUBLES_EQUAL(robotenis::peak_acceleration_factor() * min_len / (t_min * t_min), peak_a, 1e-3);
 }
 
 // ---- The stop along the path (PathStop) ----
