@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include <Eigen/Geometry>
@@ -20,6 +21,8 @@
 using namespace robotenis;
 
 namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 /// Ideal velocity-servo drives: the position integrates the command of the
 /// previous tick exactly; enabling takes `enable_delay` ticks. Faults and
@@ -487,7 +490,7 @@ TEST(Controller, BadConfigurationIsRefused) {
   cfg.gains.kp_per_s = -1.0;
   CHECK(ctl.configure(RobotParams{}, cfg, drives).status() == Status::kInvalidArgument);
   cfg = ControllerConfig{};
-  cfg.feedforward_lead_periods = NAN;
+  cfg.feedforward_lead_periods = kNaN;
   CHECK(ctl.configure(RobotParams{}, cfg, drives).status() == Status::kInvalidArgument);
   struct Case {
     double ControllerConfig::*field;
@@ -499,7 +502,7 @@ TEST(Controller, BadConfigurationIsRefused) {
       {&ControllerConfig::approach_speed_m_s, 1e-9, "approach speed"},
       {&ControllerConfig::approach_speed_m_s, 50.0, "approach speed"},
       {&ControllerConfig::approach_accel_m_s2, 0.0, "approach acceleration"},
-      {&ControllerConfig::approach_accel_m_s2, NAN, "approach acceleration"},
+      {&ControllerConfig::approach_accel_m_s2, kNaN, "approach acceleration"},
       {&ControllerConfig::start_timeout_s, 0.0, "start timeout"},
       {&ControllerConfig::start_timeout_s, -1.0, "start timeout"},
       {&ControllerConfig::start_timeout_s, 1e9, "start timeout"},
@@ -609,7 +612,7 @@ TEST(FeedbackEstimator, AMissingSampleIsCarriedOnAtTheReferenceRateWhenFollowing
   est.update(pins);
   DOUBLES_EQUAL(0.203 + 10.0 * dt, pins.alpha_rad[1], 1e-15);
   // A sample that is not a number is a missing one.
-  sample(pins, Vec3(0.1, NAN, 0.3));
+  sample(pins, Vec3(0.1, kNaN, 0.3));
   est.update(pins);
   CHECK(!pins.all_measured);
   CHECK(std::isfinite(pins.alpha_rad[1]));
