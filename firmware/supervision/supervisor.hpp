@@ -25,17 +25,24 @@ enum class StopReason : std::uint8_t {
   kOperatorStop,      // stop requested (signal, command)
   kStartMismatch,     // the robot does not stand at the motion's first point
   kFinished,          // the motion is done; the run ends with a controlled stop
+  kKinematics,        // the desired pose has no inverse kinematics (unreachable)
 };
 
 const char* to_string(StopReason r);
 /// The stop a drive's fault calls for (kNone for none).
 StopReason stop_reason_of(DriveFault f);
 
+// The default limits (see the fields below).
+inline constexpr double kDefaultFollowingError_rad = 0.05;
+inline constexpr double kDefaultJointMargin_rad = 0.02;
+inline constexpr std::uint32_t kDefaultFeedbackTimeoutTicks = 3;
+inline constexpr std::uint32_t kDefaultEnableTimeoutTicks = 500;
+
 struct SupervisorLimits {
-  double following_error_rad = 0.05;   // ~ 20 mm at the tool
-  double joint_margin_rad = 0.02;      // beyond the joint limits before stopping
-  std::uint32_t feedback_timeout_ticks = 3;  // consecutive ticks without fresh feedback
-  std::uint32_t enable_timeout_ticks = 500;
+  double following_error_rad = kDefaultFollowingError_rad;   // ~ 20 mm at the tool
+  double joint_margin_rad = kDefaultJointMargin_rad;      // beyond the joint limits before stopping
+  std::uint32_t feedback_timeout_ticks = kDefaultFeedbackTimeoutTicks;  // consecutive ticks without fresh feedback
+  std::uint32_t enable_timeout_ticks = kDefaultEnableTimeoutTicks;
 };
 
 struct SupervisorVerdict {
@@ -51,7 +58,11 @@ class Supervisor {
 
   /// Feedback health; call every tick with the feedback just read.
   SupervisorVerdict check_feedback(const DriveFeedback& fb, bool expect_enabled);
-  /// Tracking and joint-limit checks while the robot follows a motion.
+  /// |alpha_d - alpha| within the following-error limit on every arm.
+  SupervisorVerdict check_following(const Vec3& alpha_d_rad, const Vec3& alpha_rad) const;
+  /// Every measured angle within the joint limits widened by the margin.
+  SupervisorVerdict check_joint_limits(const Vec3& alpha_rad) const;
+  /// Both (the following error first), while the robot follows a reference.
   SupervisorVerdict check_tracking(const Vec3& alpha_d_rad, const Vec3& alpha_rad) const;
   /// Counts ticks spent enabling; kEnableTimeout once over the limit.
   SupervisorVerdict check_enabling(std::uint32_t ticks_enabling) const;
