@@ -1,0 +1,157 @@
+// Board support of QEMU's mps2-an500 (an MPS2 board with the AN500 image: a
+// Cortex-M7 with a double-precision FPU at 25 MHz): the vector table, the
+// console on UART0, the clock on CMSDK timer 1, the tick on CMSDK timer 0 and
+// the end of the run through semihosting.
+#include <cstddef>
+#include <cstdint>
+#include <initializer_list>
+
+#include "board/mps2-an500/cmsdk_timer_regs.hpp"
+#include "board/mps2-an500/cmsdk_uart_regs.hpp"
+#include "board/mps2-an500/mps2_an500_map.hpp"
+#include "common/armv7m_regs.hpp"
+#include "common/board.hpp"
+#include "common/console.hpp"
+#include "common/mmio.hpp"
+#include "common/runtime.hpp"
+#include "common/semihosting.hpp"
+
+extern "C" {
+extern std::uint32_t _stack_top[];
+void Reset_Handler();
+void Fault_Handler();
+void Unexpected_Handler();
+void Timer0_Handler();
+void Uart1Rx_Handler();
+}
+
+namespace robotenis::mcu {
+namespace {
+
+namespace map = mps2_an500;
+constexpr std::uint64_t kNsPerSecond = 1'000'000'000;
+constexpr std::uint64_t kClockPeriod_ns = kNsPerSecond / map::kSystemClock_Hz;  // 40 ns
+constexpr std::uint64_t kCounterWrap = std::uint64_t{1} << 32;
+
+TickHandler g_tick_handler = nullptr;
+
+}  // namespace
+
+void board_put_byte(char byte) {
+  const Address base = map::kUart0Base;
+  while ((read32(base + cmsdk_uart::kState) & cmsdk_uart::kStateTxFull) != 0) {
+  }
+  write32(base + cmsdk_uart::kData, static_cast<std::uint8_t>(byte));
+}
+
+void board_init() {
+  const Address base = map::kUart0Base;
+  write32(base + cmsdk_uart::kBaudDiv, cmsdk_uart::kMinBaudDiv);
+  write32(base + cmsdk_uart::kCtrl, cmsdk_uart::kCtrlTxEnable | cmsdk_uart::kCtrlRxEnable);
+  console_init(&board_put_byte);
+  board_clock_start();
+}
+
+void board_exit(std::uint32_t status) { semihosting::exit(status); }
+
+void board_clock_start() {
+  const Address base = map::kTimer1Base;
+  write32(base + cmsdk_timer::kCtrl, 0);
+  write32(base + cmsdk_timer::kReload, cmsdk_timer::kMaxReload);
+  write32(base + cmsdk_timer::kValue, cmsdk_timer::kMaxReload);
+  write32(base + cmsdk_timer::kCtrl, cmsdk_timer::kCtrlEnable);
+}
+
+std::uint64_t board_clock_resolution_ns() { return kClockPeriod_ns; }
+
+// The timer counts down from 2^32 - 1: the counts elapsed are its complement.
+// A reading below the previous one is a wrap.
+std::uint64_t BoardClock::DoNowNs() const {
+  const std::uint32_t count = ~read32(map::kTimer1Base + cmsdk_timer::kValue);
+  if (count < last_count_) {
+    high_ += kCounterWrap;
+  }
+  last_count_ = count;
+  return (high_ + count) * kClockPeriod_ns;
+}
+
+// The tick is CMSDK timer 0, reloading every period: a peripheral interrupt,
+// as a real board's hardware timer is. Under QEMU 7.2 with -icount
+// sleep=off, a core idle in WFI is woken one period late (SysTick or this
+// timer alike): the tick intervals then read twice the period, although the
+// instructions counted in a tick are exact. A busy idle loop reads the period.
+bool board_tick_start(std::uint64_t period_ns, TickHandler handler) {
+  const std::uint64_t counts = period_ns / kClockPeriod_ns;
+  if (counts == 0 || counts - 1 > cmsdk_timer::kMaxReload || handler == nullptr) {
+    return false;
+  }
+  g_tick_handler = handler;
+  const Address base = map::kTimer0Base;
+  write32(base + cmsdk_timer::kCtrl, 0);
+  write32(base + cmsdk_timer::kReload, static_cast<std::uint32_t>(counts - 1));
+  write32(base + cmsdk_timer::kValue, static_cast<std::uint32_t>(counts - 1));
+  write32(base + cmsdk_timer::kIntStatus, cmsdk_timer::kIntPending);
+  armv7m::nvic_enable(map::kIrqTimer0);
+  write32(base + cmsdk_timer::kCtrl, cmsdk_timer::kCtrlEnable | cmsdk_timer::kCtrlInterruptEnable);
+  return true;
+}
+
+void board_tick_stop() {
+  write32(map::kTimer0Base + cmsdk_timer::kCtrl, 0);
+  armv7m::nvic_disable(map::kIrqTimer0);
+}
+
+}  // namespace robotenis::mcu
+
+// UART1 carries the SLCAN link when an image uses it; otherwise its
+// interrupt is unexpected.
+extern "C" __attribute__((weak)) void Uart1Rx_Handler() { Unexpected_Handler(); }
+
+extern "C" void Timer0_Handler() {
+  using namespace robotenis::mcu;
+  write32(mps2_an500::kTimer0Base + cmsdk_timer::kIntStatus, cmsdk_timer::kIntPending);
+  if (robotenis::mcu::g_tick_handler != nullptr) {
+    robotenis::mcu::g_tick_handler();
+  }
+}
+
+// The vector table (ARMv7-M ARM B1.5.3): the initial main stack pointer, then
+// one handler per exception number from 1 (reset) on: the 15 system
+// exceptions, then the board's external interrupts from 16.
+namespace {
+using Vector = void (*)();
+constexpr std::size_t kResetException = 1;
+constexpr std::size_t kNmiException = 2;
+constexpr std::size_t kHardFaultException = 3;
+constexpr std::size_t kMemManageException = 4;
+constexpr std::size_t kBusFaultException = 5;
+constexpr std::size_t kUsageFaultException = 6;
+constexpr std::size_t kFirstIrqException = 16;
+constexpr std::size_t kExceptionCount = kFirstIrqException + robotenis::mcu::mps2_an500::kIrqCount;
+
+struct VectorTable {
+  std::uint32_t* initial_sp;
+  Vector handler[kExceptionCount - 1];  // handler[n - 1] serves exception n
+};
+
+constexpr void set_handler(VectorTable& t, std::size_t exception, Vector handler) {
+  t.handler[exception - 1] = handler;
+}
+
+constexpr VectorTable make_vector_table() {
+  VectorTable t{_stack_top, {}};
+  for (Vector& v : t.handler) {
+    v = &Unexpected_Handler;
+  }
+  set_handler(t, kResetException, &Reset_Handler);
+  for (std::size_t fault : {kNmiException, kHardFaultException, kMemManageException, kBusFaultException,
+                            kUsageFaultException}) {
+    set_handler(t, fault, &Fault_Handler);
+  }
+  set_handler(t, kFirstIrqException + robotenis::mcu::mps2_an500::kIrqTimer0, &Timer0_Handler);
+  set_handler(t, kFirstIrqException + robotenis::mcu::mps2_an500::kIrqUart1Rx, &Uart1Rx_Handler);
+  return t;
+}
+}  // namespace
+
+__attribute__((section(".isr_vector"), used)) const VectorTable g_vector_table = make_vector_table();
