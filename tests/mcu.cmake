@@ -1,7 +1,34 @@
-# The firmware on a Cortex-M7 (platform/mcu/, tools/mcu/): host tests of the
-# MCU's own code.
+# The firmware on a Cortex-M7 (platform/mcu/, tools/mcu/): the host side of
+# the golden vectors, host tests of the MCU's own code, and the CTest tests
+# (label `mcu`) that cross-build the images and run them under QEMU's
+# mps2-an500. Without the Arm toolchain or QEMU those fail, naming the
+# packages to install (tools/mcu/install-deps.sh).
+
+# make_golden: the host build's results for the golden vectors.
+add_executable(make_golden ${CMAKE_SOURCE_DIR}/tools/mcu/make_golden.cpp
+                           ${CMAKE_SOURCE_DIR}/platform/mcu/golden/golden_cases.cpp)
+target_include_directories(make_golden PRIVATE ${CMAKE_SOURCE_DIR}/platform/mcu)
+target_link_libraries(make_golden PRIVATE robotenis_firmware robotenis_warnings)
+set_target_properties(make_golden PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 robotenis_add_test(test_mcu_format
   SOURCES mcu/test_mcu_format.cpp ${CMAKE_SOURCE_DIR}/platform/mcu/common/format.cpp
   LIBS robotenis_warnings)
 target_include_directories(test_mcu_format PRIVATE ${CMAKE_SOURCE_DIR}/platform/mcu)
+
+# The images are cross-built by tools/mcu/build.sh into build/mcu/ beside
+# the host build (not in the sanitizer build: its host objects are not the
+# reference the images are compared with).
+if(NOT ROBOTENIS_SANITIZE)
+  get_filename_component(ROBOTENIS_MCU_BUILD_DIR ${CMAKE_BINARY_DIR}/../mcu ABSOLUTE)
+  set(ROBOTENIS_MCU_BUILD_DIR ${ROBOTENIS_MCU_BUILD_DIR} CACHE PATH "Where the MCU images are built")
+  set(_mcu_images ${ROBOTENIS_MCU_BUILD_DIR}/mps2-an500)
+
+  add_test(NAME mcu_build COMMAND ${CMAKE_SOURCE_DIR}/tools/mcu/build.sh ${CMAKE_BINARY_DIR} ${ROBOTENIS_MCU_BUILD_DIR})
+  set_tests_properties(mcu_build PROPERTIES FIXTURES_SETUP mcu_images LABELS mcu TIMEOUT 900)
+
+  add_test(NAME mcu_no_heap COMMAND ${CMAKE_SOURCE_DIR}/tools/mcu/check_image.sh
+           ${_mcu_images}/robotenis-golden.elf)
+  add_test(NAME mcu_golden COMMAND ${CMAKE_SOURCE_DIR}/tools/mcu/run_qemu.sh ${_mcu_images}/robotenis-golden.elf 120)
+  set_tests_properties(mcu_no_heap mcu_golden PROPERTIES FIXTURES_REQUIRED mcu_images LABELS mcu TIMEOUT 180)
+endif()

@@ -21,3 +21,11 @@ function(robotenis_mcu_image name)
     COMMAND ${CMAKE_SIZE} -A ${BOARD_DIR}/${name}.elf > ${BOARD_DIR}/${name}.size
     VERBATIM)
 endfunction()
+
+if(ROBOTENIS_GOLDEN_SOURCE AND ROBOTENIS_MOTION_SOURCE)
+  robotenis_mcu_image(robotenis-golden
+    SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/../../apps/golden_main.cpp
+            ${CMAKE_CURRENT_SOURCE_DIR}/../../golden/golden_cases.cpp
+            ${ROBOTENIS_GOLDEN_SOURCE} ${ROBOTENIS_MOTION_SOURCE}
+    LIBS robotenis_mcu_firmware)
+endif()

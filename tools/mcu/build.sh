@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Cross-builds the MCU images: the golden vectors from the host build first
+# (HOST_BUILD/bin/make_golden), then platform/mcu for the Cortex-M7 into
+# MCU_BUILD/<board>/ (robotenis-fw.elf, robotenis-golden.elf, their maps and sizes).
+#   tools/mcu/build.sh [HOST_BUILD [MCU_BUILD [BOARD]]]   defaults: build/host build/mcu mps2-an500
+# Exits 1, naming the packages to install, when the toolchain is missing.
+set -euo pipefail
+ROOT=$(cd "$(dirname "$0")/../.." && pwd)
+HOST_BUILD=$(realpath -m "${1:-$ROOT/build/host}")
+MCU_BUILD=$(realpath -m "${2:-$ROOT/build/mcu}")
+BOARD=${3:-mps2-an500}
+JOBS=${JOBS:-2}
+
+"$ROOT/tools/mcu/install-deps.sh" --check || exit 1
+for tool in arm-none-eabi-g++ arm-none-eabi-size; do
+  command -v "$tool" >/dev/null || { echo "mcu build: $tool not found (install gcc-arm-none-eabi)" >&2; exit 1; }
+done
+MAKE_GOLDEN="$HOST_BUILD/bin/make_golden"
+[ -x "$MAKE_GOLDEN" ] || { echo "mcu build: $MAKE_GOLDEN missing: build the host first (make build)" >&2; exit 1; }
+
+GEN="$MCU_BUILD/generated"
+mkdir -p "$GEN"
+# Written to temporary names and moved only when changed, so an unchanged
+# host build does not rebuild the images.
+"$MAKE_GOLDEN" "$ROOT/tools/data/motion-tabletennis.csv" "$GEN/golden_data.cpp.new" "$GEN/motion_data.cpp.new"
+for f in golden_data.cpp motion_data.cpp; do
+  if cmp -s "$GEN/$f.new" "$GEN/$f"; then rm "$GEN/$f.new"; else mv "$GEN/$f.new" "$GEN/$f"; fi
+done
+
+cmake -S "$ROOT/platform/mcu" -B "$MCU_BUILD" \
+  -DCMAKE_TOOLCHAIN_FILE="$ROOT/cmake/toolchain-arm-none-eabi.cmake" -DCMAKE_BUILD_TYPE=Release \
+  -DROBOTENIS_BOARD="$BOARD" -DROBOTENIS_WERROR="${ROBOTENIS_WERROR:-ON}" \
+  -DROBOTENIS_GOLDEN_SOURCE="$GEN/golden_data.cpp" -DROBOTENIS_MOTION_SOURCE="$GEN/motion_data.cpp" >/dev/null
+cmake --build "$MCU_BUILD" -j"$JOBS"
