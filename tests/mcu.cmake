@@ -28,7 +28,10 @@ if(NOT ROBOTENIS_SANITIZE)
   set_tests_properties(mcu_build PROPERTIES FIXTURES_SETUP mcu_images LABELS mcu TIMEOUT 900)
 
   add_test(NAME mcu_no_heap COMMAND ${CMAKE_SOURCE_DIR}/tools/mcu/check_image.sh
-           ${_mcu_images}/robotenis-golden.elf)
+           ${_mcu_images}/robotenis-fw.elf ${_mcu_images}/robotenis-golden.elf)
   add_test(NAME mcu_golden COMMAND ${CMAKE_SOURCE_DIR}/tools/mcu/run_qemu.sh ${_mcu_images}/robotenis-golden.elf 120)
-  set_tests_properties(mcu_no_heap mcu_golden PROPERTIES FIXTURES_REQUIRED mcu_images LABELS mcu TIMEOUT 180)
+  # The budgets under -icount: writes build/mcu/budget.json.
+  find_package(Python3 REQUIRED COMPONENTS Interpreter)
+  add_test(NAME mcu_budget COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tools/mcu/budget.py ${ROBOTENIS_MCU_BUILD_DIR})
+  set_tests_properties(mcu_no_heap mcu_golden mcu_budget PROPERTIES FIXTURES_REQUIRED mcu_images LABELS mcu TIMEOUT 400)
 endif()

@@ -29,3 +29,13 @@ if(ROBOTENIS_GOLDEN_SOURCE AND ROBOTENIS_MOTION_SOURCE)
             ${ROBOTENIS_GOLDEN_SOURCE} ${ROBOTENIS_MOTION_SOURCE}
     LIBS robotenis_mcu_firmware)
 endif()
+
+# The controller flying the table-tennis motion in the tick interrupt.
+if(ROBOTENIS_MOTION_SOURCE)
+  robotenis_mcu_image(robotenis-fw
+    SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/../../apps/fw_main.cpp
+            ${CMAKE_CURRENT_SOURCE_DIR}/../../apps/model_drives.cpp
+            ${CMAKE_CURRENT_SOURCE_DIR}/../../golden/golden_cases.cpp
+            ${ROBOTENIS_MOTION_SOURCE}
+    LIBS robotenis_mcu_firmware)
+endif()
