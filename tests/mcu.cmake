@@ -16,6 +16,11 @@ robotenis_add_test(test_mcu_format
   LIBS robotenis_warnings)
 target_include_directories(test_mcu_format PRIVATE ${CMAKE_SOURCE_DIR}/platform/mcu)
 
+robotenis_add_test(test_mcu_slcan
+  SOURCES mcu/test_slcan.cpp ${CMAKE_SOURCE_DIR}/platform/mcu/can/slcan.cpp
+  LIBS robotenis_can robotenis_warnings)
+target_include_directories(test_mcu_slcan PRIVATE ${CMAKE_SOURCE_DIR}/platform/mcu ${CMAKE_SOURCE_DIR})
+
 # The images are cross-built by tools/mcu/build.sh into build/mcu/ beside
 # the host build (not in the sanitizer build: its host objects are not the
 # reference the images are compared with).

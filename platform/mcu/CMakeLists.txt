@@ -60,6 +60,11 @@ add_library(robotenis_mcu_canopen STATIC ${ROBOTENIS_CANOPEN_SOURCES} ${ROBOTENI
 target_include_directories(robotenis_mcu_canopen PUBLIC ${ROBOTENIS_ROOT})
 target_link_libraries(robotenis_mcu_canopen PUBLIC robotenis_mcu_firmware PRIVATE robotenis_mcu_warnings)
 
+# The SLCAN codec of the serial CAN link (firmware rules; also built for the host's tests).
+add_library(robotenis_mcu_slcan STATIC ${CMAKE_CURRENT_SOURCE_DIR}/can/slcan.cpp)
+target_include_directories(robotenis_mcu_slcan PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${ROBOTENIS_ROOT})
+target_link_libraries(robotenis_mcu_slcan PUBLIC robotenis_mcu_firmware PRIVATE robotenis_mcu_warnings)
+
 # The run time and the console, common to every board (linked into each
 # image with the board's own support as objects: the vector table and the
 # run time's replacements of library symbols must always be in).
