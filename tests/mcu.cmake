@@ -33,10 +33,13 @@ if(NOT ROBOTENIS_SANITIZE)
   set_tests_properties(mcu_build PROPERTIES FIXTURES_SETUP mcu_images LABELS mcu TIMEOUT 900)
 
   add_test(NAME mcu_no_heap COMMAND ${CMAKE_SOURCE_DIR}/tools/mcu/check_image.sh
-           ${_mcu_images}/robotenis-fw.elf ${_mcu_images}/robotenis-golden.elf)
+           ${_mcu_images}/robotenis-fw.elf ${_mcu_images}/robotenis-golden.elf ${_mcu_images}/robotenis-slcan-link.elf)
   add_test(NAME mcu_golden COMMAND ${CMAKE_SOURCE_DIR}/tools/mcu/run_qemu.sh ${_mcu_images}/robotenis-golden.elf 120)
   # The budgets under -icount: writes build/mcu/budget.json.
   find_package(Python3 REQUIRED COMPONENTS Interpreter)
   add_test(NAME mcu_budget COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tools/mcu/budget.py ${ROBOTENIS_MCU_BUILD_DIR})
-  set_tests_properties(mcu_no_heap mcu_golden mcu_budget PROPERTIES FIXTURES_REQUIRED mcu_images LABELS mcu TIMEOUT 400)
+  # The SLCAN link over UART1 to a host peer: receive interrupt and WFI.
+  add_test(NAME mcu_slcan_link COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tools/mcu/slcan_peer.py
+           ${ROBOTENIS_MCU_BUILD_DIR}/slcan-link.sock ${_mcu_images}/robotenis-slcan-link.elf 60)
+  set_tests_properties(mcu_no_heap mcu_golden mcu_budget mcu_slcan_link PROPERTIES FIXTURES_REQUIRED mcu_images LABELS mcu TIMEOUT 400)
 endif()

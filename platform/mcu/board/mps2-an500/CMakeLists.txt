@@ -39,3 +39,8 @@ if(ROBOTENIS_MOTION_SOURCE)
             ${ROBOTENIS_MOTION_SOURCE}
     LIBS robotenis_mcu_firmware)
 endif()
+
+# The SLCAN link over UART1 against a host peer (tools/mcu/slcan_peer.py).
+robotenis_mcu_image(robotenis-slcan-link
+  SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/../../apps/slcan_link_main.cpp ${CMAKE_CURRENT_SOURCE_DIR}/slcan_uart_bus.cpp
+  LIBS robotenis_mcu_slcan robotenis_mcu_canopen robotenis_mcu_firmware)

@@ -1,0 +1,81 @@
+#include "board/mps2-an500/slcan_uart_bus.hpp"
+
+#include "board/mps2-an500/cmsdk_uart_regs.hpp"
+#include "board/mps2-an500/mps2_an500_map.hpp"
+#include "common/armv7m_regs.hpp"
+#include "common/mmio.hpp"
+#include "drivers/can/can_frame.hpp"
+
+namespace robotenis::mcu {
+namespace {
+
+constexpr Address kUart = mps2_an500::kUart1Base;
+
+}  // namespace
+
+Result<void> SlcanUartBus::open(std::uint32_t bitrate_bps) {
+  char command[slcan::kMaxLine];
+  const std::size_t n = slcan::encode_bitrate(bitrate_bps, command, sizeof command);
+  if (n == 0) {
+    return Error{Status::kInvalidArgument, 0, "SLCAN bit rate", static_cast<double>(bitrate_bps), 0.0};
+  }
+  write32(kUart + cmsdk_uart::kBaudDiv, cmsdk_uart::kMinBaudDiv);
+  write32(kUart + cmsdk_uart::kIntStatus, cmsdk_uart::kIntRx | cmsdk_uart::kIntRxOverrun);
+  write32(kUart + cmsdk_uart::kCtrl,
+          cmsdk_uart::kCtrlTxEnable | cmsdk_uart::kCtrlRxEnable | cmsdk_uart::kCtrlRxInterrupt);
+  armv7m::nvic_enable(mps2_an500::kIrqUart1Rx);
+  write_line(command, n);
+  constexpr char kOpen[] = {'O', slcan::kEndOfLine};
+  write_line(kOpen, sizeof kOpen);
+  return {};
+}
+
+void SlcanUartBus::on_receive_interrupt() {
+  write32(kUart + cmsdk_uart::kIntStatus, cmsdk_uart::kIntRx);
+  while ((read32(kUart + cmsdk_uart::kState) & cmsdk_uart::kStateRxFull) != 0) {
+    if (!rx_.push(static_cast<std::uint8_t>(read32(kUart + cmsdk_uart::kData)))) {
+      ++counters_.rx_dropped;
+    }
+  }
+}
+
+void SlcanUartBus::write_line(const char* line, std::size_t length) {
+  for (std::size_t i = 0; i < length; ++i) {
+    while ((read32(kUart + cmsdk_uart::kState) & cmsdk_uart::kStateTxFull) != 0) {
+    }
+    write32(kUart + cmsdk_uart::kData, static_cast<std::uint8_t>(line[i]));
+  }
+}
+
+Status SlcanUartBus::DoSend(const can::Frame& frame) {
+  char line[slcan::kMaxLine];
+  const std::size_t n = slcan::encode(frame, line, sizeof line);
+  if (n == 0) {
+    ++counters_.malformed;
+    return Status::kInvalidArgument;
+  }
+  write_line(line, n);
+  ++counters_.frames_sent;
+  counters_.bits_sent += can::frame_bits_on_wire(frame);
+  return Status::kOk;
+}
+
+Status SlcanUartBus::DoReceive(can::Frame& out) {
+  std::uint8_t byte = 0;
+  while (rx_.pop(byte)) {
+    switch (decoder_.push(static_cast<char>(byte), out)) {
+      case slcan::Event::kFrame:
+        out.timestamp_us = micros_ != nullptr ? micros_() : 0;
+        ++counters_.frames_received;
+        return Status::kOk;
+      case slcan::Event::kOk: ++answers_ok_; break;
+      case slcan::Event::kError: ++answers_error_; break;
+      case slcan::Event::kTxDone: ++tx_done_; break;
+      case slcan::Event::kMalformed: ++counters_.malformed; break;
+      case slcan::Event::kNone: break;
+    }
+  }
+  return Status::kWouldBlock;
+}
+
+}  // namespace robotenis::mcu

@@ -1,0 +1,57 @@
+// The CAN bus of the QEMU board: SLCAN text over UART1 (can/slcan.hpp), to
+// a host peer on QEMU's `-serial` (the plant and its simulated drives) or, on
+// a bench, to a USB-serial CAN adapter. Received bytes arrive in UART1's
+// receive interrupt, which only stores them in a ring; receive() decodes
+// them. The CPU sleeps in WFI between interrupts, never polls.
+//
+// send() writes the line byte by byte, waiting on the UART's one-byte
+// buffer: instantaneous under QEMU; on a real UART a transmit-interrupt ring
+// is the next step (a frame is ~22 bytes, ~150 us at 1.5 Mbaud).
+#pragma once
+
+#include <cstdint>
+
+#include "common/byte_ring.hpp"
+#include "core/status.hpp"
+#include "drivers/can/can_bus.hpp"
+#include "can/slcan.hpp"
+
+namespace robotenis::mcu {
+
+class SlcanUartBus final : public can::CanBus {
+ public:
+  /// The time stamps of received frames, in microseconds.
+  using MicrosFn = std::uint64_t (*)();
+  explicit SlcanUartBus(MicrosFn micros) : micros_(micros) {}
+
+  /// Sets up UART1 and its receive interrupt, then asks the adapter for
+  /// `bitrate_bps` and opens the channel (Sn, O).
+  /// @retval kInvalidArgument  the bit rate is not one of SLCAN's
+  Result<void> open(std::uint32_t bitrate_bps);
+
+  /// UART1's receive interrupt: moves the received byte into the ring.
+  void on_receive_interrupt();
+
+  std::uint64_t answers_ok() const { return answers_ok_; }
+  std::uint64_t answers_error() const { return answers_error_; }
+  std::uint64_t tx_done() const { return tx_done_; }
+
+ private:
+  Status DoSend(const can::Frame& frame) override;
+  Status DoReceive(can::Frame& out) override;
+  can::ErrorState DoErrorState() const override { return can::ErrorState::kErrorActive; }
+  const can::BusCounters& DoCounters() const override { return counters_; }
+
+  void write_line(const char* line, std::size_t length);
+
+  static constexpr std::size_t kRxRingBytes = 1024;  // ~45 frames: more than one period's traffic
+  MicrosFn micros_;
+  ByteRing<kRxRingBytes> rx_;
+  slcan::Decoder decoder_;
+  can::BusCounters counters_{};
+  std::uint64_t answers_ok_ = 0;
+  std::uint64_t answers_error_ = 0;
+  std::uint64_t tx_done_ = 0;
+};
+
+}  // namespace robotenis::mcu
