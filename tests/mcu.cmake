@@ -11,6 +11,13 @@ target_include_directories(make_golden PRIVATE ${CMAKE_SOURCE_DIR}/platform/mcu)
 target_link_libraries(make_golden PRIVATE robotenis_firmware robotenis_warnings)
 set_target_properties(make_golden PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
+# pil_plant: the host side of the processor-in-the-loop run (plant and simulated drives).
+add_executable(pil_plant ${CMAKE_SOURCE_DIR}/tools/mcu/pil_plant.cpp ${CMAKE_SOURCE_DIR}/platform/mcu/can/slcan.cpp)
+target_include_directories(pil_plant PRIVATE ${CMAKE_SOURCE_DIR}/platform/mcu)
+target_link_libraries(pil_plant PRIVATE robotenis_host_sim robotenis_sim_canopen robotenis_canopen robotenis_can
+                      robotenis_warnings)
+set_target_properties(pil_plant PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
 robotenis_add_test(test_mcu_format
   SOURCES mcu/test_mcu_format.cpp ${CMAKE_SOURCE_DIR}/platform/mcu/common/format.cpp
   LIBS robotenis_warnings)
@@ -33,7 +40,8 @@ if(NOT ROBOTENIS_SANITIZE)
   set_tests_properties(mcu_build PROPERTIES FIXTURES_SETUP mcu_images LABELS mcu TIMEOUT 900)
 
   add_test(NAME mcu_no_heap COMMAND ${CMAKE_SOURCE_DIR}/tools/mcu/check_image.sh
-           ${_mcu_images}/robotenis-fw.elf ${_mcu_images}/robotenis-golden.elf ${_mcu_images}/robotenis-slcan-link.elf)
+           ${_mcu_images}/robotenis-fw.elf ${_mcu_images}/robotenis-golden.elf ${_mcu_images}/robotenis-slcan-link.elf
+           ${_mcu_images}/robotenis-pil.elf)
   add_test(NAME mcu_golden COMMAND ${CMAKE_SOURCE_DIR}/tools/mcu/run_qemu.sh ${_mcu_images}/robotenis-golden.elf 120)
   # The budgets under -icount: writes build/mcu/budget.json.
   find_package(Python3 REQUIRED COMPONENTS Interpreter)
@@ -41,5 +49,8 @@ if(NOT ROBOTENIS_SANITIZE)
   # The SLCAN link over UART1 to a host peer: receive interrupt and WFI.
   add_test(NAME mcu_slcan_link COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tools/mcu/slcan_peer.py
            ${ROBOTENIS_MCU_BUILD_DIR}/slcan-link.sock ${_mcu_images}/robotenis-slcan-link.elf 60)
-  set_tests_properties(mcu_no_heap mcu_golden mcu_budget mcu_slcan_link PROPERTIES FIXTURES_REQUIRED mcu_images LABELS mcu TIMEOUT 400)
+  # Processor in the loop: the firmware in QEMU, the plant on the host, against the host simulation.
+  add_test(NAME mcu_pil COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tools/mcu/pil_run.py
+           ${CMAKE_BINARY_DIR} ${ROBOTENIS_MCU_BUILD_DIR})
+  set_tests_properties(mcu_no_heap mcu_golden mcu_budget mcu_slcan_link mcu_pil PROPERTIES FIXTURES_REQUIRED mcu_images LABELS mcu TIMEOUT 400)
 endif()

@@ -14,6 +14,7 @@ namespace robotenis::mcu::armv7m {
 inline constexpr Address kScbCpuid = 0xE000ED00;
 inline constexpr Address kScbIcsr = 0xE000ED04;
 inline constexpr Address kScbVtor = 0xE000ED08;
+inline constexpr Address kScbShpr3 = 0xE000ED20;  // priorities of PendSV (bits 23:16) and SysTick (31:24)
 inline constexpr Address kScbShcsr = 0xE000ED24;
 inline constexpr Address kScbCfsr = 0xE000ED28;   // MemManage, BusFault, UsageFault status
 inline constexpr Address kScbHfsr = 0xE000ED2C;   // HardFault status
@@ -27,6 +28,12 @@ inline constexpr std::uint32_t kCpacrCp11Shift = 22;
 inline constexpr std::uint32_t kCpacrFullAccess = 0x3;
 inline constexpr std::uint32_t kCpacrFpuFullAccess =
     (kCpacrFullAccess << kCpacrCp10Shift) | (kCpacrFullAccess << kCpacrCp11Shift);
+
+// ICSR: set PendSV pending (B3.2.4).
+inline constexpr std::uint32_t kIcsrPendSvSet = 1U << 28;
+// SHPR3: PendSV at the lowest priority, below every interrupt that feeds it.
+inline constexpr std::uint32_t kShpr3PendSvShift = 16;
+inline constexpr std::uint32_t kLowestPriority = 0xFF;
 
 // SHCSR: enables of the configurable faults (else they escalate to HardFault).
 inline constexpr std::uint32_t kShcsrMemFaultEnable = 1U << 16;

@@ -34,4 +34,10 @@ using TickHandler = void (*)();
 bool board_tick_start(std::uint64_t period_ns, TickHandler handler);
 void board_tick_stop();
 
+/// The tick on an event instead of a timer (the processor-in-the-loop run:
+/// the arrival of the plant's SYNC): `handler` runs in PendSV, at the lowest
+/// priority, each time board_tick_trigger() is called (from an interrupt).
+void board_tick_on_trigger(TickHandler handler);
+void board_tick_trigger();
+
 }  // namespace robotenis::mcu

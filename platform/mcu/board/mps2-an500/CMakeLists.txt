@@ -44,3 +44,11 @@ endif()
 robotenis_mcu_image(robotenis-slcan-link
   SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/../../apps/slcan_link_main.cpp ${CMAKE_CURRENT_SOURCE_DIR}/slcan_uart_bus.cpp
   LIBS robotenis_mcu_slcan robotenis_mcu_canopen robotenis_mcu_firmware)
+
+# The processor-in-the-loop image: controller and master here, the plant on the host.
+if(ROBOTENIS_MOTION_SOURCE)
+  robotenis_mcu_image(robotenis-pil
+    SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/../../apps/pil_main.cpp ${CMAKE_CURRENT_SOURCE_DIR}/slcan_uart_bus.cpp
+            ${CMAKE_CURRENT_SOURCE_DIR}/../../golden/golden_cases.cpp ${ROBOTENIS_MOTION_SOURCE}
+    LIBS robotenis_mcu_slcan robotenis_mcu_canopen robotenis_mcu_firmware)
+endif()

@@ -22,6 +22,7 @@ void Reset_Handler();
 void Fault_Handler();
 void Unexpected_Handler();
 void Timer0_Handler();
+void PendSV_Handler();
 void Uart1Rx_Handler();
 }
 
@@ -101,7 +102,21 @@ void board_tick_stop() {
   armv7m::nvic_disable(map::kIrqTimer0);
 }
 
+void board_tick_on_trigger(TickHandler handler) {
+  g_tick_handler = handler;
+  write32(armv7m::kScbShpr3, (read32(armv7m::kScbShpr3) & ~(armv7m::kLowestPriority << armv7m::kShpr3PendSvShift)) |
+                                 (armv7m::kLowestPriority << armv7m::kShpr3PendSvShift));
+}
+
+void board_tick_trigger() { write32(armv7m::kScbIcsr, armv7m::kIcsrPendSvSet); }
+
 }  // namespace robotenis::mcu
+
+extern "C" void PendSV_Handler() {
+  if (robotenis::mcu::g_tick_handler != nullptr) {
+    robotenis::mcu::g_tick_handler();
+  }
+}
 
 // UART1 carries the SLCAN link when an image uses it; otherwise its
 // interrupt is unexpected.
@@ -126,6 +141,7 @@ constexpr std::size_t kHardFaultException = 3;
 constexpr std::size_t kMemManageException = 4;
 constexpr std::size_t kBusFaultException = 5;
 constexpr std::size_t kUsageFaultException = 6;
+constexpr std::size_t kPendSvException = 14;
 constexpr std::size_t kFirstIrqException = 16;
 constexpr std::size_t kExceptionCount = kFirstIrqException + robotenis::mcu::mps2_an500::kIrqCount;
 
@@ -148,6 +164,7 @@ constexpr VectorTable make_vector_table() {
                             kUsageFaultException}) {
     set_handler(t, fault, &Fault_Handler);
   }
+  set_handler(t, kPendSvException, &PendSV_Handler);
   set_handler(t, kFirstIrqException + robotenis::mcu::mps2_an500::kIrqTimer0, &Timer0_Handler);
   set_handler(t, kFirstIrqException + robotenis::mcu::mps2_an500::kIrqUart1Rx, &Uart1Rx_Handler);
   return t;

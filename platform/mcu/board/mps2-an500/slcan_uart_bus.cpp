@@ -5,11 +5,13 @@
 #include "common/armv7m_regs.hpp"
 #include "common/mmio.hpp"
 #include "drivers/can/can_frame.hpp"
+#include "drivers/canopen/codec.hpp"
 
 namespace robotenis::mcu {
 namespace {
 
 constexpr Address kUart = mps2_an500::kUart1Base;
+constexpr char kSyncLine[] = {'t', '0', '8', '0', '0', slcan::kEndOfLine};  // SYNC: id 0x080, no data
 
 }  // namespace
 
@@ -33,9 +35,27 @@ Result<void> SlcanUartBus::open(std::uint32_t bitrate_bps) {
 void SlcanUartBus::on_receive_interrupt() {
   write32(kUart + cmsdk_uart::kIntStatus, cmsdk_uart::kIntRx);
   while ((read32(kUart + cmsdk_uart::kState) & cmsdk_uart::kStateRxFull) != 0) {
-    if (!rx_.push(static_cast<std::uint8_t>(read32(kUart + cmsdk_uart::kData)))) {
+    const auto byte = static_cast<std::uint8_t>(read32(kUart + cmsdk_uart::kData));
+    if (!rx_.push(byte)) {
       ++counters_.rx_dropped;
     }
+    watch_for_sync(static_cast<char>(byte));
+  }
+}
+
+// A line is the SYNC when it matches kSyncLine from its first byte to its CR.
+void SlcanUartBus::watch_for_sync(char byte) {
+  if (line_start_) {
+    sync_match_ = 0;
+  }
+  line_start_ = byte == slcan::kEndOfLine;
+  if (sync_match_ < sizeof kSyncLine && byte == kSyncLine[sync_match_]) {
+    ++sync_match_;
+  } else {
+    sync_match_ = sizeof kSyncLine + 1;  // no SYNC in this line
+  }
+  if (sync_match_ == sizeof kSyncLine && sync_hook_ != nullptr) {
+    sync_hook_();
   }
 }
 
@@ -65,6 +85,10 @@ Status SlcanUartBus::DoReceive(can::Frame& out) {
   while (rx_.pop(byte)) {
     switch (decoder_.push(static_cast<char>(byte), out)) {
       case slcan::Event::kFrame:
+        if (sync_hook_ != nullptr && out.id == canopen::kCobSync && !out.extended && out.dlc == 0) {
+          ++syncs_received_;
+          break;
+        }
         out.timestamp_us = micros_ != nullptr ? micros_() : 0;
         ++counters_.frames_received;
         return Status::kOk;

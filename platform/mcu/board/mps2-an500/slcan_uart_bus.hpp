@@ -32,6 +32,14 @@ class SlcanUartBus final : public can::CanBus {
   /// UART1's receive interrupt: moves the received byte into the ring.
   void on_receive_interrupt();
 
+  /// The processor-in-the-loop pacing: `hook` is called from the receive
+  /// interrupt each time a whole SYNC line ("t0800" CR) has arrived, and
+  /// receive() keeps those SYNCs to itself (a SYNC producer never expects
+  /// one). Everything received before the SYNC is in the ring by then.
+  using SyncHook = void (*)();
+  void set_sync_hook(SyncHook hook) { sync_hook_ = hook; }
+  std::uint64_t syncs_received() const { return syncs_received_; }
+
   std::uint64_t answers_ok() const { return answers_ok_; }
   std::uint64_t answers_error() const { return answers_error_; }
   std::uint64_t tx_done() const { return tx_done_; }
@@ -43,6 +51,7 @@ class SlcanUartBus final : public can::CanBus {
   const can::BusCounters& DoCounters() const override { return counters_; }
 
   void write_line(const char* line, std::size_t length);
+  void watch_for_sync(char byte);
 
   static constexpr std::size_t kRxRingBytes = 1024;  // ~45 frames: more than one period's traffic
   MicrosFn micros_;
@@ -52,6 +61,10 @@ class SlcanUartBus final : public can::CanBus {
   std::uint64_t answers_ok_ = 0;
   std::uint64_t answers_error_ = 0;
   std::uint64_t tx_done_ = 0;
+  SyncHook sync_hook_ = nullptr;
+  std::size_t sync_match_ = 0;  // bytes of the SYNC line matched so far (the ISR's)
+  bool line_start_ = true;
+  std::uint64_t syncs_received_ = 0;
 };
 
 }  // namespace robotenis::mcu
