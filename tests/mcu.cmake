@@ -28,6 +28,10 @@ robotenis_add_test(test_mcu_slcan
   LIBS robotenis_can robotenis_warnings)
 target_include_directories(test_mcu_slcan PRIVATE ${CMAKE_SOURCE_DIR}/platform/mcu ${CMAKE_SOURCE_DIR})
 
+# The firmware's purity rules over the MCU's own code (no toolchain needed).
+add_test(NAME mcu_purity COMMAND ${CMAKE_SOURCE_DIR}/tools/mcu/check_purity.sh)
+set_tests_properties(mcu_purity PROPERTIES LABELS "mcu;unit" TIMEOUT 60)
+
 # The images are cross-built by tools/mcu/build.sh into build/mcu/ beside
 # the host build (not in the sanitizer build: its host objects are not the
 # reference the images are compared with).

@@ -172,10 +172,10 @@ int __cxa_atexit(void (*)(void*), void*, void*) { return 0; }  // NOLINT
 // Virtual destructors reference the deleting operator delete; nothing is ever
 // allocated, so reaching one is a bug.
 void operator delete(void*) noexcept {
-  put("FAULT operator delete on an image without heap\n");
+  put("FAULT heap release (operator delete) on an image without heap\n");
   board_exit(kExitHeapUse);
 }
 void operator delete(void*, std::size_t) noexcept {
-  put("FAULT operator delete on an image without heap\n");
+  put("FAULT heap release (operator delete) on an image without heap\n");
   board_exit(kExitHeapUse);
 }
