@@ -45,7 +45,7 @@ if(NOT ROBOTENIS_SANITIZE)
 
   add_test(NAME mcu_no_heap COMMAND ${CMAKE_SOURCE_DIR}/tools/mcu/check_image.sh
            ${_mcu_images}/robotenis-fw.elf ${_mcu_images}/robotenis-golden.elf ${_mcu_images}/robotenis-slcan-link.elf
-           ${_mcu_images}/robotenis-pil.elf)
+           ${_mcu_images}/robotenis-pil.elf ${_mcu_images}/robotenis-pil-short.elf)
   add_test(NAME mcu_golden COMMAND ${CMAKE_SOURCE_DIR}/tools/mcu/run_qemu.sh ${_mcu_images}/robotenis-golden.elf 120)
   # The budgets under -icount: writes build/mcu/budget.json.
   find_package(Python3 REQUIRED COMPONENTS Interpreter)
@@ -55,6 +55,8 @@ if(NOT ROBOTENIS_SANITIZE)
            ${ROBOTENIS_MCU_BUILD_DIR}/slcan-link.sock ${_mcu_images}/robotenis-slcan-link.elf 60)
   # Processor in the loop: the firmware in QEMU, the plant on the host, against the host simulation.
   add_test(NAME mcu_pil COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tools/mcu/pil_run.py
-           ${CMAKE_BINARY_DIR} ${ROBOTENIS_MCU_BUILD_DIR})
-  set_tests_properties(mcu_no_heap mcu_golden mcu_budget mcu_slcan_link mcu_pil PROPERTIES FIXTURES_REQUIRED mcu_images LABELS mcu TIMEOUT 400)
+           ${CMAKE_BINARY_DIR} ${ROBOTENIS_MCU_BUILD_DIR} tabletennis)
+  add_test(NAME mcu_pil_short COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tools/mcu/pil_run.py
+           ${CMAKE_BINARY_DIR} ${ROBOTENIS_MCU_BUILD_DIR} short)
+  set_tests_properties(mcu_no_heap mcu_golden mcu_budget mcu_slcan_link mcu_pil mcu_pil_short PROPERTIES FIXTURES_REQUIRED mcu_images LABELS mcu TIMEOUT 400)
 endif()

@@ -27,6 +27,7 @@ option(ROBOTENIS_WERROR "Treat warnings as errors" OFF)
 set(ROBOTENIS_BOARD "mps2-an500" CACHE STRING "The board to build for")
 set(ROBOTENIS_GOLDEN_SOURCE "" CACHE FILEPATH "golden_data.cpp written by the host's make_golden")
 set(ROBOTENIS_MOTION_SOURCE "" CACHE FILEPATH "motion_data.cpp written by the host's make_golden")
+set(ROBOTENIS_SHORT_MOTION_SOURCE "" CACHE FILEPATH "motion_short.cpp written by the host's make_golden")
 set(ROBOTENIS_MCU_STACK_SIZE 8192 CACHE STRING "[bytes] main stack of the images")
 
 get_filename_component(ROBOTENIS_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/../.. ABSOLUTE)

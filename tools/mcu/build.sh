@@ -23,12 +23,15 @@ mkdir -p "$GEN"
 # Written to temporary names and moved only when changed, so an unchanged
 # host build does not rebuild the images.
 "$MAKE_GOLDEN" "$ROOT/tools/data/motion-tabletennis.csv" "$GEN/golden_data.cpp.new" "$GEN/motion_data.cpp.new"
-for f in golden_data.cpp motion_data.cpp; do
+# The short motion of the VM test, at its 2 m/s and 4 g, for the second PIL run.
+"$MAKE_GOLDEN" --motion "$ROOT/tests/vm/motion-short.csv" 2 39.24 "$GEN/motion_short.cpp.new"
+for f in golden_data.cpp motion_data.cpp motion_short.cpp; do
   if cmp -s "$GEN/$f.new" "$GEN/$f"; then rm "$GEN/$f.new"; else mv "$GEN/$f.new" "$GEN/$f"; fi
 done
 
 cmake -S "$ROOT/platform/mcu" -B "$MCU_BUILD" \
   -DCMAKE_TOOLCHAIN_FILE="$ROOT/cmake/toolchain-arm-none-eabi.cmake" -DCMAKE_BUILD_TYPE=Release \
   -DROBOTENIS_BOARD="$BOARD" -DROBOTENIS_WERROR="${ROBOTENIS_WERROR:-ON}" \
-  -DROBOTENIS_GOLDEN_SOURCE="$GEN/golden_data.cpp" -DROBOTENIS_MOTION_SOURCE="$GEN/motion_data.cpp" >/dev/null
+  -DROBOTENIS_GOLDEN_SOURCE="$GEN/golden_data.cpp" -DROBOTENIS_MOTION_SOURCE="$GEN/motion_data.cpp" \
+  -DROBOTENIS_SHORT_MOTION_SOURCE="$GEN/motion_short.cpp" >/dev/null
 cmake --build "$MCU_BUILD" -j"$JOBS"

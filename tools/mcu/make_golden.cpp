@@ -6,12 +6,15 @@
 // literals, so the MCU image gets the host's doubles bit for bit.
 //
 //   make_golden MOTION.csv GOLDEN.cpp MOTION.cpp
+//   make_golden --motion MOTION.csv VMAX AMAX MOTION.cpp
 //
-// MOTION.cpp holds the motion's waypoints and limits alone: the firmware
-// image flies it, and links it without the golden data.
+// MOTION.cpp holds the motion's waypoints and limits alone (the table-tennis
+// motion's 4 m/s and 10 g in the first form): the firmware images fly it,
+// and link it without the golden data.
 #include <array>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -176,7 +179,7 @@ void write_dynamics(const DeltaKinematics& kin, const RobotParams& params, Lcg& 
   w.close("kDynamicsCount", kRandomCases);
 }
 
-void write_motion(const std::vector<Point>& points, Writer& w) {
+void write_motion(const std::vector<Point>& points, double v_max, double a_max, Writer& w) {
   w.text("const double kWaypoints[][3] = {\n");
   for (const Point& p : points) {
     const double a[3] = {p[0], p[1], p[2]};
@@ -186,8 +189,8 @@ void write_motion(const std::vector<Point>& points, Writer& w) {
   w.text("};\nconst MotionSpec kMotion = {kWaypoints, ");
   w.text(std::to_string(points.size()).c_str());
   w.text(", ");
-  w.num(kVmax_m_s);
-  w.num(kAmax_m_s2);
+  w.num(v_max);
+  w.num(a_max);
   w.text("};\n\n");
 }
 
@@ -261,7 +264,33 @@ bool close_source(FILE* f) {
 
 }  // namespace
 
+/// make_golden --motion MOTION.csv VMAX AMAX MOTION.cpp
+int motion_only(char** argv) {
+  std::vector<Point> points;
+  char* end_v = nullptr;
+  char* end_a = nullptr;
+  const double v_max = std::strtod(argv[3], &end_v);
+  const double a_max = std::strtod(argv[4], &end_a);
+  if (!read_waypoints(argv[2], points) || *end_v != '\0' || *end_a != '\0') {
+    std::fprintf(stderr, "make_golden: bad motion '%s' or limits '%s' '%s'\n", argv[2], argv[3], argv[4]);
+    return 2;
+  }
+  Motion motion;
+  const golden::MotionSpec spec{reinterpret_cast<const double(*)[3]>(points.data()), static_cast<int>(points.size()),
+                                v_max, a_max};
+  if (!golden::build_motion(spec, motion).ok()) {
+    std::fprintf(stderr, "make_golden: the motion of '%s' does not build\n", argv[2]);
+    return 2;
+  }
+  FILE* m = open_source(argv[5]);
+  if (m == nullptr) return 2;
+  Writer wm(m);
+  write_motion(points, v_max, a_max, wm);
+  return close_source(m) ? 0 : 1;
+}
+
 int main(int argc, char** argv) {
+  if (argc == 6 && std::string(argv[1]) == "--motion") return motion_only(argv);
   if (argc != 4) {
     std::fprintf(stderr, "usage: make_golden MOTION.csv GOLDEN.cpp MOTION.cpp\n");
     return 2;
@@ -293,6 +322,6 @@ int main(int argc, char** argv) {
   write_trajectory(motion, w);
   write_control(params, g, w);
   Writer wm(m);
-  write_motion(points, wm);
+  write_motion(points, kVmax_m_s, kAmax_m_s2, wm);
   return close_source(f) && close_source(m) ? 0 : 1;
 }

@@ -6,7 +6,11 @@ simulation (`robotenis sim --bus can --log`), and the two compared tick by
 tick: tracking (max position error) and peak drive torques within 1 %, the
 same number of ticks and CAN frames.
 
-  tools/mcu/pil_run.py HOST_BUILD MCU_BUILD [BOARD]   writes MCU_BUILD/pil.json
+  tools/mcu/pil_run.py HOST_BUILD MCU_BUILD [MOTION [BOARD]]   writes MCU_BUILD/pil[-short].json
+
+MOTION: tabletennis (default: robotenis-pil.elf, the built-in motion) or
+short (robotenis-pil-short.elf, tests/vm/motion-short.csv at 2 m/s, 4 g).
+Both start at (0, 0, 0.75) m, where pil_plant puts the robot.
 """
 import csv
 import json
@@ -20,6 +24,12 @@ import tempfile
 
 TOLERANCE = 0.01  # the issue's: within 1 % in max error and peak torque
 TIMEOUT_S = 600
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+MOTIONS = {
+    "tabletennis": ("robotenis-pil", "pil", []),
+    "short": ("robotenis-pil-short", "pil-short",
+              ["--motion", str(ROOT / "tests/vm/motion-short.csv"), "--vmax", "2", "--amax", "39.24"]),
+}
 
 
 def run_pil(host, image, truth_csv):
@@ -69,16 +79,17 @@ def compare(ref, pil):
 
 def main():
     host, mcu = pathlib.Path(sys.argv[1]).resolve(), pathlib.Path(sys.argv[2]).resolve()
-    board = sys.argv[3] if len(sys.argv) > 3 else "mps2-an500"
-    truth = mcu / "pil_truth.csv"
-    ref_log, ref_json = mcu / "pil_host_log.csv", mcu / "pil_host.json"
-    rc, fw_out, plant_rc, plant_out = run_pil(host, mcu / board / "robotenis-pil.elf", truth)
+    image, name, sim_args = MOTIONS[sys.argv[3] if len(sys.argv) > 3 else "tabletennis"]
+    board = sys.argv[4] if len(sys.argv) > 4 else "mps2-an500"
+    truth = mcu / f"{name}_truth.csv"
+    ref_log, ref_json = mcu / f"{name}_host_log.csv", mcu / f"{name}_host.json"
+    rc, fw_out, plant_rc, plant_out = run_pil(host, mcu / board / f"{image}.elf", truth)
     sys.stdout.write(fw_out + plant_out)
     if rc != 0 or plant_rc != 0:
         print(f"pil: the run failed (firmware exit {rc}, plant exit {plant_rc})", file=sys.stderr)
         return 1
-    subprocess.run([str(host / "bin/robotenis"), "sim", "--bus", "can", "--log", str(ref_log), "--json", str(ref_json)],
-                   check=True, stdout=subprocess.DEVNULL)
+    subprocess.run([str(host / "bin/robotenis"), "sim", "--bus", "can", *sim_args, "--log", str(ref_log),
+                    "--json", str(ref_json)], check=True, stdout=subprocess.DEVNULL)
     ref = list(csv.DictReader(open(ref_log)))
     pil = list(csv.DictReader(open(truth)))
     result = compare(ref, pil)
@@ -88,11 +99,11 @@ def main():
     result["missed_tpdo_pil"] = fw.get("master_missed_tpdo")
     result["ok"] = result["ok"] and result["frames_sent"]["host"] == result["frames_sent"]["pil"] \
         and result["frames_received"]["host"] == result["frames_received"]["pil"]
-    (mcu / "pil.json").write_text(json.dumps(result, indent=2) + "\n")
+    (mcu / f"{name}.json").write_text(json.dumps(result, indent=2) + "\n")
     print(f"pil: {result['ticks_pil']} ticks; max position error {result['max_position_error_mm_pil']:.6f} mm "
           f"(host {result['max_position_error_mm_host']:.6f} mm); peak torques "
           f"{', '.join(f'{t:.2f}' for t in result['peak_torque_Nm_pil'])} N m; max difference from the host's "
-          f"plant {result['max_position_difference_m']:.2e} m -> {mcu / 'pil.json'}")
+          f"plant {result['max_position_difference_m']:.2e} m -> {mcu / (name + '.json')}")
     return 0 if result["ok"] else 1
 
 

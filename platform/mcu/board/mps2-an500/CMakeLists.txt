@@ -45,10 +45,16 @@ robotenis_mcu_image(robotenis-slcan-link
   SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/../../apps/slcan_link_main.cpp ${CMAKE_CURRENT_SOURCE_DIR}/slcan_uart_bus.cpp
   LIBS robotenis_mcu_slcan robotenis_mcu_canopen robotenis_mcu_firmware)
 
-# The processor-in-the-loop image: controller and master here, the plant on the host.
-if(ROBOTENIS_MOTION_SOURCE)
-  robotenis_mcu_image(robotenis-pil
-    SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/../../apps/pil_main.cpp ${CMAKE_CURRENT_SOURCE_DIR}/slcan_uart_bus.cpp
-            ${CMAKE_CURRENT_SOURCE_DIR}/../../golden/golden_cases.cpp ${ROBOTENIS_MOTION_SOURCE}
-    LIBS robotenis_mcu_slcan robotenis_mcu_canopen robotenis_mcu_firmware)
-endif()
+# The processor-in-the-loop images: controller and master here, the plant on
+# the host; the table-tennis motion, and the VM test's short motion.
+foreach(_pil robotenis-pil:ROBOTENIS_MOTION_SOURCE robotenis-pil-short:ROBOTENIS_SHORT_MOTION_SOURCE)
+  string(REPLACE ":" ";" _pil ${_pil})
+  list(GET _pil 0 _name)
+  list(GET _pil 1 _motion)
+  if(${_motion})
+    robotenis_mcu_image(${_name}
+      SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/../../apps/pil_main.cpp ${CMAKE_CURRENT_SOURCE_DIR}/slcan_uart_bus.cpp
+              ${CMAKE_CURRENT_SOURCE_DIR}/../../golden/golden_cases.cpp ${${_motion}}
+      LIBS robotenis_mcu_slcan robotenis_mcu_canopen robotenis_mcu_firmware)
+  endif()
+endforeach()
