@@ -20,12 +20,12 @@ set_target_properties(pil_plant PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINA
 
 robotenis_add_test(test_mcu_format
   SOURCES mcu/test_mcu_format.cpp ${CMAKE_SOURCE_DIR}/platform/mcu/common/format.cpp
-  LIBS robotenis_warnings)
+  LIBS robotenis_warnings LABELS "unit;mcu")
 target_include_directories(test_mcu_format PRIVATE ${CMAKE_SOURCE_DIR}/platform/mcu)
 
 robotenis_add_test(test_mcu_slcan
   SOURCES mcu/test_slcan.cpp ${CMAKE_SOURCE_DIR}/platform/mcu/can/slcan.cpp
-  LIBS robotenis_can robotenis_warnings)
+  LIBS robotenis_can robotenis_warnings LABELS "unit;mcu")
 target_include_directories(test_mcu_slcan PRIVATE ${CMAKE_SOURCE_DIR}/platform/mcu ${CMAKE_SOURCE_DIR})
 
 # The firmware's purity rules over the MCU's own code (no toolchain needed).

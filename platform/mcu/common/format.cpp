@@ -87,7 +87,7 @@ std::uint64_t significand(double v, int digits, int& exponent) {
 /// The `digits` digits of m with a point after `int_digits` of them (0: a
 /// leading "0." and `leading_zeros` zeros), trailing zeros of the fraction dropped.
 void put_digits(Out& out, std::uint64_t m, int digits, int int_digits, int leading_zeros = 0) {
-  char d[kMaxDigits];
+  char d[kMaxDigits] = {};
   for (int i = digits - 1; i >= 0; --i, m /= kDecimal) {
     d[i] = static_cast<char>('0' + static_cast<int>(m % kDecimal));
   }

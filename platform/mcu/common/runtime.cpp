@@ -30,6 +30,13 @@ constexpr std::uintptr_t kPaintMargin_bytes = 64;
 
 FaultAction g_fault_action = nullptr;
 
+/// Elements of type T between two linker symbols. The symbols are distinct
+/// objects to the compiler, so they are compared as addresses.
+template <typename T>
+std::size_t count_between(const T* begin, const T* end) {
+  return (reinterpret_cast<std::uintptr_t>(end) - reinterpret_cast<std::uintptr_t>(begin)) / sizeof(T);
+}
+
 // Before the first floating-point instruction: the core resets with the FPU
 // off, and any FP instruction before this is a UsageFault.
 __attribute__((noinline)) void enable_fpu() {
@@ -39,12 +46,13 @@ __attribute__((noinline)) void enable_fpu() {
 }
 
 __attribute__((noinline)) void init_memory() {
-  const std::uint32_t* src = _sidata;
-  for (std::uint32_t* dst = _sdata; dst < _edata; ++dst, ++src) {
-    *dst = *src;
+  const std::size_t data_words = count_between(_sdata, _edata);
+  for (std::size_t i = 0; i < data_words; ++i) {
+    _sdata[i] = _sidata[i];
   }
-  for (std::uint32_t* dst = _sbss; dst < _ebss; ++dst) {
-    *dst = 0;
+  const std::size_t bss_words = count_between(_sbss, _ebss);
+  for (std::size_t i = 0; i < bss_words; ++i) {
+    _sbss[i] = 0;
   }
 }
 
@@ -53,20 +61,23 @@ __attribute__((noinline)) void init_memory() {
 __attribute__((noinline)) void repaint_stack() {
   std::uintptr_t sp = 0;
   __asm__ volatile("mov %0, sp" : "=r"(sp));
-  auto* const end = reinterpret_cast<std::uint32_t*>(sp - kPaintMargin_bytes);  // NOLINT(performance-no-int-to-ptr)
-  for (std::uint32_t* word = _stack_bottom; word < end; ++word) {
-    *word = kStackPaint;
+  const std::size_t words = (sp - kPaintMargin_bytes - reinterpret_cast<std::uintptr_t>(_stack_bottom)) /
+                            sizeof(std::uint32_t);
+  for (std::size_t i = 0; i < words; ++i) {
+    _stack_bottom[i] = kStackPaint;
   }
 }
 
 namespace {
 
 void run_constructors() {
-  for (InitFunction* f = __preinit_array_start; f < __preinit_array_end; ++f) {
-    (*f)();
+  const std::size_t preinit = count_between(__preinit_array_start, __preinit_array_end);
+  for (std::size_t i = 0; i < preinit; ++i) {
+    __preinit_array_start[i]();
   }
-  for (InitFunction* f = __init_array_start; f < __init_array_end; ++f) {
-    (*f)();
+  const std::size_t init = count_between(__init_array_start, __init_array_end);
+  for (std::size_t i = 0; i < init; ++i) {
+    __init_array_start[i]();
   }
 }
 
@@ -83,12 +94,12 @@ std::size_t stack_size_bytes() {
 }
 
 std::size_t stack_high_water_bytes() {
-  const std::uint32_t* word = _stack_bottom;
-  while (word < _stack_top && *word == kStackPaint) {
-    ++word;
+  const std::size_t words = count_between(_stack_bottom, _stack_top);
+  std::size_t untouched = 0;
+  while (untouched < words && _stack_bottom[untouched] == kStackPaint) {
+    ++untouched;
   }
-  return static_cast<std::size_t>(reinterpret_cast<std::uintptr_t>(_stack_top) -
-                                  reinterpret_cast<std::uintptr_t>(word));
+  return (words - untouched) * sizeof(std::uint32_t);
 }
 
 bool stack_exhausted() { return _stack_bottom[0] != kStackPaint; }
