@@ -4,7 +4,9 @@ master) on the Cortex-M7 in QEMU, the plant and the simulated drives on the
 host (pil_plant), joined by the SLCAN link; then the same motion in the host
 simulation (`robotenis sim --bus can --log`), and the two compared tick by
 tick: tracking (max position error) and peak drive torques within 1 %, the
-same number of ticks and CAN frames.
+same number of ticks and CAN frames. Under -icount shift=0 the firmware's
+tick figures are instructions: the whole tick with the CiA 402 master and the
+SLCAN link, per task, go into the JSON too.
 
   tools/mcu/pil_run.py HOST_BUILD MCU_BUILD [MOTION [BOARD]]   writes MCU_BUILD/pil[-short].json
 
@@ -39,7 +41,8 @@ def run_pil(host, image, truth_csv):
         raise RuntimeError("pil_plant did not start")
     qemu = subprocess.run(["qemu-system-arm", "-M", "mps2-an500", "-display", "none", "-monitor", "none",
                            "-serial", "stdio", "-chardev", f"socket,id=can,path={sock}", "-serial", "chardev:can",
-                           "-semihosting-config", "enable=on,target=native", "-kernel", str(image)],
+                           "-semihosting-config", "enable=on,target=native",
+                           "-icount", "shift=0,align=off,sleep=off", "-kernel", str(image)],
                           stdin=subprocess.DEVNULL, capture_output=True, text=True, timeout=TIMEOUT_S)
     plant_out, _ = plant.communicate(timeout=60)
     return qemu.returncode, qemu.stdout + qemu.stderr, plant.returncode, plant_out
@@ -47,6 +50,11 @@ def run_pil(host, image, truth_csv):
 
 def figures(output):
     return {m[1]: int(m[2]) for m in re.finditer(r"^(\w+)=(\d+)$", output, re.M)}
+
+
+def tasks(output):
+    return [{"name": m[1], "instructions_max": int(m[2]), "instructions_mean": int(m[3])}
+            for m in re.finditer(r"^task=(\S+) max_ns=(\d+) mean_ns=(\d+)", output, re.M)]
 
 
 def max_error_mm(ref, rows):
@@ -97,13 +105,18 @@ def main():
     result["frames_sent"] = {"host": host_summary.get("bus_frames_sent"), "pil": fw.get("master_frames_sent")}
     result["frames_received"] = {"host": host_summary.get("bus_frames_received"), "pil": fw.get("master_frames_received")}
     result["missed_tpdo_pil"] = fw.get("master_missed_tpdo")
+    result["tick_instructions_max"] = fw.get("tick_ns_max")
+    result["tick_instructions_mean"] = fw.get("tick_ns_mean")
+    result["tasks"] = tasks(fw_out)
+    result["stack_high_water_bytes"] = fw.get("stack_high_water_bytes")
     result["ok"] = result["ok"] and result["frames_sent"]["host"] == result["frames_sent"]["pil"] \
         and result["frames_received"]["host"] == result["frames_received"]["pil"]
     (mcu / f"{name}.json").write_text(json.dumps(result, indent=2) + "\n")
     print(f"pil: {result['ticks_pil']} ticks; max position error {result['max_position_error_mm_pil']:.6f} mm "
           f"(host {result['max_position_error_mm_host']:.6f} mm); peak torques "
           f"{', '.join(f'{t:.2f}' for t in result['peak_torque_Nm_pil'])} N m; max difference from the host's "
-          f"plant {result['max_position_difference_m']:.2e} m -> {mcu / (name + '.json')}")
+          f"plant {result['max_position_difference_m']:.2e} m; tick {result['tick_instructions_max']} instructions max, "
+          f"{result['tick_instructions_mean']} mean -> {mcu / (name + '.json')}")
     return 0 if result["ok"] else 1
 
 

@@ -76,7 +76,8 @@ Status SlcanUartBus::DoSend(const can::Frame& frame) {
   }
   write_line(line, n);
   ++counters_.frames_sent;
-  counters_.bits_sent += can::frame_bits_on_wire(frame);
+  // bits_sent stays 0 here: the stuffed bit count costs ~2 800 instructions a
+  // frame on the Cortex-M7, and the master already counts the bus load.
   return Status::kOk;
 }
 

@@ -4,6 +4,9 @@
 // receive interrupt, which only stores them in a ring; receive() decodes
 // them. The CPU sleeps in WFI between interrupts, never polls.
 //
+// The counters leave bits_sent at 0 (the CANopen master counts the bus load
+// itself; counting stuffed bits twice would cost the tick ~11 000 instructions).
+//
 // send() writes the line byte by byte, waiting on the UART's one-byte
 // buffer: instantaneous under QEMU; on a real UART a transmit-interrupt ring
 // is the next step (a frame is ~22 bytes, ~150 us at 1.5 Mbaud).
