@@ -59,6 +59,7 @@ can::Frame wait_frame() {
 }  // namespace robotenis::mcu
 
 extern "C" void Uart1Rx_Handler() { robotenis::mcu::g_bus.on_receive_interrupt(); }
+extern "C" void Uart1Tx_Handler() { robotenis::mcu::g_bus.on_transmit_interrupt(); }
 
 int mcu_main() {
   using namespace robotenis;

@@ -40,6 +40,8 @@ class ByteRing {
   }
 
   bool empty() const { return head_ == tail_; }
+  /// Bytes free for the producer (at least this many, as the consumer may be popping).
+  std::size_t room() const { return N - (head_ - tail_); }
 
  private:
   std::uint8_t buf_[N] = {};

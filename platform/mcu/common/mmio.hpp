@@ -24,4 +24,20 @@ inline void wait_for_interrupt() { __asm__ volatile("wfi" ::: "memory"); }
 inline void enable_interrupts() { __asm__ volatile("cpsie i" ::: "memory"); }
 inline void disable_interrupts() { __asm__ volatile("cpsid i" ::: "memory"); }
 
+/// Masks the interrupts for its lifetime and restores the mask it found
+/// (PRIMASK), so it nests inside a handler or another critical section.
+class CriticalSection {
+ public:
+  CriticalSection() {
+    __asm__ volatile("mrs %0, primask" : "=r"(primask_));
+    disable_interrupts();
+  }
+  ~CriticalSection() { __asm__ volatile("msr primask, %0" ::"r"(primask_) : "memory"); }
+  CriticalSection(const CriticalSection&) = delete;
+  CriticalSection& operator=(const CriticalSection&) = delete;
+
+ private:
+  std::uint32_t primask_ = 0;
+};
+
 }  // namespace robotenis::mcu

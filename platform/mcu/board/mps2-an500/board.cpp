@@ -24,6 +24,7 @@ void Unexpected_Handler();
 void Timer0_Handler();
 void PendSV_Handler();
 void Uart1Rx_Handler();
+void Uart1Tx_Handler();
 }
 
 namespace robotenis::mcu {
@@ -119,8 +120,9 @@ extern "C" void PendSV_Handler() {
 }
 
 // UART1 carries the SLCAN link when an image uses it; otherwise its
-// interrupt is unexpected.
+// interrupts are unexpected.
 extern "C" __attribute__((weak)) void Uart1Rx_Handler() { Unexpected_Handler(); }
+extern "C" __attribute__((weak)) void Uart1Tx_Handler() { Unexpected_Handler(); }
 
 extern "C" void Timer0_Handler() {
   using namespace robotenis::mcu;
@@ -167,6 +169,7 @@ constexpr VectorTable make_vector_table() {
   set_handler(t, kPendSvException, &PendSV_Handler);
   set_handler(t, kFirstIrqException + robotenis::mcu::mps2_an500::kIrqTimer0, &Timer0_Handler);
   set_handler(t, kFirstIrqException + robotenis::mcu::mps2_an500::kIrqUart1Rx, &Uart1Rx_Handler);
+  set_handler(t, kFirstIrqException + robotenis::mcu::mps2_an500::kIrqUart1Tx, &Uart1Tx_Handler);
   return t;
 }
 }  // namespace

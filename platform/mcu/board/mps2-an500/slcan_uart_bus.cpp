@@ -22,13 +22,15 @@ Result<void> SlcanUartBus::open(std::uint32_t bitrate_bps) {
     return Error{Status::kInvalidArgument, 0, "SLCAN bit rate", static_cast<double>(bitrate_bps), 0.0};
   }
   write32(kUart + cmsdk_uart::kBaudDiv, cmsdk_uart::kMinBaudDiv);
-  write32(kUart + cmsdk_uart::kIntStatus, cmsdk_uart::kIntRx | cmsdk_uart::kIntRxOverrun);
-  write32(kUart + cmsdk_uart::kCtrl,
-          cmsdk_uart::kCtrlTxEnable | cmsdk_uart::kCtrlRxEnable | cmsdk_uart::kCtrlRxInterrupt);
+  write32(kUart + cmsdk_uart::kIntStatus, cmsdk_uart::kIntRx | cmsdk_uart::kIntTx | cmsdk_uart::kIntRxOverrun);
+  write32(kUart + cmsdk_uart::kCtrl, cmsdk_uart::kCtrlTxEnable | cmsdk_uart::kCtrlRxEnable |
+                                         cmsdk_uart::kCtrlRxInterrupt | cmsdk_uart::kCtrlTxInterrupt);
   armv7m::nvic_enable(mps2_an500::kIrqUart1Rx);
-  write_line(command, n);
+  armv7m::nvic_enable(mps2_an500::kIrqUart1Tx);
   constexpr char kOpen[] = {'O', slcan::kEndOfLine};
-  write_line(kOpen, sizeof kOpen);
+  if (!queue_line(command, n) || !queue_line(kOpen, sizeof kOpen)) {
+    return Error{Status::kWouldBlock, 0, "SLCAN transmit ring"};
+  }
   return {};
 }
 
@@ -59,11 +61,36 @@ void SlcanUartBus::watch_for_sync(char byte) {
   }
 }
 
-void SlcanUartBus::write_line(const char* line, std::size_t length) {
+bool SlcanUartBus::queue_line(const char* line, std::size_t length) {
+  if (tx_.room() < length) {
+    return false;
+  }
   for (std::size_t i = 0; i < length; ++i) {
-    while ((read32(kUart + cmsdk_uart::kState) & cmsdk_uart::kStateTxFull) != 0) {
-    }
-    write32(kUart + cmsdk_uart::kData, static_cast<std::uint8_t>(line[i]));
+    (void)tx_.push(static_cast<std::uint8_t>(line[i]));  // room checked above
+  }
+  start_transmit();
+  return true;
+}
+
+// The first byte of a burst is written here; the transmit interrupt sends
+// the others. tx_busy_ is shared with that interrupt: checked and set with
+// the interrupts masked.
+void SlcanUartBus::start_transmit() {
+  const CriticalSection masked;
+  std::uint8_t byte = 0;
+  if (!tx_busy_ && tx_.pop(byte)) {
+    tx_busy_ = true;
+    write32(kUart + cmsdk_uart::kData, byte);
+  }
+}
+
+void SlcanUartBus::on_transmit_interrupt() {
+  write32(kUart + cmsdk_uart::kIntStatus, cmsdk_uart::kIntTx);
+  std::uint8_t byte = 0;
+  if (tx_.pop(byte)) {
+    write32(kUart + cmsdk_uart::kData, byte);
+  } else {
+    tx_busy_ = false;
   }
 }
 
@@ -74,7 +101,10 @@ Status SlcanUartBus::DoSend(const can::Frame& frame) {
     ++counters_.malformed;
     return Status::kInvalidArgument;
   }
-  write_line(line, n);
+  if (!queue_line(line, n)) {
+    ++counters_.tx_queue_full;
+    return Status::kWouldBlock;
+  }
   ++counters_.frames_sent;
   // bits_sent stays 0 here: the stuffed bit count costs ~2 800 instructions a
   // frame on the Cortex-M7, and the master already counts the bus load.

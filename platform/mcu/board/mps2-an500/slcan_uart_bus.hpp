@@ -7,9 +7,9 @@
 // The counters leave bits_sent at 0 (the CANopen master counts the bus load
 // itself; counting stuffed bits twice would cost the tick ~11 000 instructions).
 //
-// send() writes the line byte by byte, waiting on the UART's one-byte
-// buffer: instantaneous under QEMU; on a real UART a transmit-interrupt ring
-// is the next step (a frame is ~22 bytes, ~150 us at 1.5 Mbaud).
+// send() puts the line into a transmit ring and returns; UART1's transmit
+// interrupt (its one-byte buffer emptied) feeds the next byte, so a frame
+// (~22 bytes, ~150 us at 1.5 Mbaud) never holds up the tick.
 #pragma once
 
 #include <cstdint>
@@ -34,6 +34,8 @@ class SlcanUartBus final : public can::CanBus {
 
   /// UART1's receive interrupt: moves the received byte into the ring.
   void on_receive_interrupt();
+  /// UART1's transmit interrupt: the next byte of the transmit ring, if any.
+  void on_transmit_interrupt();
 
   /// The processor-in-the-loop pacing: `hook` is called from the receive
   /// interrupt each time a whole SYNC line ("t0800" CR) has arrived, and
@@ -53,12 +55,17 @@ class SlcanUartBus final : public can::CanBus {
   can::ErrorState DoErrorState() const override { return can::ErrorState::kErrorActive; }
   const can::BusCounters& DoCounters() const override { return counters_; }
 
-  void write_line(const char* line, std::size_t length);
+  /// Queues a line; false (nothing queued) when the ring has no room for it.
+  bool queue_line(const char* line, std::size_t length);
+  void start_transmit();
   void watch_for_sync(char byte);
 
   static constexpr std::size_t kRxRingBytes = 1024;  // ~45 frames: more than one period's traffic
+  static constexpr std::size_t kTxRingBytes = 1024;
   MicrosFn micros_;
   ByteRing<kRxRingBytes> rx_;
+  ByteRing<kTxRingBytes> tx_;
+  volatile bool tx_busy_ = false;  // a byte is in the UART; its interrupt will send the next
   slcan::Decoder decoder_;
   can::BusCounters counters_{};
   std::uint64_t answers_ok_ = 0;
