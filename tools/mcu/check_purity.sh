@@ -11,5 +11,7 @@ trap 'rm -rf "$tmp"' EXIT
 mkdir -p "$tmp/drivers/can" "$tmp/drivers/canopen"
 cp -r "$ROOT/platform/mcu" "$tmp/firmware"
 out=$("$ROOT/tools/check_firmware_purity.sh" "$tmp" 2>&1) && rc=0 || rc=$?
-echo "${out//$tmp\/firmware/platform/mcu}"
+# Name the files where they are (the script names them under its root).
+echo "$out" | sed -e "s#$tmp/firmware#platform/mcu#g" -e 's#^  firmware/#  platform/mcu/#'
+
 exit $rc
