@@ -13,6 +13,7 @@ add_library(robotenis_firmware STATIC
   planning/poly_segment.cpp
   planning/pass_through.cpp
   planning/feasibility.cpp
+  scheduler/scheduler.cpp
 )
 target_include_directories(robotenis_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(robotenis_firmware PUBLIC Eigen3::Eigen PRIVATE robotenis_warnings)
@@ -20,7 +21,3 @@ target_link_libraries(robotenis_firmware PUBLIC Eigen3::Eigen PRIVATE robotenis_
 # with assertions: Debug, and the sanitizer build `make asan`).
 target_compile_definitions(robotenis_firmware PUBLIC EIGEN_NO_MALLOC EIGEN_MPL2_ONLY)
 target_compile_options(robotenis_firmware PRIVATE -fno-exceptions -fno-rtti)
-
-# The 1 ms scheduler keeps its source list beside its code.
-include(${CMAKE_CURRENT_SOURCE_DIR}/scheduler/sources.cmake)
-set(ROBOTENIS_SCHEDULER_IN_FIRMWARE ON PARENT_SCOPE)

@@ -18,6 +18,19 @@ function(robotenis_add_test name)
   set_tests_properties(${name} PROPERTIES TIMEOUT ${T_TIMEOUT} LABELS "${T_LABELS}")
 endfunction()
 
+# The allocation counter: replaces the global operator new / delete in the
+# binaries that link it. An OBJECT library, so that its definitions are linked
+# as objects ahead of libCppUTest, whose MemoryLeakWarningPlugin defines the
+# same operators; --allow-multiple-definition lets the first (ours) win.
+# Any suite can link it: robotenis_add_test(... LIBS robotenis_alloc_counter).
+add_library(robotenis_alloc_counter OBJECT support/alloc_counter.cpp)
+target_include_directories(robotenis_alloc_counter PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(robotenis_alloc_counter PRIVATE robotenis_warnings)
+target_link_options(robotenis_alloc_counter INTERFACE LINKER:--allow-multiple-definition)
+# Leak detection is inert where the counter owns operator new; turning off
+# CppUTest's `new` macro also lets test files use placement and nothrow new.
+target_compile_definitions(robotenis_alloc_counter INTERFACE CPPUTEST_MEM_LEAK_DETECTION_DISABLED)
+
 # Each area keeps its suites in its own fragment, so their owners do not collide.
 file(GLOB _fragments CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
 list(SORT _fragments)
