@@ -23,6 +23,8 @@
 
 namespace robotenis {
 
+// clang-format 14 misreads an attribute on an enum and re-indents its body.
+// clang-format off
 enum class [[nodiscard]] Status : std::uint8_t {
   kOk = 0,
   kInvalidArgument,   // a parameter or input is not a finite number, or out of its domain
@@ -40,6 +42,7 @@ enum class [[nodiscard]] Status : std::uint8_t {
   kFault,             // a drive or device reported a fault
   kIoError,           // the operating system refused an operation
 };
+// clang-format on
 
 /// A short, stable, lower-case name for a status ("joint limit").
 const char* to_string(Status s);
