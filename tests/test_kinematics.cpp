@@ -374,9 +374,8 @@ TEST(Kinematics, UnreachablePointNamesItsArm) {
     CHECK_STATUS(Status::kUnreachable, al.status());
     LONGS_EQUAL(k + 1, al.error().arm);
     const std::string text = message(al.error());
-    char arm_text[16];
-    std::snprintf(arm_text, sizeof arm_text, "arm %d", k + 1);
-    CHECK_TEXT(contains(text.c_str(), arm_text), text.c_str());
+    const std::string arm_text = "arm " + std::to_string(k + 1);
+    CHECK_TEXT(contains(text.c_str(), arm_text.c_str()), text.c_str());
     CHECK_TEXT(contains(text.c_str(), "unreachable"), text.c_str());
     CHECK_TEXT(contains(text.c_str(), "reach"), text.c_str());
   }
@@ -439,9 +438,8 @@ TEST(Kinematics, JointLimitNamesArmAndLimit) {
     DOUBLES_EQUAL(s.alpha_rad[hi], r.error().value, 1e-10);
     DOUBLES_EQUAL(narrow.limits.joint_max_rad, r.error().limit, 0.0);
     const std::string text = message(r.error());
-    char arm_text[16];
-    std::snprintf(arm_text, sizeof arm_text, "arm %d", hi + 1);
-    CHECK_TEXT(contains(text.c_str(), arm_text), text.c_str());
+    const std::string arm_text = "arm " + std::to_string(hi + 1);
+    CHECK_TEXT(contains(text.c_str(), arm_text.c_str()), text.c_str());
     CHECK_TEXT(contains(text.c_str(), "maximum"), text.c_str());
     CHECK_TEXT(contains(text.c_str(), "joint limit"), text.c_str());
   }
@@ -452,9 +450,8 @@ TEST(Kinematics, JointLimitNamesArmAndLimit) {
     CHECK_STATUS(Status::kJointLimit, r.status());
     LONGS_EQUAL(lo + 1, r.error().arm);
     const std::string text = message(r.error());
-    char arm_text[16];
-    std::snprintf(arm_text, sizeof arm_text, "arm %d", lo + 1);
-    CHECK_TEXT(contains(text.c_str(), arm_text), text.c_str());
+    const std::string arm_text = "arm " + std::to_string(lo + 1);
+    CHECK_TEXT(contains(text.c_str(), arm_text.c_str()), text.c_str());
     CHECK_TEXT(contains(text.c_str(), "minimum"), text.c_str());
   }
   // check_joint_limits() with the reference limits [-35 deg, 88 deg].

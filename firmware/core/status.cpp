@@ -30,7 +30,8 @@ const char* to_string(Status s) {
 namespace {
 
 void vformat_into(std::array<char, kErrorContextSize>& out, const char* fmt, std::va_list args) {
-  std::vsnprintf(out.data(), out.size(), fmt, args);
+  // A longer text is cut to fit: the context line is best effort, never a failure.
+  (void)std::vsnprintf(out.data(), out.size(), fmt, args);
 }
 
 }  // namespace
@@ -88,7 +89,7 @@ const char* format_error(const Error& e, const char* index_name, char* buf, std:
   append(std::snprintf(buf + n, size - n, "%s", has_what ? e.what : ""));
   if (n + 1 >= size) return buf;
   if (e.value != 0.0 || e.limit != 0.0) {
-    std::snprintf(buf + n, size - n, " (value %.6g, limit %.6g)", e.value, e.limit);
+    append(std::snprintf(buf + n, size - n, " (value %.6g, limit %.6g)", e.value, e.limit));
   }
   return buf;
 }

@@ -174,7 +174,10 @@ const Error& error_of(const Result<T>& r) {
 /// `lhs = value of expr` (a Result), or returns its failure from the enclosing function.
 #define ROBOTENIS_ASSIGN_OR_RETURN(lhs, expr) \
   ROBOTENIS_ASSIGN_OR_RETURN_IMPL_(ROBOTENIS_CONCAT_(robotenis_result_, __LINE__), lhs, expr)
+// `tmp` is a name and `lhs` may be a declaration (`const Vec3 p`): neither takes parentheses.
+// NOLINTBEGIN(bugprone-macro-parentheses)
 #define ROBOTENIS_ASSIGN_OR_RETURN_IMPL_(tmp, lhs, expr)                 \
   auto tmp = (expr);                                                     \
   if (!tmp.ok()) return ::robotenis::detail::Failure{tmp.error()};       \
   lhs = std::move(tmp.value())
+// NOLINTEND(bugprone-macro-parentheses)

@@ -8,6 +8,14 @@
 namespace robotenis {
 namespace {
 std::size_t idx(int i) { return static_cast<std::size_t>(i); }
+
+// Kinetic energy of a uniform rod from B to C: m_b (k_BB v_B^2 + 2 k_BC v_B.v_C + k_CC v_C^2) / 2.
+constexpr double kRodEndCoefficient = 1.0 / 3.0;    // k_BB = k_CC of a uniform rod
+constexpr double kRodCrossCoefficient = 1.0 / 6.0;  // k_BC of a uniform rod
+// The lumped model: half the rod's mass at each end, no cross term.
+constexpr double kLumpedEndCoefficient = 0.5;
+// The share of a forearm's weight that bears on the platform (its centre of mass is mid-rod).
+constexpr double kForearmWeightAtPlatform = 0.5;
 }  // namespace
 
 const char* to_string(DynamicsModel m) {
@@ -32,11 +40,11 @@ InverseDynamics::InverseDynamics(const RobotParams& params, DynamicsModel model)
   switch (model) {
     case DynamicsModel::kFull:
       mb_ = params.inertia.forearm_mass_kg;
-      k_bb_ = 1.0 / 3.0; k_bc_ = 1.0 / 6.0; k_cc_ = 1.0 / 3.0;
+      k_bb_ = kRodEndCoefficient; k_bc_ = kRodCrossCoefficient; k_cc_ = kRodEndCoefficient;
       break;
     case DynamicsModel::kLumped:
       mb_ = params.inertia.forearm_mass_kg;
-      k_bb_ = 0.5; k_bc_ = 0.0; k_cc_ = 0.5;
+      k_bb_ = kLumpedEndCoefficient; k_bc_ = 0.0; k_cc_ = kLumpedEndCoefficient;
       break;
     case DynamicsModel::kMassless:
       mb_ = 0.0;
@@ -55,7 +63,7 @@ Result<DynamicsResult> InverseDynamics::compute(const PoseTerms& t, const JointM
   //   dT/dp_dot = m_c p_dot + sum_i m_b (k_BC v_Bi + k_CC p_dot),  v_Bi = e_i alpha_dot_i
   //   dL/dp     = (0, 0, (m_c + 3/2 m_b) g)
   Vec3 lhs_p = (in.platform_mass_kg + kNumArms * mb_ * k_cc_) * p_ddot_m_s2;
-  lhs_p.z() -= (in.platform_mass_kg + 1.5 * mb_gravity) * g;
+  lhs_p.z() -= (in.platform_mass_kg + kNumArms * kForearmWeightAtPlatform * mb_gravity) * g;
   Mat3 dcols;
   for (int i = 0; i < kNumArms; ++i) {
     const double ad = joint.alpha_dot_rad_s[i];

@@ -5,6 +5,11 @@
 namespace robotenis {
 namespace {
 
+// A forearm shorter than a tenth of the arm leaves no usable workspace.
+constexpr double kMinForearmToArmRatio = 0.1;
+// [s] The slowest control period the controller is tuned for.
+constexpr double kMaxControlPeriod_s = 0.1;
+
 bool finite(double v) { return std::isfinite(v); }
 
 Error bad(const char* what, double value) {
@@ -18,7 +23,7 @@ Result<void> validate(const RobotParams& p) {
   if (!finite(g.base_radius_m) || g.base_radius_m <= 0.0) return bad("geometry.base_radius_m must be > 0", g.base_radius_m);
   if (!finite(g.platform_radius_m) || g.platform_radius_m < 0.0) return bad("geometry.platform_radius_m must be >= 0", g.platform_radius_m);
   if (!finite(g.arm_length_m) || g.arm_length_m <= 0.0) return bad("geometry.arm_length_m must be > 0", g.arm_length_m);
-  if (!finite(g.forearm_length_m) || g.forearm_length_m <= g.arm_length_m * 0.1) return bad("geometry.forearm_length_m must be > 0.1 L_a", g.forearm_length_m);
+  if (!finite(g.forearm_length_m) || g.forearm_length_m <= g.arm_length_m * kMinForearmToArmRatio) return bad("geometry.forearm_length_m must be > 0.1 L_a", g.forearm_length_m);
   for (double a : g.arm_azimuth_rad) {
     if (!finite(a)) return bad("geometry.arm_azimuth_deg must be finite", a);
   }
@@ -46,11 +51,11 @@ Result<void> validate(const RobotParams& p) {
   if (!finite(d.velocity_limit_rad_s) || d.velocity_limit_rad_s <= 0.0) return bad("drive.velocity_limit_rad_s must be > 0", d.velocity_limit_rad_s);
   if (!finite(d.gear_ratio) || d.gear_ratio <= 0.0) return bad("drive.gear_ratio must be > 0", d.gear_ratio);
   if (!finite(d.encoder_counts_per_motor_rev) || d.encoder_counts_per_motor_rev < 1.0) return bad("drive.encoder_counts_per_motor_rev must be >= 1", d.encoder_counts_per_motor_rev);
-  if (!finite(p.control_period_s) || p.control_period_s <= 0.0 || p.control_period_s > 0.1) return bad("control.period_s must be in (0, 0.1]", p.control_period_s);
-  if (p.can.bitrate_bps == 0 || p.can.bitrate_bps > 1000000) return bad("can.bitrate_bps must be in (0, 1e6]", static_cast<double>(p.can.bitrate_bps));
+  if (!finite(p.control_period_s) || p.control_period_s <= 0.0 || p.control_period_s > kMaxControlPeriod_s) return bad("control.period_s must be in (0, 0.1]", p.control_period_s);
+  if (p.can.bitrate_bps == 0 || p.can.bitrate_bps > kMaxCanBitrate_bps) return bad("can.bitrate_bps must be in (0, 1e6]", static_cast<double>(p.can.bitrate_bps));
   for (int i = 0; i < kNumArms; ++i) {
     const std::uint8_t id = p.can.node_ids[static_cast<std::size_t>(i)];
-    if (id < 1 || id > 127) return bad("can.node_ids must be in 1..127", id);
+    if (id < kMinCanNodeId || id > kMaxCanNodeId) return bad("can.node_ids must be in 1..127", id);
     for (int j = 0; j < i; ++j) {
       if (p.can.node_ids[static_cast<std::size_t>(j)] == id) return bad("can.node_ids must be distinct", id);
     }

@@ -16,6 +16,16 @@ inline constexpr int kNumArms = 3;
 inline constexpr double kPi = 3.14159265358979323846;
 inline constexpr double kDegToRad = kPi / 180.0;
 
+/// CANopen node ids (CiA 301) run from 1 to 127.
+inline constexpr std::uint8_t kMinCanNodeId = 1;
+inline constexpr std::uint8_t kMaxCanNodeId = 127;
+/// [bit/s] The fastest CAN bit rate (CiA 301).
+inline constexpr std::uint32_t kMaxCanBitrate_bps = 1'000'000;
+
+// The defaults below are the reference robot's data sheet: the robot
+// parameters that every other number of the firmware is named after.
+// NOLINTBEGIN(readability-magic-numbers)
+
 struct Geometry {
   double base_radius_m = 0.200;      // R, base centre to motor axis
   double platform_radius_m = 0.045;  // r, platform centre to forearm joint
@@ -48,7 +58,7 @@ struct DriveParams {
 };
 
 struct CanParams {
-  std::uint32_t bitrate_bps = 1000000;
+  std::uint32_t bitrate_bps = kMaxCanBitrate_bps;
   std::array<std::uint8_t, kNumArms> node_ids{1, 2, 3};
 };
 
@@ -60,6 +70,7 @@ struct RobotParams {
   double control_period_s = 0.001;
   CanParams can;
 };
+// NOLINTEND(readability-magic-numbers)
 
 /// Checks that every parameter is finite and in its physical domain
 /// (lengths and masses positive, L_b > |R - r|, limits ordered, ...).
