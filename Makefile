@@ -6,7 +6,9 @@
 #   make bench   build, then the timing benchmarks (writes build/host/bench.json)
 #   make build   the host build only, into build/host/
 #   make asan    the tests again with AddressSanitizer + UBSan, in build/asan/
-#   make lint    cppcheck over firmware/, drivers/, host_sim/, platform/, tools/
+#   make lint    cppcheck, the layout check (tools/format.sh --check) and clang-tidy
+#                (.clang-tidy) over the host build's sources; all in tools/lint.sh
+#   make format  lay out every C++ file as .clang-format says
 #   make target  cross-build for a 64-bit Arm Linux board into build/target/ (static binaries),
 #                then a smoke test of them under qemu-aarch64
 
@@ -17,7 +19,7 @@ ifeq ($(CI),true)
   CMAKE_FLAGS += -DROBOTENIS_WERROR=ON
 endif
 
-.PHONY: all deps build run test bench asan lint target clean
+.PHONY: all deps build run test bench asan lint format target clean
 
 all: build
 
@@ -43,9 +45,10 @@ asan: deps
 	@ctest --test-dir build/asan --output-on-failure -j$(JOBS) -LE vm
 
 lint: deps
-	@cppcheck --quiet --error-exitcode=1 --std=c++17 --enable=warning,performance,portability \
-	  --inline-suppr --suppress=missingIncludeSystem -I firmware -I . \
-	  firmware drivers host_sim platform tools
+	@BUILD_DIR=$(BUILD_DIR) JOBS=$(JOBS) CMAKE_FLAGS="$(CMAKE_FLAGS)" tools/lint.sh
+
+format:
+	@tools/format.sh
 
 target:
 	@tools/install-deps.sh --target
