@@ -106,8 +106,12 @@ tidy_files_failed=0
 [ -f "$logs/failed" ] && tidy_files_failed=$(wc -l <"$logs/failed")
 # A header's finding comes once per file that includes it: keep each once.
 findings="$logs/findings"
-cat "$logs"/*.log 2>/dev/null |
-  sed -n "s|^$ROOT/||; /^[^ ]*:[0-9]*:[0-9]*: \(warning\|error\): /p" | sort -u >"$findings"
+# A function-size finding takes its line count from the note that follows it.
+cat "$logs"/*.log 2>/dev/null | sed "s|^$ROOT/||" | awk '
+  /^[^ ]*:[0-9]+:[0-9]+: (warning|error): / { if (f != "") print f; f = $0; next }
+  f != "" && / note: [0-9]+ lines including whitespace and comments/ {
+    match($0, /[0-9]+ lines including.*/); f = f "  (" substr($0, RSTART, RLENGTH) ")"; print f; f = ""; next }
+  END { if (f != "") print f }' | sort -u | sort -t: -k1,1 -k2,2n -k3,3n >"$findings"
 compile_errors=$(cat "$logs"/*.log 2>/dev/null | grep -c '^Error while processing' || true)
 count=$(wc -l <"$findings")
 if [ "$count" -gt 0 ]; then
@@ -126,7 +130,7 @@ if [ "$count" -gt 0 ]; then
   sed -E 's#^(firmware/[^/:]*|drivers/[^/:]*|host_sim/canopen|tests/support|[^/:]*)/.*#\1#' "$findings" | sort | uniq -c | sort -rn |
     sed 's/^/    /'
   echo "  per check:"
-  sed -E 's/.*\[([^],]*).*\]$/\1/' "$findings" | sort | uniq -c | sort -rn | sed 's/^/    /'
+  sed -E 's/.*\[([a-z][a-z0-9.-]*)(,[^]]*)?\].*/\1/' "$findings" | sort | uniq -c | sort -rn | sed 's/^/    /'
 fi
 echo "lint: $(($(date +%s) - start)) s"
 if [ ${#failed[@]} -gt 0 ]; then
