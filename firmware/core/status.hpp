@@ -23,6 +23,8 @@
 
 namespace robotenis {
 
+// clang-format 14 misreads an attribute on an enum and re-indents its body.
+// clang-format off
 enum class [[nodiscard]] Status : std::uint8_t {
   kOk = 0,
   kInvalidArgument,   // a parameter or input is not a finite number, or out of its domain
@@ -40,6 +42,7 @@ enum class [[nodiscard]] Status : std::uint8_t {
   kFault,             // a drive or device reported a fault
   kIoError,           // the operating system refused an operation
 };
+// clang-format on
 
 /// A short, stable, lower-case name for a status ("joint limit").
 const char* to_string(Status s);
@@ -171,7 +174,10 @@ const Error& error_of(const Result<T>& r) {
 /// `lhs = value of expr` (a Result), or returns its failure from the enclosing function.
 #define ROBOTENIS_ASSIGN_OR_RETURN(lhs, expr) \
   ROBOTENIS_ASSIGN_OR_RETURN_IMPL_(ROBOTENIS_CONCAT_(robotenis_result_, __LINE__), lhs, expr)
+// `tmp` is a name and `lhs` may be a declaration (`const Vec3 p`): neither takes parentheses.
+// NOLINTBEGIN(bugprone-macro-parentheses)
 #define ROBOTENIS_ASSIGN_OR_RETURN_IMPL_(tmp, lhs, expr)                 \
   auto tmp = (expr);                                                     \
   if (!tmp.ok()) return ::robotenis::detail::Failure{tmp.error()};       \
   lhs = std::move(tmp.value())
+// NOLINTEND(bugprone-macro-parentheses)
