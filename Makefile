@@ -11,6 +11,7 @@
 #   make format  lay out every C++ file as .clang-format says
 #   make target  cross-build for a 64-bit Arm Linux board into build/target/ (static binaries),
 #                then a smoke test of them under qemu-aarch64
+#   make mcu     the Cortex-M7 images into build/mcu/, then their tests under QEMU (CTest label mcu)
 
 BUILD_DIR ?= build/host
 JOBS ?= 2
@@ -19,7 +20,7 @@ ifeq ($(CI),true)
   CMAKE_FLAGS += -DROBOTENIS_WERROR=ON
 endif
 
-.PHONY: all deps build run test bench asan lint format target clean
+.PHONY: all deps build run test bench asan lint format target mcu clean
 
 all: build
 
@@ -42,13 +43,17 @@ bench: build
 asan: deps
 	@cmake -S . -B build/asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DROBOTENIS_SANITIZE=ON $(CMAKE_FLAGS) >/dev/null
 	@cmake --build build/asan -j$(JOBS)
-	@ctest --test-dir build/asan --output-on-failure -j$(JOBS) -LE vm
+	@ctest --test-dir build/asan --output-on-failure -j$(JOBS) -LE "vm|mcu"
 
 lint: deps
 	@BUILD_DIR=$(BUILD_DIR) JOBS=$(JOBS) CMAKE_FLAGS="$(CMAKE_FLAGS)" tools/lint.sh
 
 format:
 	@tools/format.sh
+
+mcu: build
+	@tools/mcu/build.sh $(BUILD_DIR) build/mcu
+	@ctest --test-dir $(BUILD_DIR) -L mcu --output-on-failure
 
 target:
 	@tools/install-deps.sh --target

@@ -2,7 +2,7 @@
 # the golden vectors, host tests of the MCU's own code, and the CTest tests
 # (label `mcu`) that cross-build the images and run them under QEMU's
 # mps2-an500. Without the Arm toolchain or QEMU those fail, naming the
-# packages to install (tools/mcu/install-deps.sh).
+# packages to install (tools/install-deps.sh).
 
 # make_golden: the host build's results for the golden vectors.
 add_executable(make_golden ${CMAKE_SOURCE_DIR}/tools/mcu/make_golden.cpp

@@ -16,6 +16,9 @@ PACKAGES=(
   python3-matplotlib python3-numpy        # plots (tools/plot_run.py)
   qemu-system-x86 busybox-static cpio     # the SocketCAN test in a small VM
   can-utils iproute2                      # candump/cansend, ip link for vcan
+  gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib  # the Cortex-M7 image (make mcu)
+  qemu-system-arm                         # runs it: golden vectors, budgets, processor in the loop
+  cppcheck clang-tidy clang-format        # make lint
 )
 
 if [ "${1:-}" = "--target" ]; then

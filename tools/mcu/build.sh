@@ -11,7 +11,7 @@ MCU_BUILD=$(realpath -m "${2:-$ROOT/build/mcu}")
 BOARD=${3:-mps2-an500}
 JOBS=${JOBS:-2}
 
-"$ROOT/tools/mcu/install-deps.sh" --check || exit 1
+"$ROOT/tools/install-deps.sh" --check || exit 1
 for tool in arm-none-eabi-g++ arm-none-eabi-size; do
   command -v "$tool" >/dev/null || { echo "mcu build: $tool not found (install gcc-arm-none-eabi)" >&2; exit 1; }
 done

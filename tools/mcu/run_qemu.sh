@@ -12,7 +12,7 @@ fi
 IMAGE=${1:?usage: run_qemu.sh [--icount] IMAGE.elf [TIMEOUT_S]}
 TIMEOUT=${2:-120}
 command -v qemu-system-arm >/dev/null || {
-  echo "run_qemu: qemu-system-arm not found: install qemu-system-arm (tools/mcu/install-deps.sh)" >&2; exit 1; }
+  echo "run_qemu: qemu-system-arm not found: install qemu-system-arm (tools/install-deps.sh)" >&2; exit 1; }
 [ -f "$IMAGE" ] || { echo "run_qemu: $IMAGE missing: run tools/mcu/build.sh" >&2; exit 1; }
 set +e
 timeout "$TIMEOUT" qemu-system-arm -M mps2-an500 -nographic -monitor none -serial stdio \
