@@ -1,9 +1,9 @@
 #include "config/parse.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
-#include <algorithm>
 
 namespace robotenis::config {
 
@@ -21,7 +21,8 @@ Result<double> parse_number(const std::string& text, const std::string& what) {
 
 Result<double> parse_positive(const std::string& text, const std::string& what) {
   ROBOTENIS_ASSIGN_OR_RETURN(const double v, parse_number(text, what));
-  if (!(v > 0.0)) return make_error(Status::kInvalidArgument, "%s: must be greater than 0, got %s", what.c_str(), text.c_str());
+  if (!(v > 0.0))
+    return make_error(Status::kInvalidArgument, "%s: must be greater than 0, got %s", what.c_str(), text.c_str());
   return v;
 }
 
@@ -45,8 +46,8 @@ Result<Vec3> parse_point(const std::string& text, const std::string& what) {
   for (int k = 0; k < 3; ++k) {
     const std::size_t comma = text.find(',', start);
     if ((k < 2) != (comma != std::string::npos)) {
-      return make_error(Status::kInvalidArgument, "%s: expected X,Y,Z (three numbers in metres), got '%s'", what.c_str(),
-                        text.c_str());
+      return make_error(Status::kInvalidArgument, "%s: expected X,Y,Z (three numbers in metres), got '%s'",
+                        what.c_str(), text.c_str());
     }
     const std::string field = text.substr(start, k < 2 ? comma - start : std::string::npos);
     ROBOTENIS_ASSIGN_OR_RETURN(p[k], parse_number(field, what + " " + "xyz"[k]));
@@ -58,7 +59,8 @@ Result<Vec3> parse_point(const std::string& text, const std::string& what) {
 Result<DynamicsModel> parse_model(const std::string& text, const std::string& what) {
   DynamicsModel m = DynamicsModel::kFull;
   if (parse_dynamics_model(text.c_str(), m) != Status::kOk) {
-    return make_error(Status::kInvalidArgument, "%s: '%s' is not one of full, lumped, massless", what.c_str(), text.c_str());
+    return make_error(Status::kInvalidArgument, "%s: '%s' is not one of full, lumped, massless", what.c_str(),
+                      text.c_str());
   }
   return m;
 }

@@ -16,7 +16,7 @@ namespace {
 using Setter = std::function<bool(const toml::node&, std::string&)>;
 using Schema = std::map<std::string, std::map<std::string, Setter>>;
 
-constexpr double kMaxByte = 255.0;          // what a node id field holds
+constexpr double kMaxByte = 255.0;           // what a node id field holds
 constexpr double kMaxUint32 = 4294967295.0;  // what the bitrate field holds
 
 bool read_number(const toml::node& n, double& out) {

@@ -5,7 +5,7 @@
 namespace robotenis::host_sim {
 namespace {
 
-constexpr std::size_t kMemoryBusQueue = 64;     // frames each endpoint can hold
+constexpr std::size_t kMemoryBusQueue = 64;       // frames each endpoint can hold
 constexpr std::uint32_t kStandardIdMask = 0x7FF;  // an 11-bit identifier, exactly
 constexpr std::uint16_t kEmcyOverCurrent = 0x2310;
 constexpr std::uint32_t kCorruptedTpdos = 2;
@@ -29,8 +29,9 @@ Result<std::unique_ptr<Plant>> make_plant(const RobotParams& params, const Plant
   return plant;
 }
 
-Result<std::unique_ptr<SimulatedRobot>> SimulatedRobot::make(const RobotParams& params, const PlantOptions& plant_options,
-                                                              const Vec3& start_m, SimBus bus) {
+Result<std::unique_ptr<SimulatedRobot>> SimulatedRobot::make(const RobotParams& params,
+                                                             const PlantOptions& plant_options, const Vec3& start_m,
+                                                             SimBus bus) {
   std::unique_ptr<SimulatedRobot> robot(new SimulatedRobot());
   ROBOTENIS_ASSIGN_OR_RETURN(robot->plant_, make_plant(params, plant_options, start_m));
   if (bus == SimBus::kDirect) {

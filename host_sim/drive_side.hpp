@@ -69,7 +69,7 @@ class SimulatedRobot {
   /// The plant at rest at `start_m` behind the drives of `bus`. Over CAN, the
   /// master is configured and the arms are braked until the drives are enabled.
   static Result<std::unique_ptr<SimulatedRobot>> make(const RobotParams& params, const PlantOptions& plant_options,
-                                                       const Vec3& start_m, SimBus bus);
+                                                      const Vec3& start_m, SimBus bus);
 
   /// The controller's drives.
   DrivePort& port();

@@ -30,9 +30,7 @@ bool inverse_spd3(const Eigen::Matrix3d& a, Eigen::Matrix3d& inv) {
   const double bound = a(0, 0) * a(1, 1) * a(2, 2);
   if (!(bound > 0.0) || !(det > 1e-12 * bound)) return false;
   const double k = 1.0 / det;
-  inv << c00 * k, c01 * k, c02 * k,
-         c01 * k, c11 * k, c12 * k,
-         c02 * k, c12 * k, c22 * k;
+  inv << c00 * k, c01 * k, c02 * k, c01 * k, c11 * k, c12 * k, c02 * k, c12 * k, c22 * k;
   return true;
 }
 
@@ -116,7 +114,8 @@ Result<void> Plant::configure(const RobotParams& params, const PlantOptions& opt
   if (!std::isfinite(o.baumgarte_omega_rad_s) || o.baumgarte_omega_rad_s < 0.0) {
     return bad("plant.baumgarte_omega_rad_s must be >= 0", o.baumgarte_omega_rad_s);
   }
-  if (!std::isfinite(o.baumgarte_zeta) || o.baumgarte_zeta < 0.0) return bad("plant.baumgarte_zeta must be >= 0", o.baumgarte_zeta);
+  if (!std::isfinite(o.baumgarte_zeta) || o.baumgarte_zeta < 0.0)
+    return bad("plant.baumgarte_zeta must be >= 0", o.baumgarte_zeta);
 
   params_ = params;
   opt_ = options;
@@ -349,7 +348,8 @@ Plant::State Plant::derivative(const State& y, const Trig& trig, Eval& ev) const
     ev.tau_drive[idx(i)] = tau;
     ev.saturated[idx(i)] = sat;
     double tau_f = opt_.friction_viscous_Nms_per_rad * ad;
-    if (opt_.friction_coulomb_Nm > 0.0) tau_f += opt_.friction_coulomb_Nm * std::tanh(ad / opt_.coulomb_smoothing_rad_s);
+    if (opt_.friction_coulomb_Nm > 0.0)
+      tau_f += opt_.friction_coulomb_Nm * std::tanh(ad / opt_.coulomb_smoothing_rad_s);
     const double tau_x = external_torque_[idx(i)];
     rhs(3 + i) += tau + tau_x - tau_f;
     p_drive += tau * ad;

@@ -85,9 +85,9 @@ struct DriveInput {
 /// The plant's true state, for logging and for checking the controller.
 struct PlantTruth {
   double time_s = 0.0;
-  Vec3 p_m = Vec3::Zero();          // platform centre (tool point)
-  Vec3 v_mps = Vec3::Zero();        // ṗ
-  Vec3 a_mps2 = Vec3::Zero();       // p̈ from the last evaluation of the dynamics
+  Vec3 p_m = Vec3::Zero();     // platform centre (tool point)
+  Vec3 v_mps = Vec3::Zero();   // ṗ
+  Vec3 a_mps2 = Vec3::Zero();  // p̈ from the last evaluation of the dynamics
   std::array<double, kNumArms> alpha_rad{};
   std::array<double, kNumArms> alpha_dot_rad_s{};
   std::array<double, kNumArms> alpha_ddot_rad_s2{};  // from the last evaluation

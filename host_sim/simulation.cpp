@@ -90,13 +90,16 @@ LogRow log_row(std::uint64_t tick, double period, bool flying, const ControllerT
 class Run {
  public:
   Run(const RobotParams& params, const Motion& motion, const SimOptions& options)
-      : params_(params), motion_(motion), options_(options), clock_(options.wall_clock),
+      : params_(params),
+        motion_(motion),
+        options_(options),
+        clock_(options.wall_clock),
         tracking_(motion.segment_count()) {}
 
   /// Builds and starts everything; a rejected motion never enables the drives.
   Result<void> build() {
-    ROBOTENIS_ASSIGN_OR_RETURN(robot_, SimulatedRobot::make(params_, options_.plant, motion_.segment(0).start(),
-                                                            options_.bus));
+    ROBOTENIS_ASSIGN_OR_RETURN(robot_,
+                               SimulatedRobot::make(params_, options_.plant, motion_.segment(0).start(), options_.bus));
     stack_ = std::make_unique<ControllerStack>();
     ROBOTENIS_TRY(stack_->assemble(params_, options_.controller, robot_->port(), clock_));
     ROBOTENIS_TRY(stack_->load_motion(motion_));
@@ -172,7 +175,8 @@ void Run::observe(std::uint64_t tick, SimSummary& summary, std::vector<LogRow>* 
       summary.peak_enabling_torque_Nm = std::max(summary.peak_enabling_torque_Nm, torque);
     }
   }
-  if (log != nullptr) log->push_back(log_row(tick, params_.control_period_s, flying, tm, truth));  // reserved: no allocation
+  if (log != nullptr)
+    log->push_back(log_row(tick, params_.control_period_s, flying, tm, truth));  // reserved: no allocation
 }
 
 void Run::report(SimSummary& summary) {
@@ -233,9 +237,9 @@ Result<void> write_log_csv(const std::string& path, const std::vector<LogRow>& l
       f);
   for (const LogRow& r : log) {
     std::fprintf(f, "%.6f,%.6f,%u,%u", r.t_s, r.motion_time_s, r.state, r.segment);
-    for (const auto* v : {&r.p_d_m, &r.p_m, &r.v_m_s, &r.a_m_s2, &r.alpha_d_rad, &r.alpha_rad, &r.alpha_dot_rad_s,
-                          &r.alpha_dot_d_rad_s, &r.alpha_dot_true_rad_s, &r.tau_d_Nm, &r.velocity_ref_rad_s,
-                          &r.drive_torque_Nm}) {
+    for (const auto* v :
+         {&r.p_d_m, &r.p_m, &r.v_m_s, &r.a_m_s2, &r.alpha_d_rad, &r.alpha_rad, &r.alpha_dot_rad_s, &r.alpha_dot_d_rad_s,
+          &r.alpha_dot_true_rad_s, &r.tau_d_Nm, &r.velocity_ref_rad_s, &r.drive_torque_Nm}) {
       std::fprintf(f, ",%.9g,%.9g,%.9g", (*v)[0], (*v)[1], (*v)[2]);
     }
     std::fputc('\n', f);

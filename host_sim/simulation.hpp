@@ -42,13 +42,13 @@ struct SimOptions {
 
 /// One row of the per-tick log.
 struct LogRow {
-  double t_s;                 // simulation time
-  double motion_time_s;       // time along the motion
-  std::uint8_t state;         // ControllerState
-  std::uint8_t segment;       // 1-based, 0 outside the motion
-  std::array<double, 3> p_d_m, p_m;  // desired and actual (plant truth) platform position
-  std::array<double, 3> v_m_s;       // actual platform velocity
-  std::array<double, 3> a_m_s2;      // actual platform acceleration
+  double t_s;                                    // simulation time
+  double motion_time_s;                          // time along the motion
+  std::uint8_t state;                            // ControllerState
+  std::uint8_t segment;                          // 1-based, 0 outside the motion
+  std::array<double, 3> p_d_m, p_m;              // desired and actual (plant truth) platform position
+  std::array<double, 3> v_m_s;                   // actual platform velocity
+  std::array<double, 3> a_m_s2;                  // actual platform acceleration
   std::array<double, 3> alpha_d_rad, alpha_rad;  // desired, measured (encoders)
   std::array<double, 3> alpha_dot_rad_s;         // the controller's rate estimate
   std::array<double, 3> alpha_dot_d_rad_s;       // desired rate (at the feed-forward instant)
@@ -67,20 +67,21 @@ struct TaskTiming {
 };
 
 struct SimSummary {
-  std::string control;  // "ffpd", "ffpd-vel", "pd"
-  std::string model;    // "full", "lumped", "massless"
-  bool completed = false;           // the motion was flown to its end
-  std::string stop_reason;          // why not, if it was not
+  std::string control;                  // "ffpd", "ffpd-vel", "pd"
+  std::string model;                    // "full", "lumped", "massless"
+  bool completed = false;               // the motion was flown to its end
+  std::string stop_reason;              // why not, if it was not
   bool drives_disabled_at_end = false;  // every drive disabled when the run ended
   double motion_duration_s = 0.0;
-  double period_s = 0.0;  // the control period
+  double period_s = 0.0;               // the control period
   double max_position_error_mm = 0.0;  // over the motion, plant truth vs desired
   double rms_position_error_mm = 0.0;
   std::vector<SegmentError> segments;
   double peak_speed_mps = 0.0;
   double peak_accel_g = 0.0;
   std::array<double, 3> peak_torque_Nm{};
-  double peak_enabling_torque_Nm = 0.0;  // largest drive torque while the drives came up and the robot approached the start
+  double peak_enabling_torque_Nm =
+      0.0;  // largest drive torque while the drives came up and the robot approached the start
   std::array<std::uint64_t, 3> saturated_ticks{};  // drive torque at its limit
   std::array<std::uint64_t, 3> clamped_ticks{};    // velocity reference at its limit
   std::vector<TaskTiming> tasks;

@@ -112,7 +112,14 @@ TEST(CanFrame, LayoutOfAStandardFrame) {
   // id 0x555, 1 byte 0xA5: SOF 0 | 10101010101 | RTR 0 | IDE 0 | r0 0 | 0001 | 10100101 | CRC
   const wire::Bits b = wire::region_bits(make(0x555, {0xA5}));
   LONGS_EQUAL(34 + 8, b.size);
-  const char* expected = "0" "10101010101" "0" "0" "0" "0001" "10100101";
+  const char* expected =
+      "0"
+      "10101010101"
+      "0"
+      "0"
+      "0"
+      "0001"
+      "10100101";
   for (std::size_t i = 0; i < std::strlen(expected); ++i) {
     LONGS_EQUAL(expected[i] - '0', b.bit[i]);
   }
@@ -123,7 +130,15 @@ TEST(CanFrame, LayoutOfAnExtendedFrame) {
   Frame f = make(0x1ABCDE0F, {}, true);
   const wire::Bits b = wire::region_bits(f);
   LONGS_EQUAL(54, b.size);
-  const char* expected = "0" "11010101111" "1" "1" "001101111000001111" "0" "00" "0000";
+  const char* expected =
+      "0"
+      "11010101111"
+      "1"
+      "1"
+      "001101111000001111"
+      "0"
+      "00"
+      "0000";
   for (std::size_t i = 0; i < std::strlen(expected); ++i) {
     LONGS_EQUAL(expected[i] - '0', b.bit[i]);
   }
@@ -143,7 +158,11 @@ TEST(CanFrame, StuffBitCountsTowardTheNextRun) {
     in.bit[in.size++] = static_cast<std::uint8_t>(s[i] - '0');
   }
   const wire::Bits out = wire::stuff(in);
-  const char* expected = "00000" "1" "1111" "0";
+  const char* expected =
+      "00000"
+      "1"
+      "1111"
+      "0";
   LONGS_EQUAL(std::strlen(expected), out.size);
   for (std::size_t i = 0; i < out.size; ++i) {
     LONGS_EQUAL(expected[i] - '0', out.bit[i]);
@@ -162,10 +181,10 @@ TEST(CanFrame, ReferenceFrames) {
       {make(0x000, {0, 0, 0, 0, 0, 0, 0, 0}), 127},  // 16 stuff bits
       {make(0x7FF, {0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF}), 126},
       {make(0x123, {0x11, 0x22, 0x33, 0x44, 0x55, 0x66, 0x77, 0x88}), 112},
-      {make(0x080, {}), 51},                                  // SYNC
+      {make(0x080, {}), 51},                                     // SYNC
       {make(0x201, {0x0F, 0x00, 0x10, 0x27, 0x00, 0x00}), 104},  // RPDO1
       {make(0x181, {0x37, 0x16, 0x00, 0x00, 0x00, 0x00}), 102},  // TPDO1
-      {make(0x703, {0x05}), 58},                              // heartbeat
+      {make(0x703, {0x05}), 58},                                 // heartbeat
       {make(0x1ABCDE0F, {0xDE, 0xAD, 0xBE, 0xEF}, true), 105},
       {make(0, {0, 0, 0, 0, 0, 0, 0, 0}, true), 150},
       {remote, 48},  // remote: DLC 8 but no data bits

@@ -24,8 +24,7 @@ using robotenis::can::SocketCanBus;
 
 namespace {
 
-#define STATUS_EQUAL(expected, actual) \
-  LONGS_EQUAL(static_cast<int>(expected), static_cast<int>(actual))
+#define STATUS_EQUAL(expected, actual) LONGS_EQUAL(static_cast<int>(expected), static_cast<int>(actual))
 
 std::unique_ptr<SocketCanBus> open_or_fail(const char* iface, const SocketCanBus::Filter* filters = nullptr,
                                            std::size_t n = 0) {
@@ -200,10 +199,10 @@ TEST(SocketCan, ReceiveFiltersPassOnlyMatchingIds) {
   const SocketCanBus::Filter filters[] = {{0x180, 0x780, false}, {0x700, 0x7FF, false}};
   auto b = open_or_fail("vcan0", filters, 2);
   STATUS_EQUAL(Status::kOk, a->send(make(0x181, {1})));
-  STATUS_EQUAL(Status::kOk, a->send(make(0x201, {2})));           // filtered out
-  STATUS_EQUAL(Status::kOk, a->send(make(0x181, {3}, true)));     // extended: filtered out
+  STATUS_EQUAL(Status::kOk, a->send(make(0x201, {2})));        // filtered out
+  STATUS_EQUAL(Status::kOk, a->send(make(0x181, {3}, true)));  // extended: filtered out
   STATUS_EQUAL(Status::kOk, a->send(make(0x1FF, {4})));
-  STATUS_EQUAL(Status::kOk, a->send(make(0x701, {5})));           // filtered out
+  STATUS_EQUAL(Status::kOk, a->send(make(0x701, {5})));  // filtered out
   STATUS_EQUAL(Status::kOk, a->send(make(0x700, {6})));
   Frame got;
   const std::uint32_t expected[] = {0x181, 0x1FF, 0x700};
@@ -274,8 +273,8 @@ TEST(SocketCan, ErrorFramesDriveTheErrorState) {
 
 TEST(SocketCan, CanFdFramesAreCountedAsMalformedAndSkipped) {
   auto a = open_or_fail("vcan0");
-  cansend("123##1AABBCCDD");       // a CAN FD frame (vcan0 has the CAN FD MTU)
-  cansend("124#0102");             // then a classic one
+  cansend("123##1AABBCCDD");  // a CAN FD frame (vcan0 has the CAN FD MTU)
+  cansend("124#0102");        // then a classic one
   Frame got;
   STATUS_EQUAL(Status::kOk, receive_within(*a, got));
   LONGS_EQUAL(0x124, got.id);

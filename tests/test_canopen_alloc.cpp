@@ -8,12 +8,12 @@
 #include <cstdint>
 #include <memory>
 
-#include "support/alloc_counter.hpp"
 #include "drive/drive_port.hpp"
 #include "drivers/can/memory_bus.hpp"
 #include "drivers/canopen/cia402_master.hpp"
 #include "host_sim/canopen/simulated_drive_bus.hpp"
 #include "host_sim/plant.hpp"
+#include "support/alloc_counter.hpp"
 
 #include <CppUTest/TestHarness.h>
 

@@ -250,11 +250,15 @@ TEST(CanopenCodec, EveryDecoderRejectsAWrongDlcOrForm) {
   for (const int d : {0, 1, 7}) {
     const auto dlc = static_cast<std::uint8_t>(d);
     STATUS_EQUAL(Status::kMalformed, decode_emcy(with_dlc(encode_emcy(1, Emcy{}), dlc), node, e));
-    STATUS_EQUAL(Status::kMalformed, decode_sdo_response(with_dlc(raw(0x581, {0x60, 0, 0, 0, 0, 0, 0, 0}), dlc), node, m));
-    STATUS_EQUAL(Status::kMalformed, decode_sdo_request(with_dlc(raw(0x601, {0x40, 0, 0, 0, 0, 0, 0, 0}), dlc), node, m));
+    STATUS_EQUAL(Status::kMalformed,
+                 decode_sdo_response(with_dlc(raw(0x581, {0x60, 0, 0, 0, 0, 0, 0, 0}), dlc), node, m));
+    STATUS_EQUAL(Status::kMalformed,
+                 decode_sdo_request(with_dlc(raw(0x601, {0x40, 0, 0, 0, 0, 0, 0, 0}), dlc), node, m));
   }
-  STATUS_EQUAL(Status::kMalformed, decode_heartbeat(with_dlc(encode_heartbeat(1, NmtState::kOperational), 0), node, st));
-  STATUS_EQUAL(Status::kMalformed, decode_heartbeat(with_dlc(encode_heartbeat(1, NmtState::kOperational), 2), node, st));
+  STATUS_EQUAL(Status::kMalformed,
+               decode_heartbeat(with_dlc(encode_heartbeat(1, NmtState::kOperational), 0), node, st));
+  STATUS_EQUAL(Status::kMalformed,
+               decode_heartbeat(with_dlc(encode_heartbeat(1, NmtState::kOperational), 2), node, st));
   STATUS_EQUAL(Status::kMalformed, decode_heartbeat(raw(0x701, {0x06}), node, st));  // no such state
   STATUS_EQUAL(Status::kMalformed, decode_sync(raw(0x080, {0x01})));
   STATUS_EQUAL(Status::kMalformed, decode_nmt(raw(0x000, {0x01}), cmd, node));
@@ -297,15 +301,24 @@ TEST(CanopenCodec, StatuswordTableOfCia402) {
     PowerState s;
   };
   const Row rows[] = {
-      {0x0000, PowerState::kNotReadyToSwitchOn}, {0x06B0, PowerState::kNotReadyToSwitchOn},
-      {0x0040, PowerState::kSwitchOnDisabled},   {0x0670, PowerState::kSwitchOnDisabled},
-      {0x0021, PowerState::kReadyToSwitchOn},    {0x0231, PowerState::kReadyToSwitchOn},
-      {0x0023, PowerState::kSwitchedOn},         {0x0233, PowerState::kSwitchedOn},
-      {0x0027, PowerState::kOperationEnabled},   {0x0637, PowerState::kOperationEnabled},
-      {0x0007, PowerState::kQuickStopActive},    {0x0217, PowerState::kQuickStopActive},
-      {0x000F, PowerState::kFaultReactionActive}, {0x023F, PowerState::kFaultReactionActive},
-      {0x0008, PowerState::kFault},              {0x0238, PowerState::kFault},
-      {0x0001, PowerState::kUnknown},            {0x0025, PowerState::kUnknown},
+      {0x0000, PowerState::kNotReadyToSwitchOn},
+      {0x06B0, PowerState::kNotReadyToSwitchOn},
+      {0x0040, PowerState::kSwitchOnDisabled},
+      {0x0670, PowerState::kSwitchOnDisabled},
+      {0x0021, PowerState::kReadyToSwitchOn},
+      {0x0231, PowerState::kReadyToSwitchOn},
+      {0x0023, PowerState::kSwitchedOn},
+      {0x0233, PowerState::kSwitchedOn},
+      {0x0027, PowerState::kOperationEnabled},
+      {0x0637, PowerState::kOperationEnabled},
+      {0x0007, PowerState::kQuickStopActive},
+      {0x0217, PowerState::kQuickStopActive},
+      {0x000F, PowerState::kFaultReactionActive},
+      {0x023F, PowerState::kFaultReactionActive},
+      {0x0008, PowerState::kFault},
+      {0x0238, PowerState::kFault},
+      {0x0001, PowerState::kUnknown},
+      {0x0025, PowerState::kUnknown},
   };
   for (const Row& r : rows) {
     STRCMP_EQUAL(to_string(r.s), to_string(decode_statusword(r.sw)));
@@ -314,31 +327,31 @@ TEST(CanopenCodec, StatuswordTableOfCia402) {
 
 // ---- Receive filters: each admits exactly one frame, of its function and node ----
 
-TEST_GROUP(CanopenFilters) {
-  // Every frame a filter admits, over all 2048 standard and, as a sample, the
-  // same 2048 low ids as extended frames: it must be exactly `id`, standard.
-  static void check_admits_only(const can::Filter& filter, std::uint32_t id) {
-    std::uint32_t admitted = 0;
-    for (std::uint32_t i = 0; i <= 0x7FFU; ++i) {
-      Frame f;
-      f.id = i;
-      if (filter.admits(f)) {
-        LONGS_EQUAL(id, i);
-        ++admitted;
-      }
-      f.extended = true;
-      CHECK_FALSE(filter.admits(f));
-      f.id = i | 0x1000U;  // an extended id whose low 11 bits are i
-      CHECK_FALSE(filter.admits(f));
-    }
-    LONGS_EQUAL(1, admitted);
-    // A remote frame with the same id passes like a data frame.
-    Frame rtr;
-    rtr.id = id;
-    rtr.remote = true;
-    CHECK(filter.admits(rtr));
+TEST_GROUP(CanopenFilters){
+    // Every frame a filter admits, over all 2048 standard and, as a sample, the
+    // same 2048 low ids as extended frames: it must be exactly `id`, standard.
+    static void check_admits_only(const can::Filter& filter, std::uint32_t id){std::uint32_t admitted = 0;
+for (std::uint32_t i = 0; i <= 0x7FFU; ++i) {
+  Frame f;
+  f.id = i;
+  if (filter.admits(f)) {
+    LONGS_EQUAL(id, i);
+    ++admitted;
   }
-};
+  f.extended = true;
+  CHECK_FALSE(filter.admits(f));
+  f.id = i | 0x1000U;  // an extended id whose low 11 bits are i
+  CHECK_FALSE(filter.admits(f));
+}
+LONGS_EQUAL(1, admitted);
+// A remote frame with the same id passes like a data frame.
+Frame rtr;
+rtr.id = id;
+rtr.remote = true;
+CHECK(filter.admits(rtr));
+}
+}
+;
 
 TEST(CanopenFilters, MasterTakesTpdo1EmcySdoResponseAndHeartbeatOfEachNode) {
   // CiA 301 predefined connection set, written out: 0x180 TPDO1, 0x080 EMCY,
@@ -460,8 +473,9 @@ TEST(CanopenUnits, PositionUnwrapFollowsA64BitWalkOverManyWraps) {
     const auto noise = static_cast<std::int64_t>(lcg >> 40) - (std::int64_t{1} << 23);
     truth += (i < 2500 ? 40000000 : -60000000) + noise;
     const auto low = static_cast<std::uint32_t>(static_cast<std::uint64_t>(truth) & 0xFFFFFFFFULL);
-    const std::int32_t raw = low < 0x80000000U ? static_cast<std::int32_t>(low)
-                                               : static_cast<std::int32_t>(static_cast<std::int64_t>(low) - (std::int64_t{1} << 32));
+    const std::int32_t raw = low < 0x80000000U
+                                 ? static_cast<std::int32_t>(low)
+                                 : static_cast<std::int32_t>(static_cast<std::int64_t>(low) - (std::int64_t{1} << 32));
     // The wire value wraps where truth crosses 2^31 + k 2^32.
     const std::int64_t turn = (truth + (std::int64_t{1} << 31)) >> 32;
     if (i > 0 && turn != last_turn) {
@@ -484,8 +498,7 @@ TEST(CanopenBusLoad, SharesOfTheBitrate) {
   DOUBLES_EQUAL(0.0, bus_load(650, 0, 0.001), 0.0);
   DOUBLES_EQUAL(0.0, bus_load(650, 1000000, 0.0), 0.0);
   const Frame frames[] = {encode_sync(), encode_tpdo1(1, Tpdo1{0x237, 0})};
-  LONGS_EQUAL(can::frame_bits_on_wire(frames[0]) + can::frame_bits_on_wire(frames[1]),
-              frames_bits_on_wire(frames, 2));
+  LONGS_EQUAL(can::frame_bits_on_wire(frames[0]) + can::frame_bits_on_wire(frames[1]), frames_bits_on_wire(frames, 2));
   // A SYNC (no data) is at least SOF..EOF + IFS = 47 bits, plus its stuff bits.
   CHECK(frames_bits_on_wire(frames, 1) >= 47);
   CHECK(frames_bits_on_wire(frames, 1) <= 47 + 8);

@@ -185,7 +185,8 @@ TEST(CanopenMaster, BringsThreeDrivesFromBootToOperationEnabled) {
         if (f.id == 0x600 + id) {
           ++sdo_requests[i];
           if (i == 0) {
-            sdo_requests_node1.push_back((std::uint32_t{f.data[2]} << 16) | (std::uint32_t{f.data[1]} << 8) | f.data[3]);
+            sdo_requests_node1.push_back((std::uint32_t{f.data[2]} << 16) | (std::uint32_t{f.data[1]} << 8) |
+                                         f.data[3]);
             sdo_values_node1.push_back(static_cast<std::uint32_t>(le_i32(f, 4)));
           }
         }
@@ -336,7 +337,7 @@ TEST(CanopenMaster, FeedbackIsThePositionSentAtTheSync) {
   Rig& r = *rig;
   CHECK(r.bring_up() > 0);
   r.position = {131072, -327680, 42};  // one motor turn = 36 deg; -90 deg; 42 counts
-  r.step();  // sampled by the drives in this tick, read in the next
+  r.step();                            // sampled by the drives in this tick, read in the next
   DOUBLES_EQUAL(0.0, r.fb.axis[0].position_rad, 0.0);
   r.step();
   DOUBLES_EQUAL(36.0 * kPi / 180.0, r.fb.axis[0].position_rad, 1e-15);
@@ -527,10 +528,22 @@ TEST(CanopenMaster, MalformedAndForeignFramesAreCountedAndIgnored) {
   const MasterStats before = r.master.stats();
   // Node 1's ids with a wrong DLC: TPDO (5), EMCY (4), heartbeat (2), SDO response (7).
   Frame f;
-  f.id = 0x181; f.dlc = 5; STATUS_EQUAL(Status::kOk, r.rogue.send(f));
-  f.id = 0x081; f.dlc = 4; f.data[0] = 0x10; f.data[1] = 0x23; STATUS_EQUAL(Status::kOk, r.rogue.send(f));
-  f.id = 0x701; f.dlc = 2; f.data[0] = 0x05; STATUS_EQUAL(Status::kOk, r.rogue.send(f));
-  f.id = 0x581; f.dlc = 7; f.data[0] = 0x60; STATUS_EQUAL(Status::kOk, r.rogue.send(f));
+  f.id = 0x181;
+  f.dlc = 5;
+  STATUS_EQUAL(Status::kOk, r.rogue.send(f));
+  f.id = 0x081;
+  f.dlc = 4;
+  f.data[0] = 0x10;
+  f.data[1] = 0x23;
+  STATUS_EQUAL(Status::kOk, r.rogue.send(f));
+  f.id = 0x701;
+  f.dlc = 2;
+  f.data[0] = 0x05;
+  STATUS_EQUAL(Status::kOk, r.rogue.send(f));
+  f.id = 0x581;
+  f.dlc = 7;
+  f.data[0] = 0x60;
+  STATUS_EQUAL(Status::kOk, r.rogue.send(f));
   // Well formed but foreign: node 9's TPDO, a second SYNC producer, an extended id.
   const Frame t9 = encode_tpdo1(9, Tpdo1{0x37, 1});
   STATUS_EQUAL(Status::kOk, r.rogue.send(t9));
@@ -855,7 +868,8 @@ TEST(CanopenPlantLoop, SameDelayAsTheDrivePortContract) {
     }
     const bool on = fb.axis[0].enabled && fb.axis[1].enabled && fb.axis[2].enabled;
     for (std::size_t i = 0; i < 3; ++i) {
-      cmd.velocity_rad_s[i] = on ? 0.4 * std::sin(2.0 * kPi * (static_cast<double>(k) / 80.0 + 0.3 * static_cast<double>(i))) : 0.0;
+      cmd.velocity_rad_s[i] =
+          on ? 0.4 * std::sin(2.0 * kPi * (static_cast<double>(k) / 80.0 + 0.3 * static_cast<double>(i))) : 0.0;
     }
     STATUS_EQUAL(Status::kOk, master.write(t, cmd));
     drives.advance_one_tick(t);

@@ -1,5 +1,7 @@
 // The robotenis command line, run as a user runs it: output format, and one
 // clear stderr line, a non-zero exit and an empty stdout for every bad input.
+#include <sys/wait.h>
+#include <unistd.h>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -7,8 +9,6 @@
 #include <fstream>
 #include <sstream>
 #include <string>
-#include <sys/wait.h>
-#include <unistd.h>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -127,8 +127,8 @@ TEST(CliKinematics, BadNumbersAndPoints) {
 
 TEST(CliKinematics, UnreachablePointNamesTheArm) {
   // A robot with short forearms and a generous workspace: (0.3, 0, 0.9) is out of reach of arms 2 and 3.
-  const std::string robot = write_file("short.toml",
-                                       "[geometry]\nforearm_length_m = 0.5\n[limits]\nworkspace_z_m = [0.1, 1.5]\n");
+  const std::string robot =
+      write_file("short.toml", "[geometry]\nforearm_length_m = 0.5\n[limits]\nworkspace_z_m = [0.1, 1.5]\n");
   check_rejected("ik 0 0 1.2 --robot " + robot, "unreachable: arm 1: forearm cannot reach the point");
 }
 
@@ -136,7 +136,8 @@ TEST_GROUP(CliRobotFile){};
 
 TEST(CliRobotFile, ReferenceRobotFileGivesTheBuiltInAnswer) {
   const Run builtin = robotenis_cli("ik 0.05 0.02 0.7");
-  const Run from_file = robotenis_cli(std::string("ik 0.05 0.02 0.7 --robot ") + ROBOTENIS_DATA_DIR "/reference-robot.toml");
+  const Run from_file =
+      robotenis_cli(std::string("ik 0.05 0.02 0.7 --robot ") + ROBOTENIS_DATA_DIR "/reference-robot.toml");
   LONGS_EQUAL(0, from_file.status);
   STRCMP_EQUAL(builtin.out.c_str(), from_file.out.c_str());
 }
@@ -234,12 +235,12 @@ TEST(CliDynamics, BadInputs) {
   check_rejected("dynamics --motion /nonexistent.csv --vmax 2 --amax 39.24", "cannot be opened");
   check_rejected("dynamics --motion " + write_file("hdr.csv", "a,b,c\n0,0,0.75\n") + " --vmax 2 --amax 39.24",
                  "expected the header 'x,y,z'");
-  check_rejected("dynamics --motion " + write_file("num.csv", "x,y,z\n0,0,0.75\n0.1,zero,0.7\n") +
-                     " --vmax 2 --amax 39.24",
-                 "line 3: 'zero' is not a number (y)");
-  check_rejected("dynamics --motion " + write_file("comma.csv", "x,y,z\n0,0,0.75\n0.1,0.1,0.75,\n") +
-                     " --vmax 2 --amax 39.24",
-                 "line 3: expected 3 values x,y,z, found a trailing comma");
+  check_rejected(
+      "dynamics --motion " + write_file("num.csv", "x,y,z\n0,0,0.75\n0.1,zero,0.7\n") + " --vmax 2 --amax 39.24",
+      "line 3: 'zero' is not a number (y)");
+  check_rejected(
+      "dynamics --motion " + write_file("comma.csv", "x,y,z\n0,0,0.75\n0.1,0.1,0.75,\n") + " --vmax 2 --amax 39.24",
+      "line 3: expected 3 values x,y,z, found a trailing comma");
   check_rejected("dynamics --motion " + write_file("one.csv", "x,y,z\n0,0,0.75\n") + " --vmax 2 --amax 39.24",
                  "at least 2 waypoints");
   check_rejected("dynamics --motion " + write_file("dup.csv", "x,y,z\n0,0,0.75\n0.1,0,0.75\n0.1,0,0.75\n") +
@@ -266,7 +267,8 @@ TEST(CliSim, DefaultRunCompletesAndWritesTheJsonKeys) {
   const Run r = robotenis_cli("sim --json " + json);
   LONGS_EQUAL(0, r.status);
   CHECK(r.out.find("motion completed") != std::string::npos);
-  // The count itself depends on the machine's load (execution is timed on the real clock): only its presence is checked.
+  // The count itself depends on the machine's load (execution is timed on the real clock): only its presence is
+  // checked.
   CHECK(r.out.find("deadline overruns: ") != std::string::npos);
   const nlohmann::json j = nlohmann::json::parse(slurp(json));
   for (const char* key : {"max_position_error_mm", "rms_position_error_mm", "peak_speed_mps", "peak_accel_g",
@@ -298,9 +300,10 @@ TEST(CliSim, CompareWritesOneSummaryPerController) {
   CHECK(j.is_array());
   LONGS_EQUAL(8, j.size());
   std::vector<std::string> runs;
-  for (const nlohmann::json& r : j) runs.push_back(r.at("control").get<std::string>() + "/" + r.at("model").get<std::string>());
-  const std::vector<std::string> want = {"pd/none",        "pd-vel/none",     "ffpd/massless",  "ffpd/lumped",
-                                         "ffpd/full",      "ffpd-vel/massless", "ffpd-vel/lumped", "ffpd-vel/full"};
+  for (const nlohmann::json& r : j)
+    runs.push_back(r.at("control").get<std::string>() + "/" + r.at("model").get<std::string>());
+  const std::vector<std::string> want = {"pd/none",   "pd-vel/none",       "ffpd/massless",   "ffpd/lumped",
+                                         "ffpd/full", "ffpd-vel/massless", "ffpd-vel/lumped", "ffpd-vel/full"};
   CHECK(runs == want);
 }
 
@@ -318,7 +321,8 @@ TEST(CliSim, RejectedMotionAndBadOptions) {
   check_rejected("sim --kp 5000", "Kp above its bound");
   check_rejected("sim --kd 50", "Kd above its bound");
   // Limits the drives cannot follow: rejected with the segment, the arm and the reason, before anything moves.
-  check_rejected("sim --vmax 200 --amax 3000", "motion rejected: joint limit: segment 1: arm 1: joint velocity above the drive velocity limit");
+  check_rejected("sim --vmax 200 --amax 3000",
+                 "motion rejected: joint limit: segment 1: arm 1: joint velocity above the drive velocity limit");
   check_rejected("sim --bus ethercat", "--bus: 'ethercat'");
   check_rejected("sim --motion /nonexistent.csv", "cannot be opened");
   check_rejected("sim --bus can --fault emcy --fault-at 1e30", "--fault-at: 1e30 s is after the end of the motion");

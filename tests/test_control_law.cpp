@@ -92,8 +92,8 @@ struct LoopResult {
 // 1 ms period and the plant integrated exactly over it (a first-order lag in
 // the rate). tau_d = J alpha_ddot_d is the exact inverse dynamics of this plant.
 LoopResult run_loop(ControlForm form, double kp, const JointProfile& prof) {
-  const double j = 0.1;       // kg m^2
-  const double kv = 30.0;     // N m s/rad
+  const double j = 0.1;    // kg m^2
+  const double kv = 30.0;  // N m s/rad
   const double period = 0.001;
   const double tau_m = j / kv;
   const ControlLaw law = make_law(form, kp, 0.0);
@@ -183,8 +183,8 @@ TEST(ControlLaw, NonFiniteInputNeverLeavesANonFiniteReference) {
     for (double bad : {kNaN, kInf, -kInf}) {
       for (int field = 0; field < 6; ++field) {
         ControlInput in = hand_input();
-        Vec3* fields[6] = {&in.alpha_d_rad, &in.alpha_dot_d_rad_s, &in.tau_d_Nm, &in.alpha_rad, &in.alpha_dot_rad_s,
-                           &in.alpha_dot_ff_rad_s};
+        Vec3* fields[6] = {&in.alpha_d_rad, &in.alpha_dot_d_rad_s, &in.tau_d_Nm,
+                           &in.alpha_rad,   &in.alpha_dot_rad_s,   &in.alpha_dot_ff_rad_s};
         (*fields[field])[1] = bad;  // arm 2 only
         const ControlOutput out = law.update(in);
         for (int i = 0; i < 3; ++i) {
@@ -192,7 +192,7 @@ TEST(ControlLaw, NonFiniteInputNeverLeavesANonFiniteReference) {
           CHECK(std::fabs(out.velocity_ref_rad_s[i]) <= 15.0);
         }
         const bool no_model = f == ControlForm::kPd || f == ControlForm::kPdVel;
-        const bool used = !(no_model && field == 2) &&                 // the PD forms ignore tau_d
+        const bool used = !(no_model && field == 2) &&  // the PD forms ignore tau_d
                           !((f == ControlForm::kFfpd || f == ControlForm::kPd) && field == 5);  // no w_ff there
         if (used) CHECK_TRUE(out.clamped[1]);
         // The other arms are unaffected.
@@ -327,9 +327,10 @@ TEST(ControlLaw, ClosedLoopVelocityFeedForwardTracksAndLiteralFormLags) {
   const LoopResult vel = run_loop(ControlForm::kFfpdVel, kp, prof);
   const LoopResult lit = run_loop(ControlForm::kFfpd, kp, prof);
   const double lag = prof.vel(1.0) / kp;  // alpha_dot_d / Kp at the peak rate
-  std::printf("\n  control: peak-rate lag alpha_dot_d/Kp = %.5f rad; ffpd error %.5f rad (ratio %.4f), max %.5f; "
-              "ffpd-vel max error %.3g rad\n",
-              lag, lit.error_at_peak_rad, lit.error_at_peak_rad / lag, lit.max_error_rad, vel.max_error_rad);
+  std::printf(
+      "\n  control: peak-rate lag alpha_dot_d/Kp = %.5f rad; ffpd error %.5f rad (ratio %.4f), max %.5f; "
+      "ffpd-vel max error %.3g rad\n",
+      lag, lit.error_at_peak_rad, lit.error_at_peak_rad / lag, lit.max_error_rad, vel.max_error_rad);
   CHECK_FALSE(vel.any_clamped || lit.any_clamped);
   CHECK(vel.max_torque_Nm < 150.0 && lit.max_torque_Nm < 150.0);
   // Literal eq. (11): a lag of about alpha_dot_d / Kp, behind the motion.

@@ -3,9 +3,9 @@
 // Cartesian segment), the stop along the path (on the line, never faster,
 // within v0^2 / (2 D)), the brakes, and each reason for a stop.
 #include <array>
-#include <cstdio>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <limits>
 #include <vector>
 
@@ -160,7 +160,7 @@ TEST(Controller, SequencerWalksItsModesInOrder) {
   CHECK(rig.ctl.state() == ControllerState::kDone);
   // Done, stopped on request: the pose held, then the drives disabled.
   rig.ctl.request_stop(StopReason::kFinished);
-  CHECK(rig.ctl.state() == ControllerState::kStopping);  // at once, from the sequencer
+  CHECK(rig.ctl.state() == ControllerState::kStopping);        // at once, from the sequencer
   CHECK(rig.ctl.telemetry().state == ControllerState::kDone);  // the snapshot is the last tick's
   std::vector<StopPhase> phases{rig.ctl.signals().stop_phase};
   const Vec3 end = rig.motion.segment(1).end();
@@ -300,8 +300,8 @@ namespace {
 /// never growing, no jump at the switch, at rest within v0^2 / (2 D), then the
 /// drives disabled. Returns the stop's figures.
 struct StopFigures {
-  double v0 = 0.0;         // desired speed on the last tick before the stop
-  double distance = 0.0;   // from the switch to rest, along the path
+  double v0 = 0.0;        // desired speed on the last tick before the stop
+  double distance = 0.0;  // from the switch to rest, along the path
   int ticks_to_rest = 0;
   double max_tool_error = 0.0;  // measured against desired tool position during the stop
 };
@@ -371,10 +371,11 @@ TEST(Controller, StopAlongThePathFrom4mps) {
       rig, 0.5 * rig.motion.duration_s(), [](Rig& r) { r.ctl.request_stop(StopReason::kOperatorStop); },
       StopReason::kOperatorStop, 0);
   const double bound = f.v0 * f.v0 / (2.0 * decel);
-  std::printf("\n  stop from %.3f m/s at %.0f m/s^2: %.1f mm in %d ms (bound %.1f mm, %.0f ms); ideal drives "
-              "%.3f mm from the desired position",
-              f.v0, decel, 1000.0 * f.distance, f.ticks_to_rest, 1000.0 * bound, 1000.0 * f.v0 / decel,
-              1000.0 * f.max_tool_error);
+  std::printf(
+      "\n  stop from %.3f m/s at %.0f m/s^2: %.1f mm in %d ms (bound %.1f mm, %.0f ms); ideal drives "
+      "%.3f mm from the desired position",
+      f.v0, decel, 1000.0 * f.distance, f.ticks_to_rest, 1000.0 * bound, 1000.0 * f.v0 / decel,
+      1000.0 * f.max_tool_error);
   CHECK(f.v0 > 3.99);
   CHECK(f.distance > bound - 1.5 * f.v0 * rig.params.control_period_s);  // the bound is what it uses
   CHECK(f.max_tool_error < 1.4e-4);  // measured 0.125 mm: the step in acceleration at the switch, a tick late
@@ -385,7 +386,8 @@ TEST(Controller, DriveFaultStopsTheRobot) {
 }
 
 TEST(Controller, HeartbeatLossStopsTheRobot) {
-  check_controlled_stop([](Rig& r) { r.drives.fault_axis3 = DriveFault::kHeartbeatLost; }, StopReason::kHeartbeatLost, 3);
+  check_controlled_stop([](Rig& r) { r.drives.fault_axis3 = DriveFault::kHeartbeatLost; }, StopReason::kHeartbeatLost,
+                        3);
 }
 
 TEST(Controller, MissingFeedbackStopsTheRobot) {

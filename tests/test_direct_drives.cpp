@@ -132,7 +132,8 @@ TEST(DirectDrives, FeedbackIsTheEncoderSampleAtTheStartOfTheTick) {
     const DriveFeedback fb = r.tick(cmd);
     for (int i = 0; i < kNumArms; ++i) {
       DOUBLES_EQUAL(before[ix(i)], fb.axis[ix(i)].position_rad, 0.0);
-      CHECK(std::fabs(fb.axis[ix(i)].position_rad - truth_before[ix(i)]) <= 0.5 * r.plant.encoder_step_rad() * (1.0 + 1e-9));
+      CHECK(std::fabs(fb.axis[ix(i)].position_rad - truth_before[ix(i)]) <=
+            0.5 * r.plant.encoder_step_rad() * (1.0 + 1e-9));
       CHECK_TRUE(fb.axis[ix(i)].fresh);
       CHECK(fb.axis[ix(i)].fault == DriveFault::kNone);
     }

@@ -116,8 +116,8 @@ TEST(Dynamics, TheModelsDifferByTheForearmInertia) {
     max_lumped = std::max(max_lumped, (lumped.compute(kin, st.p, st.v, st.a)->tau_Nm - tf).cwiseAbs().maxCoeff());
     max_massless = std::max(max_massless, (massless.compute(kin, st.p, st.v, st.a)->tau_Nm - tf).cwiseAbs().maxCoeff());
   }
-  std::printf("\n  dynamics: max |tau_lumped - tau_full| %.2f N m, max |tau_massless - tau_full| %.2f N m\n", max_lumped,
-              max_massless);
+  std::printf("\n  dynamics: max |tau_lumped - tau_full| %.2f N m, max |tau_massless - tau_full| %.2f N m\n",
+              max_lumped, max_massless);
   CHECK(max_lumped > 0.1);
   CHECK(max_massless > 1.0);
 }
@@ -148,10 +148,10 @@ TEST(Dynamics, MultipliersAreTheForearmForces) {
         const Vec3 axial = 2.0 * r->lambda[i] * s.d[k];
         forces += axial - reference::rod_load_at_platform(params, model, s, i);
         scale = std::max(scale, axial.norm());
-        const double arm_residual = params.inertia.arm_motor_inertia_kgm2 * s.alpha_ddot_rad_s2[i] - r->tau_Nm[i] -
-                                    0.5 * params.inertia.arm_mass_kg * g * params.geometry.arm_length_m *
-                                        std::cos(s.alpha_rad[i]) +
-                                    (reference::rod_load_at_elbow(params, model, s, i) + axial).dot(s.e[k]);
+        const double arm_residual =
+            params.inertia.arm_motor_inertia_kgm2 * s.alpha_ddot_rad_s2[i] - r->tau_Nm[i] -
+            0.5 * params.inertia.arm_mass_kg * g * params.geometry.arm_length_m * std::cos(s.alpha_rad[i]) +
+            (reference::rod_load_at_elbow(params, model, s, i) + axial).dot(s.e[k]);
         worst_arm = std::max(worst_arm, std::fabs(arm_residual) / std::max(1.0, std::fabs(r->tau_Nm[i])));
       }
       worst_platform = std::max(worst_platform, (inertial - forces).norm() / scale);
@@ -221,9 +221,9 @@ TEST(Dynamics, PowerBalanceAlongASegment) {
       CHECK(r.ok());
       const reference::State s = ref_state(params, c);
       const double power = r->tau_Nm.dot(s.alpha_dot_rad_s);
-      const double de_dt =
-          (energy(params, model, ref_state(params, seg->eval(t + h))) - energy(params, model, ref_state(params, seg->eval(t - h)))) /
-          (2.0 * h);
+      const double de_dt = (energy(params, model, ref_state(params, seg->eval(t + h))) -
+                            energy(params, model, ref_state(params, seg->eval(t - h)))) /
+                           (2.0 * h);
       worst = std::max(worst, std::fabs(power - de_dt));
       peak_power = std::max(peak_power, std::fabs(power));
     }
@@ -328,8 +328,9 @@ TEST(Dynamics, SeedTestMotionModelComparison) {
     d_massless =
         std::max(d_massless, (massless.compute(kin, c.p_m, c.v_m_s, c.a_m_s2)->tau_Nm - tf).cwiseAbs().maxCoeff());
   }
-  std::printf("\n  dynamics: seed motion peak |tau_full| %.2f N m; max difference lumped %.2f N m (%.1f %%), "
-              "massless %.2f N m (%.1f %%)\n",
-              peak, d_lumped, 100.0 * d_lumped / peak, d_massless, 100.0 * d_massless / peak);
+  std::printf(
+      "\n  dynamics: seed motion peak |tau_full| %.2f N m; max difference lumped %.2f N m (%.1f %%), "
+      "massless %.2f N m (%.1f %%)\n",
+      peak, d_lumped, 100.0 * d_lumped / peak, d_massless, 100.0 * d_massless / peak);
   CHECK(d_massless > d_lumped);
 }

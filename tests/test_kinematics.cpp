@@ -24,12 +24,12 @@ using robotenis::Conditioning;
 using robotenis::DeltaKinematics;
 using robotenis::Error;
 using robotenis::JointMotion;
+using robotenis::Mat3;
 using robotenis::PoseTerms;
 using robotenis::Result;
 using robotenis::RobotParams;
 using robotenis::Status;
 using robotenis::Vec3;
-using robotenis::Mat3;
 
 namespace {
 
@@ -274,8 +274,8 @@ TEST(Kinematics, ConditioningOverTheBox) {
     }
     for (double s : c.arm_sine) CHECK(s > 0.0 && s <= 1.0);
   });
-  std::printf("\n  kinematics: min inverse condition over the box %.4f at (%.2f, %.2f, %.2f); vs SVD %.3g\n",
-              min_cond, min_at.x(), min_at.y(), min_at.z(), worst_vs_svd);
+  std::printf("\n  kinematics: min inverse condition over the box %.4f at (%.2f, %.2f, %.2f); vs SVD %.3g\n", min_cond,
+              min_at.x(), min_at.y(), min_at.z(), worst_vs_svd);
   CHECK(min_cond >= 0.2);
   CHECK(worst_vs_svd < 1e-6);
 }
@@ -294,11 +294,13 @@ TEST(Kinematics, NearSingularPoseIsFlagged) {
   const PoseTerms t = kin.pose_terms(p, *al);
   const Conditioning c = kin.conditioning(t);
   // Arm 1 points at C_1, at full reach L_a + L_b; the other two are not stretched.
-  const Vec3 arm_dir = reference::elbow(params, 0, (*al)[0]) - params.geometry.base_radius_m * reference::radial(params, 0);
+  const Vec3 arm_dir =
+      reference::elbow(params, 0, (*al)[0]) - params.geometry.base_radius_m * reference::radial(params, 0);
   CHECK(arm_dir.normalized().dot(t.d[0].normalized()) > 1.0 - 1e-6);
-  DOUBLES_EQUAL(params.geometry.arm_length_m + params.geometry.forearm_length_m,
-                (reference::platform_joint(params, 0, p) - params.geometry.base_radius_m * reference::radial(params, 0)).norm(),
-                1e-7);
+  DOUBLES_EQUAL(
+      params.geometry.arm_length_m + params.geometry.forearm_length_m,
+      (reference::platform_joint(params, 0, p) - params.geometry.base_radius_m * reference::radial(params, 0)).norm(),
+      1e-7);
   CHECK(reference::arm_roots(params, 0, p).discriminant < 1e-7);
   CHECK(c.arm_sine[0] < 1e-3);
   CHECK(c.arm_sine[1] > 0.2 && c.arm_sine[2] > 0.2);

@@ -28,8 +28,7 @@ Frame frame(std::uint32_t id, std::uint8_t first_byte = 0, std::uint8_t dlc = 2)
   return f;
 }
 
-#define STATUS_EQUAL(expected, actual) \
-  LONGS_EQUAL(static_cast<int>(expected), static_cast<int>(actual))
+#define STATUS_EQUAL(expected, actual) LONGS_EQUAL(static_cast<int>(expected), static_cast<int>(actual))
 
 }  // namespace
 

@@ -51,13 +51,13 @@ void dense_peaks(const PolySegment& s, double& v_max, double& a_max) {
 }
 
 // The 20-segment table-tennis motion (tools/data/motion-tabletennis.csv).
-const std::vector<Vec3> kTableTennis = {
-    {0.000, 0.000, 0.750},   {0.269, -0.261, 0.659}, {-0.035, -0.065, 0.656}, {0.261, 0.192, 0.728},
-    {-0.064, -0.196, 0.836}, {0.183, 0.035, 0.708},  {-0.136, -0.136, 0.737}, {-0.104, 0.249, 0.733},
-    {0.079, -0.105, 0.731},  {-0.074, 0.256, 0.664}, {-0.231, -0.102, 0.769}, {0.139, 0.192, 0.739},
-    {0.012, -0.144, 0.689},  {-0.015, 0.232, 0.711}, {-0.047, -0.214, 0.820}, {-0.134, 0.137, 0.746},
-    {0.052, -0.185, 0.796},  {0.181, 0.226, 0.755},  {0.179, -0.280, 0.828},  {-0.173, -0.098, 0.704},
-    {0.242, 0.162, 0.748}};
+const std::vector<Vec3> kTableTennis = {{0.000, 0.000, 0.750},   {0.269, -0.261, 0.659},  {-0.035, -0.065, 0.656},
+                                        {0.261, 0.192, 0.728},   {-0.064, -0.196, 0.836}, {0.183, 0.035, 0.708},
+                                        {-0.136, -0.136, 0.737}, {-0.104, 0.249, 0.733},  {0.079, -0.105, 0.731},
+                                        {-0.074, 0.256, 0.664},  {-0.231, -0.102, 0.769}, {0.139, 0.192, 0.739},
+                                        {0.012, -0.144, 0.689},  {-0.015, 0.232, 0.711},  {-0.047, -0.214, 0.820},
+                                        {-0.134, 0.137, 0.746},  {0.052, -0.185, 0.796},  {0.181, 0.226, 0.755},
+                                        {0.179, -0.280, 0.828},  {-0.173, -0.098, 0.704}, {0.242, 0.162, 0.748}};
 
 }  // namespace
 
@@ -139,16 +139,16 @@ TEST(PolySegment, RejectsBadInput) {
   CHECK(PolySegment::make(BoundaryState{}, BoundaryState{}, 1e6).status() == Status::kInvalidArgument);
 }
 
-TEST_GROUP(PassThrough) {
-  std::vector<PlannedPiece> plan(const std::vector<Vec3>& w, const PassThroughLimits& lim = {}) {
+TEST_GROUP(PassThrough){std::vector<PlannedPiece> plan(const std::vector<Vec3>& w, const PassThroughLimits& lim = {}){
     std::vector<PlannedPiece> out(w.size() * kPiecesPerSegment);
-    const Result<int> n = plan_pass_through(w.data(), static_cast<int>(w.size()), lim, out.data(),
-                                            static_cast<int>(out.size()));
-    CHECK(n.ok());
-    out.resize(static_cast<std::size_t>(*n));
-    return out;
-  }
-};
+const Result<int> n =
+    plan_pass_through(w.data(), static_cast<int>(w.size()), lim, out.data(), static_cast<int>(out.size()));
+CHECK(n.ok());
+out.resize(static_cast<std::size_t>(*n));
+return out;
+}
+}
+;
 
 TEST(PassThrough, ContinuousToTheJerkAndAtRestAtTheEnds) {
   const std::vector<PlannedPiece> p = plan(kTableTennis);

@@ -291,7 +291,7 @@ TEST(Plant, FreeCoastWithoutGravityConservesKineticEnergy) {
     }
   }
   CHECK(std::fabs(plant.truth().p_m.z() - 0.75) > 0.05);  // it moved
-  CHECK(min_de > 0.3);  // clear of singular poses
+  CHECK(min_de > 0.3);                                    // clear of singular poses
   CHECK(max_drift < 1e-6 * e0);
   CHECK(max_res < 1e-9);
 }
@@ -316,7 +316,8 @@ TEST(Plant, PowerBalanceWithDrivesAndFriction) {
     double pw = 0.0;
     for (int i = 0; i < kNumArms; ++i) {
       const double ad = t.alpha_dot_rad_s[ix(i)];
-      const double tau_f = o.friction_viscous_Nms_per_rad * ad + o.friction_coulomb_Nm * std::tanh(ad / o.coulomb_smoothing_rad_s);
+      const double tau_f =
+          o.friction_viscous_Nms_per_rad * ad + o.friction_coulomb_Nm * std::tanh(ad / o.coulomb_smoothing_rad_s);
       const double tau_x = i == 2 ? 1.5 : 0.0;
       pw += (t.drive_torque_Nm[ix(i)] + tau_x - tau_f) * ad;
     }

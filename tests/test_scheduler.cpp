@@ -39,8 +39,8 @@ void keep(void* p) { g_sink = p; }
 
 Status do_nothing(void*, const TickContext&) { return Status::kOk; }
 
-std::size_t add_ok(Scheduler& s, const char* name, robotenis::TaskFn fn, void* ctx,
-                   std::uint32_t divisor = 1, std::uint32_t offset = 0) {
+std::size_t add_ok(Scheduler& s, const char* name, robotenis::TaskFn fn, void* ctx, std::uint32_t divisor = 1,
+                   std::uint32_t offset = 0) {
   const Result<std::size_t> r = s.add_task(name, fn, ctx, divisor, offset);
   CHECK_TRUE(r.ok());
   return r.value();
@@ -121,9 +121,8 @@ TEST(SchedulerOrder, TasksRunAtTheirRatesInTableOrder) {
       expected.push_back(Event{k, i});
     }
   }
-  std::sort(expected.begin(), expected.end(), [](const Event& a, const Event& b) {
-    return a.tick != b.tick ? a.tick < b.tick : a.task < b.task;
-  });
+  std::sort(expected.begin(), expected.end(),
+            [](const Event& a, const Event& b) { return a.tick != b.tick ? a.tick < b.tick : a.task < b.task; });
   // 1000 + 500 + 200 + 334 + 100 runs.
   CHECK_EQUAL(2'134U, expected.size());
   CHECK_EQUAL(expected.size(), log.size());
@@ -186,9 +185,7 @@ Status work(void* ctx, const TickContext& t) {
 
 }  // namespace
 
-TEST_GROUP(SchedulerTiming) {
-  SimulatedClock clock;
-};
+TEST_GROUP(SchedulerTiming) { SimulatedClock clock; };
 
 TEST(SchedulerTiming, TaskAndTickTimesAreExactlyWhatTheTasksTook) {
   Scheduler s(clock);
@@ -276,8 +273,10 @@ TEST(SchedulerTiming, OneOverrunPerOverrunningTick) {
   Scheduler s(clock);
   // Ticks 10, 20, 25: one task alone takes 1.2 ms. Tick 30: two tasks of
   // 0.6 ms each, neither over budget alone. Tick 40: exactly the budget.
-  Scripted p{&clock, 100 * kUs, {{{10, 1'200 * kUs}, {20, 1'200 * kUs}, {25, 1'200 * kUs},
-                                 {30, 600 * kUs}, {40, 1'000 * kUs - 50 * kUs}}}};
+  Scripted p{
+      &clock,
+      100 * kUs,
+      {{{10, 1'200 * kUs}, {20, 1'200 * kUs}, {25, 1'200 * kUs}, {30, 600 * kUs}, {40, 1'000 * kUs - 50 * kUs}}}};
   Scripted q{&clock, 50 * kUs, {{{30, 600 * kUs}}}};
   add_ok(s, "p", &scripted, &p);
   add_ok(s, "q", &scripted, &q);
@@ -319,8 +318,8 @@ TEST(SchedulerTiming, LateStartsCountedOnceAndTheGridResyncs) {
   // Expected starts 0, 1, 2, 3 ...; tick 3 comes 1.5 periods late (slot 3
   // lost), tick 7 2.2 periods late (slots 8 and 9 lost).
   tick_at(s, clock,
-          std::array<std::uint64_t, 9>{0, 1'000 * kUs, 2'000 * kUs, 4'500 * kUs, 5'000 * kUs,
-                                       6'900 * kUs, 7'000 * kUs, 10'200 * kUs, 11'000 * kUs});
+          std::array<std::uint64_t, 9>{0, 1'000 * kUs, 2'000 * kUs, 4'500 * kUs, 5'000 * kUs, 6'900 * kUs, 7'000 * kUs,
+                                       10'200 * kUs, 11'000 * kUs});
   const SchedulerStats& st = s.stats();
   CHECK_EQUAL(2U, st.late_starts);
   CHECK_EQUAL(3U, st.skipped_periods);
@@ -347,11 +346,14 @@ TEST(SchedulerTiming, ClockGoingBackwardsIsCountedNotTrusted) {
   struct Back {
     SimulatedClock* clock;
   } back{&clock};
-  add_ok(s, "back", [](void* ctx, const TickContext&) {
-    auto* b = static_cast<Back*>(ctx);
-    b->clock->set_ns(b->clock->now_ns() - 5 * kUs);
-    return Status::kOk;
-  }, &back);
+  add_ok(
+      s, "back",
+      [](void* ctx, const TickContext&) {
+        auto* b = static_cast<Back*>(ctx);
+        b->clock->set_ns(b->clock->now_ns() - 5 * kUs);
+        return Status::kOk;
+      },
+      &back);
   start_ok(s);
   tick_at(s, clock, std::array<std::uint64_t, 2>{1'000 * kUs, 2'000 * kUs});
   CHECK_EQUAL(2U, s.stats().clock_regressions);
@@ -367,15 +369,18 @@ TEST(SchedulerTiming, ClockGoingBackwardsIsCountedNotTrusted) {
 
 TEST(SchedulerTiming, TaskFailuresAreCountedAndTheTickGoesOn) {
   Scheduler s(clock);
-  add_ok(s, "flaky", [](void*, const TickContext& t) {
-    if (t.tick % 3 == 0) {
-      return Status::kFault;
-    }
-    if (t.tick % 7 == 0) {
-      return Status::kTimeout;
-    }
-    return Status::kOk;
-  }, nullptr);
+  add_ok(
+      s, "flaky",
+      [](void*, const TickContext& t) {
+        if (t.tick % 3 == 0) {
+          return Status::kFault;
+        }
+        if (t.tick % 7 == 0) {
+          return Status::kTimeout;
+        }
+        return Status::kOk;
+      },
+      nullptr);
   add_ok(s, "after", &do_nothing, nullptr);
   start_ok(s);
   tick_periodic(s, clock, 100);
@@ -396,11 +401,14 @@ TEST(SchedulerTiming, TickInsideATickIsRefusedAndCounted) {
   };
   Scheduler s(clock);
   Nested n{&s};
-  add_ok(s, "nested", [](void* ctx, const TickContext&) {
-    auto* p = static_cast<Nested*>(ctx);
-    p->inner = p->s->tick();
-    return Status::kOk;
-  }, &n);
+  add_ok(
+      s, "nested",
+      [](void* ctx, const TickContext&) {
+        auto* p = static_cast<Nested*>(ctx);
+        p->inner = p->s->tick();
+        return Status::kOk;
+      },
+      &n);
   start_ok(s);
   tick_periodic(s, clock, 3);
   CHECK_TRUE(n.inner == Status::kNotReady);
@@ -413,7 +421,8 @@ TEST(SchedulerTiming, ResetZeroesStatisticsButKeepsTheTimeline) {
   Scheduler s(clock);
   Work a{&clock, {10 * kUs, 10 * kUs, 10 * kUs}};
   add_ok(s, "a", &work, &a);
-  add_ok(s, "fail", [](void*, const TickContext&) { return Status::kFault; }, nullptr);
+  add_ok(
+      s, "fail", [](void*, const TickContext&) { return Status::kFault; }, nullptr);
   start_ok(s);
   tick_periodic(s, clock, 10);
   s.reset_stats();
@@ -435,9 +444,7 @@ TEST(SchedulerTiming, ResetZeroesStatisticsButKeepsTheTimeline) {
 
 // ---- Task table errors ------------------------------------------------------
 
-TEST_GROUP(SchedulerTable) {
-  SimulatedClock clock;
-};
+TEST_GROUP(SchedulerTable) { SimulatedClock clock; };
 
 TEST(SchedulerTable, FullTableIsRejected) {
   Scheduler s(clock);
@@ -452,8 +459,7 @@ TEST(SchedulerTable, FullTableIsRejected) {
 TEST(SchedulerTable, BadArgumentsAreRejected) {
   Scheduler s(clock);
   CHECK_TRUE(s.add_task("zero", &do_nothing, nullptr, 0).status() == Status::kInvalidArgument);
-  CHECK_TRUE(s.add_task("offset", &do_nothing, nullptr, 4, 4).status() ==
-             Status::kInvalidArgument);
+  CHECK_TRUE(s.add_task("offset", &do_nothing, nullptr, 4, 4).status() == Status::kInvalidArgument);
   CHECK_TRUE(s.add_task(nullptr, &do_nothing, nullptr).status() == Status::kInvalidArgument);
   CHECK_TRUE(s.add_task("fn", nullptr, nullptr).status() == Status::kInvalidArgument);
   const Result<std::size_t> r = s.add_task("zero", &do_nothing, nullptr, 0);
@@ -476,10 +482,13 @@ TEST(SchedulerTable, TableIsFrozenByStart) {
 TEST(SchedulerTable, TickBeforeStartRunsNothing) {
   Scheduler s(clock);
   std::uint64_t runs = 0;
-  add_ok(s, "count", [](void* ctx, const TickContext&) {
-    ++*static_cast<std::uint64_t*>(ctx);
-    return Status::kOk;
-  }, &runs);
+  add_ok(
+      s, "count",
+      [](void* ctx, const TickContext&) {
+        ++*static_cast<std::uint64_t*>(ctx);
+        return Status::kOk;
+      },
+      &runs);
   CHECK_TRUE(s.tick() == Status::kNotReady);
   CHECK_EQUAL(0U, runs);
   CHECK_EQUAL(0U, s.stats().ticks);
@@ -529,8 +538,7 @@ TEST(AllocCounter, CountsEveryFormOfNew) {
   void* g = ::operator new(24);
   keep(g);
   const std::uint64_t allocs = AllocCounter::count();
-  const bool aligned = reinterpret_cast<std::uintptr_t>(d) % 64 == 0 &&
-                       reinterpret_cast<std::uintptr_t>(e) % 64 == 0 &&
+  const bool aligned = reinterpret_cast<std::uintptr_t>(d) % 64 == 0 && reinterpret_cast<std::uintptr_t>(e) % 64 == 0 &&
                        reinterpret_cast<std::uintptr_t>(f) % 64 == 0;
   delete[] a;
   delete b;
@@ -642,19 +650,22 @@ TEST(AllocCounter, NoAllocationIn100000SchedulerTicks) {
   CHECK_EQUAL(400U, s.stats().task_failures);  // 4 stages x 100 failing ticks (supervision
                                                // runs on ticks ending in 0, never on ...999)
   CHECK_EQUAL(kTicks / 10, s.task_stats(5)->exec.count);
-  CHECK_EQUAL(99'995U, tm.copy.ticks);  // telemetry last ran in tick 99 995
+  CHECK_EQUAL(99'995U, tm.copy.ticks);        // telemetry last ran in tick 99 995
   CHECK_EQUAL(99'996U, tm.first.exec.count);  // trajectory ran before it in that tick
 }
 
 TEST(AllocCounter, SeesATaskThatAllocates) {
   SimulatedClock clock;
   Scheduler s(clock);
-  add_ok(s, "allocates", [](void*, const TickContext&) {
-    int* p = new int(0);
-    keep(p);
-    delete p;
-    return Status::kOk;
-  }, nullptr, 2, 0);
+  add_ok(
+      s, "allocates",
+      [](void*, const TickContext&) {
+        int* p = new int(0);
+        keep(p);
+        delete p;
+        return Status::kOk;
+      },
+      nullptr, 2, 0);
   start_ok(s);
   AllocCounter::arm();
   for (std::uint64_t k = 0; k < 1'000; ++k) {

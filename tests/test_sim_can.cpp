@@ -70,10 +70,13 @@ TEST(SimOverCan, TracksLikeTheDirectDrives) {
     // The same run but for the bring-up over the bus: measured within 0.0001 mm and 0.2 % of
     // each other. Within 1 %, plus a quarter of an encoder count for the nominal figures,
     // which sit at the encoder's resolution.
-    CHECK(std::fabs(c.max_position_error_mm - d.max_position_error_mm) <= 0.01 * d.max_position_error_mm + kQuarterCountMm);
-    CHECK(std::fabs(c.rms_position_error_mm - d.rms_position_error_mm) <= 0.01 * d.rms_position_error_mm + kQuarterCountMm);
+    CHECK(std::fabs(c.max_position_error_mm - d.max_position_error_mm) <=
+          0.01 * d.max_position_error_mm + kQuarterCountMm);
+    CHECK(std::fabs(c.rms_position_error_mm - d.rms_position_error_mm) <=
+          0.01 * d.rms_position_error_mm + kQuarterCountMm);
     CHECK(std::fabs(c.peak_speed_mps - d.peak_speed_mps) <= 0.01 * d.peak_speed_mps);
-    for (std::size_t i = 0; i < 3; ++i) CHECK(std::fabs(c.peak_torque_Nm[i] - d.peak_torque_Nm[i]) <= 0.01 * d.peak_torque_Nm[i]);
+    for (std::size_t i = 0; i < 3; ++i)
+      CHECK(std::fabs(c.peak_torque_Nm[i] - d.peak_torque_Nm[i]) <= 0.01 * d.peak_torque_Nm[i]);
     // Enabling over the bus (24 ticks of bring-up) does not jolt: while the drives come up and the
     // robot is brought to the start, no drive needs much more than the static torque (about 9 N m).
     std::printf(", enabling peak %.1f N m (direct %.1f)", c.peak_enabling_torque_Nm, d.peak_enabling_torque_Nm);
@@ -125,7 +128,8 @@ TEST(SimOverCan, Deterministic) {
   CHECK(host_sim::run_simulation(RobotParams{}, tabletennis(), o, sb, &b).status() == Status::kOk);
   LONGS_EQUAL(a.size(), b.size());
   bool same = true;
-  for (std::size_t k = 0; k < a.size() && same; ++k) same = a[k].p_m == b[k].p_m && a[k].velocity_ref_rad_s == b[k].velocity_ref_rad_s;
+  for (std::size_t k = 0; k < a.size() && same; ++k)
+    same = a[k].p_m == b[k].p_m && a[k].velocity_ref_rad_s == b[k].velocity_ref_rad_s;
   CHECK(same);
 }
 
@@ -150,7 +154,9 @@ void check_fault_stops(BusFault::Kind kind, const char* reason, int arm) {
 
 }  // namespace
 
-TEST(SimOverCan, HeartbeatStopBringsAControlledStop) { check_fault_stops(BusFault::Kind::kHeartbeatStop, "heartbeat lost", 2); }
+TEST(SimOverCan, HeartbeatStopBringsAControlledStop) {
+  check_fault_stops(BusFault::Kind::kHeartbeatStop, "heartbeat lost", 2);
+}
 TEST(SimOverCan, MissingTpdoBringsAControlledStop) { check_fault_stops(BusFault::Kind::kTpdoStop, "feedback lost", 2); }
 TEST(SimOverCan, EmcyBringsAControlledStop) { check_fault_stops(BusFault::Kind::kEmcy, "drive fault", 2); }
 TEST(SimOverCan, BusOffBringsAControlledStop) { check_fault_stops(BusFault::Kind::kBusOff, "bus off", 0); }

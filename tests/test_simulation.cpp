@@ -8,13 +8,13 @@
 #include <string>
 #include <vector>
 
-#include "support/alloc_counter.hpp"
 #include "config/motion_file.hpp"
 #include "controller/controller.hpp"
 #include "dynamics/inverse_dynamics.hpp"
 #include "host_sim/plant.hpp"
 #include "host_sim/simulation.hpp"
 #include "platform/linux/monotonic_clock.hpp"
+#include "support/alloc_counter.hpp"
 
 #include <CppUTest/TestHarness.h>
 
@@ -84,8 +84,8 @@ TEST_GROUP(Simulation){};
 TEST(Simulation, DefaultControllerTracksTheTableTennisMotionToTheEncoderResolution) {
   const SimSummary s = fly(SimOptions{});
   std::printf("\n  sim default: max %.4f mm, rms %.4f mm, peak %.3f m/s %.3f g, %.4f s, %.0fx real time\n",
-              s.max_position_error_mm, s.rms_position_error_mm, s.peak_speed_mps, s.peak_accel_g,
-              s.motion_duration_s, s.realtime_factor);
+              s.max_position_error_mm, s.rms_position_error_mm, s.peak_speed_mps, s.peak_accel_g, s.motion_duration_s,
+              s.realtime_factor);
   CHECK(s.completed);
   LONGS_EQUAL(20, s.segments.size());
   // Measured 0.003 mm max, 0.001 mm rms: one encoder count is about 0.004 mm at the tool.
@@ -115,7 +115,8 @@ TEST(Simulation, MassErrorOfTwentyPercentStaysUnderOnePointOneMillimetres) {
     SimOptions o;
     o.plant.mass_scale = scale;
     const SimSummary s = fly(o);
-    std::printf("\n  sim mass x%.1f: max %.3f mm, rms %.3f mm\n", scale, s.max_position_error_mm, s.rms_position_error_mm);
+    std::printf("\n  sim mass x%.1f: max %.3f mm, rms %.3f mm\n", scale, s.max_position_error_mm,
+                s.rms_position_error_mm);
     CHECK(s.completed);
     CHECK(s.max_position_error_mm < 1.1);  // measured 0.976 mm (x1.2) and 0.925 mm (x0.8)
     // The error is real: a wrong model costs more than the nominal one.
@@ -160,8 +161,8 @@ TEST(Simulation, TwoRunsAreIdentical) {
   CHECK(a.size() > 4000);
   bool same = true;
   for (std::size_t k = 0; k < a.size() && same; ++k) {
-    same = a[k].p_m == b[k].p_m && a[k].alpha_rad == b[k].alpha_rad && a[k].velocity_ref_rad_s == b[k].velocity_ref_rad_s &&
-           a[k].drive_torque_Nm == b[k].drive_torque_Nm;
+    same = a[k].p_m == b[k].p_m && a[k].alpha_rad == b[k].alpha_rad &&
+           a[k].velocity_ref_rad_s == b[k].velocity_ref_rad_s && a[k].drive_torque_Nm == b[k].drive_torque_Nm;
   }
   CHECK(same);
   DOUBLES_EQUAL(sa.max_position_error_mm, sb.max_position_error_mm, 0.0);
@@ -212,7 +213,8 @@ TEST(PlantAgainstCore, InverseDynamicsTorquesReproduceTheMotionOpenLoop) {
     const Vec3 want = motion.eval((k + 1) * params.control_period_s).p_m;
     max_err = std::max(max_err, (plant.truth().p_m - want).norm());
   }
-  std::printf("\n  plant vs core, open loop over %.4f s: max position difference %.3g m\n", motion.duration_s(), max_err);
+  std::printf("\n  plant vs core, open loop over %.4f s: max position difference %.3g m\n", motion.duration_s(),
+              max_err);
   CHECK(max_err < 1e-6);  // measured about 1e-8 m
   // And the check can fail: the lumped model's torques miss by far more.
   CHECK(plant.reset(w[0]).status() == Status::kOk);

@@ -98,9 +98,10 @@ TEST(ErrorVocabulary, FormattedLineHasEveryPart) {
   const Error e{Status::kJointLimit, 2, "alpha above the joint maximum [rad]", 1.62, 1.54, 3};
   STRCMP_EQUAL("joint limit: segment 3: arm 2: alpha above the joint maximum [rad] (value 1.62, limit 1.54)",
                line(e).c_str());
-  STRCMP_EQUAL("motion file 'm.csv': joint limit: waypoint 3: arm 2: alpha above the joint maximum [rad] "
-               "(value 1.62, limit 1.54)",
-               line(with_context(e, "motion file '%s'", "m.csv"), "waypoint").c_str());
+  STRCMP_EQUAL(
+      "motion file 'm.csv': joint limit: waypoint 3: arm 2: alpha above the joint maximum [rad] "
+      "(value 1.62, limit 1.54)",
+      line(with_context(e, "motion file '%s'", "m.csv"), "waypoint").c_str());
 }
 
 TEST(ErrorVocabulary, ContextNestsOutermostFirst) {

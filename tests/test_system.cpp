@@ -41,7 +41,7 @@ TEST(ControllerStack, RunsAtTheRobotsPeriodAndRefusesOutOfOrderCalls) {
   LONGS_EQUAL(2000000, stack->scheduler().config().period_ns);
   CHECK(stack->scheduler().task_count() > 0);
   CHECK(stack->assemble(params, ControllerConfig{}, drives, clock).status() == Status::kNotReady);  // once only
-  CHECK(stack->start().status() == Status::kNotReady);  // no motion loaded
+  CHECK(stack->start().status() == Status::kNotReady);                                              // no motion loaded
 }
 
 TEST(ControllerStack, ABadConfigurationLeavesNothingAssembled) {

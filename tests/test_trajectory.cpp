@@ -28,9 +28,9 @@ using robotenis::DeltaKinematics;
 using robotenis::Error;
 using robotenis::Motion;
 using robotenis::MotionCheckOptions;
+using robotenis::PathStop;
 using robotenis::Result;
 using robotenis::RobotParams;
-using robotenis::PathStop;
 using robotenis::Segment;
 using robotenis::Status;
 using robotenis::Vec3;
@@ -61,11 +61,13 @@ std::string message(const Error& e) {
 bool contains(const std::string& text, const char* part) { return text.find(part) != std::string::npos; }
 
 // s(u) and its derivatives, expanded from 35u^4 - 84u^5 + 70u^6 - 20u^7 here.
-double poly_s(double u) { return 35 * std::pow(u, 4) - 84 * std::pow(u, 5) + 70 * std::pow(u, 6) - 20 * std::pow(u, 7); }
-double poly_ds(double u) { return 140 * std::pow(u, 3) - 420 * std::pow(u, 4) + 420 * std::pow(u, 5) - 140 * std::pow(u, 6); }
-double poly_d2s(double u) {
-  return 420 * u * u - 1680 * std::pow(u, 3) + 2100 * std::pow(u, 4) - 840 * std::pow(u, 5);
+double poly_s(double u) {
+  return 35 * std::pow(u, 4) - 84 * std::pow(u, 5) + 70 * std::pow(u, 6) - 20 * std::pow(u, 7);
 }
+double poly_ds(double u) {
+  return 140 * std::pow(u, 3) - 420 * std::pow(u, 4) + 420 * std::pow(u, 5) - 140 * std::pow(u, 6);
+}
+double poly_d2s(double u) { return 420 * u * u - 1680 * std::pow(u, 3) + 2100 * std::pow(u, 4) - 840 * std::pow(u, 5); }
 
 // Maximum of f over [0, 1]: a dense grid, then golden-section refinement.
 template <typename F>
@@ -487,9 +489,10 @@ TEST(Trajectory, TableTennisMotion) {
       peak_rate = std::max(peak_rate, s.alpha_dot_rad_s.cwiseAbs().maxCoeff());
     }
   }
-  std::printf("\n  trajectory: table tennis: %.6f s rest to rest, shortest segment %.4f m, peaks %.4f m/s, "
-              "%.3f m/s^2 (%.2f g), joint rate %.2f rad/s\n",
-              m.duration_s(), min_len, peak_v, peak_a, peak_a / kG, peak_rate);
+  std::printf(
+      "\n  trajectory: table tennis: %.6f s rest to rest, shortest segment %.4f m, peaks %.4f m/s, "
+      "%.3f m/s^2 (%.2f g), joint rate %.2f rad/s\n",
+      m.duration_s(), min_len, peak_v, peak_a, peak_a / kG, peak_rate);
   // Every segment is speed-bound: the duration in closed form is (35/16) sum(L) / v_max.
   double length = 0.0;
   for (int i = 0; i < 20; ++i) length += m.segment(i).length_m();
@@ -517,7 +520,8 @@ std::vector<CartesianSample> stop_samples(const Segment& seg, double t0, double 
   PathStop stop(decel, period, 1.5 * period);
   stop.begin(t0, seg.eval(t0 - period).v_m_s.norm());
   std::vector<CartesianSample> out;
-  for (int k = 0; k < 100000 && !stop.at_rest(); ++k) out.push_back(stop.step([&](double t) { return seg.eval(t); }).now);
+  for (int k = 0; k < 100000 && !stop.at_rest(); ++k)
+    out.push_back(stop.step([&](double t) { return seg.eval(t); }).now);
   return out;
 }
 
@@ -552,9 +556,10 @@ TEST(PathStop, StopsOnTheLineWithinTheBoundDecelerating) {
   // From the desired position at the switch (the first sample of the stop).
   const double distance = (s.back().p_m - s.front().p_m).norm();
   const double bound = v0 * v0 / (2.0 * decel);
-  std::printf("\n  path stop from %.3f m/s at %.0f m/s^2: %.2f mm in %zu ticks (bound %.2f mm), off the line %.2g m, "
-              "velocity against position %.2g m/s",
-              v0, decel, 1000.0 * distance, s.size(), 1000.0 * bound, off_line, consistency);
+  std::printf(
+      "\n  path stop from %.3f m/s at %.0f m/s^2: %.2f mm in %zu ticks (bound %.2f mm), off the line %.2g m, "
+      "velocity against position %.2g m/s",
+      v0, decel, 1000.0 * distance, s.size(), 1000.0 * bound, off_line, consistency);
   CHECK(off_line < 1e-15);
   DOUBLES_EQUAL(0.0, s.back().v_m_s.norm(), 0.0);
   DOUBLES_EQUAL(0.0, worst_decel_excess, 1e-9);  // the speed falls by D dt a tick, never more here

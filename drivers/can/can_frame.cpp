@@ -6,12 +6,9 @@ namespace robotenis::can {
 
 const char* to_string(ErrorState s) {
   switch (s) {
-    case ErrorState::kErrorActive:
-      return "error active";
-    case ErrorState::kErrorPassive:
-      return "error passive";
-    case ErrorState::kBusOff:
-      return "bus off";
+    case ErrorState::kErrorActive: return "error active";
+    case ErrorState::kErrorPassive: return "error passive";
+    case ErrorState::kBusOff: return "bus off";
   }
   return "unknown error state";
 }
@@ -74,11 +71,11 @@ Bits region_bits(const Frame& f) {
   if (f.extended) {
     const std::uint32_t id = f.id & kMaxExtendedId;
     push(b, id >> kIdExtensionBits, kStandardIdBits);  // base identifier
-    push(b, 1, 1);                                    // SRR, recessive
-    push(b, 1, 1);                                    // IDE, recessive: extended
+    push(b, 1, 1);                                     // SRR, recessive
+    push(b, 1, 1);                                     // IDE, recessive: extended
     push(b, id & kIdExtensionMask, kIdExtensionBits);  // identifier extension
-    push(b, f.remote ? 1 : 0, 1);                     // RTR
-    push(b, 0, 2);                                    // r1, r0
+    push(b, f.remote ? 1 : 0, 1);                      // RTR
+    push(b, 0, 2);                                     // r1, r0
   } else {
     push(b, f.id & kMaxStandardId, kStandardIdBits);
     push(b, f.remote ? 1 : 0, 1);  // RTR

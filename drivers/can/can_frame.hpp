@@ -15,10 +15,10 @@ inline constexpr std::uint32_t kMaxStandardId = 0x7FFU;
 inline constexpr std::uint32_t kMaxExtendedId = 0x1FFFFFFFU;
 
 struct Frame {
-  std::uint32_t id = 0;         // 11-bit (standard) or 29-bit (extended) identifier
-  bool extended = false;        // 29-bit identifier
-  bool remote = false;          // remote transmission request
-  std::uint8_t dlc = 0;         // 0..8 data bytes
+  std::uint32_t id = 0;   // 11-bit (standard) or 29-bit (extended) identifier
+  bool extended = false;  // 29-bit identifier
+  bool remote = false;    // remote transmission request
+  std::uint8_t dlc = 0;   // 0..8 data bytes
   std::array<std::uint8_t, kMaxDataBytes> data{};
   std::uint64_t timestamp_us = 0;  // receive time (bus clock); 0 on frames to send
 };
@@ -42,11 +42,11 @@ const char* to_string(ErrorState s);
 struct BusCounters {
   std::uint64_t frames_sent = 0;
   std::uint64_t frames_received = 0;
-  std::uint64_t tx_queue_full = 0;   // send() refused: no room
-  std::uint64_t rx_dropped = 0;      // received but lost (queue overflow, kernel drop)
-  std::uint64_t malformed = 0;       // frames that could not be decoded (bad dlc, ...)
-  std::uint64_t error_frames = 0;    // error frames / error reports seen
-  std::uint64_t bits_sent = 0;       // on-the-wire bits of sent frames, stuffing included
+  std::uint64_t tx_queue_full = 0;  // send() refused: no room
+  std::uint64_t rx_dropped = 0;     // received but lost (queue overflow, kernel drop)
+  std::uint64_t malformed = 0;      // frames that could not be decoded (bad dlc, ...)
+  std::uint64_t error_frames = 0;   // error frames / error reports seen
+  std::uint64_t bits_sent = 0;      // on-the-wire bits of sent frames, stuffing included
 };
 
 /// Bits on the wire of one classic data frame, with worst-case-free exact bit

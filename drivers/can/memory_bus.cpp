@@ -26,9 +26,7 @@ bool rule_matches(const FaultRule& r, const Frame& f) {
 }  // namespace
 
 MemoryBus::MemoryBus(std::size_t rx_capacity, std::size_t max_in_flight, std::size_t max_rules)
-    : rx_capacity_(rx_capacity),
-      in_flight_(max_in_flight > 0 ? max_in_flight : rx_capacity),
-      rules_(max_rules) {
+    : rx_capacity_(rx_capacity), in_flight_(max_in_flight > 0 ? max_in_flight : rx_capacity), rules_(max_rules) {
   spare_.state_ = ErrorState::kBusOff;
 }
 
@@ -116,12 +114,8 @@ Status MemoryBus::transmit(const Endpoint& from, const Frame& frame) {
       continue;
     }
     switch (r.action) {
-      case FaultAction::kDrop:
-        drop = true;
-        break;
-      case FaultAction::kDelay:
-        delay_us = delay_us > r.delay_us ? delay_us : r.delay_us;
-        break;
+      case FaultAction::kDrop: drop = true; break;
+      case FaultAction::kDelay: delay_us = delay_us > r.delay_us ? delay_us : r.delay_us; break;
       case FaultAction::kCorruptData:
         for (std::size_t b = 0; b < f.data.size(); ++b) {
           f.data[b] = static_cast<std::uint8_t>(f.data[b] ^ r.data_xor[b]);

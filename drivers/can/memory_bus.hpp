@@ -53,7 +53,7 @@ struct FaultRule {
   FaultAction action = FaultAction::kDrop;
   std::uint32_t first = 1;
   std::uint32_t count = 0;
-  std::uint64_t delay_us = 0;             // kDelay
+  std::uint64_t delay_us = 0;                          // kDelay
   std::array<std::uint8_t, kMaxDataBytes> data_xor{};  // kCorruptData
   std::uint8_t bad_dlc = kMaxDlcCode;                  // kCorruptDlc, 0..15
 };
@@ -68,7 +68,7 @@ struct FaultCounters {
 
 /// The limits of one MemoryBus, fixed at compile time.
 inline constexpr std::size_t kMaxEndpoints = 8;
-inline constexpr std::size_t kMaxRxFrames = 256;     // per endpoint
+inline constexpr std::size_t kMaxRxFrames = 256;  // per endpoint
 inline constexpr std::size_t kMaxInFlightFrames = 256;
 inline constexpr std::size_t kMaxFaultRules = 16;
 
@@ -108,8 +108,7 @@ class MemoryBus {
   /// holds at once (0: rx_capacity), up to kMaxInFlightFrames. `max_rules`:
   /// fault rules that can be active at once, up to kMaxFaultRules. Larger
   /// values are cut to the limits.
-  explicit MemoryBus(std::size_t rx_capacity, std::size_t max_in_flight = 0,
-                     std::size_t max_rules = kMaxFaultRules);
+  explicit MemoryBus(std::size_t rx_capacity, std::size_t max_in_flight = 0, std::size_t max_rules = kMaxFaultRules);
   MemoryBus(const MemoryBus&) = delete;
   MemoryBus& operator=(const MemoryBus&) = delete;
 

@@ -48,8 +48,7 @@ void copy_name(char* dst, std::size_t size, const char* src) {
 // "CAN interface 'can0': <what> (<the system's reason>)": the one line a user reads.
 Error open_error(const char* iface, Status code, const char* what, int os_errno) {
   if (os_errno != 0) {
-    return make_error(code, "CAN interface '%.*s': %s (%s)", kMaxQuotedNameChars, iface, what,
-                      std::strerror(os_errno));
+    return make_error(code, "CAN interface '%.*s': %s (%s)", kMaxQuotedNameChars, iface, what, std::strerror(os_errno));
   }
   return make_error(code, "CAN interface '%.*s': %s", kMaxQuotedNameChars, iface, what);
 }
@@ -158,8 +157,7 @@ Result<void> set_socket_options(int fd, const char* iface, const SocketCanBus::O
   // Drop counting; frames are still received where the kernel lacks it.
   (void)setsockopt(fd, SOL_SOCKET, SO_RXQ_OVFL, &on, sizeof on);
   if (options.receive_buffer_bytes > 0 &&
-      setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &options.receive_buffer_bytes, sizeof options.receive_buffer_bytes) !=
-          0) {
+      setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &options.receive_buffer_bytes, sizeof options.receive_buffer_bytes) != 0) {
     return open_error(iface, Status::kIoError, "cannot set the receive buffer size", errno);
   }
   return {};
@@ -204,9 +202,7 @@ std::uint64_t realtime_stamp_to_monotonic_us(const timespec& stamp) {
 
 }  // namespace
 
-SocketCanBus::SocketCanBus(int fd, const char* iface) : fd_(fd) {
-  copy_name(iface_, sizeof iface_, iface);
-}
+SocketCanBus::SocketCanBus(int fd, const char* iface) : fd_(fd) { copy_name(iface_, sizeof iface_, iface); }
 
 SocketCanBus::~SocketCanBus() {
   if (fd_ >= 0) {

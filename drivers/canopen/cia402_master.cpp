@@ -228,8 +228,7 @@ Status Cia402Master::send_step(Node& n, std::uint64_t now_us) {
 
 void Cia402Master::advance_configuration(Node& n, std::uint64_t now_us) {
   switch (n.sdo.poll(bus_, now_us)) {
-    case SdoState::kWaiting:
-      return;
+    case SdoState::kWaiting: return;
     case SdoState::kDone: {
       const ConfigStep& s = n.steps[n.status.config_step];
       if (s.upload) {
@@ -262,8 +261,7 @@ void Cia402Master::advance_configuration(Node& n, std::uint64_t now_us) {
       }
       --n.retries_left;
       break;
-    case SdoState::kIdle:
-      break;
+    case SdoState::kIdle: break;
   }
   if (n.status.config_step >= n.status.config_steps) {
     if (send(encode_nmt(NmtCommand::kStart, n.status.node_id)) == Status::kOk) {
@@ -283,18 +281,10 @@ void Cia402Master::handle(const can::Frame& f, std::uint64_t now_us) {
   const CobId c = classify(f.id);
   Node* n = node_of(c.node);
   switch (c.kind) {
-    case FrameKind::kTpdo1:
-      on_tpdo1(f, n);
-      return;
-    case FrameKind::kHeartbeat:
-      on_heartbeat(f, n, now_us);
-      return;
-    case FrameKind::kEmcy:
-      on_emcy(f, n);
-      return;
-    case FrameKind::kSdoResponse:
-      on_sdo_response(f, n);
-      return;
+    case FrameKind::kTpdo1: on_tpdo1(f, n); return;
+    case FrameKind::kHeartbeat: on_heartbeat(f, n, now_us); return;
+    case FrameKind::kEmcy: on_emcy(f, n); return;
+    case FrameKind::kSdoResponse: on_sdo_response(f, n); return;
     default:
       // SYNC, NMT, RPDOs or SDO requests from another master, or foreign ids.
       ++stats_.unexpected_frames;
@@ -341,9 +331,7 @@ void Cia402Master::on_heartbeat(const can::Frame& f, Node* n, std::uint64_t now_
 
 void Cia402Master::on_bootup(Node& n, std::uint64_t now_us) {
   switch (n.status.phase) {
-    case NodePhase::kWaitBoot:
-      n.booted = true;
-      break;
+    case NodePhase::kWaitBoot: n.booted = true; break;
     case NodePhase::kConfiguring:
       // Restarted in the middle: what was written is gone.
       ++stats_.unexpected_bootups;
@@ -355,8 +343,7 @@ void Cia402Master::on_bootup(Node& n, std::uint64_t now_us) {
       latch(n, DriveFault::kHeartbeatLost, 0);
       restart_configuration(n, now_us);
       break;
-    default:
-      break;
+    default: break;
   }
 }
 
@@ -431,8 +418,7 @@ void Cia402Master::supervise(Node& n, std::uint64_t now_us) {
       ++stats_.missed_tpdo;
     }
   }
-  if (n.heartbeat_supervised && now_us >= n.last_heartbeat_us &&
-      now_us - n.last_heartbeat_us > heartbeat_timeout_us_) {
+  if (n.heartbeat_supervised && now_us >= n.last_heartbeat_us && now_us - n.last_heartbeat_us > heartbeat_timeout_us_) {
     if (s.fault == DriveFault::kNone) {
       ++stats_.heartbeat_timeouts;
     }
@@ -475,19 +461,14 @@ Status Cia402Master::DoRead(std::uint64_t now_us, DriveFeedback& out) {
 std::uint16_t Cia402Master::next_controlword(const Node& n, bool enable) const {
   const bool enabling = enable && n.status.fault == DriveFault::kNone;
   switch (n.status.power) {
-    case PowerState::kOperationEnabled:
-      return enable ? kCwEnableOperation : kCwDisableVoltage;
-    case PowerState::kSwitchedOn:
-      return enabling ? kCwEnableOperation : kCwDisableVoltage;
-    case PowerState::kReadyToSwitchOn:
-      return enabling ? kCwSwitchOn : kCwDisableVoltage;
-    case PowerState::kSwitchOnDisabled:
-      return enabling ? kCwShutdown : kCwDisableVoltage;
+    case PowerState::kOperationEnabled: return enable ? kCwEnableOperation : kCwDisableVoltage;
+    case PowerState::kSwitchedOn: return enabling ? kCwEnableOperation : kCwDisableVoltage;
+    case PowerState::kReadyToSwitchOn: return enabling ? kCwSwitchOn : kCwDisableVoltage;
+    case PowerState::kSwitchOnDisabled: return enabling ? kCwShutdown : kCwDisableVoltage;
     case PowerState::kFault:
       // Bit 7 acts on its rising edge: 0x80 only after a word without it.
       return (enabling && (n.status.controlword & kCwFaultReset) == 0) ? kCwFaultReset : kCwDisableVoltage;
-    default:
-      return kCwDisableVoltage;
+    default: return kCwDisableVoltage;
   }
 }
 

@@ -98,33 +98,33 @@ struct NodeStatus {
   bool heartbeat_seen = false;
   PowerState power = PowerState::kUnknown;  // from the last statusword
   std::uint16_t statusword = 0;
-  std::uint16_t controlword = 0;        // last sent
+  std::uint16_t controlword = 0;              // last sent
   std::int32_t target_velocity_counts_s = 0;  // last sent
-  std::int64_t position_counts = 0;     // unwrapped, 64-bit
-  std::uint8_t config_step = 0;         // SDO transfers confirmed
-  std::uint8_t config_steps = 0;        // of this many
-  std::uint32_t last_abort_code = 0;    // SDO abort code of a failed configuration
+  std::int64_t position_counts = 0;           // unwrapped, 64-bit
+  std::uint8_t config_step = 0;               // SDO transfers confirmed
+  std::uint8_t config_steps = 0;              // of this many
+  std::uint32_t last_abort_code = 0;          // SDO abort code of a failed configuration
   std::uint16_t last_emcy_code = 0;
-  std::uint32_t missed_in_row = 0;      // consecutive cycles without TPDO1
+  std::uint32_t missed_in_row = 0;  // consecutive cycles without TPDO1
   DriveFault fault = DriveFault::kNone;
   std::uint16_t error_code = 0;
 };
 
 /// Counters, for telemetry. Hot-path failures are counted, never asserted.
 struct MasterStats {
-  std::uint64_t cycles = 0;            // write() calls that ran a cycle
+  std::uint64_t cycles = 0;  // write() calls that ran a cycle
   std::uint64_t frames_received = 0;
   std::uint64_t frames_sent = 0;
-  std::uint64_t malformed_frames = 0;  // wrong DLC, unknown command, ... (ignored)
-  std::uint64_t unexpected_frames = 0; // well formed but not expected now (ignored)
-  std::uint64_t tx_failed = 0;         // sends the bus refused (queue full, bus-off)
-  std::uint64_t sdo_transfers = 0;     // confirmed
+  std::uint64_t malformed_frames = 0;   // wrong DLC, unknown command, ... (ignored)
+  std::uint64_t unexpected_frames = 0;  // well formed but not expected now (ignored)
+  std::uint64_t tx_failed = 0;          // sends the bus refused (queue full, bus-off)
+  std::uint64_t sdo_transfers = 0;      // confirmed
   std::uint64_t sdo_timeouts = 0;
-  std::uint64_t sdo_aborts = 0;        // aborted by a server
-  std::uint64_t sdo_unexpected = 0;    // responses that answered no transfer
-  std::uint64_t missed_tpdo = 0;       // axis-cycles without TPDO1 while operational
-  std::uint64_t start_timeouts = 0;    // nodes started that sent no TPDO1 in time
-  std::uint64_t emcy_received = 0;     // every EMCY, error resets (code 0) included
+  std::uint64_t sdo_aborts = 0;      // aborted by a server
+  std::uint64_t sdo_unexpected = 0;  // responses that answered no transfer
+  std::uint64_t missed_tpdo = 0;     // axis-cycles without TPDO1 while operational
+  std::uint64_t start_timeouts = 0;  // nodes started that sent no TPDO1 in time
+  std::uint64_t emcy_received = 0;   // every EMCY, error resets (code 0) included
   std::uint64_t heartbeats_received = 0;
   std::uint64_t unexpected_bootups = 0;  // a node restarted while configured
   std::uint64_t heartbeat_timeouts = 0;
@@ -133,8 +133,8 @@ struct MasterStats {
   // drives' answers to the previous SYNC) and sent in write().
   std::uint32_t last_cycle_frames = 0;
   std::uint64_t last_cycle_bits = 0;
-  double last_cycle_load = 0.0;   // share of bitrate x period
-  double max_cycle_load = 0.0;    // over all cycles since configure()
+  double last_cycle_load = 0.0;       // share of bitrate x period
+  double max_cycle_load = 0.0;        // over all cycles since configure()
   double max_operational_load = 0.0;  // over the cycles with every node operational
 };
 
@@ -200,7 +200,7 @@ class Cia402Master final : public DrivePort {
     std::array<ConfigStep, kMaxSteps> steps{};
     std::uint8_t retries_left = 0;
     std::uint64_t phase_since_us = 0;
-    bool booted = false;                // boot-up seen while waiting for it
+    bool booted = false;  // boot-up seen while waiting for it
     bool tpdo_this_cycle = false;
     bool heartbeat_supervised = false;
     std::uint64_t last_heartbeat_us = 0;
@@ -250,10 +250,10 @@ class Cia402Master final : public DrivePort {
   CountConverter units_{};
   std::uint64_t heartbeat_timeout_us_ = 0;  // set by configure()
   bool configured_ = false;
-  bool started_ = false;   // the first write() ran
-  bool stopped_ = false;   // shutdown() ran
+  bool started_ = false;  // the first write() ran
+  bool stopped_ = false;  // shutdown() ran
   bool last_enable_ = false;
-  bool sync_sent_ = false;  // the previous write() put a SYNC on the bus
+  bool sync_sent_ = false;         // the previous write() put a SYNC on the bus
   std::uint8_t interp_units_ = 1;  // 0x60C2, set by configure()
   std::int8_t interp_index_ = 0;
   std::array<Node, kNumArms> nodes_{};

@@ -13,9 +13,9 @@ constexpr std::uint8_t kHeartbeatDlc = 1;
 constexpr std::uint8_t kEmcyDlc = 8;
 constexpr std::size_t kEmcyRegisterByte = 2;  // bytes 0..1: the error code
 constexpr std::size_t kEmcyVendorByte = 3;
-constexpr std::size_t kPdoValueByte = 2;      // bytes 0..1: control/statusword
+constexpr std::size_t kPdoValueByte = 2;  // bytes 0..1: control/statusword
 constexpr std::uint8_t kSdoDlc = 8;
-constexpr std::size_t kSdoIndexByte = 1;      // byte 0: the command specifier
+constexpr std::size_t kSdoIndexByte = 1;  // byte 0: the command specifier
 constexpr std::size_t kSdoSubindexByte = 3;
 constexpr std::size_t kSdoDataByte = 4;
 
@@ -84,8 +84,7 @@ std::uint32_t get_u32(const can::Frame& f, std::size_t at) {
 
 // Two's complement without implementation-defined conversions.
 std::int32_t to_i32(std::uint32_t v) {
-  return v < kSignBit32 ? static_cast<std::int32_t>(v)
-                         : -static_cast<std::int32_t>(~v) - 1;
+  return v < kSignBit32 ? static_cast<std::int32_t>(v) : -static_cast<std::int32_t>(~v) - 1;
 }
 
 can::Frame make(std::uint32_t id, std::uint8_t dlc) {
@@ -111,8 +110,7 @@ bool valid_nmt_state(std::uint8_t s) {
     case NmtState::kBootUp:
     case NmtState::kStopped:
     case NmtState::kOperational:
-    case NmtState::kPreOperational:
-      return true;
+    case NmtState::kPreOperational: return true;
   }
   return false;
 }
@@ -123,8 +121,7 @@ bool valid_nmt_command(std::uint8_t c) {
     case NmtCommand::kStop:
     case NmtCommand::kEnterPreOperational:
     case NmtCommand::kResetNode:
-    case NmtCommand::kResetCommunication:
-      return true;
+    case NmtCommand::kResetCommunication: return true;
   }
   return false;
 }
@@ -318,18 +315,13 @@ Status encode_sdo_request(std::uint8_t node, const SdoMessage& m, can::Frame& ou
   }
   can::Frame f = make(kCobSdoRequestBase + node, kSdoDlc);
   switch (m.kind) {
-    case SdoKind::kDownloadRequest:
-      ROBOTENIS_TRY(put_expedited(f, kCmdDownloadExpedited, m));
-      break;
+    case SdoKind::kDownloadRequest: ROBOTENIS_TRY(put_expedited(f, kCmdDownloadExpedited, m)); break;
     case SdoKind::kUploadRequest:
       f.data[0] = kCmdUploadRequest;
       put_multiplexer(f, m);
       break;
-    case SdoKind::kAbort:
-      put_abort(f, m);
-      break;
-    default:
-      return Status::kInvalidArgument;
+    case SdoKind::kAbort: put_abort(f, m); break;
+    default: return Status::kInvalidArgument;
   }
   out = f;
   return Status::kOk;
@@ -345,14 +337,9 @@ Status encode_sdo_response(std::uint8_t node, const SdoMessage& m, can::Frame& o
       f.data[0] = kCmdDownloadResponse;
       put_multiplexer(f, m);
       break;
-    case SdoKind::kUploadResponse:
-      ROBOTENIS_TRY(put_expedited(f, kCmdUploadExpedited, m));
-      break;
-    case SdoKind::kAbort:
-      put_abort(f, m);
-      break;
-    default:
-      return Status::kInvalidArgument;
+    case SdoKind::kUploadResponse: ROBOTENIS_TRY(put_expedited(f, kCmdUploadExpedited, m)); break;
+    case SdoKind::kAbort: put_abort(f, m); break;
+    default: return Status::kInvalidArgument;
   }
   out = f;
   return Status::kOk;
@@ -375,9 +362,7 @@ Status decode_sdo_request(const can::Frame& f, std::uint8_t& node, SdoMessage& o
       m.kind = SdoKind::kDownloadRequest;
       get_expedited(f, m);
       break;
-    case kCcsInitiateUpload:
-      m.kind = SdoKind::kUploadRequest;
-      break;
+    case kCcsInitiateUpload: m.kind = SdoKind::kUploadRequest; break;
     case kCsAbort:
       m.kind = SdoKind::kAbort;
       m.abort_code = get_u32(f, kSdoDataByte);
@@ -385,11 +370,8 @@ Status decode_sdo_request(const can::Frame& f, std::uint8_t& node, SdoMessage& o
     case kCcsDownloadSegment:
     case kCcsUploadSegment:
     case kCsBlockDownload:
-    case kCsBlockUpload:
-      m.kind = SdoKind::kUnsupported;
-      break;
-    default:
-      return Status::kMalformed;
+    case kCsBlockUpload: m.kind = SdoKind::kUnsupported; break;
+    default: return Status::kMalformed;
   }
   node = n;
   out = m;
@@ -405,9 +387,7 @@ Status decode_sdo_response(const can::Frame& f, std::uint8_t& node, SdoMessage& 
   const std::uint8_t cs = f.data[0];
   get_multiplexer(f, m);
   switch (cs >> kCsShift) {
-    case kScsInitiateDownload:
-      m.kind = SdoKind::kDownloadResponse;
-      break;
+    case kScsInitiateDownload: m.kind = SdoKind::kDownloadResponse; break;
     case kScsInitiateUpload:
       if ((cs & kCsExpedited) == 0) {
         m.kind = SdoKind::kUnsupported;  // segmented upload
@@ -423,11 +403,8 @@ Status decode_sdo_response(const can::Frame& f, std::uint8_t& node, SdoMessage& 
     case kScsUploadSegment:
     case kScsDownloadSegment:
     case kCsBlockDownload:
-    case kCsBlockUpload:
-      m.kind = SdoKind::kUnsupported;
-      break;
-    default:
-      return Status::kMalformed;
+    case kCsBlockUpload: m.kind = SdoKind::kUnsupported; break;
+    default: return Status::kMalformed;
   }
   node = n;
   out = m;

@@ -20,12 +20,12 @@ namespace robotenis::canopen {
 // ---- COB-IDs of the predefined connection set (CiA 301 section 7.3.5) ----
 inline constexpr std::uint32_t kCobNmt = 0x000;
 inline constexpr std::uint32_t kCobSync = 0x080;
-inline constexpr std::uint32_t kCobEmcyBase = 0x080;       // + node id
-inline constexpr std::uint32_t kCobTpdo1Base = 0x180;      // + node id, drive -> master
-inline constexpr std::uint32_t kCobRpdo1Base = 0x200;      // + node id, master -> drive
+inline constexpr std::uint32_t kCobEmcyBase = 0x080;         // + node id
+inline constexpr std::uint32_t kCobTpdo1Base = 0x180;        // + node id, drive -> master
+inline constexpr std::uint32_t kCobRpdo1Base = 0x200;        // + node id, master -> drive
 inline constexpr std::uint32_t kCobSdoResponseBase = 0x580;  // + node id, server -> client
 inline constexpr std::uint32_t kCobSdoRequestBase = 0x600;   // + node id, client -> server
-inline constexpr std::uint32_t kCobHeartbeatBase = 0x700;  // + node id
+inline constexpr std::uint32_t kCobHeartbeatBase = 0x700;    // + node id
 
 inline constexpr std::uint8_t kMaxNodeId = 127;
 /// The function code is the top 4 of the 11 bits, the node id the low 7.
@@ -129,7 +129,7 @@ Status decode_heartbeat(const can::Frame& f, std::uint8_t& node, NmtState& state
 /// Manufacturer-specific bytes of an EMCY, after the code and the error register.
 inline constexpr std::size_t kEmcyVendorBytes = 5;
 struct Emcy {
-  std::uint16_t error_code = 0;  // CiA 301 / 402 error code; 0x0000 = error reset
+  std::uint16_t error_code = 0;     // CiA 301 / 402 error code; 0x0000 = error reset
   std::uint8_t error_register = 0;  // object 0x1001
   std::array<std::uint8_t, kEmcyVendorBytes> vendor{};
 };
@@ -174,9 +174,9 @@ struct SdoMessage {
   SdoKind kind = SdoKind::kAbort;
   std::uint16_t index = 0;
   std::uint8_t subindex = 0;
-  std::uint32_t value = 0;      // little endian bytes 4..7, only the first `size` used
+  std::uint32_t value = 0;                    // little endian bytes 4..7, only the first `size` used
   std::uint8_t size = kSdoExpeditedMaxBytes;  // 1..4 data bytes
-  bool size_indicated = true;   // upload response: the s bit
+  bool size_indicated = true;                 // upload response: the s bit
   std::uint32_t abort_code = 0;
 };
 
@@ -249,8 +249,8 @@ inline constexpr std::uint16_t kCwFaultReset = 0x0080;  // acts on the rising ed
 // ---- Object dictionary entries the master configures ----
 inline constexpr std::uint16_t kObjDeviceType = 0x1000;
 inline constexpr std::uint16_t kObjProducerHeartbeatTime = 0x1017;  // u16, ms
-inline constexpr std::uint16_t kObjRpdo1Communication = 0x1400;  // sub 1 COB-ID u32, sub 2 type u8
-inline constexpr std::uint16_t kObjRpdo1Mapping = 0x1600;        // sub 0 count u8, sub 1.. u32
+inline constexpr std::uint16_t kObjRpdo1Communication = 0x1400;     // sub 1 COB-ID u32, sub 2 type u8
+inline constexpr std::uint16_t kObjRpdo1Mapping = 0x1600;           // sub 0 count u8, sub 1.. u32
 inline constexpr std::uint16_t kObjTpdo1Communication = 0x1800;
 inline constexpr std::uint16_t kObjTpdo1Mapping = 0x1A00;
 inline constexpr std::uint16_t kObjControlword = 0x6040;
@@ -258,13 +258,13 @@ inline constexpr std::uint16_t kObjStatusword = 0x6041;
 inline constexpr std::uint16_t kObjModesOfOperation = 0x6060;         // i8
 inline constexpr std::uint16_t kObjModesOfOperationDisplay = 0x6061;  // i8
 inline constexpr std::uint16_t kObjPositionActual = 0x6064;           // i32, counts
-inline constexpr std::uint16_t kObjInterpolationPeriod = 0x60C2;  // sub 1 u8 units, sub 2 i8 index (10^x s)
-inline constexpr std::uint16_t kObjTargetVelocity = 0x60FF;       // i32, counts/s
+inline constexpr std::uint16_t kObjInterpolationPeriod = 0x60C2;      // sub 1 u8 units, sub 2 i8 index (10^x s)
+inline constexpr std::uint16_t kObjTargetVelocity = 0x60FF;           // i32, counts/s
 
 // Sub-indices of the PDO communication and mapping records.
-inline constexpr std::uint8_t kSubPdoCobId = 1;           // communication: COB-ID, u32
+inline constexpr std::uint8_t kSubPdoCobId = 1;             // communication: COB-ID, u32
 inline constexpr std::uint8_t kSubPdoTransmissionType = 2;  // communication: type, u8
-inline constexpr std::uint8_t kSubPdoMappingCount = 0;    // mapping: number of entries, u8
+inline constexpr std::uint8_t kSubPdoMappingCount = 0;      // mapping: number of entries, u8
 // Sub-indices of 0x60C2.
 inline constexpr std::uint8_t kSubInterpolationUnits = 1;
 inline constexpr std::uint8_t kSubInterpolationIndex = 2;

@@ -28,8 +28,8 @@ Status SdoClient::start(can::CanBus& bus, std::uint64_t now_us, const SdoMessage
   return Status::kOk;
 }
 
-Status SdoClient::start_download(can::CanBus& bus, std::uint64_t now_us, std::uint16_t index,
-                                 std::uint8_t subindex, std::uint32_t value, std::uint8_t size) {
+Status SdoClient::start_download(can::CanBus& bus, std::uint64_t now_us, std::uint16_t index, std::uint8_t subindex,
+                                 std::uint32_t value, std::uint8_t size) {
   SdoMessage m;
   m.kind = SdoKind::kDownloadRequest;
   m.index = index;
@@ -39,8 +39,7 @@ Status SdoClient::start_download(can::CanBus& bus, std::uint64_t now_us, std::ui
   return start(bus, now_us, m);
 }
 
-Status SdoClient::start_upload(can::CanBus& bus, std::uint64_t now_us, std::uint16_t index,
-                               std::uint8_t subindex) {
+Status SdoClient::start_upload(can::CanBus& bus, std::uint64_t now_us, std::uint16_t index, std::uint8_t subindex) {
   SdoMessage m;
   m.kind = SdoKind::kUploadRequest;
   m.index = index;

@@ -58,8 +58,8 @@ class SdoClient {
   SdoState poll(can::CanBus& bus, std::uint64_t now_us);
 
   SdoState state() const { return state_; }
-  std::uint32_t value() const { return value_; }        // kDone of an upload
-  std::uint8_t value_size() const { return size_; }     // bytes of that value
+  std::uint32_t value() const { return value_; }            // kDone of an upload
+  std::uint8_t value_size() const { return size_; }         // bytes of that value
   std::uint32_t abort_code() const { return abort_code_; }  // kAborted
   void clear() {
     state_ = SdoState::kIdle;

@@ -42,7 +42,7 @@ std::int64_t PositionUnwrapper::update(std::int32_t raw) {
     constexpr std::int64_t kWrap = std::int64_t{UINT32_MAX} + 1;  // 2^32
     const std::uint32_t diff = static_cast<std::uint32_t>(raw) - static_cast<std::uint32_t>(last_);
     const std::int64_t step = diff <= static_cast<std::uint32_t>(INT32_MAX) ? static_cast<std::int64_t>(diff)
-                                                                           : static_cast<std::int64_t>(diff) - kWrap;
+                                                                            : static_cast<std::int64_t>(diff) - kWrap;
     value_ += step;
   }
   last_ = raw;

@@ -41,7 +41,11 @@ class PositionUnwrapper {
   std::int64_t update(std::int32_t raw);
   bool has_sample() const { return has_sample_; }
   std::int64_t value() const { return value_; }
-  void reset() { has_sample_ = false; value_ = 0; last_ = 0; }
+  void reset() {
+    has_sample_ = false;
+    value_ = 0;
+    last_ = 0;
+  }
 
  private:
   bool has_sample_ = false;

@@ -17,10 +17,22 @@ const char* to_string(ControlForm f) {
 
 Status parse_control_form(const char* text, ControlForm& out) {
   if (text == nullptr) return Status::kInvalidArgument;
-  if (std::strcmp(text, "ffpd") == 0) { out = ControlForm::kFfpd; return Status::kOk; }
-  if (std::strcmp(text, "ffpd-vel") == 0) { out = ControlForm::kFfpdVel; return Status::kOk; }
-  if (std::strcmp(text, "pd-vel") == 0) { out = ControlForm::kPdVel; return Status::kOk; }
-  if (std::strcmp(text, "pd") == 0) { out = ControlForm::kPd; return Status::kOk; }
+  if (std::strcmp(text, "ffpd") == 0) {
+    out = ControlForm::kFfpd;
+    return Status::kOk;
+  }
+  if (std::strcmp(text, "ffpd-vel") == 0) {
+    out = ControlForm::kFfpdVel;
+    return Status::kOk;
+  }
+  if (std::strcmp(text, "pd-vel") == 0) {
+    out = ControlForm::kPdVel;
+    return Status::kOk;
+  }
+  if (std::strcmp(text, "pd") == 0) {
+    out = ControlForm::kPd;
+    return Status::kOk;
+  }
   return Status::kInvalidArgument;
 }
 
@@ -54,17 +66,10 @@ ControlOutput ControlLaw::update(const ControlInput& in) const {
   const ControlGains& g = gains_;
   Vec3 ref = g.kp_per_s * (in.alpha_d_rad - in.alpha_rad) + g.kd * (in.alpha_dot_d_rad_s - in.alpha_dot_rad_s);
   switch (g.form) {
-    case ControlForm::kFfpd:
-      ref += in.tau_d_Nm / velocity_gain_Nms_per_rad_;
-      break;
-    case ControlForm::kFfpdVel:
-      ref += in.tau_d_Nm / velocity_gain_Nms_per_rad_ + in.alpha_dot_ff_rad_s;
-      break;
-    case ControlForm::kPdVel:
-      ref += in.alpha_dot_ff_rad_s;
-      break;
-    case ControlForm::kPd:
-      break;
+    case ControlForm::kFfpd: ref += in.tau_d_Nm / velocity_gain_Nms_per_rad_; break;
+    case ControlForm::kFfpdVel: ref += in.tau_d_Nm / velocity_gain_Nms_per_rad_ + in.alpha_dot_ff_rad_s; break;
+    case ControlForm::kPdVel: ref += in.alpha_dot_ff_rad_s; break;
+    case ControlForm::kPd: break;
   }
   const double limit = velocity_limit_rad_s_;
   ControlOutput out;

@@ -40,7 +40,7 @@ struct ControlGains {
   // Defaults tuned on the reference robot in the simulation: the loop goes
   // ringing near Kp = 1800 /s (with Kd = 2) and near Kd = 11 (with Kp = 400 /s).
   double kp_per_s = kDefaultKp_per_s;  // [1/s] position gain, alpha error to velocity reference
-  double kd = kDefaultKd;          // [-] velocity-error gain; damps the position loop
+  double kd = kDefaultKd;              // [-] velocity-error gain; damps the position loop
   // K_V (for tau_d / K_V) and the clamp of the reference are the drives' own:
   // ControlLaw::make takes them from RobotParams::drive, their one owner.
 };
@@ -50,7 +50,7 @@ struct ControlInput {
   Vec3 alpha_dot_d_rad_s = Vec3::Zero();   // desired rate, for the Kd term
   Vec3 alpha_dot_ff_rad_s = Vec3::Zero();  // desired rate, feed-forward (kFfpdVel, kPd)
   Vec3 tau_d_Nm = Vec3::Zero();
-  Vec3 alpha_rad = Vec3::Zero();      // measured / estimated
+  Vec3 alpha_rad = Vec3::Zero();        // measured / estimated
   Vec3 alpha_dot_rad_s = Vec3::Zero();  // estimated
 };
 

@@ -46,13 +46,13 @@ struct ControllerTelemetry {
   StopPhase stop_phase = StopPhase::kNone;
   StopReason stop_reason = StopReason::kNone;
   std::int16_t stop_arm = 0;
-  int segment = 0;             // 1-based segment being flown, 0 outside the motion
-  CartesianSample desired{};   // at the tick's own instant
+  int segment = 0;            // 1-based segment being flown, 0 outside the motion
+  CartesianSample desired{};  // at the tick's own instant
   Vec3 alpha_d_rad = Vec3::Zero();
   Vec3 alpha_dot_d_rad_s = Vec3::Zero();  // feed-forward rate (at the lead instant)
-  Vec3 tau_d_Nm = Vec3::Zero();  // feed-forward torque (at the lead instant)
-  Vec3 alpha_rad = Vec3::Zero();  // measured
-  Vec3 alpha_dot_rad_s = Vec3::Zero();  // estimated
+  Vec3 tau_d_Nm = Vec3::Zero();           // feed-forward torque (at the lead instant)
+  Vec3 alpha_rad = Vec3::Zero();          // measured
+  Vec3 alpha_dot_rad_s = Vec3::Zero();    // estimated
   Vec3 velocity_ref_rad_s = Vec3::Zero();
   bool enable = false;
 };

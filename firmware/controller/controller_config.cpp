@@ -17,7 +17,9 @@ constexpr double kMaxStopSettle_s = 1.0;
 
 bool within(double v, double lo, double hi) { return std::isfinite(v) && v >= lo && v <= hi; }
 
-Error bad(const char* what, double value, double limit) { return Error{Status::kInvalidArgument, 0, what, value, limit}; }
+Error bad(const char* what, double value, double limit) {
+  return Error{Status::kInvalidArgument, 0, what, value, limit};
+}
 
 }  // namespace
 

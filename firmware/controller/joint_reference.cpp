@@ -24,7 +24,8 @@ Status JointReference::update(TickSignals& pins) {
     pins.kinematics_arm = joint.ok() ? ahead.error().arm : joint.error().arm;
     return Status::kUnreachable;
   }
-  const Result<DynamicsResult> d = dyn_.compute(kin_.pose_terms(lead.p_m, ahead->alpha_rad), *ahead, lead.v_m_s, lead.a_m_s2);
+  const Result<DynamicsResult> d =
+      dyn_.compute(kin_.pose_terms(lead.p_m, ahead->alpha_rad), *ahead, lead.v_m_s, lead.a_m_s2);
   pins.alpha_d_rad = joint->alpha_rad;
   // The rate estimate is the mean over the last tick, i.e. half a tick old ...
   pins.alpha_dot_d_at_estimate_rad_s = joint->alpha_dot_rad_s - 0.5 * period_ * joint->alpha_ddot_rad_s2;

@@ -48,7 +48,8 @@ void ReferenceGenerator::update(TickSignals& pins) {
     last_tau_ = 0.0;
     last_speed_ = 0.0;
   }
-  const bool moving = (plan.kind == ReferenceKind::kMotion && motion_ != nullptr) || plan.kind == ReferenceKind::kApproach;
+  const bool moving =
+      (plan.kind == ReferenceKind::kMotion && motion_ != nullptr) || plan.kind == ReferenceKind::kApproach;
   pins.reference_valid = plan.kind != ReferenceKind::kNone;
   if (moving) {
     fly(pins);

@@ -5,10 +5,7 @@
 namespace robotenis {
 
 Sequencer::Sequencer(const RobotParams& params, const ControllerConfig& config)
-    : config_(config),
-      kin_(params),
-      supervisor_(config.supervision, params.limits),
-      period_(params.control_period_s) {}
+    : config_(config), kin_(params), supervisor_(config.supervision, params.limits), period_(params.control_period_s) {}
 
 ControllerState Sequencer::state() const {
   switch (mode_) {

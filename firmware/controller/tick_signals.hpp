@@ -90,7 +90,7 @@ struct ReferencePlan {
 
 struct ControllerCounters {
   std::array<std::uint64_t, kNumArms> clamped_ticks{};  // reference hit the velocity limit
-  std::uint64_t stale_feedback = 0;    // axis-ticks without fresh feedback
+  std::uint64_t stale_feedback = 0;                     // axis-ticks without fresh feedback
   std::uint64_t kinematics_failures = 0;
   std::uint64_t dynamics_failures = 0;
   std::uint64_t write_failures = 0;

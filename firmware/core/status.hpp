@@ -96,10 +96,10 @@ struct Failure {
 template <typename T>
 class [[nodiscard]] Result {
  public:
-  Result(const T& value) : value_(value) {}  // NOLINT(google-explicit-constructor)
-  Result(T&& value) : value_(std::move(value)) {}  // NOLINT(google-explicit-constructor)
-  Result(const Error& error) : error_(error) {}  // NOLINT(google-explicit-constructor)
-  Result(Status code) : error_{code} {}  // NOLINT(google-explicit-constructor)
+  Result(const T& value) : value_(value) {}              // NOLINT(google-explicit-constructor)
+  Result(T&& value) : value_(std::move(value)) {}        // NOLINT(google-explicit-constructor)
+  Result(const Error& error) : error_(error) {}          // NOLINT(google-explicit-constructor)
+  Result(Status code) : error_{code} {}                  // NOLINT(google-explicit-constructor)
   Result(const detail::Failure& f) : error_(f.error) {}  // NOLINT(google-explicit-constructor)
 
   bool ok() const { return error_.code == Status::kOk; }
@@ -123,8 +123,8 @@ template <>
 class [[nodiscard]] Result<void> {
  public:
   Result() = default;
-  Result(const Error& error) : error_(error) {}  // NOLINT(google-explicit-constructor)
-  Result(Status code) : error_{code} {}  // NOLINT(google-explicit-constructor)
+  Result(const Error& error) : error_(error) {}          // NOLINT(google-explicit-constructor)
+  Result(Status code) : error_{code} {}                  // NOLINT(google-explicit-constructor)
   Result(const detail::Failure& f) : error_(f.error) {}  // NOLINT(google-explicit-constructor)
 
   bool ok() const { return error_.code == Status::kOk; }
@@ -163,12 +163,12 @@ const Error& error_of(const Result<T>& r) {
 
 /// Evaluates `expr` (a Status, an Error or a Result); returns its failure from
 /// the enclosing function (which returns a Status or a Result) unless it is ok.
-#define ROBOTENIS_TRY(expr)                                                                    \
-  do {                                                                                         \
-    const auto& robotenis_try_r_ = (expr);                                                     \
-    if (!::robotenis::detail::is_ok(robotenis_try_r_)) {                                       \
-      return ::robotenis::detail::Failure{::robotenis::detail::error_of(robotenis_try_r_)};    \
-    }                                                                                          \
+#define ROBOTENIS_TRY(expr)                                                                 \
+  do {                                                                                      \
+    const auto& robotenis_try_r_ = (expr);                                                  \
+    if (!::robotenis::detail::is_ok(robotenis_try_r_)) {                                    \
+      return ::robotenis::detail::Failure{::robotenis::detail::error_of(robotenis_try_r_)}; \
+    }                                                                                       \
   } while (false)
 
 /// `lhs = value of expr` (a Result), or returns its failure from the enclosing function.
@@ -176,8 +176,8 @@ const Error& error_of(const Result<T>& r) {
   ROBOTENIS_ASSIGN_OR_RETURN_IMPL_(ROBOTENIS_CONCAT_(robotenis_result_, __LINE__), lhs, expr)
 // `tmp` is a name and `lhs` may be a declaration (`const Vec3 p`): neither takes parentheses.
 // NOLINTBEGIN(bugprone-macro-parentheses)
-#define ROBOTENIS_ASSIGN_OR_RETURN_IMPL_(tmp, lhs, expr)                 \
-  auto tmp = (expr);                                                     \
-  if (!tmp.ok()) return ::robotenis::detail::Failure{tmp.error()};       \
+#define ROBOTENIS_ASSIGN_OR_RETURN_IMPL_(tmp, lhs, expr)           \
+  auto tmp = (expr);                                               \
+  if (!tmp.ok()) return ::robotenis::detail::Failure{tmp.error()}; \
   lhs = std::move(tmp.value())
 // NOLINTEND(bugprone-macro-parentheses)

@@ -29,31 +29,41 @@ const char* to_string(DynamicsModel m) {
 
 Status parse_dynamics_model(const char* text, DynamicsModel& out) {
   if (text == nullptr) return Status::kInvalidArgument;
-  if (std::strcmp(text, "full") == 0) { out = DynamicsModel::kFull; return Status::kOk; }
-  if (std::strcmp(text, "lumped") == 0) { out = DynamicsModel::kLumped; return Status::kOk; }
-  if (std::strcmp(text, "massless") == 0) { out = DynamicsModel::kMassless; return Status::kOk; }
+  if (std::strcmp(text, "full") == 0) {
+    out = DynamicsModel::kFull;
+    return Status::kOk;
+  }
+  if (std::strcmp(text, "lumped") == 0) {
+    out = DynamicsModel::kLumped;
+    return Status::kOk;
+  }
+  if (std::strcmp(text, "massless") == 0) {
+    out = DynamicsModel::kMassless;
+    return Status::kOk;
+  }
   return Status::kInvalidArgument;
 }
 
-InverseDynamics::InverseDynamics(const RobotParams& params, DynamicsModel model)
-    : params_(params), model_(model) {
+InverseDynamics::InverseDynamics(const RobotParams& params, DynamicsModel model) : params_(params), model_(model) {
   switch (model) {
     case DynamicsModel::kFull:
       mb_ = params.inertia.forearm_mass_kg;
-      k_bb_ = kRodEndCoefficient; k_bc_ = kRodCrossCoefficient; k_cc_ = kRodEndCoefficient;
+      k_bb_ = kRodEndCoefficient;
+      k_bc_ = kRodCrossCoefficient;
+      k_cc_ = kRodEndCoefficient;
       break;
     case DynamicsModel::kLumped:
       mb_ = params.inertia.forearm_mass_kg;
-      k_bb_ = kLumpedEndCoefficient; k_bc_ = 0.0; k_cc_ = kLumpedEndCoefficient;
+      k_bb_ = kLumpedEndCoefficient;
+      k_bc_ = 0.0;
+      k_cc_ = kLumpedEndCoefficient;
       break;
-    case DynamicsModel::kMassless:
-      mb_ = 0.0;
-      break;
+    case DynamicsModel::kMassless: mb_ = 0.0; break;
   }
 }
 
-Result<DynamicsResult> InverseDynamics::compute(const PoseTerms& t, const JointMotion& joint,
-                                                const Vec3& p_dot_m_s, const Vec3& p_ddot_m_s2) const {
+Result<DynamicsResult> InverseDynamics::compute(const PoseTerms& t, const JointMotion& joint, const Vec3& p_dot_m_s,
+                                                const Vec3& p_ddot_m_s2) const {
   const Inertia& in = params_.inertia;
   const double g = in.gravity_mps2;
   const double la = params_.geometry.arm_length_m;
@@ -93,8 +103,8 @@ Result<DynamicsResult> InverseDynamics::compute(const PoseTerms& t, const JointM
   return r;
 }
 
-Result<DynamicsResult> InverseDynamics::compute(const DeltaKinematics& kin, const Vec3& p_m,
-                                                const Vec3& p_dot_m_s, const Vec3& p_ddot_m_s2) const {
+Result<DynamicsResult> InverseDynamics::compute(const DeltaKinematics& kin, const Vec3& p_m, const Vec3& p_dot_m_s,
+                                                const Vec3& p_ddot_m_s2) const {
   const Result<JointMotion> joint = kin.inverse_motion(p_m, p_dot_m_s, p_ddot_m_s2);
   if (!joint.ok()) return joint.error();
   return compute(kin.pose_terms(p_m, joint->alpha_rad), *joint, p_dot_m_s, p_ddot_m_s2);

@@ -24,8 +24,7 @@ DeltaKinematics::DeltaKinematics(const RobotParams& params) : params_(params) {
 Vec3 DeltaKinematics::elbow(int arm, double alpha_rad) const {
   const Geometry& g = params_.geometry;
   const double radial = g.base_radius_m + g.arm_length_m * std::cos(alpha_rad);
-  return Vec3(radial * cos_theta_[idx(arm)], radial * sin_theta_[idx(arm)],
-              g.arm_length_m * std::sin(alpha_rad));
+  return Vec3(radial * cos_theta_[idx(arm)], radial * sin_theta_[idx(arm)], g.arm_length_m * std::sin(alpha_rad));
 }
 
 Vec3 DeltaKinematics::platform_joint(int arm, const Vec3& p_m) const {
@@ -49,8 +48,8 @@ Result<Vec3> DeltaKinematics::inverse(const Vec3& p_m) const {
     const double k = (a * a + z * z + la * la + n * n - g.forearm_length_m * g.forearm_length_m) / (2.0 * la);
     const double rho = std::hypot(a, z);
     if (rho <= 0.0 || std::fabs(k) > rho) {
-      return Error{Status::kUnreachable, static_cast<std::int16_t>(i + 1),
-                   "forearm cannot reach the point", std::fabs(k), rho};
+      return Error{Status::kUnreachable, static_cast<std::int16_t>(i + 1), "forearm cannot reach the point",
+                   std::fabs(k), rho};
     }
     const double phi = std::atan2(z, a);
     const double delta = std::acos(k / rho);
@@ -131,8 +130,8 @@ Vec3 DeltaKinematics::joint_velocity(const PoseTerms& t, const Vec3& p_dot_m_s) 
   return out;
 }
 
-Vec3 DeltaKinematics::joint_acceleration(const PoseTerms& t, const Vec3& p_dot_m_s,
-                                         const Vec3& alpha_dot_rad_s, const Vec3& p_ddot_m_s2) const {
+Vec3 DeltaKinematics::joint_acceleration(const PoseTerms& t, const Vec3& p_dot_m_s, const Vec3& alpha_dot_rad_s,
+                                         const Vec3& p_ddot_m_s2) const {
   Vec3 out;
   for (int i = 0; i < kNumArms; ++i) {
     const Vec3 d_dot = p_dot_m_s - t.e[idx(i)] * alpha_dot_rad_s[i];
@@ -233,8 +232,8 @@ Result<void> DeltaKinematics::check_conditioning(const PoseTerms& t) const {
     }
   }
   if (c.inverse_condition < kMinInverseCondition) {
-    return Error{Status::kNearSingular, 0, "Jacobian inverse condition number below the minimum",
-                 c.inverse_condition, kMinInverseCondition};
+    return Error{Status::kNearSingular, 0, "Jacobian inverse condition number below the minimum", c.inverse_condition,
+                 kMinInverseCondition};
   }
   return Error{};
 }

@@ -18,9 +18,9 @@ using Mat3 = Eigen::Matrix3d;
 
 /// Per-arm vectors at a pose (p, alpha), shared by kinematics and dynamics.
 struct PoseTerms {
-  std::array<Vec3, kNumArms> d;    // [m] C_i - B_i, along forearm i
-  std::array<Vec3, kNumArms> e;    // [m/rad] dB_i / d alpha_i
-  std::array<Vec3, kNumArms> de_da;  // [m/rad^2] d e_i / d alpha_i
+  std::array<Vec3, kNumArms> d;          // [m] C_i - B_i, along forearm i
+  std::array<Vec3, kNumArms> e;          // [m/rad] dB_i / d alpha_i
+  std::array<Vec3, kNumArms> de_da;      // [m/rad^2] d e_i / d alpha_i
   std::array<double, kNumArms> d_dot_e;  // [m^2/rad] d_i . e_i (zero at an arm singularity)
 };
 
@@ -33,7 +33,7 @@ struct JointMotion {
 
 /// How far a pose is from the singularities; 1 is ideal, 0 is singular.
 struct Conditioning {
-  double inverse_condition = 0.0;  // sigma_min / sigma_max of J = d p / d alpha
+  double inverse_condition = 0.0;           // sigma_min / sigma_max of J = d p / d alpha
   std::array<double, kNumArms> arm_sine{};  // |d_i . e_i| / (|d_i| |e_i|): arm-forearm alignment
 };
 
@@ -83,8 +83,7 @@ class DeltaKinematics {
 
   /// Inverse kinematics of a whole Cartesian motion sample (reachability only).
   /// @retval kUnreachable, kInvalidArgument as inverse()
-  Result<JointMotion> inverse_motion(const Vec3& p_m, const Vec3& p_dot_m_s,
-                                     const Vec3& p_ddot_m_s2) const;
+  Result<JointMotion> inverse_motion(const Vec3& p_m, const Vec3& p_dot_m_s, const Vec3& p_ddot_m_s2) const;
 
   Conditioning conditioning(const PoseTerms& t) const;
 

@@ -67,7 +67,8 @@ void FeasibilityAccumulator::finish() {
   // The last interval, between the last two samples.
   const double t_mid = prev_t_;
   for (int k = 0; k < kNumArms; ++k) {
-    check(k, t_mid, between(prev2_.tau[k], prev_.tau[k], d2_.tau[k]), between(prev2_.rate[k], prev_.rate[k], d2_.rate[k]));
+    check(k, t_mid, between(prev2_.tau[k], prev_.tau[k], d2_.tau[k]),
+          between(prev2_.rate[k], prev_.rate[k], d2_.rate[k]));
   }
 }
 
@@ -81,8 +82,8 @@ void FeasibilityAccumulator::check(int k, double t_mid_s, double tau, double rat
     if (over_tau || over_rate) seg->feasible = false;
   }
   if ((over_tau || over_rate) && first_.segment == 0) {
-    first_ = FeasibilityViolation{prev_segment_ + 1, k + 1, t_mid_s, over_tau ? tau : rate,
-                                  over_tau ? tau_limit_ : rate_limit_, over_tau};
+    first_ = FeasibilityViolation{
+        prev_segment_ + 1, k + 1, t_mid_s, over_tau ? tau : rate, over_tau ? tau_limit_ : rate_limit_, over_tau};
   }
 }
 

@@ -32,7 +32,7 @@ struct SegmentFeasibility {
   double duration_s = 0.0;
   double peak_speed_m_s = 0.0;
   double peak_accel_m_s2 = 0.0;
-  std::array<double, kNumArms> peak_torque_Nm{};  // |tau| bound per drive
+  std::array<double, kNumArms> peak_torque_Nm{};   // |tau| bound per drive
   std::array<double, kNumArms> peak_rate_rad_s{};  // |alpha_dot| bound per drive
   bool feasible = true;
 };

@@ -6,16 +6,16 @@ namespace robotenis {
 namespace {
 
 constexpr double kMinLength_m = 1e-6;
-constexpr double kParallelEps = 1e-9;    // |d_in + d_out| below this: a reversal, the via is a stop
-constexpr double kScanGrowth = 1.3;      // transition length scan: each step 30 % longer
-constexpr int kScanSteps = 40;           // from the lower bound: up to 3.6e4 times it
+constexpr double kParallelEps = 1e-9;  // |d_in + d_out| below this: a reversal, the via is a stop
+constexpr double kScanGrowth = 1.3;    // transition length scan: each step 30 % longer
+constexpr int kScanSteps = 40;         // from the lower bound: up to 3.6e4 times it
 constexpr double kScanStart_m = 1e-3;
-constexpr int kBisections = 12;          // then ~1e-4 relative
+constexpr int kBisections = 12;              // then ~1e-4 relative
 constexpr double kMinCruiseFraction = 0.02;  // the slowest cruise tried, as a share of the speed limit
 constexpr int kCruiseBisections = 7;         // cruise speed to ~0.8 % of the limit
 constexpr double kViaBackoff = 0.9;          // via speed reduction when a segment has no plan
 constexpr int kViaBackoffSteps = 60;         // 0.9^60 ~ 0.2 %
-constexpr double kImproveStep = 0.1;     // relative change of a via speed in the local search
+constexpr double kImproveStep = 0.1;         // relative change of a via speed in the local search
 constexpr double kInfeasible_s = 1e9;
 
 struct Via {
@@ -211,9 +211,9 @@ Result<int> emit_segment(const Via& a, const Via& b, int k, const PassThroughLim
   out[n++].segment = k;
   if (cruise_len > kMinLength_m) {
     const Vec3 from = a.p + dir * plan.out_len;
-    ROBOTENIS_ASSIGN_OR_RETURN(out[n].poly, PolySegment::make(on_line(from, dir, plan.cruise),
-                                                              on_line(from + dir * cruise_len, dir, plan.cruise),
-                                                              cruise_len / plan.cruise));
+    ROBOTENIS_ASSIGN_OR_RETURN(
+        out[n].poly, PolySegment::make(on_line(from, dir, plan.cruise),
+                                       on_line(from + dir * cruise_len, dir, plan.cruise), cruise_len / plan.cruise));
     out[n++].segment = k;
   }
   ROBOTENIS_ASSIGN_OR_RETURN(out[n].poly, transition(b, dir, plan.cruise, plan.in_len, false));

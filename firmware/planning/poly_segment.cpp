@@ -75,7 +75,8 @@ PolySegment::Derivatives PolySegment::derivatives(double t_s) const {
   Derivatives d{};
   for (Vec3& x : d) x = Vec3::Zero();
   for (int k = kDegree; k >= 0; --k) {
-    for (int m = kDerivatives - 1; m > 0; --m) d[static_cast<std::size_t>(m)] = d[static_cast<std::size_t>(m)] * u + d[static_cast<std::size_t>(m - 1)];
+    for (int m = kDerivatives - 1; m > 0; --m)
+      d[static_cast<std::size_t>(m)] = d[static_cast<std::size_t>(m)] * u + d[static_cast<std::size_t>(m - 1)];
     d[0] = d[0] * u + coeff_[static_cast<std::size_t>(k)];
   }
   // In time: the m-th derivative is m! d[m] / T^m.

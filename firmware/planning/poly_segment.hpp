@@ -29,9 +29,9 @@ struct BoundaryState {
 
 /// Speed and acceleration along a segment, as check_limits() found them.
 struct SegmentPeaks {
-  double speed_m_s = 0.0;  // largest sampled |v|
-  double accel_m_s2 = 0.0;  // largest sampled |a|
-  double speed_bound_m_s = 0.0;  // a bound of |v| everywhere on the segment
+  double speed_m_s = 0.0;         // largest sampled |v|
+  double accel_m_s2 = 0.0;        // largest sampled |a|
+  double speed_bound_m_s = 0.0;   // a bound of |v| everywhere on the segment
   double accel_bound_m_s2 = 0.0;  // a bound of |a| everywhere on the segment
 };
 

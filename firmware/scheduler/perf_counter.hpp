@@ -12,7 +12,7 @@ struct PerfCounter {
   std::uint64_t last_ns = 0;  // the latest sample
   std::uint64_t min_ns = 0;   // 0 while count == 0
   std::uint64_t max_ns = 0;
-  std::uint64_t sum_ns = 0;   // running sum; wraps only after 584 years of samples
+  std::uint64_t sum_ns = 0;  // running sum; wraps only after 584 years of samples
 
   void record(std::uint64_t ns) {
     if (count == 0 || ns < min_ns) {

@@ -2,11 +2,10 @@
 
 namespace robotenis {
 
-Scheduler::Scheduler(const Clock& clock, const SchedulerConfig& config)
-    : clock_(clock), config_(config) {}
+Scheduler::Scheduler(const Clock& clock, const SchedulerConfig& config) : clock_(clock), config_(config) {}
 
-Result<std::size_t> Scheduler::add_task(const char* name, TaskFn fn, void* context,
-                                        std::uint32_t divisor, std::uint32_t offset) {
+Result<std::size_t> Scheduler::add_task(const char* name, TaskFn fn, void* context, std::uint32_t divisor,
+                                        std::uint32_t offset) {
   if (started_) {
     return Error{Status::kNotReady, 0, "task table frozen by start()"};
   }
@@ -29,8 +28,7 @@ Result<std::size_t> Scheduler::add_task(const char* name, TaskFn fn, void* conte
   return task_count_++;
 }
 
-Result<std::size_t> Scheduler::add_task(const char* name, Task& task, std::uint32_t divisor,
-                                        std::uint32_t offset) {
+Result<std::size_t> Scheduler::add_task(const char* name, Task& task, std::uint32_t divisor, std::uint32_t offset) {
   return add_task(name, &Scheduler::RunTaskObject, &task, divisor, offset);
 }
 
@@ -49,9 +47,7 @@ Status Scheduler::start() {
   return Status::kOk;
 }
 
-std::uint64_t Scheduler::budget_ns() const {
-  return config_.budget_ns == 0 ? config_.period_ns : config_.budget_ns;
-}
+std::uint64_t Scheduler::budget_ns() const { return config_.budget_ns == 0 ? config_.period_ns : config_.budget_ns; }
 
 std::uint64_t Scheduler::Elapsed(std::uint64_t from_ns, std::uint64_t to_ns) {
   if (to_ns < from_ns) {
@@ -74,8 +70,7 @@ void Scheduler::TrackStart(std::uint64_t start_ns) {
     const std::uint64_t interval_ns = Elapsed(previous_start_ns_, start_ns);
     if (start_ns >= previous_start_ns_) {
       stats_.interval.record(interval_ns);
-      const std::uint64_t jitter_ns =
-          interval_ns > period_ns ? interval_ns - period_ns : period_ns - interval_ns;
+      const std::uint64_t jitter_ns = interval_ns > period_ns ? interval_ns - period_ns : period_ns - interval_ns;
       if (jitter_ns > stats_.jitter_max_ns) {
         stats_.jitter_max_ns = jitter_ns;
       }
@@ -148,9 +143,7 @@ const TaskStats* Scheduler::task_stats(std::size_t index) const {
   return index < task_count_ ? &task_stats_[index] : nullptr;
 }
 
-const char* Scheduler::task_name(std::size_t index) const {
-  return index < task_count_ ? slots_[index].name : nullptr;
-}
+const char* Scheduler::task_name(std::size_t index) const { return index < task_count_ ? slots_[index].name : nullptr; }
 
 void Scheduler::reset_stats() {
   stats_ = SchedulerStats{};

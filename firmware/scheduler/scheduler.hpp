@@ -51,15 +51,15 @@ class Task {
 
 struct SchedulerConfig {
   std::uint64_t period_ns = kDefaultPeriod_ns;  // [ns] > 0
-  std::uint64_t budget_ns = 0;  // [ns] execution budget of a tick; 0 means the period
+  std::uint64_t budget_ns = 0;                  // [ns] execution budget of a tick; 0 means the period
 };
 
 /// Per-task statistics. Reset by Scheduler::reset_stats().
 struct TaskStats {
-  PerfCounter exec;                    // execution time per run; exec.count = runs
-  std::uint64_t failures = 0;          // runs that returned a status other than kOk
-  Status last_failure = Status::kOk;   // status of the latest failed run
-  std::uint64_t last_failure_tick = 0; // tick index of the latest failed run
+  PerfCounter exec;                     // execution time per run; exec.count = runs
+  std::uint64_t failures = 0;           // runs that returned a status other than kOk
+  Status last_failure = Status::kOk;    // status of the latest failed run
+  std::uint64_t last_failure_tick = 0;  // tick index of the latest failed run
 };
 
 /// Scheduler-wide statistics. Reset by Scheduler::reset_stats().
@@ -93,12 +93,11 @@ class Scheduler {
   /// @retval kInvalidArgument  name or fn is null, divisor is 0, or offset >= divisor
   /// @retval kCapacityExceeded the table already holds kMaxTasks tasks
   /// @retval kNotReady         start() was called: the table is frozen
-  Result<std::size_t> add_task(const char* name, TaskFn fn, void* context,
-                               std::uint32_t divisor = 1, std::uint32_t offset = 0);
+  Result<std::size_t> add_task(const char* name, TaskFn fn, void* context, std::uint32_t divisor = 1,
+                               std::uint32_t offset = 0);
 
   /// The same for a Task object, which must outlive the scheduler.
-  Result<std::size_t> add_task(const char* name, Task& task, std::uint32_t divisor = 1,
-                               std::uint32_t offset = 0);
+  Result<std::size_t> add_task(const char* name, Task& task, std::uint32_t divisor = 1, std::uint32_t offset = 0);
 
   /// Freezes the table; the next tick() is tick 0.
   /// @retval kOk

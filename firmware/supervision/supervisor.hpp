@@ -13,19 +13,19 @@ namespace robotenis {
 
 enum class StopReason : std::uint8_t {
   kNone = 0,
-  kDriveFault,        // a drive reports a fault or sent an EMCY
-  kHeartbeatLost,     // a drive's heartbeat stopped
-  kFeedbackLost,      // position feedback missing for too many ticks
-  kBusOff,            // the CAN bus went off
-  kFollowingError,    // |alpha_d - alpha| above the limit
-  kJointLimit,        // a measured angle beyond the joint limits (with margin)
-  kEnableTimeout,     // the drives did not reach Operation Enabled in time
-  kDriveDisabled,     // a drive left Operation Enabled while running
-  kConfiguration,     // drive configuration failed
-  kOperatorStop,      // stop requested (signal, command)
-  kStartMismatch,     // the robot does not stand at the motion's first point
-  kFinished,          // the motion is done; the run ends with a controlled stop
-  kKinematics,        // the desired pose has no inverse kinematics (unreachable)
+  kDriveFault,      // a drive reports a fault or sent an EMCY
+  kHeartbeatLost,   // a drive's heartbeat stopped
+  kFeedbackLost,    // position feedback missing for too many ticks
+  kBusOff,          // the CAN bus went off
+  kFollowingError,  // |alpha_d - alpha| above the limit
+  kJointLimit,      // a measured angle beyond the joint limits (with margin)
+  kEnableTimeout,   // the drives did not reach Operation Enabled in time
+  kDriveDisabled,   // a drive left Operation Enabled while running
+  kConfiguration,   // drive configuration failed
+  kOperatorStop,    // stop requested (signal, command)
+  kStartMismatch,   // the robot does not stand at the motion's first point
+  kFinished,        // the motion is done; the run ends with a controlled stop
+  kKinematics,      // the desired pose has no inverse kinematics (unreachable)
 };
 
 const char* to_string(StopReason r);
@@ -39,8 +39,8 @@ inline constexpr std::uint32_t kDefaultFeedbackTimeoutTicks = 3;
 inline constexpr std::uint32_t kDefaultEnableTimeoutTicks = 500;
 
 struct SupervisorLimits {
-  double following_error_rad = kDefaultFollowingError_rad;   // ~ 20 mm at the tool
-  double joint_margin_rad = kDefaultJointMargin_rad;      // beyond the joint limits before stopping
+  double following_error_rad = kDefaultFollowingError_rad;              // ~ 20 mm at the tool
+  double joint_margin_rad = kDefaultJointMargin_rad;                    // beyond the joint limits before stopping
   std::uint32_t feedback_timeout_ticks = kDefaultFeedbackTimeoutTicks;  // consecutive ticks without fresh feedback
   std::uint32_t enable_timeout_ticks = kDefaultEnableTimeoutTicks;
 };

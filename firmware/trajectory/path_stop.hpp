@@ -18,8 +18,7 @@ class PathStop {
  public:
   PathStop() = default;
   /// decel > 0 [m/s^2]; period and lead (the feed-forward instant ahead) in s.
-  PathStop(double decel_m_s2, double period_s, double lead_s)
-      : decel_(decel_m_s2), period_(period_s), lead_(lead_s) {}
+  PathStop(double decel_m_s2, double period_s, double lead_s) : decel_(decel_m_s2), period_(period_s), lead_(lead_s) {}
 
   /// Starts the stop on the tick whose path time (at full rate) is `tau_s`;
   /// `speed_m_s` is the speed of the previous tick's desired sample.

@@ -160,8 +160,8 @@ Result<void> validate_motion(const Motion& motion, const DeltaKinematics& kin, c
     }
     const double n_samples = std::ceil(seg.duration_s() / options.sample_period_s);
     if (!(n_samples < kMaxValidationSamples)) {
-      return Error{Status::kInvalidArgument, 0, "too many validation samples in a segment", n_samples,
-                   kMaxValidationSamples, index};
+      return Error{Status::kInvalidArgument, 0,    "too many validation samples in a segment", n_samples,
+                   kMaxValidationSamples,    index};
     }
     const int steps = static_cast<int>(n_samples);
     for (int n = 0; n <= steps; ++n) {

@@ -86,7 +86,7 @@ class Motion {
 
 /// Limits checked when a motion is validated, beyond the kinematic ones.
 struct MotionCheckOptions {
-  double sample_period_s = 0.001;  // the motion is checked at this spacing along each segment
+  double sample_period_s = 0.001;    // the motion is checked at this spacing along each segment
   bool check_joint_velocity = true;  // |alpha_dot| within the drive velocity limit
 };
 

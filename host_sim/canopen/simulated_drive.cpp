@@ -218,9 +218,7 @@ void SimulatedCia402Drive::handle_nmt(const can::Frame& f, std::uint64_t now_us)
   }
   ++stats_.nmt_commands;
   switch (f.data[0]) {
-    case 0x01:
-      nmt_ = SimNmtState::kOperational;
-      break;
+    case 0x01: nmt_ = SimNmtState::kOperational; break;
     case 0x02:
       leave_operational(now_us);
       nmt_ = SimNmtState::kStopped;
@@ -229,15 +227,9 @@ void SimulatedCia402Drive::handle_nmt(const can::Frame& f, std::uint64_t now_us)
       leave_operational(now_us);
       nmt_ = SimNmtState::kPreOperational;
       break;
-    case 0x81:
-      boot(now_us, true);
-      break;
-    case 0x82:
-      boot(now_us, false);
-      break;
-    default:
-      ++stats_.malformed;
-      break;
+    case 0x81: boot(now_us, true); break;
+    case 0x82: boot(now_us, false); break;
+    default: ++stats_.malformed; break;
   }
 }
 
@@ -323,8 +315,7 @@ void SimulatedCia402Drive::write_controlword(std::uint16_t cw, std::uint64_t now
   const bool disable_voltage = (cw & 0x82U) == 0x00U;
   const bool quick_stop = (cw & 0x86U) == 0x02U;
   switch (power_) {
-    case SimPowerState::kNotReadyToSwitchOn:
-      break;
+    case SimPowerState::kNotReadyToSwitchOn: break;
     case SimPowerState::kSwitchOnDisabled:
       if (shutdown) enter_power(SimPowerState::kReadyToSwitchOn, now_us);
       break;
@@ -347,8 +338,7 @@ void SimulatedCia402Drive::write_controlword(std::uint16_t cw, std::uint64_t now
     case SimPowerState::kQuickStopActive:
       if (disable_voltage) enter_power(SimPowerState::kSwitchOnDisabled, now_us);
       break;
-    case SimPowerState::kFaultReactionActive:
-      break;
+    case SimPowerState::kFaultReactionActive: break;
     case SimPowerState::kFault:
       if (fault_reset_edge) {
         fault_active_ = false;
@@ -503,9 +493,18 @@ std::uint32_t SimulatedCia402Drive::read_object(std::uint16_t index, std::uint8_
   };
   auto pdo_comm = [&](const SimPdo& p) -> std::uint32_t {
     switch (sub) {
-      case 0: value = 2; size = 1; return 0;
-      case 1: value = p.cob_id; size = 4; return 0;
-      case 2: value = p.transmission_type; size = 1; return 0;
+      case 0:
+        value = 2;
+        size = 1;
+        return 0;
+      case 1:
+        value = p.cob_id;
+        size = 4;
+        return 0;
+      case 2:
+        value = p.transmission_type;
+        size = 1;
+        return 0;
       default: return kAbortNoSub;
     }
   };
@@ -536,13 +535,21 @@ std::uint32_t SimulatedCia402Drive::read_object(std::uint16_t index, std::uint8_
     case 0x60FF: return one(static_cast<std::uint32_t>(od_.target_velocity), 4);
     case 0x60C2:
       switch (sub) {
-        case 0: value = 2; size = 1; return 0;
-        case 1: value = od_.interp_units; size = 1; return 0;
-        case 2: value = static_cast<std::uint8_t>(od_.interp_index); size = 1; return 0;
+        case 0:
+          value = 2;
+          size = 1;
+          return 0;
+        case 1:
+          value = od_.interp_units;
+          size = 1;
+          return 0;
+        case 2:
+          value = static_cast<std::uint8_t>(od_.interp_index);
+          size = 1;
+          return 0;
         default: return kAbortNoSub;
       }
-    default:
-      return kAbortNoObject;
+    default: return kAbortNoObject;
   }
 }
 
@@ -599,8 +606,7 @@ std::uint32_t SimulatedCia402Drive::write_object(std::uint16_t index, std::uint8
     case 0x1001:
     case 0x6041:
     case 0x6061:
-    case 0x6064:
-      return sub == 0 ? kAbortReadOnly : kAbortNoSub;
+    case 0x6064: return sub == 0 ? kAbortReadOnly : kAbortNoSub;
     case 0x1017:
       if (sub != 0) return kAbortNoSub;
       if (!size_ok(2)) return kAbortLength;
@@ -646,8 +652,7 @@ std::uint32_t SimulatedCia402Drive::write_object(std::uint16_t index, std::uint8
       if (!size_ok(4)) return kAbortLength;
       od_.target_velocity = as_i32(value);
       return 0;
-    default:
-      return kAbortNoObject;
+    default: return kAbortNoObject;
   }
 }
 

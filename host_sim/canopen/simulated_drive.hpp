@@ -75,28 +75,28 @@ struct SimDriveOptions {
 
 /// One PDO's communication and mapping parameters (0x14xx/0x16xx, 0x18xx/0x1Axx).
 struct SimPdo {
-  std::uint32_t cob_id = 0;         // sub 1, bit 31 = invalid
+  std::uint32_t cob_id = 0;              // sub 1, bit 31 = invalid
   std::uint8_t transmission_type = 255;  // sub 2
-  std::uint8_t count = 0;           // mapping sub 0
-  std::array<std::uint32_t, 4> map{};  // mapping subs 1..4
+  std::uint8_t count = 0;                // mapping sub 0
+  std::array<std::uint32_t, 4> map{};    // mapping subs 1..4
 };
 
 /// The drive's object dictionary, readable by tests.
 struct SimObjects {
-  std::uint16_t heartbeat_ms = 0;     // 0x1017
-  SimPdo rpdo1;                       // 0x1400 / 0x1600
-  SimPdo tpdo1;                       // 0x1800 / 0x1A00
-  std::uint16_t controlword = 0;      // 0x6040
-  std::int8_t mode = 0;               // 0x6060 (0: no mode)
-  std::uint8_t interp_units = 0;      // 0x60C2 sub 1 (0: not set)
-  std::int8_t interp_index = 0;       // 0x60C2 sub 2
-  std::int32_t target_velocity = 0;   // 0x60FF, counts/s
-  std::uint8_t error_register = 0;    // 0x1001
+  std::uint16_t heartbeat_ms = 0;    // 0x1017
+  SimPdo rpdo1;                      // 0x1400 / 0x1600
+  SimPdo tpdo1;                      // 0x1800 / 0x1A00
+  std::uint16_t controlword = 0;     // 0x6040
+  std::int8_t mode = 0;              // 0x6060 (0: no mode)
+  std::uint8_t interp_units = 0;     // 0x60C2 sub 1 (0: not set)
+  std::int8_t interp_index = 0;      // 0x60C2 sub 2
+  std::int32_t target_velocity = 0;  // 0x60FF, counts/s
+  std::uint8_t error_register = 0;   // 0x1001
 };
 
 struct SimDriveStats {
   std::uint64_t frames_received = 0;
-  std::uint64_t malformed = 0;           // wrong DLC, unknown NMT command, ...
+  std::uint64_t malformed = 0;  // wrong DLC, unknown NMT command, ...
   std::uint64_t sdo_requests = 0;
   std::uint64_t sdo_aborts_sent = 0;
   std::uint32_t last_abort_code = 0;
@@ -108,7 +108,7 @@ struct SimDriveStats {
   std::uint64_t emcys_sent = 0;
   std::uint64_t nmt_commands = 0;
   std::uint64_t send_failures = 0;
-  std::uint64_t sync_timeouts = 0;       // the communication watchdog tripped
+  std::uint64_t sync_timeouts = 0;  // the communication watchdog tripped
 };
 
 class SimulatedCia402Drive {

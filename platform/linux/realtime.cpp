@@ -17,7 +17,9 @@ volatile sig_atomic_t g_stop = 0;
 
 void on_signal(int) { g_stop = 1; }
 
-std::string refused(const char* what) { return std::string(what) + ": " + std::strerror(errno) + " (continuing without it)"; }
+std::string refused(const char* what) {
+  return std::string(what) + ": " + std::strerror(errno) + " (continuing without it)";
+}
 
 }  // namespace
 
@@ -39,7 +41,7 @@ std::vector<std::string> apply_realtime(const RealtimeRequest& req) {
 }
 
 void install_stop_signals() {
-  struct sigaction sa{};
+  struct sigaction sa {};
   sa.sa_handler = on_signal;
   sigemptyset(&sa.sa_mask);
   sigaction(SIGINT, &sa, nullptr);

@@ -11,9 +11,9 @@
 namespace robotenis::platform {
 
 struct RealtimeRequest {
-  int fifo_priority = 80;  // SCHED_FIFO priority, 1..99; 0 keeps the default scheduler
-  int cpu = -1;            // pin to this CPU; -1 leaves the affinity alone
-  bool lock_memory = true; // mlockall(MCL_CURRENT | MCL_FUTURE)
+  int fifo_priority = 80;   // SCHED_FIFO priority, 1..99; 0 keeps the default scheduler
+  int cpu = -1;             // pin to this CPU; -1 leaves the affinity alone
+  bool lock_memory = true;  // mlockall(MCL_CURRENT | MCL_FUTURE)
 };
 
 /// Applies what it can of `req`; returns one warning line per refusal.

@@ -64,8 +64,8 @@ TEST(Slcan, EncodesExtendedAndRemoteFrames) {
 
 TEST(Slcan, RefusesFramesItCannotWrite) {
   char buf[slcan::kMaxLine];
-  LONGS_EQUAL(0, slcan::encode(frame(0x800, {1}), buf, sizeof buf));                 // 12-bit standard id
-  LONGS_EQUAL(0, slcan::encode(frame(0x20000000, {1}, true), buf, sizeof buf));      // 30-bit id
+  LONGS_EQUAL(0, slcan::encode(frame(0x800, {1}), buf, sizeof buf));             // 12-bit standard id
+  LONGS_EQUAL(0, slcan::encode(frame(0x20000000, {1}, true), buf, sizeof buf));  // 30-bit id
   Frame nine = frame(0x100, {});
   nine.dlc = 9;
   LONGS_EQUAL(0, slcan::encode(nine, buf, sizeof buf));
@@ -119,14 +119,14 @@ TEST(Slcan, DecodesTheAdaptersAnswers) {
 TEST(Slcan, CountsMalformedLinesAndRecovers) {
   slcan::Decoder d;
   Frame f;
-  CHECK(slcan::Event::kMalformed == feed(d, "x12\r", f));          // not a frame
-  CHECK(slcan::Event::kMalformed == feed(d, "t1009\r", f));        // dlc 9
-  CHECK(slcan::Event::kMalformed == feed(d, "t80011\r", f));       // id 0x800 in a standard frame
-  CHECK(slcan::Event::kMalformed == feed(d, "t1001123\r", f));     // 3 data digits for dlc 1
-  CHECK(slcan::Event::kMalformed == feed(d, "t1001G0\r", f));      // not hex
+  CHECK(slcan::Event::kMalformed == feed(d, "x12\r", f));                      // not a frame
+  CHECK(slcan::Event::kMalformed == feed(d, "t1009\r", f));                    // dlc 9
+  CHECK(slcan::Event::kMalformed == feed(d, "t80011\r", f));                   // id 0x800 in a standard frame
+  CHECK(slcan::Event::kMalformed == feed(d, "t1001123\r", f));                 // 3 data digits for dlc 1
+  CHECK(slcan::Event::kMalformed == feed(d, "t1001G0\r", f));                  // not hex
   CHECK(slcan::Event::kMalformed == feed(d, std::string(60, '1') + "\r", f));  // far too long
   LONGS_EQUAL(6, d.malformed());
-  CHECK(slcan::Event::kFrame == feed(d, "t1231FF\r", f));          // and the next line is read
+  CHECK(slcan::Event::kFrame == feed(d, "t1231FF\r", f));  // and the next line is read
   LONGS_EQUAL(0x123, f.id);
 }
 

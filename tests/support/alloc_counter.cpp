@@ -113,9 +113,7 @@ void operator delete[](void* p, const std::nothrow_t&) noexcept { release(p); }
 
 // Aligned forms (over-aligned types, C++17).
 void* operator new(std::size_t size, std::align_val_t a) { return alloc_aligned_or_throw(size, a); }
-void* operator new[](std::size_t size, std::align_val_t a) {
-  return alloc_aligned_or_throw(size, a);
-}
+void* operator new[](std::size_t size, std::align_val_t a) { return alloc_aligned_or_throw(size, a); }
 void* operator new(std::size_t size, std::align_val_t a, const std::nothrow_t&) noexcept {
   return alloc_aligned(size, a);
 }

@@ -44,8 +44,8 @@ ArmRoots arm_roots(const RobotParams& p, int arm, const Vec3& p_m) {
   const Vec3 c = platform_joint(p, arm, p_m);
   const Vec3 motor = p.geometry.base_radius_m * w;
   const Vec3 rel = c - motor;
-  const double a = rel.dot(w);           // along the arm's half-plane
-  const double z = rel.z();              // depth
+  const double a = rel.dot(w);                          // along the arm's half-plane
+  const double z = rel.z();                             // depth
   const double n2 = rel.squaredNorm() - a * a - z * z;  // squared offset normal to the plane
   // |C - B|^2 = L_b^2 with B - motor = L_a (cos, 0, sin) in (radial, normal, down):
   //   a cos + z sin = k
@@ -133,9 +133,7 @@ ForearmMasses forearm_masses(const RobotParams& p, DynamicsModel model) {
       f.points[1] = {1.0, 0.5 * mb};
       f.count = 2;
       break;
-    case DynamicsModel::kMassless:
-      f.count = 0;
-      break;
+    case DynamicsModel::kMassless: f.count = 0; break;
   }
   return f;
 }

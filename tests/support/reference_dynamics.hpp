@@ -45,7 +45,7 @@ Vec3 platform_joint(const RobotParams& p, int arm, const Vec3& p_m);
 /// (k + a) t^2 - 2 z t + (k - a) = 0 with t = tan(alpha / 2).
 struct ArmRoots {
   bool reachable = false;
-  double discriminant = 0.0;  // z^2 + a^2 - k^2 [m^2]; < 0: unreachable, 0: arm and forearm aligned
+  double discriminant = 0.0;   // z^2 + a^2 - k^2 [m^2]; < 0: unreachable, 0: arm and forearm aligned
   double alpha_out_rad = 0.0;  // root with the larger R + L_a cos(alpha): elbow out
   double alpha_in_rad = 0.0;   // the other root
 };

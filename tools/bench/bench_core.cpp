@@ -20,12 +20,12 @@
 #include "config/motion_file.hpp"
 #include "control/control_law.hpp"
 #include "controller/controller.hpp"
+#include "dynamics/inverse_dynamics.hpp"
 #include "host_sim/simulation.hpp"
+#include "kinematics/kinematics.hpp"
 #include "platform/linux/monotonic_clock.hpp"
 #include "scheduler/clock.hpp"
 #include "system/controller_stack.hpp"
-#include "dynamics/inverse_dynamics.hpp"
-#include "kinematics/kinematics.hpp"
 #include "trajectory/trajectory.hpp"
 
 using namespace robotenis;
@@ -64,7 +64,8 @@ Figure time_it(const std::string& name, long iterations, double overhead_ns, con
     const auto a = BenchClock::now();
     op(i);
     const auto b = BenchClock::now();
-    t[static_cast<std::size_t>(i)] = std::max(0.0, std::chrono::duration<double, std::nano>(b - a).count() - overhead_ns);
+    t[static_cast<std::size_t>(i)] =
+        std::max(0.0, std::chrono::duration<double, std::nano>(b - a).count() - overhead_ns);
   }
   std::sort(t.begin(), t.end());
   return {name, t[t.size() / 2], t.back(), t[t.size() * 99 / 100]};
@@ -85,7 +86,8 @@ int main(int argc, char** argv) {
         return 2;
       }
     } else {
-      std::fprintf(stderr, "robotenis_bench: error: unknown argument '%s' (use --json FILE, --iterations N)\n", argv[i]);
+      std::fprintf(stderr, "robotenis_bench: error: unknown argument '%s' (use --json FILE, --iterations N)\n",
+                   argv[i]);
       return 2;
     }
   }
@@ -118,12 +120,10 @@ int main(int argc, char** argv) {
 
   const double overhead = clock_overhead_ns();
   std::vector<Figure> figures;
-  figures.push_back(time_it("inverse_kinematics", iterations, overhead, [&](long i) {
-    keep(kin.inverse(samples[static_cast<std::size_t>(i) & mask].p_m));
-  }));
-  figures.push_back(time_it("forward_kinematics", iterations, overhead, [&](long i) {
-    keep(kin.forward(alphas[static_cast<std::size_t>(i) & mask]));
-  }));
+  figures.push_back(time_it("inverse_kinematics", iterations, overhead,
+                            [&](long i) { keep(kin.inverse(samples[static_cast<std::size_t>(i) & mask].p_m)); }));
+  figures.push_back(time_it("forward_kinematics", iterations, overhead,
+                            [&](long i) { keep(kin.forward(alphas[static_cast<std::size_t>(i) & mask])); }));
   figures.push_back(time_it("inverse_dynamics_full", iterations, overhead, [&](long i) {
     const std::size_t k = static_cast<std::size_t>(i) & mask;
     keep(dyn.compute(terms[k], joints[k], samples[k].v_m_s, samples[k].a_m_s2));
@@ -157,7 +157,8 @@ int main(int argc, char** argv) {
       Vec3 alpha, due = Vec3::Zero();
       bool enabled = false;
       Status DoRead(std::uint64_t, DriveFeedback& out) override {
-        for (int i = 0; i < 3; ++i) out.axis[static_cast<std::size_t>(i)] = {alpha[i], true, enabled, DriveFault::kNone, 0};
+        for (int i = 0; i < 3; ++i)
+          out.axis[static_cast<std::size_t>(i)] = {alpha[i], true, enabled, DriveFault::kNone, 0};
         return Status::kOk;
       }
       Status DoWrite(std::uint64_t, const DriveCommand& c) override {
@@ -235,16 +236,20 @@ int main(int argc, char** argv) {
   const double median_factor = factor[factor.size() / 2];
 
   std::printf("%-24s %12s %12s %12s\n", "operation", "median [ns]", "p99 [ns]", "max [ns]");
-  for (const Figure& f : figures) std::printf("%-24s %12.0f %12.0f %12.0f\n", f.name.c_str(), f.median_ns, f.p99_ns, f.max_ns);
-  std::printf("(%ld timed calls each; clock overhead %.0f ns subtracted; sim figures over %d whole runs,\n"
-              " sim_tick = one 1 ms tick of controller + plant, averaged over a run)\n", iterations, overhead, sim_runs);
+  for (const Figure& f : figures)
+    std::printf("%-24s %12.0f %12.0f %12.0f\n", f.name.c_str(), f.median_ns, f.p99_ns, f.max_ns);
+  std::printf(
+      "(%ld timed calls each; clock overhead %.0f ns subtracted; sim figures over %d whole runs,\n"
+      " sim_tick = one 1 ms tick of controller + plant, averaged over a run)\n",
+      iterations, overhead, sim_runs);
   std::printf("simulation: %.0fx faster than real time (median of %d runs, worst %.0fx)\n", median_factor, sim_runs,
               factor.front());
 
   if (!json_path.empty()) {
     nlohmann::ordered_json list = nlohmann::ordered_json::array();
     for (const Figure& f : figures) {
-      nlohmann::ordered_json j{{"name", f.name}, {"median_ns", f.median_ns}, {"p99_ns", f.p99_ns}, {"max_ns", f.max_ns}};
+      nlohmann::ordered_json j{
+          {"name", f.name}, {"median_ns", f.median_ns}, {"p99_ns", f.p99_ns}, {"max_ns", f.max_ns}};
       if (f.name == "sim_tabletennis_run") {
         j["realtime_factor_median"] = median_factor;
         j["realtime_factor_min"] = factor.front();

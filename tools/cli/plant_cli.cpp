@@ -6,7 +6,7 @@ namespace robotenis::tools {
 namespace {
 
 constexpr double kMinMassScale = 0.01, kMaxMassScale = 10.0;
-constexpr double kMaxFriction = 100.0;            // [N m s/rad] and [N m]
+constexpr double kMaxFriction = 100.0;  // [N m s/rad] and [N m]
 constexpr double kMaxEncoderNoiseCounts = 1e6;
 
 }  // namespace

@@ -173,30 +173,31 @@ void print_report(const FwReport& r, const ControllerStack& stack, const canopen
               static_cast<double>(timer.max_lateness_ns()) / 1000.0, static_cast<unsigned long long>(ss.overruns),
               static_cast<double>(ss.exec.max_ns) / 1000.0);
   std::printf("  tracking error (encoders + forward kinematics): max %.3f mm\n", r.max_error_mm);
-  std::printf("  bus: %llu frames sent, %llu received, load %.1f %% per cycle (max %.1f %%), %llu malformed, %llu missed TPDOs\n",
-              static_cast<unsigned long long>(ms.frames_sent), static_cast<unsigned long long>(ms.frames_received),
-              100.0 * r.mean_load(), 100.0 * ms.max_operational_load,
-              static_cast<unsigned long long>(ms.malformed_frames), static_cast<unsigned long long>(ms.missed_tpdo));
+  std::printf(
+      "  bus: %llu frames sent, %llu received, load %.1f %% per cycle (max %.1f %%), %llu malformed, %llu missed "
+      "TPDOs\n",
+      static_cast<unsigned long long>(ms.frames_sent), static_cast<unsigned long long>(ms.frames_received),
+      100.0 * r.mean_load(), 100.0 * ms.max_operational_load, static_cast<unsigned long long>(ms.malformed_frames),
+      static_cast<unsigned long long>(ms.missed_tpdo));
 }
 
 Result<void> write_json(const std::string& path, const FwReport& r, const ControllerStack& stack,
                         const canopen::Cia402Master& master, const platform::PeriodicTimer& timer) {
   if (path.empty()) return {};
   const canopen::MasterStats& ms = master.stats();
-  const nlohmann::ordered_json j{
-      {"completed", r.completed},
-      {"stop_reason", to_string(stack.controller().telemetry().stop_reason)},
-      {"motion_time_s", r.motion_time_s},
-      {"max_position_error_mm", r.max_error_mm},
-      {"ticks", r.ticks},
-      {"timer_overruns", timer.overruns()},
-      {"overruns", stack.scheduler().stats().overruns},
-      {"bus_load_percent", 100.0 * r.mean_load()},
-      {"bus_load_max_percent", 100.0 * ms.max_operational_load},
-      {"frames_sent", ms.frames_sent},
-      {"frames_received", ms.frames_received},
-      {"malformed_frames", ms.malformed_frames},
-      {"missed_tpdo", ms.missed_tpdo}};
+  const nlohmann::ordered_json j{{"completed", r.completed},
+                                 {"stop_reason", to_string(stack.controller().telemetry().stop_reason)},
+                                 {"motion_time_s", r.motion_time_s},
+                                 {"max_position_error_mm", r.max_error_mm},
+                                 {"ticks", r.ticks},
+                                 {"timer_overruns", timer.overruns()},
+                                 {"overruns", stack.scheduler().stats().overruns},
+                                 {"bus_load_percent", 100.0 * r.mean_load()},
+                                 {"bus_load_max_percent", 100.0 * ms.max_operational_load},
+                                 {"frames_sent", ms.frames_sent},
+                                 {"frames_received", ms.frames_received},
+                                 {"malformed_frames", ms.malformed_frames},
+                                 {"missed_tpdo", ms.missed_tpdo}};
   std::ofstream f(path);
   f << j.dump(2) << "\n";
   if (!f) return make_error(Status::kIoError, "cannot write '%s'", path.c_str());
@@ -226,7 +227,8 @@ Result<int> run(const FwOptions& o) {
     return tools::kExitFailure;
   }
 
-  for (const std::string& w : platform::apply_realtime(s.realtime)) std::fprintf(stderr, "%s: warning: %s\n", kProg, w.c_str());
+  for (const std::string& w : platform::apply_realtime(s.realtime))
+    std::fprintf(stderr, "%s: warning: %s\n", kProg, w.c_str());
   platform::install_stop_signals();
   std::fprintf(stderr, "%s: on %s, %d segments, %.3f s; enabling the drives\n", kProg, o.iface.c_str(),
                motion.segment_count(), motion.duration_s());
@@ -243,7 +245,8 @@ Result<int> run(const FwOptions& o) {
                  o.fail_above_mm);
     return tools::kExitFailure;
   }
-  const bool clean = r.completed || (r.signalled && stack->controller().telemetry().stop_reason == StopReason::kOperatorStop);
+  const bool clean =
+      r.completed || (r.signalled && stack->controller().telemetry().stop_reason == StopReason::kOperatorStop);
   return clean ? 0 : tools::kExitFailure;
 }
 

@@ -230,8 +230,8 @@ void write_control(const RobotParams& params, Lcg& g, Writer& w) {
     g.fill(c.alpha_dot_rad_s, -15.0, 15.0);
     golden::compute(params, c);
     w.text("{");
-    for (const auto* t : {&c.alpha_d_rad, &c.alpha_dot_d_rad_s, &c.alpha_dot_ff_rad_s, &c.tau_d_Nm, &c.alpha_rad,
-                          &c.alpha_dot_rad_s})
+    for (const auto* t :
+         {&c.alpha_d_rad, &c.alpha_dot_d_rad_s, &c.alpha_dot_ff_rad_s, &c.tau_d_Nm, &c.alpha_rad, &c.alpha_dot_rad_s})
       w.triple(*t);
     w.text("{");
     for (const auto& r : c.velocity_ref_rad_s) w.triple(r);

@@ -73,8 +73,9 @@ Result<PlantSetup> setup(const PlantCliOptions& o) {
   Result<std::unique_ptr<host_sim::Plant>> plant = host_sim::make_plant(s.params, plant_options, start);
   if (!plant.ok()) return with_context(plant.error(), "--start");
   s.plant = std::move(*plant);
-  ROBOTENIS_ASSIGN_OR_RETURN(const double sync_timeout_ms, config::parse_in_range(o.sync_timeout_ms, "--sync-timeout-ms",
-                                                                                  kMinSyncTimeoutMs, kMaxSyncTimeoutMs));
+  ROBOTENIS_ASSIGN_OR_RETURN(
+      const double sync_timeout_ms,
+      config::parse_in_range(o.sync_timeout_ms, "--sync-timeout-ms", kMinSyncTimeoutMs, kMaxSyncTimeoutMs));
   s.peer.sync_timeout_us = static_cast<std::uint64_t>(sync_timeout_ms * 1000.0);
   ROBOTENIS_TRY(tools::check_interface_name(o.iface));
   return s;
@@ -99,8 +100,8 @@ void serve(host_sim::PlantPeer& peer, std::array<pollfd, kNumArms>& fds, double 
 
 Result<void> report(const host_sim::PlantPeer& peer, const std::string& json) {
   const host_sim::PlantTruth& t = peer.plant().truth();
-  std::printf("%s: %llu control periods simulated; platform at (%.4f, %.4f, %.4f) m; %llu drive inputs refused\n", kProg,
-              static_cast<unsigned long long>(peer.periods()), t.p_m.x(), t.p_m.y(), t.p_m.z(),
+  std::printf("%s: %llu control periods simulated; platform at (%.4f, %.4f, %.4f) m; %llu drive inputs refused\n",
+              kProg, static_cast<unsigned long long>(peer.periods()), t.p_m.x(), t.p_m.y(), t.p_m.z(),
               static_cast<unsigned long long>(peer.drives().input_refused()));
   int enabled = 0;
   int faulted = 0;
@@ -108,7 +109,8 @@ Result<void> report(const host_sim::PlantPeer& peer, const std::string& json) {
     const host_sim::SimulatedCia402Drive& n = peer.drives().node(i);
     enabled += n.enabled() ? 1 : 0;
     faulted += n.power_state() == host_sim::SimPowerState::kFault ? 1 : 0;
-    std::printf("  drive %d: NMT %s, power %s\n", i + 1, host_sim::to_string(n.nmt_state()), host_sim::to_string(n.power_state()));
+    std::printf("  drive %d: NMT %s, power %s\n", i + 1, host_sim::to_string(n.nmt_state()),
+                host_sim::to_string(n.power_state()));
   }
   if (json.empty()) return {};
   const nlohmann::ordered_json j{{"periods", peer.periods()},

@@ -37,8 +37,8 @@ struct TorqueRow {
 };
 
 /// The motion's torques at every control period and exactly at its end.
-Result<std::vector<TorqueRow>> torque_profile(const Motion& motion, const DeltaKinematics& kin, const InverseDynamics& dyn,
-                                      double period_s) {
+Result<std::vector<TorqueRow>> torque_profile(const Motion& motion, const DeltaKinematics& kin,
+                                              const InverseDynamics& dyn, double period_s) {
   std::vector<TorqueRow> rows;
   const double duration = motion.duration_s();
   const auto steps = static_cast<long>(std::floor(duration / period_s + 1e-9));
@@ -61,7 +61,8 @@ Result<std::vector<TorqueRow>> torque_profile(const Motion& motion, const DeltaK
 Result<std::vector<Vec3>> waypoints_from_options(const MotionOptions& o) {
   const bool have_file = !o.motion.empty();
   const bool have_points = !o.from.empty() || !o.to.empty();
-  if (have_file && have_points) return make_error(Status::kInvalidArgument, "give either --motion FILE or --from/--to, not both");
+  if (have_file && have_points)
+    return make_error(Status::kInvalidArgument, "give either --motion FILE or --from/--to, not both");
   if (have_file) return config::load_motion_file(o.motion);
   if (o.from.empty() || o.to.empty()) {
     return make_error(Status::kInvalidArgument, "a motion needs --motion FILE, or both --from X,Y,Z and --to X,Y,Z");
@@ -107,8 +108,8 @@ Result<int> run_models(MotionOptions o) {
   const DynamicsModel models[3] = {DynamicsModel::kFull, DynamicsModel::kLumped, DynamicsModel::kMassless};
   std::vector<TorqueRow> profile[3];
   for (int m = 0; m < 3; ++m) {
-    ROBOTENIS_ASSIGN_OR_RETURN(profile[m], torque_profile(motion, kin, InverseDynamics(params, models[m]),
-                                                          params.control_period_s));
+    ROBOTENIS_ASSIGN_OR_RETURN(
+        profile[m], torque_profile(motion, kin, InverseDynamics(params, models[m]), params.control_period_s));
   }
   double full_peak = 0.0;
   for (const TorqueRow& r : profile[0]) full_peak = std::max(full_peak, r.tau.cwiseAbs().maxCoeff());
@@ -135,7 +136,8 @@ Result<int> run_models(MotionOptions o) {
 
 void add_dynamics_commands(CLI::App& app, Commands& commands) {
   auto dyn_opt = std::make_shared<MotionOptions>();
-  CLI::App* dyn = app.add_subcommand("dynamics", "Inverse dynamics of a motion: CSV t,x,y,z,alpha1..3,tau1..3 every 1 ms");
+  CLI::App* dyn =
+      app.add_subcommand("dynamics", "Inverse dynamics of a motion: CSV t,x,y,z,alpha1..3,tau1..3 every 1 ms");
   add_motion_options(dyn, *dyn_opt);
   dyn->add_option("--model", dyn_opt->model, "forearm model: full, lumped or massless");
   commands.push_back({dyn, [dyn_opt] { return run_dynamics(*dyn_opt); }});
@@ -145,8 +147,9 @@ void add_dynamics_commands(CLI::App& app, Commands& commands) {
   cmp_opt->to = "-0.2,0.2,0.75";
   cmp_opt->vmax = "2";
   cmp_opt->amax = "39.24";
-  CLI::App* cmp = app.add_subcommand(
-      "models", "The paper's model comparison: peak torques under full, lumped and massless forearms (default: the seed's test motion)");
+  CLI::App* cmp = app.add_subcommand("models",
+                                     "The paper's model comparison: peak torques under full, lumped and massless "
+                                     "forearms (default: the seed's test motion)");
   add_motion_options(cmp, *cmp_opt);
   cmp->get_option("--vmax")->required(false);
   cmp->get_option("--amax")->required(false);

@@ -57,14 +57,17 @@ Result<int> run_fk(const KinOptions& o) {
 
 void add_kinematics_commands(CLI::App& app, Commands& commands) {
   auto ik_opt = std::make_shared<KinOptions>();
-  CLI::App* ik = app.add_subcommand("ik", "Inverse kinematics: platform position X Y Z [m] -> alpha1 alpha2 alpha3 [rad]");
+  CLI::App* ik =
+      app.add_subcommand("ik", "Inverse kinematics: platform position X Y Z [m] -> alpha1 alpha2 alpha3 [rad]");
   ik->add_option("point", ik_opt->values, "X Y Z in metres (base frame, z down)")->expected(3)->required();
   ik->add_option("--robot", ik_opt->robot, "robot file (reference-robot.toml format)");
   commands.push_back({ik, [ik_opt] { return run_ik(*ik_opt); }});
 
   auto fk_opt = std::make_shared<KinOptions>();
   CLI::App* fk = app.add_subcommand("fk", "Forward kinematics: arm angles A1 A2 A3 [rad] -> x y z [m]");
-  fk->add_option("angles", fk_opt->values, "alpha1 alpha2 alpha3 in radians (positive downward)")->expected(3)->required();
+  fk->add_option("angles", fk_opt->values, "alpha1 alpha2 alpha3 in radians (positive downward)")
+      ->expected(3)
+      ->required();
   fk->add_option("--robot", fk_opt->robot, "robot file (reference-robot.toml format)");
   commands.push_back({fk, [fk_opt] { return run_fk(*fk_opt); }});
 }

@@ -108,13 +108,15 @@ void print_summary(const host_sim::SimSummary& s) {
   }
   std::printf("  deadline overruns: %llu\n", static_cast<unsigned long long>(s.overruns));
   if (s.bus == "can") {
-    std::printf("  CAN bus: load %.1f %% of 1 Mbit/s per 1 ms cycle (busiest cycle %.1f %%)\n"
-                "           %llu frames sent, %llu received, %llu malformed, %llu missed TPDOs, %llu SDO transfers\n",
-                s.can.load_percent, s.can.load_max_percent, static_cast<unsigned long long>(s.can.frames_sent),
-                static_cast<unsigned long long>(s.can.frames_received), static_cast<unsigned long long>(s.can.malformed),
-                static_cast<unsigned long long>(s.can.missed_tpdo), static_cast<unsigned long long>(s.can.sdo_transfers));
+    std::printf(
+        "  CAN bus: load %.1f %% of 1 Mbit/s per 1 ms cycle (busiest cycle %.1f %%)\n"
+        "           %llu frames sent, %llu received, %llu malformed, %llu missed TPDOs, %llu SDO transfers\n",
+        s.can.load_percent, s.can.load_max_percent, static_cast<unsigned long long>(s.can.frames_sent),
+        static_cast<unsigned long long>(s.can.frames_received), static_cast<unsigned long long>(s.can.malformed),
+        static_cast<unsigned long long>(s.can.missed_tpdo), static_cast<unsigned long long>(s.can.sdo_transfers));
   }
-  if (!s.completed) std::printf("  drives %s at the end\n", s.drives_disabled_at_end ? "all disabled" : "STILL ENABLED");
+  if (!s.completed)
+    std::printf("  drives %s at the end\n", s.drives_disabled_at_end ? "all disabled" : "STILL ENABLED");
 }
 
 Result<void> check_plot_dir(const std::string& dir) {
@@ -181,8 +183,8 @@ Result<ControllerConfig> controller_config(const SimCliOptions& o, const RobotPa
     ROBOTENIS_ASSIGN_OR_RETURN(c.gains.kd, config::parse_nonnegative(o.kd, "--kd"));
   }
   if (!o.lead.empty()) {
-    ROBOTENIS_ASSIGN_OR_RETURN(const double lead_s,
-                               config::parse_in_range(o.lead, "--lead", 0.0, kMaxLeadPeriods * params.control_period_s));
+    ROBOTENIS_ASSIGN_OR_RETURN(
+        const double lead_s, config::parse_in_range(o.lead, "--lead", 0.0, kMaxLeadPeriods * params.control_period_s));
     c.feedforward_lead_periods = lead_s / params.control_period_s;
   }
   return c;
@@ -219,12 +221,15 @@ Result<SimSetup> setup(const SimCliOptions& o, Motion& motion) {
 }
 
 Result<int> run_compare(const SimCliOptions& o, const SimSetup& setup, const Motion& motion) {
-  struct Case { ControlForm form; DynamicsModel model; };
+  struct Case {
+    ControlForm form;
+    DynamicsModel model;
+  };
   const Case cases[] = {
-      {ControlForm::kPd, DynamicsModel::kFull},          {ControlForm::kPdVel, DynamicsModel::kFull},
-      {ControlForm::kFfpd, DynamicsModel::kMassless},    {ControlForm::kFfpd, DynamicsModel::kLumped},
-      {ControlForm::kFfpd, DynamicsModel::kFull},        {ControlForm::kFfpdVel, DynamicsModel::kMassless},
-      {ControlForm::kFfpdVel, DynamicsModel::kLumped},   {ControlForm::kFfpdVel, DynamicsModel::kFull},
+      {ControlForm::kPd, DynamicsModel::kFull},        {ControlForm::kPdVel, DynamicsModel::kFull},
+      {ControlForm::kFfpd, DynamicsModel::kMassless},  {ControlForm::kFfpd, DynamicsModel::kLumped},
+      {ControlForm::kFfpd, DynamicsModel::kFull},      {ControlForm::kFfpdVel, DynamicsModel::kMassless},
+      {ControlForm::kFfpdVel, DynamicsModel::kLumped}, {ControlForm::kFfpdVel, DynamicsModel::kFull},
   };
   Json runs = Json::array();
   std::printf("%-9s %-10s %14s %14s %18s %10s\n", "control", "model", "max err [mm]", "rms err [mm]",
@@ -284,7 +289,8 @@ Result<int> run_sim(const SimCliOptions& o) {
 
 void add_sim_command(CLI::App& app, Commands& commands) {
   auto o = std::make_shared<SimCliOptions>();
-  CLI::App* sim = app.add_subcommand("sim", "Fly a motion (default: the table-tennis motion) against the simulated robot");
+  CLI::App* sim =
+      app.add_subcommand("sim", "Fly a motion (default: the table-tennis motion) against the simulated robot");
   sim->add_option("--motion", o->motion, "motion file (default: the built-in 20-segment table-tennis motion)");
   sim->add_option("--vmax", o->vmax, "peak speed of every segment [m/s] (default 4)");
   sim->add_option("--amax", o->amax, "peak acceleration of every segment [m/s^2] (default 98.1)");
@@ -293,8 +299,10 @@ void add_sim_command(CLI::App& app, Commands& commands) {
   sim->add_option("--model", o->model, "feed-forward model: full (default), lumped, massless");
   sim->add_option("--kp", o->kp, "position gain Kp [1/s]");
   sim->add_option("--kd", o->kd, "velocity-error gain Kd [-]");
-  sim->add_option("--lead", o->lead, "feed-forward lead [s] (default 1.5 control periods: one tick of bus delay + half a tick)");
-  sim->add_option("--bus", o->bus, "drive bus: direct (in-process drives, default) or can (CiA 402 over an in-memory CAN bus)");
+  sim->add_option("--lead", o->lead,
+                  "feed-forward lead [s] (default 1.5 control periods: one tick of bus delay + half a tick)");
+  sim->add_option("--bus", o->bus,
+                  "drive bus: direct (in-process drives, default) or can (CiA 402 over an in-memory CAN bus)");
   sim->add_option("--fault", o->fault, "with --bus can: inject heartbeat, tpdo, emcy, bus-off or corrupt-tpdo");
   sim->add_option("--fault-axis", o->fault_axis, "the drive (1..3) the fault concerns (default 1)");
   sim->add_option("--fault-at", o->fault_at, "when the fault is injected [s] (default 1.0)");
@@ -303,7 +311,8 @@ void add_sim_command(CLI::App& app, Commands& commands) {
   sim->add_option("--log", o->log, "write every tick to this CSV file");
   sim->add_option("--plots", o->plots, "draw PNG figures into this folder");
   sim->add_option("--json", o->json, "write the summary (a list with --compare) as JSON");
-  sim->add_flag("--compare", o->compare, "run plain PD and eq. (11) with each model, literal and with velocity feed-forward");
+  sim->add_flag("--compare", o->compare,
+                "run plain PD and eq. (11) with each model, literal and with velocity feed-forward");
   commands.push_back({sim, [o] { return run_sim(*o); }});
 }
 

@@ -160,8 +160,8 @@ int mcu_main() {
     wait_for_interrupt();
   }
   put_kv("tick_stack_high_water_bytes", stack_high_water_bytes());
-  put_kv("stack_high_water_bytes", setup_stack_bytes > stack_high_water_bytes() ? setup_stack_bytes
-                                                                                : stack_high_water_bytes());
+  put_kv("stack_high_water_bytes",
+         setup_stack_bytes > stack_high_water_bytes() ? setup_stack_bytes : stack_high_water_bytes());
   report(scheduler);
   const bool done = g_controller.state() == ControllerState::kDone;
   const bool ok = done && scheduler.stats().overruns == 0 && !stack_exhausted();

@@ -11,8 +11,7 @@ constexpr double kTwoPi = 2.0 * kPi;
 }  // namespace
 
 ModelDrives::ModelDrives(const RobotParams& params)
-    : params_(params),
-      counts_per_rad_(params.drive.encoder_counts_per_motor_rev * params.drive.gear_ratio / kTwoPi) {}
+    : params_(params), counts_per_rad_(params.drive.encoder_counts_per_motor_rev * params.drive.gear_ratio / kTwoPi) {}
 
 void ModelDrives::reset(const Vec3& alpha_rad) {
   alpha_rad_ = alpha_rad;

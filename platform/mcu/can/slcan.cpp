@@ -13,7 +13,7 @@ constexpr int kDigitsBeforeLetters = 10;
 constexpr int kNotHex = -1;
 
 /// The nine SLCAN bit rates, S0 to S8.
-constexpr std::uint32_t kBitrates_bps[] = {10'000, 20'000, 50'000, 100'000, 125'000,
+constexpr std::uint32_t kBitrates_bps[] = {10'000,  20'000,  50'000,  100'000,  125'000,
                                            250'000, 500'000, 800'000, 1'000'000};
 
 char hex_digit(std::uint32_t v) {

@@ -55,8 +55,8 @@ void put_unsigned(Out& out, std::uint64_t v, unsigned base, bool upper) {
   int n = 0;
   do {
     const auto d = static_cast<int>(v % base);
-    digits[n++] = static_cast<char>(d < kDigitsBeforeLetters ? '0' + d
-                                                             : (upper ? 'A' : 'a') + d - kDigitsBeforeLetters);
+    digits[n++] =
+        static_cast<char>(d < kDigitsBeforeLetters ? '0' + d : (upper ? 'A' : 'a') + d - kDigitsBeforeLetters);
     v /= base;
   } while (v != 0 && n < kMaxDigits);
   while (n > 0) {

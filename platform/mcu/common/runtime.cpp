@@ -61,8 +61,8 @@ __attribute__((noinline)) void init_memory() {
 __attribute__((noinline)) void repaint_stack() {
   std::uintptr_t sp = 0;
   __asm__ volatile("mov %0, sp" : "=r"(sp));
-  const std::size_t words = (sp - kPaintMargin_bytes - reinterpret_cast<std::uintptr_t>(_stack_bottom)) /
-                            sizeof(std::uint32_t);
+  const std::size_t words =
+      (sp - kPaintMargin_bytes - reinterpret_cast<std::uintptr_t>(_stack_bottom)) / sizeof(std::uint32_t);
   for (std::size_t i = 0; i < words; ++i) {
     _stack_bottom[i] = kStackPaint;
   }
@@ -82,8 +82,8 @@ void run_constructors() {
 }
 
 void enable_configurable_faults() {
-  write32(armv7m::kScbShcsr, read32(armv7m::kScbShcsr) | armv7m::kShcsrMemFaultEnable |
-                                 armv7m::kShcsrBusFaultEnable | armv7m::kShcsrUsageFaultEnable);
+  write32(armv7m::kScbShcsr, read32(armv7m::kScbShcsr) | armv7m::kShcsrMemFaultEnable | armv7m::kShcsrBusFaultEnable |
+                                 armv7m::kShcsrUsageFaultEnable);
 }
 
 }  // namespace

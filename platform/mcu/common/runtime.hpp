@@ -41,7 +41,7 @@ using FaultAction = void (*)();
 void set_fault_action(FaultAction action);
 
 // Board hooks (one implementation per board).
-void board_init();           // clocks, console UART
+void board_init();                                   // clocks, console UART
 [[noreturn]] void board_exit(std::uint32_t status);  // end the run with `status`
 
 }  // namespace robotenis::mcu

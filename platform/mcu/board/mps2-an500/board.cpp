@@ -162,8 +162,8 @@ constexpr VectorTable make_vector_table() {
     v = &Unexpected_Handler;
   }
   set_handler(t, kResetException, &Reset_Handler);
-  for (std::size_t fault : {kNmiException, kHardFaultException, kMemManageException, kBusFaultException,
-                            kUsageFaultException}) {
+  for (std::size_t fault :
+       {kNmiException, kHardFaultException, kMemManageException, kBusFaultException, kUsageFaultException}) {
     set_handler(t, fault, &Fault_Handler);
   }
   set_handler(t, kPendSvException, &PendSV_Handler);

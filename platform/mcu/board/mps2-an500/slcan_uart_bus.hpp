@@ -14,10 +14,10 @@
 
 #include <cstdint>
 
+#include "can/slcan.hpp"
 #include "common/byte_ring.hpp"
 #include "core/status.hpp"
 #include "drivers/can/can_bus.hpp"
-#include "can/slcan.hpp"
 
 namespace robotenis::mcu {
 
