@@ -8,7 +8,8 @@
 # JSON, TOML or command-line library included below tools/ (config/ reads TOML).
 # Quoted includes are resolved the way the build resolves them: a path from the
 # source root ("drivers/can/can_bus.hpp"), a firmware path ("core/status.hpp"),
-# or a file beside the including one.
+# a path from the MCU build's root platform/mcu ("common/board.hpp"), or a
+# file beside the including one.
 set -u
 root=${1:-$(cd "$(dirname "$0")/.." && pwd)}
 cd "$root" || exit 1
@@ -33,6 +34,8 @@ layer_of_include() {  # layer_of_include INCLUDING_FILE INCLUDED_PATH
     echo "$first"
   elif [ -f "firmware/$2" ]; then
     echo firmware
+  elif [ -f "platform/mcu/$2" ]; then
+    echo platform  # the MCU build's include root
   else
     echo unknown
   fi
