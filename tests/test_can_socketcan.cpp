@@ -50,11 +50,12 @@ std::uint64_t now_us() {
 // Another sender on the bus: can-utils' cansend, a program independent of this code.
 void cansend(const char* frame) {
   char cmd[160];
-  std::snprintf(cmd, sizeof cmd, "cansend vcan0 %s", frame);
+  (void)std::snprintf(cmd, sizeof cmd, "cansend vcan0 %s", frame);  // frames are short literals
   const int rc = std::system(cmd);
   if (rc != 0) {
     char msg[400];
-    std::snprintf(msg, sizeof msg, "'%s' failed (%d): is can-utils' cansend in the VM (run_vm.sh --prog)?", cmd, rc);
+    (void)std::snprintf(msg, sizeof msg, "'%s' failed (%d): is can-utils' cansend in the VM (run_vm.sh --prog)?", cmd,
+                        rc);
     FAIL(msg);
   }
 }

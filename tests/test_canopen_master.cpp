@@ -271,7 +271,7 @@ TEST(CanopenMaster, BringsThreeDrivesFromBootToOperationEnabled) {
     CHECK(a.enabled);
     CHECK(a.fresh);
   }
-  CHECK(r.master.stats().heartbeats_received >= 3 * 99);
+  CHECK(r.master.stats().heartbeats_received >= std::uint64_t{3} * 99U);
   LONGS_EQUAL(0, r.master.stats().missed_tpdo);
 }
 

@@ -94,7 +94,7 @@ TEST(CliKinematics, IkPrintsThreeAnglesThatFkMapsBack) {
   const std::vector<double> a = numbers(ik.out);
   LONGS_EQUAL(3, a.size());
   char args[200];
-  std::snprintf(args, sizeof args, "fk %.15g %.15g %.15g", a[0], a[1], a[2]);
+  (void)std::snprintf(args, sizeof args, "fk %.15g %.15g %.15g", a[0], a[1], a[2]);  // 3 angles fit
   const Run fk = robotenis_cli(args);
   LONGS_EQUAL(0, fk.status);
   const std::vector<double> p = numbers(fk.out);

@@ -547,12 +547,15 @@ TEST(Plant, TwoRunsAreIdenticalBitForBit) {
     b.tick();
     const PlantTruth& ta = a.truth();
     const PlantTruth& tb = b.truth();
+    // Bit for bit, not by value: the determinism a replayed run relies on.
+    // NOLINTBEGIN(bugprone-suspicious-memory-comparison)
     CHECK(std::memcmp(ta.p_m.data(), tb.p_m.data(), sizeof(double) * 3) == 0);
     CHECK(std::memcmp(ta.v_mps.data(), tb.v_mps.data(), sizeof(double) * 3) == 0);
     CHECK(std::memcmp(ta.a_mps2.data(), tb.a_mps2.data(), sizeof(double) * 3) == 0);
     CHECK(std::memcmp(ta.alpha_rad.data(), tb.alpha_rad.data(), sizeof(double) * 3) == 0);
     CHECK(std::memcmp(ta.alpha_dot_rad_s.data(), tb.alpha_dot_rad_s.data(), sizeof(double) * 3) == 0);
     CHECK(std::memcmp(ta.drive_torque_Nm.data(), tb.drive_torque_Nm.data(), sizeof(double) * 3) == 0);
+    // NOLINTEND(bugprone-suspicious-memory-comparison)
     CHECK(a.encoder_counts() == b.encoder_counts());
   }
   CHECK(a.energy_J() == b.energy_J());

@@ -92,6 +92,7 @@ namespace {
 /// bytes (3-bit interframe space included): 47 + 8 dlc without stuff bits, and
 /// at most one stuff bit per 4 bits of the 34 + 8 dlc bits from SOF to CRC.
 constexpr double frame_bits(int dlc, bool worst_stuffing) {
+  // NOLINTNEXTLINE(bugprone-integer-division): a whole number of stuff bits
   return 47.0 + 8.0 * dlc + (worst_stuffing ? static_cast<double>((34 + 8 * dlc - 1) / 4) : 0.0);
 }
 

@@ -104,7 +104,7 @@ void Sequencer::on_idle(TickSignals& pins, const SupervisorVerdict& feedback) {
   for (int i = 0; i < kNumArms; ++i) {
     const DriveFault f = pins.feedback.axis[static_cast<std::size_t>(i)].fault;
     if (f != DriveFault::kNone) {
-      request_stop(stop_reason_of(f), f == DriveFault::kBusOff ? 0 : static_cast<std::int16_t>(i + 1), pins);
+      request_stop(stop_reason_of(f), static_cast<std::int16_t>(f == DriveFault::kBusOff ? 0 : i + 1), pins);
       return;
     }
   }

@@ -145,7 +145,7 @@ Result<void> check_input(const Vec3* wp, int count, const PassThroughLimits& lim
   }
   if ((count - 1) * kPiecesPerSegment > out_capacity) {
     return Error{Status::kCapacityExceeded, 0, "too many segments for the plan's capacity",
-                 static_cast<double>(count - 1), static_cast<double>(out_capacity / kPiecesPerSegment)};
+                 static_cast<double>(count - 1), static_cast<double>(out_capacity) / kPiecesPerSegment};
   }
   for (int k = 0; k + 1 < count; ++k) {
     const double len = (wp[k + 1] - wp[k]).norm();

@@ -20,9 +20,13 @@
 
 namespace robotenis {
 
+/// The reference robot's limits: 4 m/s and 10 g (SPEC section 1).
+inline constexpr double kDefaultSpeedLimit_m_s = 4.0;
+inline constexpr double kDefaultAccelLimit_m_s2 = 98.1;
+
 struct PassThroughLimits {
-  double v_max_m_s = 4.0;
-  double a_max_m_s2 = 98.1;
+  double v_max_m_s = kDefaultSpeedLimit_m_s;
+  double a_max_m_s2 = kDefaultAccelLimit_m_s2;
   /// Spacing of the samples at which the limits are checked along each piece.
   double check_spacing_s = 1e-3;
   /// Rounds of the local search over the via speeds (0: the first feasible plan).

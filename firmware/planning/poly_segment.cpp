@@ -54,7 +54,7 @@ Result<PolySegment> PolySegment::make(const BoundaryState& from, const BoundaryS
   for (int r = 0; r < kEndConditions; ++r) {
     Vec3 c = Vec3::Zero();
     for (int m = 0; m < kEndConditions; ++m) c += kEndInverse[r][m] * rhs[static_cast<std::size_t>(m)];
-    s.coeff_[static_cast<std::size_t>(kEndConditions + r)] = c;
+    s.coeff_[static_cast<std::size_t>(kEndConditions) + static_cast<std::size_t>(r)] = c;
   }
   return s;
 }

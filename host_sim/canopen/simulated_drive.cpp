@@ -529,7 +529,7 @@ std::uint32_t SimulatedCia402Drive::read_object(std::uint16_t index, std::uint8_
     case 0x1A00: return pdo_map(od_.tpdo1);
     case 0x6040: return one(od_.controlword, 2);
     case 0x6041: return one(statusword(), 2);
-    case 0x6060: return one(static_cast<std::uint8_t>(od_.mode), 1);
+    case 0x6060:  // modes of operation, and its display: the same value
     case 0x6061: return one(static_cast<std::uint8_t>(od_.mode), 1);
     case 0x6064: return one(static_cast<std::uint32_t>(position_actual()), 4);
     case 0x60FF: return one(static_cast<std::uint32_t>(od_.target_velocity), 4);
@@ -614,9 +614,9 @@ std::uint32_t SimulatedCia402Drive::write_object(std::uint16_t index, std::uint8
       od_.heartbeat_ms = static_cast<std::uint16_t>(value);
       last_heartbeat_us_ = now_us;
       return 0;
-    case 0x1400: return write_pdo(od_.rpdo1, true, index, sub, value, size, size_indicated);
+    case 0x1400:  // RPDO1 communication and mapping
     case 0x1600: return write_pdo(od_.rpdo1, true, index, sub, value, size, size_indicated);
-    case 0x1800: return write_pdo(od_.tpdo1, false, index, sub, value, size, size_indicated);
+    case 0x1800:  // TPDO1 communication and mapping
     case 0x1A00: return write_pdo(od_.tpdo1, false, index, sub, value, size, size_indicated);
     case 0x6040:
       if (sub != 0) return kAbortNoSub;

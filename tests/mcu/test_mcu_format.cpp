@@ -36,7 +36,8 @@ TEST(McuFormat, IntegersAndStringsAsTheCLibrary) {
   char want[128];
   char got[128];
   const char* fmt = "%s: segment %d: arm %u (%ld, %zu, %x, %c%%)";
-  std::snprintf(want, sizeof want, fmt, "joint limit", -12, 3u, 1234567890L, std::size_t{42}, 0xbeefu, 'k');
+  (void)std::snprintf(want, sizeof want, fmt,  // the reference text; 128 bytes hold it
+                      "joint limit", -12, 3u, 1234567890L, std::size_t{42}, 0xbeefu, 'k');
   mcu_format(got, sizeof got, fmt, "joint limit", -12, 3u, 1234567890L, std::size_t{42}, 0xbeefu, 'k');
   STRCMP_EQUAL(want, got);
 }

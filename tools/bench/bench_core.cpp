@@ -26,6 +26,7 @@
 #include "platform/linux/monotonic_clock.hpp"
 #include "scheduler/clock.hpp"
 #include "system/controller_stack.hpp"
+#include "tools/cli/cli_main.hpp"
 #include "trajectory/trajectory.hpp"
 
 using namespace robotenis;
@@ -71,41 +72,43 @@ Figure time_it(const std::string& name, long iterations, double overhead_ns, con
   return {name, t[t.size() / 2], t.back(), t[t.size() * 99 / 100]};
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+struct BenchArgs {
   std::string json_path;
   long iterations = 200000;
+};
+
+Result<BenchArgs> parse_args(int argc, char** argv) {
+  BenchArgs args;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--json") == 0 && i + 1 < argc) {
-      json_path = argv[++i];
+      args.json_path = argv[++i];
     } else if (std::strcmp(argv[i], "--iterations") == 0 && i + 1 < argc) {
-      iterations = std::strtol(argv[++i], nullptr, 10);
-      if (iterations < 100) {
-        std::fprintf(stderr, "robotenis_bench: error: --iterations must be >= 100\n");
-        return 2;
-      }
+      args.iterations = std::strtol(argv[++i], nullptr, 10);
+      if (args.iterations < 100) return make_error(Status::kInvalidArgument, "--iterations must be >= 100");
     } else {
-      std::fprintf(stderr, "robotenis_bench: error: unknown argument '%s' (use --json FILE, --iterations N)\n",
-                   argv[i]);
-      return 2;
+      return make_error(Status::kInvalidArgument, "unknown argument '%s' (use --json FILE, --iterations N)", argv[i]);
     }
   }
+  return args;
+}
 
-  const RobotParams params;
+const Vec3 kBenchWaypoints[] = {
+    {0.0, 0.0, 0.75}, {0.269, -0.261, 0.659}, {-0.035, -0.065, 0.656}, {0.261, 0.192, 0.728}};
+constexpr double kBenchSpeed_m_s = 4.0;
+constexpr double kBenchAccel_m_s2 = 98.1;
+
+/// The core's operations one by one, each on precomputed inputs so that a
+/// figure times only its own operation.
+Result<void> core_figures(const RobotParams& params, long iterations, double overhead, std::vector<Figure>& figures) {
   const DeltaKinematics kin(params);
   const InverseDynamics dyn(params, DynamicsModel::kFull);
   const Result<ControlLaw> law = ControlLaw::make(ControlGains{ControlForm::kFfpdVel}, params.drive);
   static Motion motion;
-  const Vec3 waypoints[] = {{0.0, 0.0, 0.75}, {0.269, -0.261, 0.659}, {-0.035, -0.065, 0.656}, {0.261, 0.192, 0.728}};
-  if (motion.build(waypoints, 4, 4.0, 98.1).status() != Status::kOk || !law.ok()) {
-    std::fprintf(stderr, "robotenis_bench: error: benchmark motion rejected\n");
-    return 1;
+  if (!motion.build(kBenchWaypoints, 4, kBenchSpeed_m_s, kBenchAccel_m_s2).ok() || !law.ok()) {
+    return make_error(Status::kInvalidArgument, "benchmark motion rejected");
   }
   const double duration = motion.duration_s();
   auto t_of = [&](long i) { return std::fmod(static_cast<double>(i) * 1e-3, duration); };
-
-  // Precomputed inputs so each figure times only its own operation.
   std::vector<CartesianSample> samples(4096);
   std::vector<Vec3> alphas(samples.size());
   std::vector<JointMotion> joints(samples.size());
@@ -117,9 +120,6 @@ int main(int argc, char** argv) {
     terms[k] = kin.pose_terms(samples[k].p_m, alphas[k]);
   }
   const std::size_t mask = samples.size() - 1;
-
-  const double overhead = clock_overhead_ns();
-  std::vector<Figure> figures;
   figures.push_back(time_it("inverse_kinematics", iterations, overhead,
                             [&](long i) { keep(kin.inverse(samples[static_cast<std::size_t>(i) & mask].p_m)); }));
   figures.push_back(time_it("forward_kinematics", iterations, overhead,
@@ -148,81 +148,86 @@ int main(int argc, char** argv) {
     in.alpha_dot_rad_s = j->alpha_dot_rad_s;
     keep(law->update(in));
   }));
+  return {};
+}
 
-  // One whole tick of the Controller through the Scheduler (all seven tasks,
-  // two inverse kinematics with rates a tick: now and at the feed-forward
-  // instant), against ideal drives that integrate the command.
-  {
-    struct IdealDrives final : DrivePort {
-      Vec3 alpha, due = Vec3::Zero();
-      bool enabled = false;
-      Status DoRead(std::uint64_t, DriveFeedback& out) override {
-        for (int i = 0; i < 3; ++i)
-          out.axis[static_cast<std::size_t>(i)] = {alpha[i], true, enabled, DriveFault::kNone, 0};
-        return Status::kOk;
-      }
-      Status DoWrite(std::uint64_t, const DriveCommand& c) override {
-        alpha += (enabled ? 1e-3 : 0.0) * due;
-        due = Vec3(c.velocity_rad_s[0], c.velocity_rad_s[1], c.velocity_rad_s[2]);
-        enabled = c.enable;
-        return Status::kOk;
-      }
-    };
-    static Motion long_motion;
-    std::vector<Vec3> loop;
-    for (int r = 0; r < 60; ++r) {
-      for (const Vec3& w : waypoints) loop.push_back(w);
-    }
-    loop.push_back(waypoints[0]);
-    if (long_motion.build(loop.data(), static_cast<int>(loop.size()), 4.0, 98.1).status() != Status::kOk) return 1;
-    auto drives = std::make_unique<IdealDrives>();
-    drives->alpha = *kin.inverse(waypoints[0]);
-    ControllerConfig cfg;
-    cfg.gains.kd = 0.0;  // ideal drives have no velocity loop to damp
-    SimulatedClock sim_clock;
-    auto stack = std::make_unique<ControllerStack>();
-    TelemetryRecord rec;
-    if (!stack->assemble(params, cfg, *drives, sim_clock).ok() || !stack->load_motion(long_motion).ok() ||
-        !stack->start().ok()) {
-      std::fprintf(stderr, "robotenis_bench: error: controller set-up failed\n");
-      return 1;
-    }
-    Controller& ctl = stack->controller();
-    for (int k = 0; k < 200; ++k) {  // enable and settle before timing
-      (void)stack->tick();
-      while (ctl.telemetry_buffer().pop(rec)) {
-      }
-    }
-    const long ticks = std::min<long>(iterations, static_cast<long>(long_motion.duration_s() * 900.0));
-    figures.push_back(time_it("controller_tick", ticks, overhead, [&](long) {
-      (void)stack->tick();
-      (void)ctl.telemetry_buffer().pop(rec);
-    }));
-    if (ctl.state() != ControllerState::kRunning) {
-      std::fprintf(stderr, "robotenis_bench: error: the controller left the motion (%s)\n", to_string(ctl.state()));
-      return 1;
+/// Ideal drives for the controller's tick: they integrate the command.
+struct IdealDrives final : DrivePort {
+  Vec3 alpha = Vec3::Zero();
+  Vec3 due = Vec3::Zero();
+  bool enabled = false;
+  Status DoRead(std::uint64_t, DriveFeedback& out) override {
+    for (int i = 0; i < 3; ++i) out.axis[static_cast<std::size_t>(i)] = {alpha[i], true, enabled, DriveFault::kNone, 0};
+    return Status::kOk;
+  }
+  Status DoWrite(std::uint64_t, const DriveCommand& c) override {
+    alpha += (enabled ? 1e-3 : 0.0) * due;
+    due = Vec3(c.velocity_rad_s[0], c.velocity_rad_s[1], c.velocity_rad_s[2]);
+    enabled = c.enable;
+    return Status::kOk;
+  }
+};
+
+/// One whole tick of the Controller through the Scheduler (all seven tasks,
+/// two inverse kinematics with rates a tick: now and at the feed-forward
+/// instant), against ideal drives.
+Result<void> controller_tick_figure(const RobotParams& params, long iterations, double overhead,
+                                    std::vector<Figure>& figures) {
+  const DeltaKinematics kin(params);
+  static Motion long_motion;
+  std::vector<Vec3> loop;
+  for (int r = 0; r < 60; ++r) {
+    for (const Vec3& w : kBenchWaypoints) loop.push_back(w);
+  }
+  loop.push_back(kBenchWaypoints[0]);
+  ROBOTENIS_TRY(long_motion.build(loop.data(), static_cast<int>(loop.size()), kBenchSpeed_m_s, kBenchAccel_m_s2));
+  auto drives = std::make_unique<IdealDrives>();
+  drives->alpha = *kin.inverse(kBenchWaypoints[0]);
+  ControllerConfig cfg;
+  cfg.gains.kd = 0.0;  // ideal drives have no velocity loop to damp
+  SimulatedClock sim_clock;
+  auto stack = std::make_unique<ControllerStack>();
+  TelemetryRecord rec;
+  if (!stack->assemble(params, cfg, *drives, sim_clock).ok() || !stack->load_motion(long_motion).ok() ||
+      !stack->start().ok()) {
+    return make_error(Status::kNotReady, "controller set-up failed");
+  }
+  Controller& ctl = stack->controller();
+  for (int k = 0; k < 200; ++k) {  // enable and settle before timing
+    (void)stack->tick();
+    while (ctl.telemetry_buffer().pop(rec)) {
     }
   }
+  const long ticks = std::min<long>(iterations, static_cast<long>(long_motion.duration_s() * 900.0));
+  figures.push_back(time_it("controller_tick", ticks, overhead, [&](long) {
+    (void)stack->tick();
+    (void)ctl.telemetry_buffer().pop(rec);
+  }));
+  if (ctl.state() != ControllerState::kRunning) {
+    return make_error(Status::kNotReady, "the controller left the motion (%s)", to_string(ctl.state()));
+  }
+  return {};
+}
 
-  // The whole host-in-the-loop run of the table-tennis motion, several times:
-  // controller, scheduler and plant (10 RK4 substeps a tick) in lock step.
+/// The whole host-in-the-loop run of the table-tennis motion, several times:
+/// controller, scheduler and plant (10 RK4 substeps a tick) in lock step.
+/// Returns the real-time factors of the runs, sorted.
+Result<std::vector<double>> sim_figures(const RobotParams& params, int runs, std::vector<Figure>& figures) {
   static Motion tabletennis;
   const Result<std::vector<Vec3>> tt = config::load_waypoints("");
-  if (!tt.ok() || !tabletennis.build(tt->data(), static_cast<int>(tt->size()), 4.0, 98.1).ok()) {
-    std::fprintf(stderr, "robotenis_bench: error: the table-tennis motion was refused\n");
-    return 1;
+  if (!tt.ok() ||
+      !tabletennis.build(tt->data(), static_cast<int>(tt->size()), kBenchSpeed_m_s, kBenchAccel_m_s2).ok()) {
+    return make_error(Status::kInvalidArgument, "the table-tennis motion was refused");
   }
   const platform::MonotonicClock wall_clock;
-  const int sim_runs = 15;
   std::vector<double> run_ns, tick_ns, factor;
-  for (int r = 0; r < sim_runs; ++r) {
+  for (int r = 0; r < runs; ++r) {
     host_sim::SimSummary sum;
     host_sim::SimOptions opt;
     opt.record_log = false;
     opt.wall_clock = &wall_clock;
-    if (host_sim::run_simulation(params, tabletennis, opt, sum, nullptr).status() != Status::kOk || !sum.completed) {
-      std::fprintf(stderr, "robotenis_bench: error: the simulation did not complete\n");
-      return 1;
+    if (!host_sim::run_simulation(params, tabletennis, opt, sum, nullptr).ok() || !sum.completed) {
+      return make_error(Status::kNotReady, "the simulation did not complete");
     }
     run_ns.push_back(sum.wall_s * 1e9);
     tick_ns.push_back(sum.wall_s * 1e9 / static_cast<double>(sum.ticks));
@@ -233,36 +238,64 @@ int main(int argc, char** argv) {
   std::sort(factor.begin(), factor.end());
   figures.push_back({"sim_tick", tick_ns[tick_ns.size() / 2], tick_ns.back(), tick_ns.back()});
   figures.push_back({"sim_tabletennis_run", run_ns[run_ns.size() / 2], run_ns.back(), run_ns.back()});
-  const double median_factor = factor[factor.size() / 2];
+  return factor;
+}
 
+Result<void> write_json(const std::string& path, const std::vector<Figure>& figures,
+                        const std::vector<double>& factor) {
+  nlohmann::ordered_json list = nlohmann::ordered_json::array();
+  for (const Figure& f : figures) {
+    nlohmann::ordered_json j{{"name", f.name}, {"median_ns", f.median_ns}, {"p99_ns", f.p99_ns}, {"max_ns", f.max_ns}};
+    if (f.name == "sim_tabletennis_run") {
+      j["realtime_factor_median"] = factor[factor.size() / 2];
+      j["realtime_factor_min"] = factor.front();
+    }
+    list.push_back(j);
+  }
+  std::ofstream out(path);
+  out << list.dump(2) << "\n";
+  if (!out) return make_error(Status::kIoError, "cannot write '%s'", path.c_str());
+  std::printf("wrote %s\n", path.c_str());
+  return {};
+}
+
+Result<int> run(const BenchArgs& args) {
+  const RobotParams params;
+  const double overhead = clock_overhead_ns();
+  std::vector<Figure> figures;
+  constexpr int kSimRuns = 15;
+  ROBOTENIS_TRY(core_figures(params, args.iterations, overhead, figures));
+  ROBOTENIS_TRY(controller_tick_figure(params, args.iterations, overhead, figures));
+  std::vector<double> factor;
+  ROBOTENIS_ASSIGN_OR_RETURN(factor, sim_figures(params, kSimRuns, figures));
   std::printf("%-24s %12s %12s %12s\n", "operation", "median [ns]", "p99 [ns]", "max [ns]");
-  for (const Figure& f : figures)
+  for (const Figure& f : figures) {
     std::printf("%-24s %12.0f %12.0f %12.0f\n", f.name.c_str(), f.median_ns, f.p99_ns, f.max_ns);
+  }
   std::printf(
       "(%ld timed calls each; clock overhead %.0f ns subtracted; sim figures over %d whole runs,\n"
       " sim_tick = one 1 ms tick of controller + plant, averaged over a run)\n",
-      iterations, overhead, sim_runs);
-  std::printf("simulation: %.0fx faster than real time (median of %d runs, worst %.0fx)\n", median_factor, sim_runs,
-              factor.front());
-
-  if (!json_path.empty()) {
-    nlohmann::ordered_json list = nlohmann::ordered_json::array();
-    for (const Figure& f : figures) {
-      nlohmann::ordered_json j{
-          {"name", f.name}, {"median_ns", f.median_ns}, {"p99_ns", f.p99_ns}, {"max_ns", f.max_ns}};
-      if (f.name == "sim_tabletennis_run") {
-        j["realtime_factor_median"] = median_factor;
-        j["realtime_factor_min"] = factor.front();
-      }
-      list.push_back(j);
-    }
-    std::ofstream out(json_path);
-    out << list.dump(2) << "\n";
-    if (!out) {
-      std::fprintf(stderr, "robotenis_bench: error: cannot write '%s'\n", json_path.c_str());
-      return 1;
-    }
-    std::printf("wrote %s\n", json_path.c_str());
-  }
+      args.iterations, overhead, kSimRuns);
+  std::printf("simulation: %.0fx faster than real time (median of %d runs, worst %.0fx)\n", factor[factor.size() / 2],
+              kSimRuns, factor.front());
+  if (!args.json_path.empty()) ROBOTENIS_TRY(write_json(args.json_path, figures, factor));
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return robotenis::tools::guarded_main("robotenis_bench", [&] {
+    const Result<BenchArgs> args = parse_args(argc, argv);
+    if (!args.ok()) {
+      robotenis::tools::print_error("robotenis_bench", args.error());
+      return robotenis::tools::kExitBadInput;
+    }
+    const Result<int> status = run(*args);
+    if (!status.ok()) {
+      robotenis::tools::print_error("robotenis_bench", status.error());
+      return robotenis::tools::kExitFailure;
+    }
+    return *status;
+  });
 }

@@ -1,6 +1,7 @@
 #include "tools/cli/cli_main.hpp"
 
 #include <cstdio>
+#include <exception>
 
 #include "config/parse.hpp"
 
@@ -8,6 +9,17 @@ namespace robotenis::tools {
 
 void print_error(const char* prog, const Error& e) {
   std::fprintf(stderr, "%s: error: %s\n", prog, config::describe(e).c_str());
+}
+
+int guarded_main(const char* prog, const std::function<int()>& body) noexcept {
+  try {
+    return body();
+  } catch (const std::exception& e) {
+    (void)std::fprintf(stderr, "%s: error: internal: %s\n", prog, e.what());
+  } catch (...) {
+    (void)std::fprintf(stderr, "%s: error: internal: unknown exception\n", prog);
+  }
+  return kExitFailure;
 }
 
 int run_cli(CLI::App& app, int argc, char** argv, const char* prog, const std::function<Result<int>()>& body) {

@@ -19,6 +19,11 @@ inline constexpr int kExitFailure = 1;
 /// Prints "prog: error: <message>" on stderr.
 void print_error(const char* prog, const Error& e);
 
+/// Runs `body` (a program's whole main) and turns anything it throws (an
+/// out-of-memory, a command-line library's own error) into
+/// "prog: error: internal: <what>" and kExitFailure: no exception leaves main.
+int guarded_main(const char* prog, const std::function<int()>& body) noexcept;
+
 /// Parses argv into `app`, then runs `body()`: its exit status, or, when it
 /// fails, "prog: error: <message>" and kExitBadInput. For apps with
 /// subcommands, `body` runs the one that was parsed.

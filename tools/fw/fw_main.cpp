@@ -252,7 +252,9 @@ Result<int> run(const FwOptions& o) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+namespace {
+
+int program(int argc, char** argv) {
   CLI::App app{"robotenis-fw: the RoboTenis controller as a real-time Linux process on a SocketCAN bus"};
   FwOptions o;
   app.add_option("--can", o.iface, "CAN interface (e.g. can0, vcan0)")->required();
@@ -269,4 +271,10 @@ int main(int argc, char** argv) {
   app.add_option("--max-missed-tpdo", o.max_missed,
                  "consecutive cycles without a drive's feedback before the robot stops (default 3)");
   return tools::run_cli(app, argc, argv, kProg, [&] { return run(o); });
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return robotenis::tools::guarded_main("robotenis-fw", [&] { return program(argc, argv); });
 }

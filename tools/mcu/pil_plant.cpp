@@ -43,10 +43,13 @@ struct Row {
 };
 
 int listen_on(const char* path) {
-  const int fd = ::socket(AF_UNIX, SOCK_STREAM, 0);
   sockaddr_un addr{};
   addr.sun_family = AF_UNIX;
-  std::snprintf(addr.sun_path, sizeof addr.sun_path, "%s", path);
+  if (std::snprintf(addr.sun_path, sizeof addr.sun_path, "%s", path) >= static_cast<int>(sizeof addr.sun_path)) {
+    (void)std::fprintf(stderr, "pil_plant: socket path too long: %s\n", path);
+    return -1;
+  }
+  const int fd = ::socket(AF_UNIX, SOCK_STREAM, 0);
   ::unlink(path);
   if (fd < 0 || ::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0 || ::listen(fd, 1) != 0) {
     std::fprintf(stderr, "pil_plant: cannot listen on %s: %s\n", path, std::strerror(errno));
@@ -177,7 +180,7 @@ int main(int argc, char** argv) {
   const int fd = listen_on(argv[1]);
   if (fd < 0) return 1;
   std::printf("ready\n");
-  std::fflush(stdout);
+  (void)std::fflush(stdout);  // the peer waits for this line; a failure shows as its time-out
   const int conn = ::accept(fd, nullptr, nullptr);
   const bool ok = conn >= 0 && serve(conn, pil);
   if (conn >= 0) ::close(conn);

@@ -154,7 +154,9 @@ Result<int> run(const PlantCliOptions& o) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+namespace {
+
+int program(int argc, char** argv) {
   CLI::App app{"robotenis-plant: simulated CiA 402 drives and the robot's plant on a SocketCAN bus"};
   PlantCliOptions o;
   app.add_option("--can", o.iface, "CAN interface (e.g. vcan0)")->required();
@@ -166,4 +168,10 @@ int main(int argc, char** argv) {
   app.add_option("--sync-timeout-ms", o.sync_timeout_ms,
                  "a drive without SYNC this long in Operation enabled faults and powers off (default 10)");
   return tools::run_cli(app, argc, argv, kProg, [&] { return run(o); });
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return robotenis::tools::guarded_main("robotenis-plant", [&] { return program(argc, argv); });
 }

@@ -91,11 +91,14 @@ Result<int> run_dynamics(const MotionOptions& o) {
   out.reserve(rows.size() * 160);
   char line[320];
   for (const TorqueRow& r : rows) {
-    std::snprintf(line, sizeof line, "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n", r.t, r.p.x(), r.p.y(),
-                  r.p.z(), r.alpha.x(), r.alpha.y(), r.alpha.z(), r.tau.x(), r.tau.y(), r.tau.z());
+    // 10 numbers of at most 24 characters each fit the line.
+    (void)std::snprintf(line, sizeof line, "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n", r.t, r.p.x(), r.p.y(),
+                        r.p.z(), r.alpha.x(), r.alpha.y(), r.alpha.z(), r.tau.x(), r.tau.y(), r.tau.z());
     out += line;
   }
-  std::fwrite(out.data(), 1, out.size(), stdout);
+  if (std::fwrite(out.data(), 1, out.size(), stdout) != out.size() || std::fflush(stdout) != 0) {
+    return make_error(Status::kIoError, "cannot write the torques to standard output");
+  }
   return 0;
 }
 
@@ -125,7 +128,7 @@ Result<int> run_models(MotionOptions o) {
       diff = std::max(diff, (profile[m][k].tau - profile[0][k].tau).cwiseAbs().maxCoeff());
     }
     char diff_text[32] = "-";
-    if (m > 0) std::snprintf(diff_text, sizeof diff_text, "%.1f %%", 100.0 * diff / full_peak);
+    if (m > 0) (void)std::snprintf(diff_text, sizeof diff_text, "%.1f %%", 100.0 * diff / full_peak);  // fits 32
     std::printf("%-9s %12.3f %12.3f %12.3f %22s\n", to_string(models[m]), peak.x(), peak.y(), peak.z(), diff_text);
   }
   std::printf("(paper, against a multibody model: its model within 12 %%, negligible forearms off by 48 %%)\n");

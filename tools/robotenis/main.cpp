@@ -4,7 +4,9 @@
 #include "commands.hpp"
 #include "tools/cli/cli_main.hpp"
 
-int main(int argc, char** argv) {
+namespace {
+
+int program(int argc, char** argv) {
   using namespace robotenis;
   CLI::App app{"robotenis: kinematics, dynamics and simulation of the RoboTenis Delta robot"};
   app.require_subcommand(1);
@@ -18,4 +20,10 @@ int main(int argc, char** argv) {
     }
     return make_error(Status::kInvalidArgument, "no subcommand (see robotenis --help)");
   });
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return robotenis::tools::guarded_main("robotenis", [&] { return program(argc, argv); });
 }
