@@ -56,23 +56,31 @@
 
 namespace robotenis::canopen {
 
+/// The master's defaults: a heartbeat every 10 ms; 20 ms for an SDO answer
+/// (a drive answers within a few ms); 100 ms for a boot-up and for the first
+/// TPDO after NMT start.
+inline constexpr std::uint16_t kDefaultHeartbeatProducer_ms = 10;
+inline constexpr std::uint64_t kDefaultSdoTimeout_us = 20000;
+inline constexpr std::uint64_t kDefaultBootTimeout_us = 100000;
+inline constexpr std::uint64_t kDefaultStartTimeout_us = 100000;
+
 struct MasterOptions {
   /// Heartbeat producer time written to each drive's 0x1017. [ms] 1..65535
-  std::uint16_t heartbeat_producer_ms = 10;
+  std::uint16_t heartbeat_producer_ms = kDefaultHeartbeatProducer_ms;
   /// Heartbeat consumer timeout. [µs] 0: 3 x the producer time.
   std::uint64_t heartbeat_timeout_us = 0;
   /// Time an SDO transfer may wait for its response. [µs] > 0
-  std::uint64_t sdo_timeout_us = 20000;
+  std::uint64_t sdo_timeout_us = kDefaultSdoTimeout_us;
   /// Times a timed-out SDO transfer is sent again before the node fails.
   std::uint8_t sdo_retries = 2;
   /// Send NMT reset communication to all nodes at start and wait for their boot-up.
   bool reset_nodes_on_start = true;
   /// Waiting for a boot-up longer than this starts the configuration anyway
   /// (a node that is not there then fails by SDO timeout). [µs]
-  std::uint64_t boot_timeout_us = 100000;
+  std::uint64_t boot_timeout_us = kDefaultBootTimeout_us;
   /// After NMT start, the first TPDO1 must arrive within this, or the node's
   /// configuration has failed (kConfiguration). [µs] > 0
-  std::uint64_t start_timeout_us = 100000;
+  std::uint64_t start_timeout_us = kDefaultStartTimeout_us;
   /// Frames read() takes from the bus at most in one call (bounds its time).
   std::uint32_t max_frames_per_read = 64;
 };

@@ -16,6 +16,7 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 
 #include "control/control_law.hpp"
@@ -63,8 +64,15 @@ struct TelemetryRecord {
   ControllerCounters counters{};
 };
 
-/// A quarter of a second of ticks; a consumer that drains less often loses the newest (counted).
-using TelemetryBuffer = TelemetryRing<TelemetryRecord, 256>;
+/// Records the telemetry ring holds. A board defines it for its RAM: a
+/// microcontroller whose consumer drains every tick needs a few (the MCU build
+/// sets 16); a Linux process whose logger may be late by ms keeps 256, a
+/// quarter of a second. A consumer that drains less often loses the newest (counted).
+#ifndef ROBOTENIS_TELEMETRY_RECORDS
+#define ROBOTENIS_TELEMETRY_RECORDS 256
+#endif
+inline constexpr std::size_t kTelemetryRecords = ROBOTENIS_TELEMETRY_RECORDS;
+using TelemetryBuffer = TelemetryRing<TelemetryRecord, kTelemetryRecords>;
 
 class Controller {
  public:

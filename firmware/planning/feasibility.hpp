@@ -20,10 +20,12 @@
 
 namespace robotenis {
 
+/// Share of the drives' torque limit a motion may use by default (the rest is
+/// the controller's margin for what the model does not know).
+inline constexpr double kDefaultTorqueMargin = 0.9;
+
 struct FeasibilityOptions {
-  /// Share of the drives' torque limit a motion may use (the rest is the
-  /// controller's margin for what the model does not know).
-  double torque_margin = 0.9;
+  double torque_margin = kDefaultTorqueMargin;
   double sample_period_s = 1e-3;
 };
 

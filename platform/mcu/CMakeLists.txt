@@ -53,7 +53,9 @@ file(GLOB ROBOTENIS_FIRMWARE_SOURCES CONFIGURE_DEPENDS ${ROBOTENIS_ROOT}/firmwar
 add_library(robotenis_mcu_firmware STATIC ${ROBOTENIS_FIRMWARE_SOURCES})
 target_include_directories(robotenis_mcu_firmware PUBLIC ${ROBOTENIS_ROOT}/firmware)
 target_link_libraries(robotenis_mcu_firmware PUBLIC Eigen3::Eigen PRIVATE robotenis_mcu_warnings)
-target_compile_definitions(robotenis_mcu_firmware PUBLIC EIGEN_NO_MALLOC EIGEN_MPL2_ONLY)
+# The images drain the telemetry ring every tick: 16 records are plenty, and
+# the 256 of a Linux process would take 84 KB of the RAM.
+target_compile_definitions(robotenis_mcu_firmware PUBLIC EIGEN_NO_MALLOC EIGEN_MPL2_ONLY ROBOTENIS_TELEMETRY_RECORDS=16)
 
 # The CANopen master and the frame arithmetic: firmware too (no OS, no heap).
 file(GLOB ROBOTENIS_CANOPEN_SOURCES CONFIGURE_DEPENDS ${ROBOTENIS_ROOT}/drivers/canopen/*.cpp)
