@@ -87,10 +87,7 @@ Result<std::unique_ptr<can::SocketCanBus>> open_drive_bus(const std::string& ifa
 Result<FwSetup> setup(const FwOptions& o, Motion& motion) {
   FwSetup s;
   ROBOTENIS_ASSIGN_OR_RETURN(s.params, config::load_robot(o.robot));
-  ROBOTENIS_ASSIGN_OR_RETURN(const std::vector<Vec3> waypoints, config::load_waypoints(o.motion));
-  ROBOTENIS_ASSIGN_OR_RETURN(const double vmax, config::parse_positive(o.vmax, "--vmax"));
-  ROBOTENIS_ASSIGN_OR_RETURN(const double amax, config::parse_positive(o.amax, "--amax"));
-  ROBOTENIS_TRY(config::build_valid_motion(waypoints, vmax, amax, DeltaKinematics(s.params), motion));
+  ROBOTENIS_TRY(config::load_valid_motion(o.motion, o.vmax, o.amax, DeltaKinematics(s.params), motion));
   ROBOTENIS_ASSIGN_OR_RETURN(s.controller, controller_config(o));
   ROBOTENIS_TRY(tools::check_interface_name(o.iface));
   if (o.priority < 0 || o.priority > kMaxFifoPriority) {

@@ -199,10 +199,7 @@ struct SimSetup {
 Result<SimSetup> setup(const SimCliOptions& o, Motion& motion) {
   SimSetup s;
   ROBOTENIS_ASSIGN_OR_RETURN(s.params, config::load_robot(o.robot));
-  ROBOTENIS_ASSIGN_OR_RETURN(const std::vector<Vec3> waypoints, config::load_waypoints(o.motion));
-  ROBOTENIS_ASSIGN_OR_RETURN(const double vmax, config::parse_positive(o.vmax, "--vmax"));
-  ROBOTENIS_ASSIGN_OR_RETURN(const double amax, config::parse_positive(o.amax, "--amax"));
-  ROBOTENIS_TRY(config::build_valid_motion(waypoints, vmax, amax, DeltaKinematics(s.params), motion));
+  ROBOTENIS_TRY(config::load_valid_motion(o.motion, o.vmax, o.amax, DeltaKinematics(s.params), motion));
   ROBOTENIS_ASSIGN_OR_RETURN(s.options.controller, controller_config(o, s.params));
   if (o.bus == "can") {
     s.options.bus = host_sim::SimBus::kCan;

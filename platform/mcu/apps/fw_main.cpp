@@ -101,18 +101,7 @@ void report(const Scheduler& scheduler) {
   put_kv("tick_ns_max", s.exec.max_ns);
   put_kv("tick_ns_mean", s.exec.mean_ns());
   put_kv("tick_ns_min", s.exec.min_ns);
-  for (std::size_t i = 0; i < scheduler.task_count(); ++i) {
-    const TaskStats* ts = scheduler.task_stats(i);
-    put("task=");
-    put(scheduler.task_name(i));
-    put(" max_ns=");
-    put_u64(ts->exec.max_ns);
-    put(" mean_ns=");
-    put_u64(ts->exec.mean_ns());
-    put(" failures=");
-    put_u64(ts->failures);
-    put("\n");
-  }
+  put_task_stats(scheduler);
   put_kv("overruns", s.overruns);
   put_kv("late_starts", s.late_starts);
   put_kv("task_failures", s.task_failures);

@@ -76,18 +76,7 @@ void report(const Scheduler& scheduler) {
   put_kv("ticks", s.ticks);
   put_kv("tick_ns_max", s.exec.max_ns);
   put_kv("tick_ns_mean", s.exec.mean_ns());
-  for (std::size_t i = 0; i < scheduler.task_count(); ++i) {
-    const TaskStats* ts = scheduler.task_stats(i);
-    put("task=");
-    put(scheduler.task_name(i));
-    put(" max_ns=");
-    put_u64(ts->exec.max_ns);
-    put(" mean_ns=");
-    put_u64(ts->exec.mean_ns());
-    put(" failures=");
-    put_u64(ts->failures);
-    put("\n");
-  }
+  put_task_stats(scheduler);
   put_kv("state", static_cast<std::uint64_t>(g_controller.state()));
   put_kv("stop_reason", static_cast<std::uint64_t>(g_controller.telemetry().stop_reason));
   const canopen::MasterStats& m = g_master.stats();

@@ -65,4 +65,19 @@ void put_kv(const char* key, std::uint64_t value) {
   put_char('\n');
 }
 
+void put_task_stats(const Scheduler& scheduler) {
+  for (std::size_t i = 0; i < scheduler.task_count(); ++i) {
+    const TaskStats* ts = scheduler.task_stats(i);
+    put("task=");
+    put(scheduler.task_name(i));
+    put(" max_ns=");
+    put_u64(ts->exec.max_ns);
+    put(" mean_ns=");
+    put_u64(ts->exec.mean_ns());
+    put(" failures=");
+    put_u64(ts->failures);
+    put("\n");
+  }
+}
+
 }  // namespace robotenis::mcu

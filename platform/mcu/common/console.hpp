@@ -5,6 +5,8 @@
 
 #include <cstdint>
 
+#include "scheduler/scheduler.hpp"
+
 namespace robotenis::mcu {
 
 /// Where the console's bytes go; the board sets it before the first write.
@@ -17,5 +19,7 @@ void put_i64(std::int64_t value);
 void put_hex32(std::uint32_t value);
 /// One line `key=value` (the form the test scripts read).
 void put_kv(const char* key, std::uint64_t value);
+/// One line a task of `scheduler`: `task=NAME max_ns=.. mean_ns=.. failures=..`.
+void put_task_stats(const Scheduler& scheduler);
 
 }  // namespace robotenis::mcu
