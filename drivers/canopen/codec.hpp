@@ -14,6 +14,7 @@
 
 #include "core/status.hpp"
 #include "drivers/can/can_frame.hpp"
+#include "params/robot_params.hpp"
 
 namespace robotenis::canopen {
 
@@ -27,7 +28,8 @@ inline constexpr std::uint32_t kCobSdoResponseBase = 0x580;  // + node id, serve
 inline constexpr std::uint32_t kCobSdoRequestBase = 0x600;   // + node id, client -> server
 inline constexpr std::uint32_t kCobHeartbeatBase = 0x700;    // + node id
 
-inline constexpr std::uint8_t kMaxNodeId = 127;
+/// CiA 301 node ids are 1..127; the range has one owner, the robot parameters.
+inline constexpr std::uint8_t kMaxNodeId = kMaxCanNodeId;
 /// The function code is the top 4 of the 11 bits, the node id the low 7.
 inline constexpr std::uint32_t kCobFunctionMask = 0x780;
 inline constexpr std::uint32_t kCobNodeMask = 0x07F;
