@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <initializer_list>
+#include <limits>
 
 #include "drivers/can/can_frame.hpp"
 #include "drivers/can/memory_bus.hpp"
@@ -432,7 +433,7 @@ TEST(CanopenUnits, CountsToJointRadiansThroughTheGear) {
   LONGS_EQUAL(INT32_MIN, c);
   c = 77;
   STATUS_EQUAL(Status::kInvalidArgument, u.rad_s_to_counts_s(std::nan(""), c));
-  STATUS_EQUAL(Status::kInvalidArgument, u.rad_s_to_counts_s(INFINITY, c));
+  STATUS_EQUAL(Status::kInvalidArgument, u.rad_s_to_counts_s(std::numeric_limits<double>::infinity(), c));
   LONGS_EQUAL(77, c);
   DOUBLES_EQUAL(2.0 * kPi, u.counts_s_to_rad_s(1310720), 1e-14);
 

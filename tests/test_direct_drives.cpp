@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 
 #include "host_sim/direct_drives.hpp"
 #include "host_sim/plant.hpp"
@@ -152,7 +153,8 @@ TEST(DirectDrives, NonFiniteVelocityIsRejectedAndNothingApplied) {
   DriveFeedback fb;
   CHECK(b.drives.read(b.now_us, fb) == Status::kOk);
   CHECK(b.drives.write(b.now_us, command(0.0, std::nan(""), 0.0, true)) == Status::kInvalidArgument);
-  CHECK(b.drives.write(b.now_us, command(INFINITY, 0.0, 0.0, true)) == Status::kInvalidArgument);
+  CHECK(b.drives.write(b.now_us, command(std::numeric_limits<double>::infinity(), 0.0, 0.0, true)) ==
+        Status::kInvalidArgument);
   b.drives.advance_one_tick();
   b.now_us += 1000;
   a.tick(hold);

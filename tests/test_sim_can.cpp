@@ -66,7 +66,7 @@ TEST(SimOverCan, TracksLikeTheDirectDrives) {
     std::printf("\n  mass x%.1f: direct max %.4f rms %.4f mm, can max %.4f rms %.4f mm", scale, d.max_position_error_mm,
                 d.rms_position_error_mm, c.max_position_error_mm, c.rms_position_error_mm);
     CHECK(c.completed);
-    CHECK_EQUAL("can", c.bus);
+    STRCMP_EQUAL("can", c.bus.c_str());
     // The same run but for the bring-up over the bus: measured within 0.0001 mm and 0.2 % of
     // each other. Within 1 %, plus a quarter of an encoder count for the nominal figures,
     // which sit at the encoder's resolution.
