@@ -19,6 +19,7 @@
 #include "controller/controller.hpp"
 #include "golden/golden_cases.hpp"
 #include "scheduler/scheduler.hpp"
+#include "system/controller_stack.hpp"
 
 namespace robotenis::mcu {
 namespace {
@@ -32,10 +33,10 @@ constexpr double kTimeoutMargin_s = 2.0;
 // Everything lives in static storage, built before the tick starts.
 const RobotParams g_params{};
 ModelDrives g_drives{g_params};
-Controller g_controller;
+ControllerStack g_stack;  // the controller and its scheduler, as every program assembles them
+Controller& g_controller = g_stack.controller();
 Motion g_motion;
 BoardClock g_clock;
-Scheduler* g_scheduler = nullptr;
 
 volatile bool g_done = false;
 std::uint64_t g_ticks = 0;
@@ -47,7 +48,7 @@ void stop_drives() { g_drives.emergency_disable(); }
 // The tick interrupt: the scheduler's tick is the handler; the in-image
 // drives then integrate the period (the robot, outside the controller).
 void on_tick() {
-  (void)g_scheduler->tick();  // its statistics count every failure and overrun
+  (void)g_stack.tick();  // its statistics count every failure and overrun
   const ControllerTelemetry& tm = g_controller.telemetry();
   g_drives.advance(tm.tau_d_Nm);
   if (tm.state == ControllerState::kRunning && tm.segment > 0) {
@@ -64,17 +65,15 @@ void on_tick() {
   }
 }
 
-Result<void> assemble(Scheduler& scheduler) {
+Result<void> assemble() {
   ROBOTENIS_TRY(golden::build_motion(golden::kMotion, g_motion));
   Vec3 start = Vec3::Zero();
   ROBOTENIS_ASSIGN_OR_RETURN(start, DeltaKinematics(g_params).inverse(g_motion.segment(0).start()));
   g_drives.reset(start);
   const ControllerConfig config{};
-  ROBOTENIS_TRY(g_controller.configure(g_params, config, g_drives));
-  ROBOTENIS_TRY(g_controller.load_motion(g_motion));
-  ROBOTENIS_TRY(g_controller.add_tasks(scheduler));
-  ROBOTENIS_TRY(scheduler.start());
-  ROBOTENIS_TRY(g_controller.start());
+  ROBOTENIS_TRY(g_stack.assemble(g_params, config, g_drives, g_clock));
+  ROBOTENIS_TRY(g_stack.load_motion(g_motion));
+  ROBOTENIS_TRY(g_stack.start());
   g_max_ticks = static_cast<std::uint64_t>(
       std::ceil((g_motion.duration_s() + config.settle_s + kTimeoutMargin_s) / g_params.control_period_s));
   return {};
@@ -125,11 +124,7 @@ int mcu_main() {
   set_fault_action(&stop_drives);
   put_kv("calibration_instructions", kCalibrationInstructions);
   put_kv("calibration_ns", calibrate_clock_ns());
-  SchedulerConfig sc;
-  sc.period_ns = static_cast<std::uint64_t>(std::llround(g_params.control_period_s * kNsPerSecond));
-  static Scheduler scheduler(g_clock, sc);
-  g_scheduler = &scheduler;
-  const Result<void> assembled = assemble(scheduler);
+  const Result<void> assembled = assemble();
   if (!assembled.ok()) {
     put("robotenis-fw: assembly failed: ");
     put(to_string(assembled.status()));
@@ -138,7 +133,7 @@ int mcu_main() {
     put("\n");
     return static_cast<int>(kExitTestFailed);
   }
-  if (!board_tick_start(sc.period_ns, &on_tick)) {
+  if (!board_tick_start(g_stack.period_ns(), &on_tick)) {
     put("robotenis-fw: the tick period does not fit the timer\n");
     return static_cast<int>(kExitTestFailed);
   }
@@ -151,9 +146,9 @@ int mcu_main() {
   put_kv("tick_stack_high_water_bytes", stack_high_water_bytes());
   put_kv("stack_high_water_bytes",
          setup_stack_bytes > stack_high_water_bytes() ? setup_stack_bytes : stack_high_water_bytes());
-  report(scheduler);
+  report(g_stack.scheduler());
   const bool done = g_controller.state() == ControllerState::kDone;
-  const bool ok = done && scheduler.stats().overruns == 0 && !stack_exhausted();
+  const bool ok = done && g_stack.scheduler().stats().overruns == 0 && !stack_exhausted();
   put(ok ? "robotenis-fw: PASS\n" : "robotenis-fw: FAIL\n");
   return static_cast<int>(ok ? kExitOk : kExitTestFailed);
 }

@@ -19,11 +19,11 @@
 #include "drivers/canopen/cia402_master.hpp"
 #include "golden/golden_cases.hpp"
 #include "scheduler/scheduler.hpp"
+#include "system/controller_stack.hpp"
 
 namespace robotenis::mcu {
 namespace {
 
-constexpr double kNsPerSecond = 1e9;
 constexpr std::uint64_t kUsPerTick = 1000;
 constexpr double kTimeoutMargin_s = 2.0;
 
@@ -33,10 +33,10 @@ std::uint64_t tick_micros() { return g_ticks * kUsPerTick; }
 
 SlcanUartBus g_bus(&tick_micros);
 canopen::Cia402Master g_master(g_bus);
-Controller g_controller;
+ControllerStack g_stack;  // the controller and its scheduler, as every program assembles them
+Controller& g_controller = g_stack.controller();
 Motion g_motion;
 BoardClock g_clock;
-Scheduler* g_scheduler = nullptr;
 volatile bool g_done = false;
 std::uint64_t g_max_ticks = 0;
 
@@ -47,7 +47,7 @@ void stop_drives() {
 }
 
 void on_tick() {
-  (void)g_scheduler->tick();  // failures and overruns are in its statistics
+  (void)g_stack.tick();  // failures and overruns are in its statistics
   static TelemetryRecord record;
   while (g_controller.telemetry_buffer().pop(record)) {
   }
@@ -57,15 +57,13 @@ void on_tick() {
   }
 }
 
-Result<void> assemble(Scheduler& scheduler) {
+Result<void> assemble() {
   ROBOTENIS_TRY(golden::build_motion(golden::kMotion, g_motion));
   ROBOTENIS_TRY(g_master.configure(g_params));
   const ControllerConfig config{};
-  ROBOTENIS_TRY(g_controller.configure(g_params, config, g_master));
-  ROBOTENIS_TRY(g_controller.load_motion(g_motion));
-  ROBOTENIS_TRY(g_controller.add_tasks(scheduler));
-  ROBOTENIS_TRY(scheduler.start());
-  ROBOTENIS_TRY(g_controller.start());
+  ROBOTENIS_TRY(g_stack.assemble(g_params, config, g_master, g_clock));
+  ROBOTENIS_TRY(g_stack.load_motion(g_motion));
+  ROBOTENIS_TRY(g_stack.start());
   g_max_ticks = static_cast<std::uint64_t>(
       std::ceil((g_motion.duration_s() + config.settle_s + kTimeoutMargin_s) / g_params.control_period_s));
   return {};
@@ -103,11 +101,7 @@ int mcu_main() {
   using namespace robotenis::mcu;
   put("robotenis-pil: controller and CiA 402 master on the Cortex-M7, the plant on the host\n");
   set_fault_action(&stop_drives);
-  SchedulerConfig sc;
-  sc.period_ns = static_cast<std::uint64_t>(std::llround(g_params.control_period_s * kNsPerSecond));
-  static Scheduler scheduler(g_clock, sc);
-  g_scheduler = &scheduler;
-  const Result<void> assembled = assemble(scheduler);
+  const Result<void> assembled = assemble();
   if (!assembled.ok()) {
     put("robotenis-pil: assembly failed: ");
     put(assembled.error().what);
@@ -124,7 +118,7 @@ int mcu_main() {
     wait_for_interrupt();
   }
   disable_interrupts();
-  report(scheduler);
+  report(g_stack.scheduler());
   const bool ok = g_controller.state() == ControllerState::kDone && !stack_exhausted();
   put(ok ? "robotenis-pil: PASS\n" : "robotenis-pil: FAIL\n");
   return static_cast<int>(ok ? kExitOk : kExitTestFailed);
