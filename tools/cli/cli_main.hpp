@@ -11,10 +11,22 @@
 
 namespace robotenis::tools {
 
-/// Exit status of a run that failed on bad input (a failed Result from the body, a bad option).
-inline constexpr int kExitBadInput = 2;
+// The exit statuses of every program (robotenis, robotenis-fw, robotenis-plant),
+// the same meaning in each:
+//   0  done: the run did what it was asked
+//   1  a failure at run time that is not the robot's (I/O, the OS, an internal error)
+//   2  bad input: an option, a file or a motion was refused; nothing moved
+//   3  the robot was stopped before the end, in a controlled stop (its reason is reported)
+//   4  the stop was not controlled: a workspace or joint limit was touched, or a
+//      drive did not end disabled (reported with what was touched)
 /// Exit status of a run that failed at run time (the body returns it itself).
 inline constexpr int kExitFailure = 1;
+/// Exit status of a run that failed on bad input (a failed Result from the body, a bad option).
+inline constexpr int kExitBadInput = 2;
+/// Exit status of a run that ended in a controlled stop before the motion's end.
+inline constexpr int kExitStopped = 3;
+/// Exit status of a run whose stop touched a limit or left a drive enabled.
+inline constexpr int kExitUncontrolled = 4;
 
 /// Prints "prog: error: <message>" on stderr.
 void print_error(const char* prog, const Error& e);
