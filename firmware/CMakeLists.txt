@@ -9,6 +9,7 @@ add_library(robotenis_firmware STATIC
   trajectory/trajectory.cpp
   trajectory/path_stop.cpp
   control/control_law.cpp
+  control/loop_stability.cpp
   supervision/supervisor.cpp
   controller/controller_config.cpp
   controller/feedback_estimator.cpp

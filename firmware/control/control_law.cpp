@@ -40,14 +40,8 @@ Result<ControlLaw> ControlLaw::make(const ControlGains& gains, const DriveParams
   if (!std::isfinite(gains.kp_per_s) || gains.kp_per_s < 0.0) {
     return Error{Status::kInvalidArgument, 0, "Kp must be >= 0 [1/s]", gains.kp_per_s, 0.0};
   }
-  if (gains.kp_per_s > kMaxKp_per_s) {
-    return Error{Status::kInvalidArgument, 0, "Kp above its bound [1/s]", gains.kp_per_s, kMaxKp_per_s};
-  }
   if (!std::isfinite(gains.kd) || gains.kd < 0.0) {
     return Error{Status::kInvalidArgument, 0, "Kd must be >= 0", gains.kd, 0.0};
-  }
-  if (gains.kd > kMaxKd) {
-    return Error{Status::kInvalidArgument, 0, "Kd above its bound", gains.kd, kMaxKd};
   }
   if (!std::isfinite(drive.velocity_gain_Nms_per_rad) || drive.velocity_gain_Nms_per_rad <= 0.0) {
     return Error{Status::kInvalidArgument, 0, "K_V must be > 0 [N m s/rad]", drive.velocity_gain_Nms_per_rad, 0.0};

@@ -37,8 +37,8 @@ inline constexpr double kDefaultKd = 2.0;
 
 struct ControlGains {
   ControlForm form = ControlForm::kFfpdVel;
-  // Defaults tuned on the reference robot in the simulation: the loop goes
-  // ringing near Kp = 1800 /s (with Kd = 2) and near Kd = 11 (with Kp = 400 /s).
+  // Defaults tuned on the reference robot in the simulation. Their bounds
+  // follow from the loop's stability (control/loop_stability.hpp).
   double kp_per_s = kDefaultKp_per_s;  // [1/s] position gain, alpha error to velocity reference
   double kd = kDefaultKd;              // [-] velocity-error gain; damps the position loop
   // K_V (for tau_d / K_V) and the clamp of the reference are the drives' own:
@@ -61,14 +61,10 @@ struct ControlOutput {
 
 class ControlLaw {
  public:
-  /// Upper bounds of the gains, far enough above the defaults to tune, low
-  /// enough that a typing error cannot make the loop violently unstable (on the
-  /// reference robot it rings from Kp ~ 1800 /s, or Kd ~ 11).
-  static constexpr double kMaxKp_per_s = 1000.0;
-  static constexpr double kMaxKd = 8.0;
-
   /// The law of `gains` for the drives `drive` (their K_V and velocity limit).
-  /// @retval kInvalidArgument  a gain is negative, above its bound or not finite, or K_V / limit not > 0
+  /// How large the gains may be depends on the robot and the period: the
+  /// controller checks them against LoopStability (control/loop_stability.hpp).
+  /// @retval kInvalidArgument  a gain is negative or not finite, or K_V / limit not > 0
   static Result<ControlLaw> make(const ControlGains& gains, const DriveParams& drive);
   ControlLaw() = default;
 

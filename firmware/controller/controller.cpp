@@ -39,6 +39,10 @@ Result<void> Controller::configure(const RobotParams& params, const ControllerCo
   ROBOTENIS_TRY(validate(params));
   ROBOTENIS_TRY(validate(config));
   ROBOTENIS_ASSIGN_OR_RETURN(law_, ControlLaw::make(config.gains, params.drive));
+  if (config.refuse_unstable_gains) {
+    ROBOTENIS_ASSIGN_OR_RETURN(const LoopStability loop, make_loop_stability(params, config.loop_robustness));
+    ROBOTENIS_TRY(loop.check(config.gains));
+  }
   const double period = params.control_period_s;
   params_ = params;
   estimator_ = FeedbackEstimator(period);

@@ -3,6 +3,7 @@
 #pragma once
 
 #include "control/control_law.hpp"
+#include "control/loop_stability.hpp"
 #include "core/status.hpp"
 #include "dynamics/inverse_dynamics.hpp"
 #include "supervision/supervisor.hpp"
@@ -24,6 +25,12 @@ inline constexpr double kDefaultStartTolerance_m = 0.002;
 
 struct ControllerConfig {
   ControlGains gains{};
+  /// What the gains must stand: configure() refuses gains whose linearised
+  /// loop is not stable over this inertia range and gain margin.
+  LoopRobustness loop_robustness{};
+  /// false only to measure the stability boundary itself in the simulation
+  /// (tests/test_stop_sim.cpp): the gains are then taken as they are.
+  bool refuse_unstable_gains = true;
   DynamicsModel model = DynamicsModel::kFull;
   /// The feed-forward is computed for the instant its command acts: one tick of
   /// transport delay plus half a tick of zero-order hold, in control periods.

@@ -1,0 +1,221 @@
+#include "control/loop_stability.hpp"
+
+#include <cmath>
+#include <limits>
+
+#include <Eigen/Eigenvalues>
+
+#include "dynamics/inverse_dynamics.hpp"
+#include "kinematics/kinematics.hpp"
+
+namespace robotenis {
+namespace {
+
+// Inertias sampled (log-spaced, ends included) over a range: the boundary in
+// Kp and Kd moves smoothly with the inertia (tests/test_loop_stability.cpp),
+// so that 33 samples see any unstable sub-range wider than ~3 %.
+constexpr int kInertiaSamples = 33;
+// The gain margin is checked at the loop gain 1, at the margin and halfway.
+constexpr int kGainSamples = 3;
+// Bisection of a bound: 40 halvings of the bracket, far below any tolerance.
+constexpr int kBisections = 40;
+constexpr double kFirstBracket = 100.0;
+constexpr double kLargestGain = 1e6;
+
+RobotParams without_gravity(const RobotParams& params) {
+  RobotParams p = params;
+  p.inertia.gravity_mps2 = 0.0;
+  return p;
+}
+
+// Mass matrix from prepared kinematics and (gravity-free) dynamics.
+Result<Mat3> mass_matrix(const DeltaKinematics& kin, const InverseDynamics& dyn, const Vec3& p_m) {
+  const Result<Vec3> alpha = kin.inverse(p_m);
+  if (!alpha.ok()) return alpha.error();
+  const PoseTerms t = kin.pose_terms(p_m, *alpha);
+  Mat3 m;
+  for (int j = 0; j < kNumArms; ++j) {
+    JointMotion jm;
+    jm.alpha_rad = *alpha;
+    jm.alpha_ddot_rad_s2 = Vec3::Unit(j);
+    // At rest the loop constraint d_i . p'' = (d_i . e_i) alpha''_i has the
+    // form of the velocity relation.
+    const Vec3 p_ddot = kin.cartesian_velocity(t, jm.alpha_ddot_rad_s2);
+    const Result<DynamicsResult> r = dyn.compute(t, jm, Vec3::Zero(), p_ddot);
+    if (!r.ok()) return r.error();
+    m.col(j) = r->tau_Nm;
+  }
+  return m;
+}
+
+// c[0] z^n + ... + c[n] divided by (z - 1), which must be one of its roots.
+void deflate_unit_root(std::array<double, 5>& c, int degree) {
+  double carry = 0.0;
+  for (int i = 0; i < degree; ++i) {
+    carry = c[static_cast<std::size_t>(i)] + carry;
+    c[static_cast<std::size_t>(i)] = carry;
+  }
+  c[static_cast<std::size_t>(degree)] = 0.0;
+}
+
+}  // namespace
+
+Result<Mat3> joint_mass_matrix(const RobotParams& params, const Vec3& p_m) {
+  const RobotParams p = without_gravity(params);
+  return mass_matrix(DeltaKinematics(p), InverseDynamics(p, DynamicsModel::kFull), p_m);
+}
+
+Result<JointInertiaRange> joint_inertia_range(const RobotParams& params) {
+  const RobotParams p = without_gravity(params);
+  const DeltaKinematics kin(p);
+  const InverseDynamics dyn(p, DynamicsModel::kFull);
+  const Limits& l = params.limits;
+  JointInertiaRange range{std::numeric_limits<double>::infinity(), 0.0};
+  constexpr int n = kInertiaGridPoints;
+  for (int ix = 0; ix < n; ++ix) {
+    for (int iy = 0; iy < n; ++iy) {
+      for (int iz = 0; iz < n; ++iz) {
+        const std::array<int, 3> i{ix, iy, iz};
+        Vec3 pt;
+        for (std::size_t k = 0; k < 3; ++k) {
+          const double s = static_cast<double>(i[k]) / (n - 1);
+          pt[static_cast<Eigen::Index>(k)] = l.workspace_min_m[k] + s * (l.workspace_max_m[k] - l.workspace_min_m[k]);
+        }
+        const Result<Mat3> m = mass_matrix(kin, dyn, pt);
+        if (!m.ok()) continue;
+        Eigen::SelfAdjointEigenSolver<Mat3> eig;
+        eig.computeDirect(0.5 * (*m + m->transpose()), Eigen::EigenvaluesOnly);
+        range.min_kgm2 = std::fmin(range.min_kgm2, eig.eigenvalues().minCoeff());
+        range.max_kgm2 = std::fmax(range.max_kgm2, eig.eigenvalues().maxCoeff());
+      }
+    }
+  }
+  if (!(range.min_kgm2 > 0.0) || !(range.max_kgm2 >= range.min_kgm2)) {
+    return Error{Status::kUnreachable, 0, "no point of the workspace box has a positive joint inertia", 0.0, 0.0};
+  }
+  return range;
+}
+
+bool schur_stable(const std::array<double, 5>& c_in, int degree) {
+  std::array<double, 5> c = c_in;
+  for (int n = degree; n > 0; --n) {
+    const auto un = static_cast<std::size_t>(n);
+    const double k = c[un] / c[0];
+    if (!std::isfinite(k) || !(std::fabs(k) < 1.0)) return false;
+    std::array<double, 5> next{};
+    for (std::size_t i = 0; i < un; ++i) next[i] = c[i] - k * c[un - i];
+    c = next;
+  }
+  return true;
+}
+
+std::array<double, 5> loop_polynomial(double inertia_kgm2, double kp_per_s, double kd, double velocity_gain_Nms_per_rad,
+                                      double period_s, double loop_gain) {
+  const double t = period_s;
+  const double tau_m = inertia_kgm2 / velocity_gain_Nms_per_rad;
+  const double a = std::exp(-t / tau_m);
+  const double b1 = tau_m * (1.0 - a);
+  const double b2 = t - b1;
+  const double c0 = b1 * (1.0 - a) - a * b2;
+  // z^2 (z - 1)(z - a) = z^4 - (1 + a) z^3 + a z^2
+  // g (p1 z + p0)(b2 z + c0) = g (p1 b2 z^2 + (p1 c0 + p0 b2) z + p0 c0)
+  const double p1 = loop_gain * (kp_per_s + kd / t);
+  const double p0 = loop_gain * (-kd / t);
+  return {1.0, -(1.0 + a), a + p1 * b2, p1 * c0 + p0 * b2, p0 * c0};
+}
+
+bool loop_stable(double inertia_kgm2, double kp_per_s, double kd, double velocity_gain_Nms_per_rad, double period_s,
+                 double gain) {
+  std::array<double, 5> c = loop_polynomial(inertia_kgm2, kp_per_s, kd, velocity_gain_Nms_per_rad, period_s, gain);
+  if (kp_per_s == 0.0) {
+    // No position feedback: the position integrates (a root at z = 1, which
+    // is the law's choice, not an instability); the rest must be stable.
+    deflate_unit_root(c, 4);
+    return schur_stable(c, 3);
+  }
+  return schur_stable(c, 4);
+}
+
+bool LoopStability::stable_over(double lo, double hi, double kp, double kd, double gain) const {
+  for (int i = 0; i < kInertiaSamples; ++i) {
+    const double s = static_cast<double>(i) / (kInertiaSamples - 1);
+    const double inertia = lo * std::pow(hi / lo, s);
+    if (!loop_stable(inertia, kp, kd, kv_, period_, gain)) return false;
+  }
+  return true;
+}
+
+bool LoopStability::accepts(double kp_per_s, double kd) const {
+  const double lo = robust_.inertia_low * model_.min_kgm2;
+  const double hi = robust_.inertia_high * model_.max_kgm2;
+  for (int i = 0; i < kGainSamples; ++i) {
+    const double g = 1.0 + (robust_.gain_margin - 1.0) * static_cast<double>(i) / (kGainSamples - 1);
+    if (!stable_over(lo, hi, kp_per_s, kd, g)) return false;
+  }
+  return true;
+}
+
+bool LoopStability::nominally_stable(double kp_per_s, double kd) const {
+  return stable_over(model_.min_kgm2, model_.max_kgm2, kp_per_s, kd, 1.0);
+}
+
+namespace {
+// The largest x >= 0 with ok(x), assuming ok holds on [0, bound] only.
+template <typename Ok>
+double largest(const Ok& ok) {
+  if (!ok(0.0)) return 0.0;
+  double lo = 0.0;
+  double hi = kFirstBracket;
+  while (ok(hi)) {
+    lo = hi;
+    hi *= 2.0;
+    if (hi > kLargestGain) return kLargestGain;
+  }
+  for (int i = 0; i < kBisections; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (ok(mid) ? lo : hi) = mid;
+  }
+  return lo;
+}
+}  // namespace
+
+double LoopStability::max_kp_per_s(double kd) const {
+  return largest([&](double kp) { return accepts(kp, kd); });
+}
+
+double LoopStability::max_kd(double kp_per_s) const {
+  return largest([&](double kd) { return accepts(kp_per_s, kd); });
+}
+
+Result<void> LoopStability::check(const ControlGains& gains) const {
+  if (accepts(gains.kp_per_s, gains.kd)) return {};
+  const double kp_bound = max_kp_per_s(gains.kd);
+  const double lo = robust_.inertia_low * model_.min_kgm2;
+  const double hi = robust_.inertia_high * model_.max_kgm2;
+  Error e;
+  if (kp_bound > 0.0 && gains.kp_per_s > kp_bound) {
+    e = Error{Status::kInvalidArgument, 0, "Kp above its stability bound [1/s]", gains.kp_per_s, kp_bound};
+    return with_context(
+        e, "with Kd = %g the loop must stay stable for joint inertia %.3f..%.3f kg m^2 and loop gain x%.2f", gains.kd,
+        lo, hi, robust_.gain_margin);
+  }
+  e = Error{Status::kInvalidArgument, 0, "Kd above its stability bound", gains.kd, max_kd(gains.kp_per_s)};
+  return with_context(
+      e, "with Kp = %g /s the loop must stay stable for joint inertia %.3f..%.3f kg m^2 and loop gain x%.2f",
+      gains.kp_per_s, lo, hi, robust_.gain_margin);
+}
+
+Result<LoopStability> make_loop_stability(const RobotParams& params, const LoopRobustness& robustness) {
+  if (!(robustness.inertia_low > 0.0 && robustness.inertia_low <= 1.0) ||
+      !(robustness.inertia_high >= 1.0 && std::isfinite(robustness.inertia_high))) {
+    return Error{Status::kInvalidArgument, 0, "loop robustness: inertia factors must be 0 < low <= 1 <= high",
+                 robustness.inertia_low, robustness.inertia_high};
+  }
+  if (!(robustness.gain_margin >= 1.0 && std::isfinite(robustness.gain_margin))) {
+    return Error{Status::kInvalidArgument, 0, "loop robustness: gain margin must be >= 1", robustness.gain_margin, 1.0};
+  }
+  ROBOTENIS_ASSIGN_OR_RETURN(const JointInertiaRange range, joint_inertia_range(params));
+  return LoopStability(range, robustness, params.drive.velocity_gain_Nms_per_rad, params.control_period_s);
+}
+
+}  // namespace robotenis
