@@ -164,7 +164,7 @@ TEST(LoopStability, DefaultGainsAcceptedUnstableOnesRefusedByName) {
   const Result<void> r = ls->check(fast);
   CHECK(r.status() == Status::kInvalidArgument);
   const std::string text = message(r.error());
-  CHECK_TEXT(text.find("Kp above its stability bound") != std::string::npos, text.c_str());
+  CHECK_TEXT(text.find("Kp above its bound for a stable loop") != std::string::npos, text.c_str());
   CHECK_TEXT(text.find("Kd = 0") != std::string::npos, text.c_str());
   CHECK_TEXT(text.find("inertia") != std::string::npos, text.c_str());
   // The bound in the error is the largest accepted Kp: just under it passes, just over it not.
@@ -175,7 +175,7 @@ TEST(LoopStability, DefaultGainsAcceptedUnstableOnesRefusedByName) {
   damped.kd = 12.0;
   const Result<void> rd = ls->check(damped);
   CHECK(rd.status() == Status::kInvalidArgument);
-  CHECK_TEXT(message(rd.error()).find("Kd above its stability bound") != std::string::npos,
+  CHECK_TEXT(message(rd.error()).find("Kd above its bound for a stable loop") != std::string::npos,
              message(rd.error()).c_str());
   CHECK(ls->accepts(400.0, 0.99 * rd.error().limit));
 }

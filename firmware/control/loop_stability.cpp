@@ -194,12 +194,12 @@ Result<void> LoopStability::check(const ControlGains& gains) const {
   const double hi = robust_.inertia_high * model_.max_kgm2;
   Error e;
   if (kp_bound > 0.0 && gains.kp_per_s > kp_bound) {
-    e = Error{Status::kInvalidArgument, 0, "Kp above its stability bound [1/s]", gains.kp_per_s, kp_bound};
+    e = Error{Status::kInvalidArgument, 0, "Kp above its bound for a stable loop [1/s]", gains.kp_per_s, kp_bound};
     return with_context(
         e, "with Kd = %g the loop must stay stable for joint inertia %.3f..%.3f kg m^2 and loop gain x%.2f", gains.kd,
         lo, hi, robust_.gain_margin);
   }
-  e = Error{Status::kInvalidArgument, 0, "Kd above its stability bound", gains.kd, max_kd(gains.kp_per_s)};
+  e = Error{Status::kInvalidArgument, 0, "Kd above its bound for a stable loop", gains.kd, max_kd(gains.kp_per_s)};
   return with_context(
       e, "with Kp = %g /s the loop must stay stable for joint inertia %.3f..%.3f kg m^2 and loop gain x%.2f",
       gains.kp_per_s, lo, hi, robust_.gain_margin);
