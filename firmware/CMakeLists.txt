@@ -11,11 +11,13 @@ add_library(robotenis_firmware STATIC
   control/control_law.cpp
   control/loop_stability.cpp
   supervision/supervisor.cpp
+  supervision/excursion_monitor.cpp
   controller/controller_config.cpp
   controller/feedback_estimator.cpp
   controller/reference_generator.cpp
   controller/joint_reference.cpp
   controller/sequencer.cpp
+  controller/stop_planner.cpp
   controller/controller.cpp
   planning/poly_segment.cpp
   planning/pass_through.cpp

@@ -15,7 +15,10 @@
 
 #include "control/loop_stability.hpp"
 #include "controller/controller.hpp"
+#include "config/motion_file.hpp"
+#include "host_sim/drive_side.hpp"
 #include "host_sim/simulation.hpp"
+#include "system/controller_stack.hpp"
 
 #include <Eigen/Eigenvalues>
 
@@ -125,4 +128,209 @@ TEST(LoopBoundaryInSim, PredictedBoundaryMatchesTheSimulatedRobot) {
     DOUBLES_EQUAL(1.0, kd_sim / kd_pred, 0.02);
     DOUBLES_EQUAL(1.0, kp0_sim / kp0_pred, 0.02);
   }
+}
+
+// ---------------------------------------------------------------------------
+// The stops, flown on the simulated robot: from a trigger at a chosen instant
+// of the table-tennis motion to the drives' disable, the plant truth against
+// the workspace box and the joint limits.
+
+namespace {
+
+const std::vector<Vec3> kWaypoints = [] {
+  const Result<std::vector<Vec3>> w = config::load_waypoints("");
+  return w.ok() ? *w : std::vector<Vec3>{};
+}();
+
+const Motion& tabletennis() {
+  static Motion motion;
+  static bool built = false;
+  if (!built) {
+    CHECK(kWaypoints.size() == 21);
+    CHECK(motion.build(kWaypoints.data(), static_cast<int>(kWaypoints.size()), 4.0, 98.1).ok());
+    built = true;
+  }
+  return motion;
+}
+
+class TickClock final : public Clock {
+ public:
+  void set(std::uint64_t ns) { ns_ = ns; }
+
+ private:
+  std::uint64_t DoNowNs() const override { return ns_; }
+  std::uint64_t ns_ = 0;
+};
+
+struct StopCase {
+  const char* name;
+  host_sim::SimBus bus = host_sim::SimBus::kDirect;
+  host_sim::BusFault fault{};         // with kCan
+  StopReason request = StopReason::kNone;  // requested of the controller at `at_s`
+  double at_s = 0.0;
+  double mass_scale = 1.0;
+  const Motion* motion = nullptr;  // default: the table-tennis motion
+  Vec3 kick_m_s = Vec3::Zero();    // at `at_s` the plant is set moving at this velocity
+  int request_after_ticks = 0;     // the request this many ticks after `at_s`
+};
+
+struct StopOutcome {
+  bool stopped = false;
+  std::string reason;
+  double t_stop_s = -1.0;
+  double speed0_m_s = 0.0;      // plant speed when the stop began
+  double edge0_mm = 0.0;        // distance to the box's nearest face then
+  double box_excursion_mm = -1e9;  // largest distance outside the box after the stop began (< 0: inside)
+  double joint_excursion_deg = -1e9;
+  double path_mm = 0.0;         // distance travelled after the stop began
+  double stop_s = 0.0;          // to the drives' disable
+  double speed_at_end_m_s = 0.0;
+  ControllerCounters counters{};
+};
+
+double outside_box_m(const Limits& l, const Vec3& p) {
+  double e = -1e9;
+  for (int k = 0; k < 3; ++k) {
+    const auto uk = static_cast<std::size_t>(k);
+    e = std::max({e, l.workspace_min_m[uk] - p[k], p[k] - l.workspace_max_m[uk]});
+  }
+  return e;
+}
+
+StopOutcome fly_stop(const StopCase& c, const ControllerConfig& config = {}) {
+  const RobotParams params;
+  const Motion& motion = c.motion != nullptr ? *c.motion : tabletennis();
+  host_sim::PlantOptions po;
+  po.mass_scale = c.mass_scale;
+  auto robot = host_sim::SimulatedRobot::make(params, po, motion.segment(0).start(), c.bus);
+  CHECK(robot.ok());
+  TickClock clock;
+  ControllerStack stack;
+  CHECK(stack.assemble(params, config, (*robot)->port(), clock).ok());
+  CHECK(stack.load_motion(motion).ok());
+  CHECK(stack.start().ok());
+  const double period = params.control_period_s;
+  const auto trigger = static_cast<std::uint64_t>(std::llround(c.at_s / period));
+  const auto max_ticks = static_cast<std::uint64_t>((motion.duration_s() + 3.0) / period);
+  StopOutcome out;
+  Vec3 last = Vec3::Zero();
+  const double jmin = params.limits.joint_min_rad;
+  const double jmax = params.limits.joint_max_rad;
+  for (std::uint64_t tick = 0; tick < max_ticks && !stack.controller().finished(); ++tick) {
+    clock.set(tick * stack.period_ns());
+    (*robot)->begin_tick(tick * 1000U);
+    if (tick == trigger) {
+      if (c.fault.kind != host_sim::BusFault::Kind::kNone) (*robot)->inject(c.fault, params);
+      if (!c.kick_m_s.isZero()) CHECK((*robot)->plant().reset((*robot)->plant().truth().p_m, c.kick_m_s).ok());
+    }
+    if (tick == trigger + static_cast<std::uint64_t>(c.request_after_ticks) && c.request != StopReason::kNone) {
+      stack.controller().request_stop(c.request);
+    }
+    (void)stack.tick();
+    const host_sim::PlantTruth& t = (*robot)->plant().truth();
+    const bool stopping = stack.controller().state() == ControllerState::kStopping ||
+                          stack.controller().state() == ControllerState::kStopped;
+    if (stopping && !out.stopped) {
+      out.stopped = true;
+      out.t_stop_s = static_cast<double>(tick) * period;
+      out.speed0_m_s = t.v_mps.norm();
+      out.edge0_mm = -1e3 * outside_box_m(params.limits, t.p_m);
+      last = t.p_m;
+    }
+    if (out.stopped) {
+      out.box_excursion_mm = std::max(out.box_excursion_mm, 1e3 * outside_box_m(params.limits, t.p_m));
+      for (double a : t.alpha_rad) {
+        out.joint_excursion_deg = std::max({out.joint_excursion_deg, (jmin - a) / kDegToRad, (a - jmax) / kDegToRad});
+      }
+      out.path_mm += 1e3 * (t.p_m - last).norm();
+      last = t.p_m;
+      out.stop_s = static_cast<double>(tick) * period - out.t_stop_s;
+      out.speed_at_end_m_s = t.v_mps.norm();
+    }
+    (*robot)->advance(tick * 1000U);
+  }
+  out.reason = to_string(stack.controller().telemetry().stop_reason);
+  out.counters = stack.controller().counters();
+  return out;
+}
+
+void print(const StopCase& c, const StopOutcome& o) {
+  std::printf(
+      "\n  %-34s %-18s at %.3f s, %.2f m/s, %5.1f mm from the box: %4.0f mm in %3.0f ms, "
+      "box %+6.1f mm, joints %+5.1f deg, %.2f m/s at disable",
+      c.name, o.reason.c_str(), o.t_stop_s, o.speed0_m_s, o.edge0_mm, o.path_mm, 1e3 * o.stop_s, o.box_excursion_mm,
+      o.joint_excursion_deg, o.speed_at_end_m_s);
+}
+
+using host_sim::BusFault;
+using host_sim::SimBus;
+
+// Instants of the table-tennis motion (simulation time, the approach included):
+// the peak speed, the fastest pass close to the box (3.1 m/s, 57 mm from a
+// face), and each arm's peak joint rate (arm 1 at 1.068 s, 2 at 0.370 s, 3 at 0.582 s).
+constexpr double kPeakSpeed_s = 3.457;
+constexpr double kNearEdge_s = 0.400;
+const std::array<double, 3> kPeakRate_s{1.068, 0.370, 0.582};
+
+std::vector<StopCase> stop_cases() {
+  std::vector<StopCase> v;
+  v.push_back({"operator stop, peak speed", SimBus::kDirect, {}, StopReason::kOperatorStop, kPeakSpeed_s});
+  v.push_back({"operator stop, near the edge", SimBus::kDirect, {}, StopReason::kOperatorStop, kNearEdge_s});
+  v.push_back({"following error, peak speed", SimBus::kDirect, {}, StopReason::kFollowingError, kPeakSpeed_s});
+  v.push_back({"following error, near the edge", SimBus::kDirect, {}, StopReason::kFollowingError, kNearEdge_s});
+  v.push_back({"kinematics, peak speed", SimBus::kDirect, {}, StopReason::kKinematics, kPeakSpeed_s});
+  v.push_back({"kinematics, near the edge", SimBus::kDirect, {}, StopReason::kKinematics, kNearEdge_s});
+  v.push_back({"following error, plant mass x2.5", SimBus::kDirect, {}, StopReason::kNone, 0.0, 2.5});
+  for (int axis = 1; axis <= 3; ++axis) {
+    const double at = kPeakRate_s[static_cast<std::size_t>(axis - 1)];
+    static const char* names[] = {"EMCY arm 1, its peak rate", "EMCY arm 2, its peak rate", "EMCY arm 3, its peak rate"};
+    v.push_back({names[axis - 1], SimBus::kCan, {BusFault::Kind::kEmcy, axis, at}, StopReason::kNone, at});
+  }
+  for (int axis = 1; axis <= 3; ++axis) {
+    static const char* hb[] = {"heartbeat arm 1, near the edge", "heartbeat arm 2, near the edge",
+                               "heartbeat arm 3, near the edge"};
+    static const char* tp[] = {"TPDO arm 1, near the edge", "TPDO arm 2, near the edge", "TPDO arm 3, near the edge"};
+    v.push_back({hb[axis - 1], SimBus::kCan, {BusFault::Kind::kHeartbeatStop, axis, kNearEdge_s}, StopReason::kNone,
+                 kNearEdge_s});
+    v.push_back({tp[axis - 1], SimBus::kCan, {BusFault::Kind::kTpdoStop, axis, kNearEdge_s}, StopReason::kNone,
+                 kNearEdge_s});
+  }
+  v.push_back({"bus-off, near the edge", SimBus::kCan, {BusFault::Kind::kBusOff, 1, kNearEdge_s}, StopReason::kNone,
+               kNearEdge_s});
+  v.push_back({"operator stop over CAN, peak speed", SimBus::kCan, {}, StopReason::kOperatorStop, kPeakSpeed_s});
+  return v;
+}
+
+}  // namespace
+
+TEST_GROUP(StopsInSim){};
+
+namespace {
+// A run-away: the robot holds at (x0, 0, 0.75) and is set moving at 4 m/s
+// along +x, towards the face x = 0.30 m; the following error stops it.
+Motion hold_at_x(double x0) {
+  Motion m;
+  const Vec3 w[2] = {Vec3(x0, 0.0, 0.75), Vec3(x0 - 0.05, 0.0, 0.75)};
+  CHECK(m.build(w, 2, 0.5, 5.0).ok());
+  return m;
+}
+}  // namespace
+
+TEST(StopsInSim, RunAwaySurvey) {
+  for (double x0 : {0.05, 0.10, 0.15, 0.20, 0.25}) {
+    const Motion m = hold_at_x(x0);
+    StopCase c{"run-away at 4 m/s toward x = 0.3"};
+    c.motion = &m;
+    c.at_s = 0.03;
+    c.kick_m_s = Vec3(4.0, 0.0, 0.0);
+    c.request = StopReason::kFollowingError;
+    c.request_after_ticks = 2;
+    const StopOutcome o = fly_stop(c);
+    print(c, o);
+    std::printf(" decel %.0f m/s^2%s", o.counters.stop_decel_m_s2, o.counters.stop_may_leave_workspace ? " (beyond the torque)" : "");
+  }
+}
+
+TEST(StopsInSim, Survey) {
+  for (const StopCase& c : stop_cases()) print(c, fly_stop(c));
 }

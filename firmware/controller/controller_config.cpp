@@ -14,6 +14,8 @@ constexpr double kMinApproachAccel_m_s2 = 0.01;
 constexpr double kMaxApproachAccel_m_s2 = 10.0;
 constexpr double kMaxStopDecel_m_s2 = 500.0;
 constexpr double kMaxStopSettle_s = 1.0;
+constexpr double kMaxWorkspaceMargin_m = 0.1;
+constexpr double kMaxBrakeTimeout_s = 5.0;
 
 bool within(double v, double lo, double hi) { return std::isfinite(v) && v >= lo && v <= hi; }
 
@@ -44,6 +46,12 @@ Result<void> validate(const ControllerConfig& c) {
   }
   if (!std::isfinite(c.stop_settle_rate_rad_s) || c.stop_settle_rate_rad_s <= 0.0) {
     return bad("stop settle rate must be > 0 [rad/s]", c.stop_settle_rate_rad_s, 0.0);
+  }
+  if (!within(c.workspace_margin_m, 0.0, kMaxWorkspaceMargin_m)) {
+    return bad("workspace margin must be in [0, 0.1] m", c.workspace_margin_m, kMaxWorkspaceMargin_m);
+  }
+  if (!within(c.brake_timeout_s, 0.0, kMaxBrakeTimeout_s) || c.brake_timeout_s == 0.0) {
+    return bad("brake timeout must be in (0, 5] s", c.brake_timeout_s, kMaxBrakeTimeout_s);
   }
   if (!within(c.enable_settle_s, 0.0, kMaxEnableSettle_s)) {
     return bad("enable settle time must be in [0, 10] s", c.enable_settle_s, kMaxEnableSettle_s);

@@ -22,6 +22,8 @@ inline constexpr double kDefaultApproachSpeed_m_s = 0.05;
 inline constexpr double kDefaultApproachAccel_m_s2 = 0.5;
 inline constexpr double kDefaultStartTimeout_s = 1.0;
 inline constexpr double kDefaultStartTolerance_m = 0.002;
+inline constexpr double kDefaultWorkspaceMargin_m = 0.020;
+inline constexpr double kDefaultBrakeTimeout_s = 0.5;
 
 struct ControllerConfig {
   ControlGains gains{};
@@ -49,6 +51,16 @@ struct ControllerConfig {
   /// than stop_settle_rate_rad_s, or after stop_settle_s at the latest.
   double stop_settle_s = kDefaultStopSettle_s;
   double stop_settle_rate_rad_s = kDefaultStopSettleRate_rad_s;
+  /// Every stop is to end within the workspace box widened by this [m]. 20 mm
+  /// is the following-error limit at the tool (0.05 rad x ~0.4 m): a robot
+  /// that tracks within its limit may be that far off a path inside the box
+  /// when the stop begins. A stop re-anchored at the measured state plans to
+  /// end within half of it (StopPlanner); the run's supervision reports a
+  /// limit touched beyond it (ControllerCounters::limit_touched).
+  double workspace_margin_m = kDefaultWorkspaceMargin_m;
+  /// An open-loop brake (every reference zero) lasts until the arms are still
+  /// (stop_settle_rate_rad_s) or this long at most, then the drives are disabled.
+  double brake_timeout_s = kDefaultBrakeTimeout_s;
   /// Before the drives are enabled the robot must stand within this of the
   /// motion's first point (free arms sag while the drives come up); otherwise
   /// the drives are never enabled. Enabled, the controller first holds where

@@ -37,6 +37,18 @@ void ReferenceGenerator::fly(TickSignals& pins) {
   last_speed_ = pins.path_speed_m_s;
 }
 
+void ReferenceGenerator::ramp(TickSignals& pins) const {
+  const ReferencePlan& plan = pins.plan;
+  const double tau = pins.tick > plan.start_tick ? static_cast<double>(pins.tick - plan.start_tick) * period_ : 0.0;
+  pins.desired = plan.ramp.at(tau);
+  pins.lead = plan.ramp.at(tau + lead_);
+  pins.path_time_s = tau;
+  pins.motion_time_s = 0.0;
+  pins.segment = 0;
+  pins.path_speed_m_s = pins.desired.v_m_s.norm();
+  pins.path_at_rest = tau >= plan.ramp.duration_s();
+}
+
 void ReferenceGenerator::update(TickSignals& pins) {
   const ReferencePlan& plan = pins.plan;
   if (plan.kind != kind_ || plan.start_tick != start_tick_) {
@@ -51,6 +63,10 @@ void ReferenceGenerator::update(TickSignals& pins) {
   const bool moving =
       (plan.kind == ReferenceKind::kMotion && motion_ != nullptr) || plan.kind == ReferenceKind::kApproach;
   pins.reference_valid = plan.kind != ReferenceKind::kNone;
+  if (plan.kind == ReferenceKind::kRamp) {
+    ramp(pins);
+    return;
+  }
   if (moving) {
     fly(pins);
     return;

@@ -1,7 +1,8 @@
 // The trajectory task: the desired Cartesian motion of the tick, now and at the
 // feed-forward lead instant, from the reference the sequencer plans (a hold, the
 // approach segment, the motion) and, when the plan says stop, slowed along that
-// path to rest (PathStop).
+// path to rest (PathStop); or the stop ramp re-anchored at the measured state
+// (StopRamp), which is its own path.
 //
 // Reads:  tick, plan.   Writes: reference_valid, desired, lead, path_time_s,
 //         motion_time_s, segment, path_speed_m_s, path_at_rest.
@@ -28,6 +29,7 @@ class ReferenceGenerator {
  private:
   CartesianSample path_at(const ReferencePlan& plan, double tau_s) const;
   void fly(TickSignals& pins);
+  void ramp(TickSignals& pins) const;
 
   double period_ = 0.0;
   double lead_ = 0.0;

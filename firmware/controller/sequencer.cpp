@@ -3,9 +3,18 @@
 #include <cmath>
 
 namespace robotenis {
+namespace {
+// "Nearly still" after a stop: five times the settle rate (0.1 rad/s, ~40 mm/s at the tool by default).
+constexpr double kNearlyStillFactor = 5.0;
+}  // namespace
 
 Sequencer::Sequencer(const RobotParams& params, const ControllerConfig& config)
-    : config_(config), kin_(params), supervisor_(config.supervision, params.limits), period_(params.control_period_s) {}
+    : config_(config),
+      kin_(params),
+      supervisor_(config.supervision, params.limits),
+      planner_(params, config.stop_decel_m_s2, config.workspace_margin_m),
+      monitor_(params, config.workspace_margin_m),
+      period_(params.control_period_s) {}
 
 ControllerState Sequencer::state() const {
   switch (mode_) {
@@ -65,17 +74,62 @@ void Sequencer::request_stop(StopReason reason, std::int16_t arm, TickSignals& p
     plan_ = ReferencePlan{};
   } else if (reason == StopReason::kKinematics || reason == StopReason::kFollowingError) {
     // No reference can be computed, or the arms are not where the reference is
-    // (closing the loop would yank them back at the velocity limit): brake.
-    phase_ = StopPhase::kBrake;
+    // (closing the loop would yank them back at the velocity limit): stop from
+    // where they are, as measured, closed loop. Without a measurement, brake.
+    if (!reanchor(pins)) {
+      phase_ = StopPhase::kBrake;
+      plan_ = ReferencePlan{};
+    }
+  } else if (reason == StopReason::kDriveFault) {
+    // A drive that faulted has let its arm go: no reference can be followed
+    // any more (the platform has a free degree of freedom), and the longer the
+    // others hold, the farther the free arm swings (measured: up to 500 mm out
+    // of the box in 0.5 s). Every drive is disabled at once, the holding brakes
+    // stop the arms; where the robot comes to rest is the brakes', not the
+    // controller's, and the run says so.
+    phase_ = StopPhase::kDisable;
     plan_ = ReferencePlan{};
+    pins.counters.stop_may_leave_workspace = true;
   } else {
     phase_ = StopPhase::kPath;  // decelerate along the path being flown (a hold is at rest)
     plan_.stop = true;
+    // With the bus off no command reaches a drive: the drives' own reaction decides.
+    if (reason == StopReason::kBusOff) pins.counters.stop_may_leave_workspace = true;
   }
   publish(pins);
 }
 
+bool Sequencer::reanchor(TickSignals& pins) {
+  if (!pins.all_measured) return false;
+  const Result<Vec3> p = kin_.forward(pins.alpha_rad);
+  if (!p.ok()) return false;
+  const Vec3 v = kin_.cartesian_velocity(kin_.pose_terms(*p, pins.alpha_rad), pins.alpha_dot_rad_s);
+  if (!v.allFinite()) return false;
+  const StopPlanner::Plan stop = planner_.plan(*p, v);
+  plan_ = ReferencePlan{};
+  plan_.kind = ReferenceKind::kRamp;
+  plan_.ramp = stop.ramp;
+  plan_.start_tick = pins.tick;  // the anchor is this tick's measurement
+  plan_.stop = true;
+  phase_ = StopPhase::kPath;
+  pins.counters.stop_decel_m_s2 = stop.ramp.decel_m_s2;
+  pins.counters.stop_may_leave_workspace = pins.counters.stop_may_leave_workspace || !stop.fits;
+  return true;
+}
+
+void Sequencer::supervise_excursion(TickSignals& pins) {
+  if (mode_ == SequencerMode::kIdle || !pins.have_feedback) return;
+  if (!pins.all_measured || !monitor_.update(pins.alpha_rad)) {
+    ++pins.counters.excursion_unknown_ticks;
+    return;
+  }
+  pins.counters.max_workspace_excursion_m = monitor_.max_workspace_excursion_m();
+  pins.counters.max_joint_excursion_rad = monitor_.max_joint_excursion_rad();
+  pins.counters.limit_touched = monitor_.limit_touched();
+}
+
 void Sequencer::update(TickSignals& pins) {
+  supervise_excursion(pins);
   const bool expect_enabled = mode_ == SequencerMode::kApproach || mode_ == SequencerMode::kHolding ||
                               mode_ == SequencerMode::kMotion || mode_ == SequencerMode::kDone;
   const SupervisorVerdict fb = supervisor_.check_feedback(pins.feedback, expect_enabled);
@@ -200,12 +254,24 @@ void Sequencer::on_stopping(TickSignals& pins) {
       } else if (phase_ == StopPhase::kPath) {
         if (pins.path_at_rest) next(StopPhase::kSettle);
       } else {
-        const bool still = pins.alpha_dot_rad_s.cwiseAbs().maxCoeff() <= config_.stop_settle_rate_rad_s;
-        if (still || elapsed_s() >= config_.stop_settle_s) next(StopPhase::kDisable);
+        // Disabled once still; after stop_settle_s once nearly still; never
+        // while moving (a robot that lags its stop), but after brake_timeout_s at the latest.
+        const double rate = pins.alpha_dot_rad_s.cwiseAbs().maxCoeff();
+        const bool still = rate <= config_.stop_settle_rate_rad_s;
+        const bool nearly = rate <= kNearlyStillFactor * config_.stop_settle_rate_rad_s;
+        if (still || (nearly && elapsed_s() >= config_.stop_settle_s) || elapsed_s() >= config_.brake_timeout_s) {
+          next(StopPhase::kDisable);
+        }
       }
       break;
     }
-    case StopPhase::kBrake: next(StopPhase::kDisable); break;
+    case StopPhase::kBrake: {
+      // The drives' own loops brake the arms to rest; disabled once still, never while moving.
+      const bool still =
+          pins.all_measured && pins.alpha_dot_rad_s.cwiseAbs().maxCoeff() <= config_.stop_settle_rate_rad_s;
+      if (still || elapsed_s() >= config_.brake_timeout_s) next(StopPhase::kDisable);
+      break;
+    }
     case StopPhase::kDisable:
       if (!pins.enable) {  // this tick's command disabled the drives
         enter(SequencerMode::kStopped);

@@ -24,8 +24,10 @@
 #include <cstdint>
 
 #include "controller/controller_config.hpp"
+#include "controller/stop_planner.hpp"
 #include "controller/tick_signals.hpp"
 #include "kinematics/kinematics.hpp"
+#include "supervision/excursion_monitor.hpp"
 #include "supervision/supervisor.hpp"
 #include "trajectory/trajectory.hpp"
 
@@ -62,12 +64,16 @@ class Sequencer {
   void on_holding(TickSignals& pins);
   void on_motion(TickSignals& pins);
   void on_stopping(TickSignals& pins);
+  bool reanchor(TickSignals& pins);
+  void supervise_excursion(TickSignals& pins);
   void publish(TickSignals& pins) const;
   double elapsed_s() const { return static_cast<double>(mode_ticks_) * period_; }
 
   ControllerConfig config_{};
   DeltaKinematics kin_{RobotParams{}};
   Supervisor supervisor_{};
+  StopPlanner planner_{};
+  ExcursionMonitor monitor_{};
   double period_ = 0.0;
   const Motion* motion_ = nullptr;
   SequencerMode mode_ = SequencerMode::kIdle;

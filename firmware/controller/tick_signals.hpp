@@ -24,6 +24,7 @@
 #include "drive/drive_port.hpp"
 #include "kinematics/kinematics.hpp"
 #include "supervision/supervisor.hpp"
+#include "trajectory/path_stop.hpp"
 #include "trajectory/trajectory.hpp"
 
 namespace robotenis {
@@ -57,9 +58,10 @@ const char* to_string(SequencerMode m);
 /// The phases of a stop.
 enum class StopPhase : std::uint8_t {
   kNone,
-  kPath,     // decelerating along the path being flown (or holding the pose held)
+  kPath,     // decelerating along the path being flown, or along a ramp re-anchored at
+             // the measured state (ReferenceKind::kRamp), or holding the pose held
   kSettle,   // at rest, closed loop, until the arms are still
-  kBrake,    // every velocity reference zero, drives enabled (their loops brake)
+  kBrake,    // every velocity reference zero, drives enabled (their loops brake) until still
   kDisable,  // drives being disabled
 };
 
@@ -69,6 +71,7 @@ enum class ReferenceKind : std::uint8_t {
   kHold,      // rest at hold_p_m
   kApproach,  // the segment `approach`, path time 0 at start_tick
   kMotion,    // the loaded motion, path time 0 at start_tick
+  kRamp,      // the stop `ramp` from the measured state, time 0 at start_tick
 };
 
 /// What the control task is to send.
@@ -83,6 +86,7 @@ struct ReferencePlan {
   ReferenceKind kind = ReferenceKind::kNone;
   Vec3 hold_p_m = Vec3::Zero();
   Segment approach{};
+  StopRamp ramp{};
   std::uint64_t start_tick = 0;
   /// Decelerate along the path to rest (a hold is at rest already).
   bool stop = false;
@@ -94,6 +98,21 @@ struct ControllerCounters {
   std::uint64_t kinematics_failures = 0;
   std::uint64_t dynamics_failures = 0;
   std::uint64_t write_failures = 0;
+  // The supervision of the run from the measured angles (forward kinematics),
+  // from start() on: how far the platform went outside the workspace box and
+  // the arms beyond their joint limits (0 if never) ...
+  double max_workspace_excursion_m = 0.0;
+  double max_joint_excursion_rad = 0.0;
+  /// ... and whether that touched a limit: the box widened by the workspace
+  /// margin (ControllerConfig::workspace_margin_m), or a joint limit itself.
+  bool limit_touched = false;
+  /// Ticks without a forward kinematics of the measured angles while supervised.
+  std::uint64_t excursion_unknown_ticks = 0;
+  /// A stop whose deceleration needed to stay within the box + margin was more
+  /// than the drives' torque allows (it was planned at the allowed one), or
+  /// a stop that no drive could follow (a drive fault, the bus off).
+  bool stop_may_leave_workspace = false;
+  double stop_decel_m_s2 = 0.0;  // the deceleration of the last re-anchored stop
 };
 
 struct TickSignals {

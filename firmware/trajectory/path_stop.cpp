@@ -30,3 +30,18 @@ CartesianSample PathStop::scale(const CartesianSample& raw, double cap, double& 
 }
 
 }  // namespace robotenis
+
+namespace robotenis {
+
+CartesianSample StopRamp::at(double t_s) const {
+  CartesianSample s;
+  const double t = t_s < 0.0 ? 0.0 : (t_s > duration_s() ? duration_s() : t_s);
+  s.p_m = p0_m + dir * (v0_m_s * t - 0.5 * decel_m_s2 * t * t);
+  if (t_s < duration_s()) {
+    s.v_m_s = dir * (v0_m_s - decel_m_s2 * t);
+    s.a_m_s2 = dir * -decel_m_s2;
+  }
+  return s;
+}
+
+}  // namespace robotenis

@@ -77,3 +77,23 @@ class PathStop {
 };
 
 }  // namespace robotenis
+
+namespace robotenis {
+
+/// A stop re-anchored at the measured state: from p0 moving at speed v0 along
+/// `dir` (a unit vector), a straight line decelerating at `decel` to rest at
+/// p0 + dir v0^2 / (2 decel), then at rest there. For a stop that cannot
+/// follow the path (the arms are not where the path is).
+struct StopRamp {
+  Vec3 p0_m = Vec3::Zero();
+  Vec3 dir = Vec3::Zero();
+  double v0_m_s = 0.0;
+  double decel_m_s2 = 1.0;
+
+  double duration_s() const { return v0_m_s / decel_m_s2; }
+  Vec3 end_m() const { return p0_m + dir * (0.5 * v0_m_s * duration_s()); }
+  /// The sample `t_s` after the anchor (at rest at the end once past it).
+  CartesianSample at(double t_s) const;
+};
+
+}  // namespace robotenis
