@@ -38,10 +38,14 @@ class ScriptedDrives final : public DrivePort {
   bool ever_enabled = false;
   bool drop_feedback_axis2 = false;
   DriveFault fault_axis3 = DriveFault::kNone;
+  Vec3 obey = Vec3::Ones();         // how much of its command each drive makes
+  Vec3 drift_rad_s = Vec3::Zero();  // a rate each arm has whatever it is told
   std::vector<DriveCommand> written;
 
   void advance(double period) {
-    for (int i = 0; i < 3; ++i) alpha_[i] += enabled() ? due_[static_cast<std::size_t>(i)] * period : 0.0;
+    for (int i = 0; i < 3; ++i) {
+      alpha_[i] += (enabled() ? obey[i] * due_[static_cast<std::size_t>(i)] : 0.0) * period + drift_rad_s[i] * period;
+    }
   }
   bool enabled() const { return enable_cmd_ && enabled_for_ >= enable_delay; }
 
@@ -381,8 +385,25 @@ TEST(Controller, StopAlongThePathFrom4mps) {
   CHECK(f.max_tool_error < 1.4e-4);  // measured 0.125 mm: the step in acceleration at the switch, a tick late
 }
 
-TEST(Controller, DriveFaultStopsTheRobot) {
-  check_controlled_stop([](Rig& r) { r.drives.fault_axis3 = DriveFault::kDriveFault; }, StopReason::kDriveFault, 3);
+TEST(Controller, ADriveFaultDisablesEveryDriveAtOnce) {
+  // The faulted drive lets its arm go: the others holding on would swing the
+  // platform about the free arm; all are disabled (the holding brakes stop the
+  // arms) and the run says the stop was not the controller's.
+  Rig rig;
+  CHECK(rig.ctl.load_motion(rig.motion).status() == Status::kOk);
+  CHECK(rig.ctl.start() == Status::kOk);
+  rig.run_until_state(ControllerState::kRunning, 200);
+  rig.tick(60);
+  CHECK_FALSE(rig.ctl.counters().stop_may_leave_workspace);
+  rig.drives.fault_axis3 = DriveFault::kDriveFault;
+  rig.tick(1);  // seen by this tick's supervision, after its write
+  CHECK(rig.ctl.telemetry().stop_reason == StopReason::kDriveFault);
+  LONGS_EQUAL(3, rig.ctl.telemetry().stop_arm);
+  const std::size_t at_fault = rig.drives.written.size();
+  rig.tick(3);
+  for (std::size_t k = at_fault; k < rig.drives.written.size(); ++k) CHECK(!rig.drives.written[k].enable);
+  CHECK(rig.ctl.state() == ControllerState::kStopped);
+  CHECK(rig.ctl.counters().stop_may_leave_workspace);
 }
 
 TEST(Controller, HeartbeatLossStopsTheRobot) {
@@ -404,24 +425,32 @@ TEST(Controller, OperatorStop) {
 
 namespace {
 
-/// After `cause`, the next command brakes (every reference zero, drives
-/// enabled), the one after disables, and the robot is stopped.
-void check_brakes_at_once(Rig& rig, StopReason expected) {
+/// After `cause`, the commands brake (every reference zero, drives enabled)
+/// until the measured arms are still, then disable, and the robot is stopped.
+/// Returns the ticks braked.
+int check_brakes_until_still(Rig& rig, StopReason expected) {
   const std::size_t before = rig.drives.written.size();
   rig.tick(1);  // the cause is seen by this tick's supervision, after its write
   CHECK(rig.ctl.telemetry().stop_reason == expected);
-  rig.tick(2);
-  CHECK(rig.drives.written.size() == before + 3);
-  const DriveCommand& brake = rig.drives.written[before + 1];
-  CHECK(brake.enable);
-  for (double v : brake.velocity_rad_s) CHECK(v == 0.0);
-  CHECK(!rig.drives.written[before + 2].enable);
+  CHECK(rig.ctl.telemetry().stop_phase == StopPhase::kBrake);
+  int braked = 0;
+  for (int k = 0; k < 1000 && rig.ctl.state() != ControllerState::kStopped; ++k) {
+    rig.tick(1);
+    const DriveCommand& cmd = rig.drives.written.back();
+    if (!cmd.enable) break;
+    for (double v : cmd.velocity_rad_s) CHECK(v == 0.0);
+    ++braked;
+  }
+  rig.tick(1);
+  CHECK(!rig.drives.written.back().enable);
   CHECK(rig.ctl.state() == ControllerState::kStopped);
+  CHECK(rig.drives.written.size() > before + 2);
+  return braked;
 }
 
 }  // namespace
 
-TEST(Controller, AJointLimitBreachDuringAStopBrakesAtOnce) {
+TEST(Controller, AJointLimitBreachDuringAStopBrakesUntilStill) {
   Rig rig;
   CHECK(rig.ctl.load_motion(rig.motion).status() == Status::kOk);
   CHECK(rig.ctl.start() == Status::kOk);
@@ -432,19 +461,88 @@ TEST(Controller, AJointLimitBreachDuringAStopBrakesAtOnce) {
   CHECK(rig.ctl.state() == ControllerState::kStopping);
   CHECK(!rig.ctl.telemetry().velocity_ref_rad_s.isZero());
   rig.drives.alpha_[1] = rig.params.limits.joint_max_rad + 0.1;  // arm 2 measured past its limit
-  check_brakes_at_once(rig, StopReason::kOperatorStop);
+  // Ideal drives stop at once: still on the tick after the first zero command.
+  CHECK(check_brakes_until_still(rig, StopReason::kOperatorStop) <= 3);
+  CHECK(rig.ctl.counters().limit_touched);  // the firmware's own supervision saw the arm past its limit
+  DOUBLES_EQUAL(0.1, rig.ctl.counters().max_joint_excursion_rad, 1e-9);
 }
 
-TEST(Controller, AFollowingErrorBrakesAtOnce) {
-  // The arm is not where the reference is: closing the loop would yank it back.
+TEST(Controller, AFollowingErrorFromAJumpBrakes) {
+  // The arm is measured 0.2 rad away in one tick: a rate no drive makes, so
+  // there is no state to stop from; the drives' loops brake it to rest.
   Rig rig;
   CHECK(rig.ctl.load_motion(rig.motion).status() == Status::kOk);
   CHECK(rig.ctl.start() == Status::kOk);
   rig.run_until_state(ControllerState::kRunning, 200);
   rig.tick(60);
   rig.drives.alpha_[0] += 0.2;
-  check_brakes_at_once(rig, StopReason::kFollowingError);
+  CHECK(check_brakes_until_still(rig, StopReason::kFollowingError) <= 3);
   LONGS_EQUAL(1, rig.ctl.telemetry().stop_arm);
+}
+
+TEST(Controller, TheBrakeNeverDisablesMovingArms) {
+  // Arm 2 keeps moving at 0.5 rad/s whatever it is told: the brake holds the
+  // drives enabled for the brake timeout, then disables them.
+  Rig rig;
+  CHECK(rig.ctl.load_motion(rig.motion).status() == Status::kOk);
+  CHECK(rig.ctl.start() == Status::kOk);
+  rig.run_until_state(ControllerState::kRunning, 200);
+  rig.tick(60);
+  rig.drives.alpha_[0] += 0.2;
+  rig.drives.drift_rad_s[1] = 0.5;
+  const int braked = check_brakes_until_still(rig, StopReason::kFollowingError);
+  const int timeout = static_cast<int>(std::lround(ControllerConfig{}.brake_timeout_s / rig.params.control_period_s));
+  CHECK(braked >= timeout - 1 && braked <= timeout + 1);
+}
+
+namespace {
+
+/// Flies until the cause stops the robot, and checks the stop from the measured state: the
+/// first stop sample one tick along the measured velocity from the measured
+/// pose (no jump back to the path), never a reference at the velocity limit,
+/// at rest within the box, then disabled.
+void check_stop_from_measured_state(Rig& rig, StopReason expected) {
+  const double dt = rig.params.control_period_s;
+  for (int k = 0; k < 2000 && rig.ctl.state() == ControllerState::kRunning; ++k) rig.tick();
+  CHECK(rig.ctl.state() == ControllerState::kStopping);
+  CHECK(rig.ctl.telemetry().stop_reason == expected);
+  const TickSignals anchor = rig.ctl.signals();  // the tick that saw the cause
+  CHECK(anchor.plan.kind == ReferenceKind::kRamp);
+  CHECK(anchor.stop_phase == StopPhase::kPath);
+  const Vec3 p0 = *rig.kin.forward(anchor.alpha_rad);
+  const Vec3 v0 = rig.kin.cartesian_velocity(rig.kin.pose_terms(p0, anchor.alpha_rad), anchor.alpha_dot_rad_s);
+  rig.tick();
+  const TickSignals& first = rig.ctl.signals();
+  CHECK((first.desired.p_m - p0).norm() <= v0.norm() * dt * 1.0001 + 1e-12);
+  CHECK(first.desired.v_m_s.norm() <= v0.norm());
+  CHECK(rig.ctl.counters().stop_decel_m_s2 >= ControllerConfig{}.stop_decel_m_s2);
+  int ticks = 0;
+  for (; ticks < 1000 && rig.ctl.state() == ControllerState::kStopping; ++ticks) {
+    rig.tick();
+    for (bool c : rig.ctl.signals().clamped) CHECK_FALSE(c);
+  }
+  CHECK(rig.ctl.state() == ControllerState::kStopped);
+  const Vec3 rest = rig.tool();
+  const double travelled = (rest - p0).norm();
+  std::printf("\n  stop from the measured state at %.3f m/s: %.1f mm in %d ticks", v0.norm(), 1e3 * travelled, ticks);
+  CHECK(travelled <= v0.norm() * v0.norm() / (2.0 * ControllerConfig{}.stop_decel_m_s2) + 0.005);
+  CHECK(rig.ctl.counters().max_workspace_excursion_m == 0.0);
+  CHECK_FALSE(rig.ctl.counters().limit_touched);
+}
+
+}  // namespace
+
+TEST(Controller, AFollowingErrorStopsFromTheMeasuredState) {
+  // A tight following-error limit, so that the weak arm trips it while the
+  // platform moves at speed.
+  ControllerConfig cfg = Rig::pd_config();
+  cfg.supervision.following_error_rad = 0.002;
+  Rig rig(Vec3(0.0, 0.0, 0.75), cfg);
+  rig.drives.obey[0] = 0.3;
+  CHECK(rig.ctl.load_motion(rig.motion).status() == Status::kOk);
+  CHECK(rig.ctl.start() == Status::kOk);
+  rig.run_until_state(ControllerState::kRunning, 200);
+  check_stop_from_measured_state(rig, StopReason::kFollowingError);
 }
 
 TEST(Controller, AnUnreachableDesiredPoseIsAKinematicsStop) {
@@ -456,7 +554,7 @@ TEST(Controller, AnUnreachableDesiredPoseIsAKinematicsStop) {
   // The motion (which must outlive the run) changed under the controller to one it cannot reach.
   const Vec3 far[2] = {{5.0, 0.0, 0.75}, {6.0, 0.0, 0.75}};
   CHECK(rig.motion.build(far, 2, 2.0, 40.0).status() == Status::kOk);
-  check_brakes_at_once(rig, StopReason::kKinematics);
+  check_stop_from_measured_state(rig, StopReason::kKinematics);
   STRCMP_EQUAL("unreachable desired pose", to_string(rig.ctl.telemetry().stop_reason));
   CHECK(rig.ctl.counters().kinematics_failures >= 1);
 }

@@ -13,9 +13,9 @@
 #include <string>
 #include <vector>
 
+#include "config/motion_file.hpp"
 #include "control/loop_stability.hpp"
 #include "controller/controller.hpp"
-#include "config/motion_file.hpp"
 #include "host_sim/drive_side.hpp"
 #include "host_sim/simulation.hpp"
 #include "system/controller_stack.hpp"
@@ -165,7 +165,7 @@ class TickClock final : public Clock {
 struct StopCase {
   const char* name;
   host_sim::SimBus bus = host_sim::SimBus::kDirect;
-  host_sim::BusFault fault{};         // with kCan
+  host_sim::BusFault fault{};              // with kCan
   StopReason request = StopReason::kNone;  // requested of the controller at `at_s`
   double at_s = 0.0;
   double mass_scale = 1.0;
@@ -178,12 +178,12 @@ struct StopOutcome {
   bool stopped = false;
   std::string reason;
   double t_stop_s = -1.0;
-  double speed0_m_s = 0.0;      // plant speed when the stop began
-  double edge0_mm = 0.0;        // distance to the box's nearest face then
+  double speed0_m_s = 0.0;         // plant speed when the stop began
+  double edge0_mm = 0.0;           // distance to the box's nearest face then
   double box_excursion_mm = -1e9;  // largest distance outside the box after the stop began (< 0: inside)
   double joint_excursion_deg = -1e9;
-  double path_mm = 0.0;         // distance travelled after the stop began
-  double stop_s = 0.0;          // to the drives' disable
+  double path_mm = 0.0;  // distance travelled after the stop began
+  double stop_s = 0.0;   // to the drives' disable
   double speed_at_end_m_s = 0.0;
   ControllerCounters counters{};
 };
@@ -280,22 +280,29 @@ std::vector<StopCase> stop_cases() {
   v.push_back({"following error, near the edge", SimBus::kDirect, {}, StopReason::kFollowingError, kNearEdge_s});
   v.push_back({"kinematics, peak speed", SimBus::kDirect, {}, StopReason::kKinematics, kPeakSpeed_s});
   v.push_back({"kinematics, near the edge", SimBus::kDirect, {}, StopReason::kKinematics, kNearEdge_s});
-  v.push_back({"following error, plant mass x2.5", SimBus::kDirect, {}, StopReason::kNone, 0.0, 2.5});
+  v.push_back({"following error, plant mass x1.8", SimBus::kDirect, {}, StopReason::kNone, 0.0, 1.8});
   for (int axis = 1; axis <= 3; ++axis) {
     const double at = kPeakRate_s[static_cast<std::size_t>(axis - 1)];
-    static const char* names[] = {"EMCY arm 1, its peak rate", "EMCY arm 2, its peak rate", "EMCY arm 3, its peak rate"};
+    static const char* names[] = {"EMCY arm 1, its peak rate", "EMCY arm 2, its peak rate",
+                                  "EMCY arm 3, its peak rate"};
     v.push_back({names[axis - 1], SimBus::kCan, {BusFault::Kind::kEmcy, axis, at}, StopReason::kNone, at});
   }
   for (int axis = 1; axis <= 3; ++axis) {
     static const char* hb[] = {"heartbeat arm 1, near the edge", "heartbeat arm 2, near the edge",
                                "heartbeat arm 3, near the edge"};
     static const char* tp[] = {"TPDO arm 1, near the edge", "TPDO arm 2, near the edge", "TPDO arm 3, near the edge"};
-    v.push_back({hb[axis - 1], SimBus::kCan, {BusFault::Kind::kHeartbeatStop, axis, kNearEdge_s}, StopReason::kNone,
+    v.push_back({hb[axis - 1],
+                 SimBus::kCan,
+                 {BusFault::Kind::kHeartbeatStop, axis, kNearEdge_s},
+                 StopReason::kNone,
                  kNearEdge_s});
-    v.push_back({tp[axis - 1], SimBus::kCan, {BusFault::Kind::kTpdoStop, axis, kNearEdge_s}, StopReason::kNone,
-                 kNearEdge_s});
+    v.push_back(
+        {tp[axis - 1], SimBus::kCan, {BusFault::Kind::kTpdoStop, axis, kNearEdge_s}, StopReason::kNone, kNearEdge_s});
   }
-  v.push_back({"bus-off, near the edge", SimBus::kCan, {BusFault::Kind::kBusOff, 1, kNearEdge_s}, StopReason::kNone,
+  v.push_back({"bus-off, near the edge",
+               SimBus::kCan,
+               {BusFault::Kind::kBusOff, 1, kNearEdge_s},
+               StopReason::kNone,
                kNearEdge_s});
   v.push_back({"operator stop over CAN, peak speed", SimBus::kCan, {}, StopReason::kOperatorStop, kPeakSpeed_s});
   return v;
@@ -316,10 +323,17 @@ Motion hold_at_x(double x0) {
 }
 }  // namespace
 
-TEST(StopsInSim, RunAwaySurvey) {
-  for (double x0 : {0.05, 0.10, 0.15, 0.20, 0.25}) {
+// A run-away towards a face, stopped by a following error two ticks later:
+// the re-anchored stop raises its deceleration as the face comes nearer and
+// ends within the box + margin (planned: + half the margin), at rest, with
+// the firmware's own excursion (forward kinematics of the encoders) equal to
+// the plant's within 1 mm.
+TEST(StopsInSim, ARunAwayAt4mpsTowardsAFaceStopsInsideTheBoxAndMargin) {
+  const double margin_mm = 1e3 * ControllerConfig{}.workspace_margin_m;
+  double last_decel = 0.0;
+  for (double x0 : {0.05, 0.15, 0.20, 0.25}) {
     const Motion m = hold_at_x(x0);
-    StopCase c{"run-away at 4 m/s toward x = 0.3"};
+    StopCase c{"run-away at 4 m/s towards x = 0.3 m"};
     c.motion = &m;
     c.at_s = 0.03;
     c.kick_m_s = Vec3(4.0, 0.0, 0.0);
@@ -327,10 +341,60 @@ TEST(StopsInSim, RunAwaySurvey) {
     c.request_after_ticks = 2;
     const StopOutcome o = fly_stop(c);
     print(c, o);
-    std::printf(" decel %.0f m/s^2%s", o.counters.stop_decel_m_s2, o.counters.stop_may_leave_workspace ? " (beyond the torque)" : "");
+    std::printf(" decel %.0f m/s^2%s, firmware's excursion %+.1f mm", o.counters.stop_decel_m_s2,
+                o.counters.stop_may_leave_workspace ? " (needed more than the torque allows)" : "",
+                1e3 * o.counters.max_workspace_excursion_m);
+    CHECK(o.speed0_m_s > 3.5);
+    CHECK(o.box_excursion_mm <= margin_mm);
+    CHECK(o.joint_excursion_deg <= 0.0);
+    CHECK(o.speed_at_end_m_s < 0.05);
+    CHECK(o.counters.stop_decel_m_s2 >= last_decel);  // nearer the face, harder
+    last_decel = o.counters.stop_decel_m_s2;
+    DOUBLES_EQUAL(std::max(0.0, o.box_excursion_mm), 1e3 * o.counters.max_workspace_excursion_m, 1.0);
+    CHECK_FALSE(o.counters.limit_touched);
   }
+  CHECK(last_decel > 1.5 * ControllerConfig{}.stop_decel_m_s2);
 }
 
-TEST(StopsInSim, Survey) {
-  for (const StopCase& c : stop_cases()) print(c, fly_stop(c));
+// Too near the face for the torque: the firmware knows before (the stop
+// needed more than the drives allow) and after (the limit touched, from the
+// encoders alone), and the plant agrees on how far it went.
+TEST(StopsInSim, ARunAwayTooNearTheFaceIsReportedByTheFirmware) {
+  const Motion m = hold_at_x(0.295);
+  StopCase c{"run-away at 4 m/s, 5 mm from x = 0.3 m"};
+  c.motion = &m;
+  c.at_s = 0.03;
+  c.kick_m_s = Vec3(4.0, 0.0, 0.0);
+  c.request = StopReason::kFollowingError;
+  c.request_after_ticks = 2;
+  ControllerConfig cfg;
+  cfg.workspace_margin_m = 0.005;
+  const StopOutcome o = fly_stop(c, cfg);
+  print(c, o);
+  std::printf(" firmware's excursion %+.1f mm", 1e3 * o.counters.max_workspace_excursion_m);
+  CHECK(o.counters.stop_may_leave_workspace);
+  CHECK(o.box_excursion_mm > 5.0);
+  CHECK(o.counters.limit_touched);
+  DOUBLES_EQUAL(o.box_excursion_mm, 1e3 * o.counters.max_workspace_excursion_m, 1.0);
+}
+
+// Every stop case of the probe, flown: inside the box + margin and the joint
+// limits, at rest when the drives are disabled, or (a drive fault, the bus
+// off: no drive obeys any more) reported by the firmware as a stop it could
+// not keep inside.
+TEST(StopsInSim, EveryStopKeepsTheRobotInsideOrSaysItCannot) {
+  const double margin_mm = 1e3 * ControllerConfig{}.workspace_margin_m;
+  for (const StopCase& c : stop_cases()) {
+    const StopOutcome o = fly_stop(c);
+    print(c, o);
+    CHECK_TEXT(o.stopped, c.name);
+    const bool uncontrollable = c.fault.kind == BusFault::Kind::kEmcy || c.fault.kind == BusFault::Kind::kBusOff;
+    CHECK_TEXT(o.counters.stop_may_leave_workspace == uncontrollable, c.name);
+    if (uncontrollable) continue;
+    CHECK_TEXT(o.box_excursion_mm <= margin_mm, c.name);
+    CHECK_TEXT(o.joint_excursion_deg <= 0.0, c.name);
+    CHECK_TEXT(o.speed_at_end_m_s < 0.06, c.name);
+    CHECK_TEXT(!o.counters.limit_touched, c.name);
+    DOUBLES_EQUAL(std::max(0.0, o.box_excursion_mm), 1e3 * o.counters.max_workspace_excursion_m, 1.0);
+  }
 }

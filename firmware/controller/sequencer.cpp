@@ -6,6 +6,8 @@ namespace robotenis {
 namespace {
 // "Nearly still" after a stop: five times the settle rate (0.1 rad/s, ~40 mm/s at the tool by default).
 constexpr double kNearlyStillFactor = 5.0;
+// A measured joint rate above this times the drives' velocity limit is implausible.
+constexpr double kPlausibleRateFactor = 1.5;
 }  // namespace
 
 Sequencer::Sequencer(const RobotParams& params, const ControllerConfig& config)
@@ -101,6 +103,10 @@ void Sequencer::request_stop(StopReason reason, std::int16_t arm, TickSignals& p
 
 bool Sequencer::reanchor(TickSignals& pins) {
   if (!pins.all_measured) return false;
+  // A rate the drives cannot make is no measurement of the motion (an encoder
+  // jump, a frame from another time): nothing to re-anchor on.
+  const double fastest = kPlausibleRateFactor * kin_.params().drive.velocity_limit_rad_s;
+  if (!(pins.alpha_dot_rad_s.cwiseAbs().maxCoeff() <= fastest)) return false;
   const Result<Vec3> p = kin_.forward(pins.alpha_rad);
   if (!p.ok()) return false;
   const Vec3 v = kin_.cartesian_velocity(kin_.pose_terms(*p, pins.alpha_rad), pins.alpha_dot_rad_s);
