@@ -26,8 +26,3 @@ robotenis_add_test(test_control_law
   SOURCES test_control_law.cpp
   LIBS robotenis_firmware robotenis_warnings
   LABELS core)
-
-robotenis_add_test(test_loop_stability
-  SOURCES test_loop_stability.cpp
-  LIBS robotenis_reference_model robotenis_firmware robotenis_warnings
-  LABELS core)

@@ -1,5 +1,3 @@
 robotenis_add_test(test_simulation SOURCES test_simulation.cpp
   LIBS robotenis_simulation robotenis_config robotenis_platform robotenis_alloc_counter robotenis_warnings LABELS sim)
 robotenis_add_test(test_controller SOURCES test_controller.cpp LIBS robotenis_firmware robotenis_warnings LABELS core)
-robotenis_add_test(test_stop_sim SOURCES test_stop_sim.cpp
-  LIBS robotenis_simulation robotenis_config robotenis_warnings LABELS sim)

@@ -21,11 +21,18 @@ CartesianSample PathStop::scale(const CartesianSample& raw, double cap, double& 
     rate = 1.0;  // the path is slower than the stop here: fly it as it is
     return raw;
   }
-  // Slowed to the cap, and decelerating along the path (straight: along v).
+  // Slowed to the cap: p(tau(t)) with rate = d tau / dt, whose speed along
+  // the path |p'| rate falls at `decel`:
+  //   v = p' rate,   a = p'' rate^2 + p' tau_ddot,
+  //   tau_ddot = -(decel + (t . p'') rate^2) / |p'|   (t = p' / |p'|),
+  // i.e. a = (p'' - t (t . p'')) rate^2 - decel t: the path's curvature
+  // at the slowed speed, and the deceleration along it. (On a straight
+  // segment p'' is along t and only -decel t remains.)
   rate = cap / speed;
   const Vec3 along = raw.v_m_s / speed;
+  const Vec3 normal = raw.a_m_s2 - along * along.dot(raw.a_m_s2);
   out.v_m_s = along * cap;
-  out.a_m_s2 = along * -decel_;
+  out.a_m_s2 = normal * (rate * rate) - along * decel_;
   return out;
 }
 

@@ -6,8 +6,9 @@
 //
 //   distance <= v0^2 / (2 decel),   time <= v0 / decel + one period
 //
-// from a speed v0 (4 m/s at 50 m/s^2: 160 mm, 81 ms). The project's paths are
-// straight segments, so the scaled acceleration lies along the velocity.
+// from a speed v0 (4 m/s at 50 m/s^2: 160 mm, 81 ms). The scaled acceleration
+// is the general p'' tau_dot^2 + p' tau_ddot, right on curved paths as well
+// (on the project's straight segments it lies along the velocity).
 #pragma once
 
 #include "trajectory/trajectory.hpp"
