@@ -35,13 +35,17 @@ TEST(ControllerStack, RunsAtTheRobotsPeriodAndRefusesOutOfOrderCalls) {
   CHECK(stack->start().status() == Status::kNotReady);  // nothing assembled
   CHECK(stack->tick() == Status::kNotReady);
   CHECK(!stack->assembled());
-  CHECK(stack->assemble(params, ControllerConfig{}, drives, clock).ok());
+  // At 2 ms the default gains (tuned at 1 ms) are refused as unstable: gains for this period.
+  ControllerConfig config;
+  config.gains.kp_per_s = 200.0;
+  config.gains.kd = 1.0;
+  CHECK(stack->assemble(params, config, drives, clock).ok());
   CHECK(stack->assembled());
   LONGS_EQUAL(2000000, stack->period_ns());
   LONGS_EQUAL(2000000, stack->scheduler().config().period_ns);
   CHECK(stack->scheduler().task_count() > 0);
-  CHECK(stack->assemble(params, ControllerConfig{}, drives, clock).status() == Status::kNotReady);  // once only
-  CHECK(stack->start().status() == Status::kNotReady);                                              // no motion loaded
+  CHECK(stack->assemble(params, config, drives, clock).status() == Status::kNotReady);  // once only
+  CHECK(stack->start().status() == Status::kNotReady);                                  // no motion loaded
 }
 
 TEST(ControllerStack, ABadConfigurationLeavesNothingAssembled) {

@@ -19,8 +19,6 @@ constexpr int kInertiaSamples = 33;
 constexpr int kGainSamples = 3;
 // Bisection of a bound: 40 halvings of the bracket, far below any tolerance.
 constexpr int kBisections = 40;
-constexpr double kFirstBracket = 100.0;
-constexpr double kLargestGain = 1e6;
 
 RobotParams without_gravity(const RobotParams& params) {
   RobotParams p = params;
@@ -160,46 +158,72 @@ bool LoopStability::nominally_stable(double kp_per_s, double kd) const {
 }
 
 namespace {
-// The largest x >= 0 with ok(x), assuming ok holds on [0, bound] only.
+// The accepted gains need not start at 0 (damping can make a Kp stable that is
+// not stable alone): the first run of accepted values on the grid 0, x0 q^i,
+// its edges refined by bisection.
+constexpr double kGridStart = 0.01;
+constexpr double kGridRatio = 1.25;
+constexpr int kGridPoints = 80;  // up to ~6e5
+
+double grid(int i) { return i == 0 ? 0.0 : kGridStart * std::pow(kGridRatio, i - 1); }
+
 template <typename Ok>
-double largest(const Ok& ok) {
-  if (!ok(0.0)) return 0.0;
-  double lo = 0.0;
-  double hi = kFirstBracket;
-  while (ok(hi)) {
-    lo = hi;
-    hi *= 2.0;
-    if (hi > kLargestGain) return kLargestGain;
-  }
+double edge(const Ok& ok, double in, double out) {
   for (int i = 0; i < kBisections; ++i) {
-    const double mid = 0.5 * (lo + hi);
-    (ok(mid) ? lo : hi) = mid;
+    const double mid = 0.5 * (in + out);
+    (ok(mid) ? in : out) = mid;
   }
-  return lo;
+  return in;
+}
+
+template <typename Ok>
+GainInterval accepted(const Ok& ok) {
+  GainInterval r;
+  int first = -1;
+  for (int i = 0; i <= kGridPoints && first < 0; ++i) first = ok(grid(i)) ? i : -1;
+  if (first < 0) return r;
+  int last = first;
+  while (last < kGridPoints && ok(grid(last + 1))) ++last;
+  r.empty = false;
+  r.lo = first == 0 ? 0.0 : edge(ok, grid(first), grid(first - 1));
+  r.hi = last == kGridPoints ? grid(last) : edge(ok, grid(last), grid(last + 1));
+  return r;
 }
 }  // namespace
 
-double LoopStability::max_kp_per_s(double kd) const {
-  return largest([&](double kp) { return accepts(kp, kd); });
+GainInterval LoopStability::kp_range(double kd) const {
+  return accepted([&](double kp) { return accepts(kp, kd); });
 }
 
-double LoopStability::max_kd(double kp_per_s) const {
-  return largest([&](double kd) { return accepts(kp_per_s, kd); });
+GainInterval LoopStability::kd_range(double kp_per_s) const {
+  return accepted([&](double kd) { return accepts(kp_per_s, kd); });
 }
+
+double LoopStability::max_kp_per_s(double kd) const { return kp_range(kd).hi; }
+
+double LoopStability::max_kd(double kp_per_s) const { return kd_range(kp_per_s).hi; }
 
 Result<void> LoopStability::check(const ControlGains& gains) const {
   if (accepts(gains.kp_per_s, gains.kd)) return {};
-  const double kp_bound = max_kp_per_s(gains.kd);
   const double lo = robust_.inertia_low * model_.min_kgm2;
   const double hi = robust_.inertia_high * model_.max_kgm2;
+  const GainInterval kd = kd_range(gains.kp_per_s);
   Error e;
-  if (kp_bound > 0.0 && gains.kp_per_s > kp_bound) {
-    e = Error{Status::kInvalidArgument, 0, "Kp above its bound for a stable loop [1/s]", gains.kp_per_s, kp_bound};
+  if (kd.empty) {
+    // No Kd makes this Kp stable: Kp is the gain to change. Its bound with
+    // the Kd given, or with the default Kd if that one is no good either.
+    GainInterval kp = kp_range(gains.kd);
+    if (kp.empty) kp = kp_range(kDefaultKd);
+    e = Error{Status::kInvalidArgument, 0, "Kp above its bound for a stable loop [1/s]", gains.kp_per_s, kp.hi};
     return with_context(
         e, "with Kd = %g the loop must stay stable for joint inertia %.3f..%.3f kg m^2 and loop gain x%.2f", gains.kd,
         lo, hi, robust_.gain_margin);
   }
-  e = Error{Status::kInvalidArgument, 0, "Kd above its bound for a stable loop", gains.kd, max_kd(gains.kp_per_s)};
+  if (gains.kd > kd.hi) {
+    e = Error{Status::kInvalidArgument, 0, "Kd above its bound for a stable loop", gains.kd, kd.hi};
+  } else {
+    e = Error{Status::kInvalidArgument, 0, "Kd below its bound for a stable loop", gains.kd, kd.lo};
+  }
   return with_context(
       e, "with Kp = %g /s the loop must stay stable for joint inertia %.3f..%.3f kg m^2 and loop gain x%.2f",
       gains.kp_per_s, lo, hi, robust_.gain_margin);

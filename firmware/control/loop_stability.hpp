@@ -85,6 +85,13 @@ std::array<double, 5> loop_polynomial(double inertia_kgm2, double kp_per_s, doub
 bool loop_stable(double inertia_kgm2, double kp_per_s, double kd, double velocity_gain_Nms_per_rad, double period_s,
                  double gain);
 
+/// The accepted values of one gain (the other fixed): [lo, hi], or empty.
+struct GainInterval {
+  bool empty = true;
+  double lo = 0.0;
+  double hi = 0.0;
+};
+
 /// The loop and what it must stand: checks gains against it.
 class LoopStability {
  public:
@@ -98,7 +105,11 @@ class LoopStability {
   /// Stable (gain 1) for every inertia of the model's own range: the boundary
   /// the robot itself would show.
   bool nominally_stable(double kp_per_s, double kd) const;
-  /// The largest Kp accepted with this Kd (0 if none), and the largest Kd with this Kp.
+  /// The accepted Kp with this Kd, and Kd with this Kp (the first accepted
+  /// run from 0 up: damping may make a Kp stable only above some Kd).
+  GainInterval kp_range(double kd) const;
+  GainInterval kd_range(double kp_per_s) const;
+  /// Their upper ends (0 if none).
   double max_kp_per_s(double kd) const;
   double max_kd(double kp_per_s) const;
 
