@@ -47,7 +47,7 @@ Result<Mat3> mass_matrix(const DeltaKinematics& kin, const InverseDynamics& dyn,
 }
 
 // c[0] z^n + ... + c[n] divided by (z - 1), which must be one of its roots.
-void deflate_unit_root(std::array<double, 5>& c, int degree) {
+void deflate_unit_root(LoopPolynomial& c, int degree) {
   double carry = 0.0;
   for (int i = 0; i < degree; ++i) {
     carry = c[static_cast<std::size_t>(i)] + carry;
@@ -94,21 +94,21 @@ Result<JointInertiaRange> joint_inertia_range(const RobotParams& params) {
   return range;
 }
 
-bool schur_stable(const std::array<double, 5>& c_in, int degree) {
-  std::array<double, 5> c = c_in;
+bool schur_stable(const LoopPolynomial& c_in, int degree) {
+  LoopPolynomial c = c_in;
   for (int n = degree; n > 0; --n) {
     const auto un = static_cast<std::size_t>(n);
     const double k = c[un] / c[0];
     if (!std::isfinite(k) || !(std::fabs(k) < 1.0)) return false;
-    std::array<double, 5> next{};
+    LoopPolynomial next{};
     for (std::size_t i = 0; i < un; ++i) next[i] = c[i] - k * c[un - i];
     c = next;
   }
   return true;
 }
 
-std::array<double, 5> loop_polynomial(double inertia_kgm2, double kp_per_s, double kd, double velocity_gain_Nms_per_rad,
-                                      double period_s, double loop_gain) {
+LoopPolynomial loop_polynomial(double inertia_kgm2, double kp_per_s, double kd, double velocity_gain_Nms_per_rad,
+                               double period_s, double loop_gain) {
   const double t = period_s;
   const double tau_m = inertia_kgm2 / velocity_gain_Nms_per_rad;
   const double a = std::exp(-t / tau_m);
@@ -124,14 +124,14 @@ std::array<double, 5> loop_polynomial(double inertia_kgm2, double kp_per_s, doub
 
 bool loop_stable(double inertia_kgm2, double kp_per_s, double kd, double velocity_gain_Nms_per_rad, double period_s,
                  double gain) {
-  std::array<double, 5> c = loop_polynomial(inertia_kgm2, kp_per_s, kd, velocity_gain_Nms_per_rad, period_s, gain);
+  LoopPolynomial c = loop_polynomial(inertia_kgm2, kp_per_s, kd, velocity_gain_Nms_per_rad, period_s, gain);
   if (kp_per_s == 0.0) {
     // No position feedback: the position integrates (a root at z = 1, which
     // is the law's choice, not an instability); the rest must be stable.
-    deflate_unit_root(c, 4);
-    return schur_stable(c, 3);
+    deflate_unit_root(c, kLoopDegree);
+    return schur_stable(c, kLoopDegree - 1);
   }
-  return schur_stable(c, 4);
+  return schur_stable(c, kLoopDegree);
 }
 
 bool LoopStability::stable_over(double lo, double hi, double kp, double kd, double gain) const {

@@ -60,25 +60,34 @@ Result<JointInertiaRange> joint_inertia_range(const RobotParams& params);
 /// @retval the kinematics' or the dynamics' error
 Result<Mat3> joint_mass_matrix(const RobotParams& params, const Vec3& p_m);
 
+/// The loop's characteristic polynomial: degree 4, leading coefficient first.
+inline constexpr int kLoopDegree = 4;
+using LoopPolynomial = std::array<double, kLoopDegree + 1>;
+
+/// The default robustness (see LoopRobustness).
+inline constexpr double kDefaultInertiaLow = 0.5;
+inline constexpr double kDefaultInertiaHigh = 1.5;
+inline constexpr double kDefaultGainMargin = 1.25;
+
 /// What "stable" must mean for a gain to be accepted.
 struct LoopRobustness {
   /// The loop must be stable for every inertia from low x the model's
   /// smallest eigenvalue to high x its largest (an arm heavier or lighter
   /// than its data sheet, a racket or none).
-  double inertia_low = 0.5;
-  double inertia_high = 1.5;
+  double inertia_low = kDefaultInertiaLow;
+  double inertia_high = kDefaultInertiaHigh;
   /// ... and stay stable with its loop gain multiplied by this (a drive whose
   /// K_V is off, a gear ratio or encoder scale slightly wrong).
-  double gain_margin = 1.25;
+  double gain_margin = kDefaultGainMargin;
 };
 
 /// All roots of c[0] z^n + ... + c[n] strictly inside the unit circle
-/// (Schur-Cohn recursion), n <= 4; c[0] != 0.
-bool schur_stable(const std::array<double, 5>& c, int degree);
+/// (Schur-Cohn recursion), n <= kLoopDegree; c[0] != 0.
+bool schur_stable(const LoopPolynomial& c, int degree);
 
 /// The characteristic polynomial above, leading coefficient first.
-std::array<double, 5> loop_polynomial(double inertia_kgm2, double kp_per_s, double kd, double velocity_gain_Nms_per_rad,
-                                      double period_s, double loop_gain);
+LoopPolynomial loop_polynomial(double inertia_kgm2, double kp_per_s, double kd, double velocity_gain_Nms_per_rad,
+                               double period_s, double loop_gain);
 
 /// The linearised loop of one joint of inertia `inertia_kgm2` with `gain` x
 /// (Kp, Kd) is stable.
