@@ -38,6 +38,7 @@ class ScriptedDrives final : public DrivePort {
   bool ever_enabled = false;
   bool drop_feedback_axis2 = false;
   DriveFault fault_axis3 = DriveFault::kNone;
+  bool axis1_drops_out = false;     // drive 1 reports it left Operation Enabled
   Vec3 obey = Vec3::Ones();         // how much of its command each drive makes
   Vec3 drift_rad_s = Vec3::Zero();  // a rate each arm has whatever it is told
   std::vector<DriveCommand> written;
@@ -55,7 +56,7 @@ class ScriptedDrives final : public DrivePort {
       AxisFeedback& a = out.axis[static_cast<std::size_t>(i)];
       a.position_rad = alpha_[i];
       a.fresh = !(drop_feedback_axis2 && i == 1);
-      a.enabled = enabled();
+      a.enabled = enabled() && !(axis1_drops_out && i == 0);
       a.fault = i == 2 ? fault_axis3 : DriveFault::kNone;
     }
     return Status::kOk;
@@ -385,25 +386,37 @@ TEST(Controller, StopAlongThePathFrom4mps) {
   CHECK(f.max_tool_error < 1.4e-4);  // measured 0.125 mm: the step in acceleration at the switch, a tick late
 }
 
-TEST(Controller, ADriveFaultDisablesEveryDriveAtOnce) {
-  // The faulted drive lets its arm go: the others holding on would swing the
-  // platform about the free arm; all are disabled (the holding brakes stop the
-  // arms) and the run says the stop was not the controller's.
+namespace {
+
+/// The faulted drive lets its arm go: the others holding on would swing the
+/// platform about the free arm; all are disabled (the holding brakes stop the
+/// arms) and the run says the stop was not the controller's.
+void check_disables_at_once(void (*cause)(Rig&), StopReason expected, std::int16_t arm) {
   Rig rig;
   CHECK(rig.ctl.load_motion(rig.motion).status() == Status::kOk);
   CHECK(rig.ctl.start() == Status::kOk);
   rig.run_until_state(ControllerState::kRunning, 200);
   rig.tick(60);
   CHECK_FALSE(rig.ctl.counters().stop_may_leave_workspace);
-  rig.drives.fault_axis3 = DriveFault::kDriveFault;
+  cause(rig);
   rig.tick(1);  // seen by this tick's supervision, after its write
-  CHECK(rig.ctl.telemetry().stop_reason == StopReason::kDriveFault);
-  LONGS_EQUAL(3, rig.ctl.telemetry().stop_arm);
+  CHECK(rig.ctl.telemetry().stop_reason == expected);
+  LONGS_EQUAL(arm, rig.ctl.telemetry().stop_arm);
   const std::size_t at_fault = rig.drives.written.size();
   rig.tick(3);
   for (std::size_t k = at_fault; k < rig.drives.written.size(); ++k) CHECK(!rig.drives.written[k].enable);
   CHECK(rig.ctl.state() == ControllerState::kStopped);
   CHECK(rig.ctl.counters().stop_may_leave_workspace);
+}
+
+}  // namespace
+
+TEST(Controller, ADriveFaultDisablesEveryDriveAtOnce) {
+  check_disables_at_once([](Rig& r) { r.drives.fault_axis3 = DriveFault::kDriveFault; }, StopReason::kDriveFault, 3);
+}
+
+TEST(Controller, ADriveThatLeavesOperationEnabledDisablesEveryDriveAtOnce) {
+  check_disables_at_once([](Rig& r) { r.drives.axis1_drops_out = true; }, StopReason::kDriveDisabled, 1);
 }
 
 TEST(Controller, HeartbeatLossStopsTheRobot) {

@@ -82,8 +82,8 @@ void Sequencer::request_stop(StopReason reason, std::int16_t arm, TickSignals& p
       phase_ = StopPhase::kBrake;
       plan_ = ReferencePlan{};
     }
-  } else if (reason == StopReason::kDriveFault) {
-    // A drive that faulted has let its arm go: no reference can be followed
+  } else if (reason == StopReason::kDriveFault || reason == StopReason::kDriveDisabled) {
+    // A drive that faulted (or left Operation Enabled) has let its arm go: no reference can be followed
     // any more (the platform has a free degree of freedom), and the longer the
     // others hold, the farther the free arm swings (measured: up to 500 mm out
     // of the box in 0.5 s). Every drive is disabled at once, the holding brakes
