@@ -9,16 +9,25 @@
 // next tick (it runs after the write).
 //
 // The stop: from the approach or the motion, a deceleration along the path being
-// flown (PathStop), closed loop; from holding or done, the pose held. At rest,
-// once the arms are still, the drives are disabled. A measured joint-limit
-// breach during a stop, a following error, or a desired pose without inverse
-// kinematics brakes at once (every reference zero, then disable). While the drives come up (not every
-// one enabled yet) a stop disables them at once: none may come up then.
+// flown (PathStop), closed loop; from holding or done, the pose held. A
+// following error or a desired pose without inverse kinematics stops closed
+// loop from the measured state instead (a StopRamp re-anchored at the forward
+// kinematics of the measured angles and rates, its deceleration raised where
+// the workspace box is near: StopPlanner); without a usable measurement, and
+// on a measured joint-limit breach during a stop, it brakes (every reference
+// zero) until the arms are still. A drive fault, or a drive that leaves
+// Operation Enabled, disables every drive at once (its arm is free: the others
+// holding on would swing the platform about it). At rest, once the arms are
+// still, the drives are disabled. While the drives come up (not every one
+// enabled yet) a stop disables them at once: none may come up then. Every
+// tick from start() on, the measured angles are checked against the box and
+// the joint limits (ExcursionMonitor) into the counters.
 //
 // Reads:  tick, feedback, alpha_rad, alpha_dot_rad_s, all_measured, have_feedback,
 //         alpha_d_rad, kinematics_ok, kinematics_arm, path_time_s, motion_time_s,
 //         path_at_rest, enable.
-// Writes: mode, stop_phase, state, plan, drive_output, following_path, stop_reason, stop_arm.
+// Writes: mode, stop_phase, state, plan, drive_output, following_path, stop_reason, stop_arm,
+//         counters (the excursion and the stop's).
 #pragma once
 
 #include <cstdint>
