@@ -6,8 +6,9 @@
 //
 //   distance <= v0^2 / (2 decel),   time <= v0 / decel + one period
 //
-// from a speed v0 (4 m/s at 50 m/s^2: 160 mm, 81 ms). The project's paths are
-// straight segments, so the scaled acceleration lies along the velocity.
+// from a speed v0 (4 m/s at 50 m/s^2: 160 mm, 81 ms). The scaled acceleration
+// is the general p'' tau_dot^2 + p' tau_ddot, right on curved paths as well
+// (on the project's straight segments it lies along the velocity).
 #pragma once
 
 #include "trajectory/trajectory.hpp"
@@ -74,6 +75,26 @@ class PathStop {
   double tau_now_ = 0.0;
   double speed_ = 0.0;
   bool at_rest_ = false;
+};
+
+}  // namespace robotenis
+
+namespace robotenis {
+
+/// A stop re-anchored at the measured state: from p0 moving at speed v0 along
+/// `dir` (a unit vector), a straight line decelerating at `decel` to rest at
+/// p0 + dir v0^2 / (2 decel), then at rest there. For a stop that cannot
+/// follow the path (the arms are not where the path is).
+struct StopRamp {
+  Vec3 p0_m = Vec3::Zero();
+  Vec3 dir = Vec3::Zero();
+  double v0_m_s = 0.0;
+  double decel_m_s2 = 1.0;
+
+  double duration_s() const { return v0_m_s / decel_m_s2; }
+  Vec3 end_m() const { return p0_m + dir * (0.5 * v0_m_s * duration_s()); }
+  /// The sample `t_s` after the anchor (at rest at the end once past it).
+  CartesianSample at(double t_s) const;
 };
 
 }  // namespace robotenis
