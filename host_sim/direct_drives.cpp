@@ -45,7 +45,7 @@ void DirectDrives::advance_one_tick() {
   // Finite by construction (DoWrite checks), so the plant accepts it.
   const Status s = plant_.set_drive_input(in);
   (void)s;
-  plant_.tick();
+  if (!brakes_ || due_.enable) plant_.tick();
   due_ = latest_;
   ++stats_.ticks;
 }

@@ -10,7 +10,10 @@
 // Enabling follows the same delay: after write() with `enable` = true at
 // tick k, the drives produce torque during tick k+1 and read() reports them
 // enabled from tick k+1 on; disabling is symmetric. A disabled drive
-// produces no torque (its arm is free). No faults are simulated here.
+// produces no torque (its arm is free), unless the holding brakes are on:
+// then, while every drive is disabled, the arms are held and the plant does
+// not move (as the CAN drives' brakes, SimulatedDriveBus::set_brakes). No
+// faults are simulated here.
 // Nothing allocates after construction.
 #pragma once
 
@@ -42,6 +45,9 @@ class DirectDrives : public DrivePort {
   /// and clears the statistics. Call after Plant::reset() for a fresh run.
   void reset();
 
+  /// Holding brakes: while no drive is enabled the plant is held (off by default).
+  void set_brakes(bool on) { brakes_ = on; }
+
   /// The command the plant applies during the current tick.
   const DriveCommand& due_command() const { return due_; }
   const DirectDrivesStats& stats() const { return stats_; }
@@ -57,6 +63,7 @@ class DirectDrives : public DrivePort {
   DriveCommand due_{};     // applied during the current tick
   DriveCommand latest_{};  // written during the current tick, due at the next
   DirectDrivesStats stats_{};
+  bool brakes_ = false;
 };
 
 }  // namespace robotenis::host_sim

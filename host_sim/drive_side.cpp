@@ -1,5 +1,7 @@
 #include "host_sim/drive_side.hpp"
 
+#include <cmath>
+
 #include "drivers/canopen/codec.hpp"
 
 namespace robotenis::host_sim {
@@ -9,17 +11,60 @@ constexpr std::size_t kMemoryBusQueue = 64;       // frames each endpoint can ho
 constexpr std::uint32_t kStandardIdMask = 0x7FF;  // an 11-bit identifier, exactly
 constexpr std::uint16_t kEmcyOverCurrent = 0x2310;
 constexpr std::uint32_t kCorruptedTpdos = 2;
+constexpr std::uint16_t kGenericFault = 0x1000;  // CiA 301: generic error
+constexpr std::size_t kMaxFaultRulesForJitter = can::kMaxFaultRules;
 
 }  // namespace
 
+const FaultKindInfo* fault_kinds(std::size_t& count) {
+  using K = BusFault::Kind;
+  static const FaultKindInfo kKinds[] = {
+      {K::kHeartbeatStop, "heartbeat", false, nullptr, "the drive's heartbeats stop"},
+      {K::kTpdoStop, "tpdo", false, nullptr, "the drive's TPDO1 (its position) stops"},
+      {K::kEmcy, "emcy", false, nullptr, "the drive faults with an EMCY (overcurrent)"},
+      {K::kBusOff, "bus-off", true, nullptr, "every controller on the bus goes bus-off"},
+      {K::kCorruptTpdo, "corrupt-tpdo", false, nullptr, "two TPDO1 in a row arrive with a bad DLC"},
+      {K::kDriveFault, "drive-fault", false, nullptr, "the drive goes to Fault by itself: statusword only, no EMCY"},
+      {K::kEncoderJump, "encoder-jump", false, nullptr, "the reported position jumps by 0.05 rad and stays off"},
+      {K::kEncoderFrozen, "encoder-frozen", false, nullptr, "the reported position stays where it was"},
+      {K::kTorqueLost, "torque-lost", false, nullptr,
+       "the drive stays in Operation enabled but delivers no torque (arm free)"},
+      {K::kTorqueSaturated, "torque-saturated", false, nullptr, "the drive's torque limit falls to 10 % of its rating"},
+      {K::kDelayedFrames, "delayed-frames", false, nullptr, "5 TPDO1 in a row arrive 1.5 periods late"},
+      {K::kReorderedFrames, "reordered-frames", false, nullptr, "one TPDO1 arrives after the next one"},
+      {K::kSyncJitter, "sync-jitter", true, nullptr, "12 of 40 SYNCs, irregularly, half a period late"},
+      {K::kTickOverrun, "tick-overrun", true, nullptr, "the controller's tick arrives 5 periods late"},
+      {K::kTargetStreamStop, "target-stream-stop", true,
+       "the controller takes no run-time targets yet: every motion is loaded whole before the start", ""},
+  };
+  count = sizeof kKinds / sizeof kKinds[0];
+  return kKinds;
+}
+
+const FaultKindInfo* fault_kind_info(BusFault::Kind kind) {
+  std::size_t n = 0;
+  const FaultKindInfo* kinds = fault_kinds(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (kinds[i].kind == kind) return &kinds[i];
+  }
+  return nullptr;
+}
+
 Result<BusFault::Kind> parse_bus_fault(const std::string& text) {
-  if (text == "heartbeat") return BusFault::Kind::kHeartbeatStop;
-  if (text == "tpdo") return BusFault::Kind::kTpdoStop;
-  if (text == "emcy") return BusFault::Kind::kEmcy;
-  if (text == "bus-off") return BusFault::Kind::kBusOff;
-  if (text == "corrupt-tpdo") return BusFault::Kind::kCorruptTpdo;
-  return make_error(Status::kInvalidArgument, "'%s' is not one of heartbeat, tpdo, emcy, bus-off, corrupt-tpdo",
-                    text.c_str());
+  std::size_t n = 0;
+  const FaultKindInfo* kinds = fault_kinds(n);
+  std::string names;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (text == kinds[i].name) {
+      if (kinds[i].not_applicable != nullptr) {
+        return make_error(Status::kInvalidArgument, "'%s' is not applicable: %s", text.c_str(),
+                          kinds[i].not_applicable);
+      }
+      return kinds[i].kind;
+    }
+    if (kinds[i].not_applicable == nullptr) names += std::string(names.empty() ? "" : ", ") + kinds[i].name;
+  }
+  return make_error(Status::kInvalidArgument, "'%s' is not one of %s", text.c_str(), names.c_str());
 }
 
 Result<std::unique_ptr<Plant>> make_plant(const RobotParams& params, const PlantOptions& options, const Vec3& start_m) {
@@ -36,6 +81,7 @@ Result<std::unique_ptr<SimulatedRobot>> SimulatedRobot::make(const RobotParams& 
   ROBOTENIS_ASSIGN_OR_RETURN(robot->plant_, make_plant(params, plant_options, start_m));
   if (bus == SimBus::kDirect) {
     robot->direct_ = std::make_unique<DirectDrives>(*robot->plant_);
+    robot->direct_->set_brakes(true);  // the arms are held while the drives are disabled, as over CAN
   } else {
     ROBOTENIS_TRY(robot->build_can(params));
   }
@@ -74,13 +120,25 @@ void SimulatedRobot::advance(std::uint64_t now_us) {
   }
 }
 
+namespace {
+
+/// The SYNCs (1-based, counted from the injection) that arrive late: irregular, 12 of kJitterWindow.
+constexpr std::uint32_t kLateSyncs[] = {1, 2, 5, 9, 10, 14, 19, 23, 24, 30, 35, 38};
+static_assert(sizeof kLateSyncs / sizeof kLateSyncs[0] <= kMaxFaultRulesForJitter, "fits the bus's fault table");
+
+}  // namespace
+
 void SimulatedRobot::inject(const BusFault& f, const RobotParams& params) {
   if (!memory_bus_ || f.axis < 1 || f.axis > kNumArms) return;
-  const std::uint32_t node = params.can.node_ids[static_cast<std::size_t>(f.axis - 1)];
+  const int axis = f.axis - 1;
+  const std::uint32_t node = params.can.node_ids[static_cast<std::size_t>(axis)];
+  const auto period_us = static_cast<std::uint64_t>(std::llround(params.control_period_s * 1e6));
   can::FaultRule rule;
   rule.mask = kStandardIdMask;
   switch (f.kind) {
-    case BusFault::Kind::kNone: return;
+    case BusFault::Kind::kNone:
+    case BusFault::Kind::kTickOverrun:
+    case BusFault::Kind::kTargetStreamStop: return;
     case BusFault::Kind::kHeartbeatStop: rule.id = canopen::kCobHeartbeatBase + node; break;
     case BusFault::Kind::kTpdoStop: rule.id = canopen::kCobTpdo1Base + node; break;
     case BusFault::Kind::kCorruptTpdo:
@@ -88,11 +146,53 @@ void SimulatedRobot::inject(const BusFault& f, const RobotParams& params) {
       rule.action = can::FaultAction::kCorruptDlc;
       rule.count = kCorruptedTpdos;
       break;
-    case BusFault::Kind::kEmcy: nodes_->node(f.axis - 1).inject_fault(kEmcyOverCurrent); return;
+    case BusFault::Kind::kDelayedFrames:
+    case BusFault::Kind::kReorderedFrames:
+      rule.id = canopen::kCobTpdo1Base + node;
+      rule.action = can::FaultAction::kDelay;
+      rule.delay_us = period_us + period_us / 2;
+      rule.count = f.kind == BusFault::Kind::kDelayedFrames ? kDelayedFrameCount : 1;
+      break;
+    case BusFault::Kind::kSyncJitter:
+      for (const std::uint32_t n : kLateSyncs) {
+        can::FaultRule late;
+        late.mask = kStandardIdMask;
+        late.id = canopen::kCobSync;
+        late.action = can::FaultAction::kDelay;
+        late.delay_us = period_us / 2;
+        late.first = n;
+        late.count = 1;
+        (void)memory_bus_->add_fault(late);
+      }
+      return;
+    case BusFault::Kind::kEmcy: nodes_->node(axis).inject_fault(kEmcyOverCurrent); return;
+    case BusFault::Kind::kDriveFault: nodes_->node(axis).inject_fault(kGenericFault, false); return;
     case BusFault::Kind::kBusOff: memory_bus_->force_bus_off(true); return;
+    case BusFault::Kind::kEncoderJump: {
+      const double counts_per_rad =
+          params.drive.encoder_counts_per_motor_rev * params.drive.gear_ratio / (2.0 * 3.14159265358979323846);
+      nodes_->jump_encoder(axis, std::llround(kEncoderJumpRad * counts_per_rad));
+      return;
+    }
+    case BusFault::Kind::kEncoderFrozen: nodes_->freeze_encoder(axis); return;
+    case BusFault::Kind::kTorqueLost: (void)plant_->set_torque_limit_scale(axis, 0.0); return;
+    case BusFault::Kind::kTorqueSaturated: (void)plant_->set_torque_limit_scale(axis, kSaturatedTorqueScale); return;
   }
   // A full fault table would leave the run without its fault: the test that asked for it then fails.
   (void)memory_bus_->add_fault(rule);
+}
+
+std::string SimulatedRobot::drive_states() const {
+  std::string s;
+  for (int i = 0; i < kNumArms; ++i) {
+    if (i > 0) s += ", ";
+    if (direct_) {
+      s += direct_->due_command().enable ? "enabled" : "disabled";
+    } else {
+      s += to_string(nodes_->node(i).power_state());
+    }
+  }
+  return s;
 }
 
 bool SimulatedRobot::all_disabled() const {

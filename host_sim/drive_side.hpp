@@ -14,6 +14,7 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -36,22 +37,54 @@ enum class SimBus : std::uint8_t {
   kCan,     // CiA 402 master -> in-memory CAN bus -> three simulated CiA 402 drives
 };
 
-/// A fault injected on the CAN bus at a given time (SimBus::kCan only).
+/// A fault injected at a given time (SimBus::kCan only): on the bus, in a
+/// drive, in its encoder or its power stage, or in the controller's timing.
 struct BusFault {
   enum class Kind : std::uint8_t {
     kNone,
-    kHeartbeatStop,  // the drive's heartbeats are dropped from `at_s` on
-    kTpdoStop,       // the drive's TPDO1 is dropped from `at_s` on
-    kEmcy,           // the drive faults: EMCY and Fault state
-    kBusOff,         // every controller on the bus goes bus-off
-    kCorruptTpdo,    // two consecutive TPDO1 of the drive get a bad DLC (malformed, ignored)
+    kHeartbeatStop,     // the drive's heartbeats are dropped from `at_s` on
+    kTpdoStop,          // the drive's TPDO1 is dropped from `at_s` on
+    kEmcy,              // the drive faults: EMCY and Fault state
+    kBusOff,            // every controller on the bus goes bus-off
+    kCorruptTpdo,       // two consecutive TPDO1 of the drive get a bad DLC (malformed, ignored)
+    kDriveFault,        // the drive goes to Fault by itself: statusword only, no EMCY
+    kEncoderJump,       // the position the drive reports jumps by kEncoderJumpRad (joint side) and stays off
+    kEncoderFrozen,     // the position the drive reports stays at its value of `at_s`
+    kTorqueLost,        // the drive stays in Operation enabled but delivers no torque (the arm is free)
+    kTorqueSaturated,   // the drive's torque limit falls to kSaturatedTorqueScale of its rating
+    kDelayedFrames,     // kDelayedFrameCount consecutive TPDO1 of the drive arrive 1.5 periods late
+    kReorderedFrames,   // one TPDO1 of the drive is held back behind the next one
+    kSyncJitter,        // SYNCs late by half a period, irregularly, over kJitterWindow cycles (bus-wide)
+    kTickOverrun,       // the controller's tick arrives kOverrunPeriods periods late (bus-wide)
+    kTargetStreamStop,  // not applicable: the controller takes no run-time targets yet
   };
   Kind kind = Kind::kNone;
   int axis = 1;       // 1..3
   double at_s = 1.0;  // simulation time of the injection
 };
 
-/// "heartbeat", "tpdo", "emcy", "bus-off", "corrupt-tpdo".
+// The sizes of the injected faults (what the fault matrix measures).
+inline constexpr double kEncoderJumpRad = 0.05;         // ~2.9 deg, tens of mm at the tool
+inline constexpr double kSaturatedTorqueScale = 0.1;    // 15 N m of the reference drive's 150 N m
+inline constexpr std::uint32_t kDelayedFrameCount = 5;  // a burst of late feedback
+inline constexpr std::uint32_t kJitterWindow = 40;      // SYNC cycles over which SYNCs are late
+inline constexpr std::uint64_t kOverrunPeriods = 5;     // how late the controller's tick is
+
+/// One fault kind as the command line and the fault matrix name it.
+struct FaultKindInfo {
+  BusFault::Kind kind;
+  const char* name;            // the --fault word
+  bool bus_wide;               // concerns the whole bus, not one drive
+  const char* not_applicable;  // nullptr, or why the kind cannot be injected in this build
+  const char* description;
+};
+
+/// Every kind but kNone, in the order of the enum.
+const FaultKindInfo* fault_kinds(std::size_t& count);
+/// The entry of `kind` (nullptr for kNone).
+const FaultKindInfo* fault_kind_info(BusFault::Kind kind);
+
+/// One of the names of fault_kinds(); a kind that is not applicable is refused with its reason.
 Result<BusFault::Kind> parse_bus_fault(const std::string& text);
 
 /// The plant, configured for `params` and `options`, at rest at `start_m`.
@@ -83,8 +116,12 @@ class SimulatedRobot {
   void sample_load();
   /// After the controller's tick: the plant integrates one period with the command now due.
   void advance(std::uint64_t now_us);
-  /// Injects `fault` now (no effect with SimBus::kDirect or kNone).
+  /// Injects `fault` now (no effect with SimBus::kDirect, kNone, kTickOverrun
+  /// (the simulation's loop delays the tick) and kTargetStreamStop).
   void inject(const BusFault& fault, const RobotParams& params);
+
+  /// The drives' states at the end of a run, e.g. "switch on disabled, fault, operation enabled".
+  std::string drive_states() const;
 
   /// True when every drive is disabled.
   bool all_disabled() const;

@@ -144,6 +144,7 @@ Result<void> Plant::configure(const RobotParams& params, const PlantOptions& opt
   input_ = DriveInput{};
   vel_ref_clamped_ = {};
   external_torque_ = {};
+  torque_scale_ = {1.0, 1.0, 1.0};
 
   const Limits& l = params.limits;
   const Vec3 centre(0.5 * (l.workspace_min_m[0] + l.workspace_max_m[0]),
@@ -224,6 +225,12 @@ Status Plant::set_drive_input(const DriveInput& in) {
 Status Plant::set_external_torque_Nm(const std::array<double, kNumArms>& tau) {
   if (!all_finite(tau)) return Status::kInvalidArgument;
   external_torque_ = tau;
+  return Status::kOk;
+}
+
+Status Plant::set_torque_limit_scale(int axis, double scale) {
+  if (axis < 0 || axis >= kNumArms || !(scale >= 0.0 && scale <= 1.0)) return Status::kInvalidArgument;
+  torque_scale_[idx(axis)] = scale;
   return Status::kOk;
 }
 
@@ -337,11 +344,12 @@ Plant::State Plant::derivative(const State& y, const Trig& trig, Eval& ev) const
     bool sat = false;
     if (input_.enabled[idx(i)]) {
       tau = dp.velocity_gain_Nms_per_rad * (vel_ref_clamped_[idx(i)] - ad);
-      if (tau > dp.torque_limit_Nm) {
-        tau = dp.torque_limit_Nm;
+      const double limit = dp.torque_limit_Nm * torque_scale_[idx(i)];
+      if (tau > limit) {
+        tau = limit;
         sat = true;
-      } else if (tau < -dp.torque_limit_Nm) {
-        tau = -dp.torque_limit_Nm;
+      } else if (tau < -limit) {
+        tau = -limit;
         sat = true;
       }
     }

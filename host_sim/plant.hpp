@@ -143,6 +143,13 @@ class Plant {
   /// @retval kInvalidArgument  a value is not finite (nothing changes)
   Status set_external_torque_Nm(const std::array<double, kNumArms>& tau);
 
+  /// A drive that no longer delivers its torque: the torque limit of arm
+  /// `axis` (0-based) becomes `scale` (in [0, 1]) times the drive's limit
+  /// (0: no torque at all, the arm is free while the drive still reports
+  /// itself enabled). Held until changed; reset by configure().
+  /// @retval kInvalidArgument  axis out of range or scale outside [0, 1]
+  Status set_torque_limit_scale(int axis, double scale);
+
   /// Integrates one control period (`substeps` RK4 steps), then samples the
   /// encoders. Never allocates.
   void tick();
@@ -235,6 +242,7 @@ class Plant {
   DriveInput input_{};
   std::array<double, kNumArms> vel_ref_clamped_{};  // the input after clamping
   std::array<double, kNumArms> external_torque_{};
+  std::array<double, kNumArms> torque_scale_{1.0, 1.0, 1.0};
   std::uint64_t rng_state_ = 0;
 
   PlantTruth truth_{};

@@ -351,14 +351,14 @@ void SimulatedCia402Drive::write_controlword(std::uint16_t cw, std::uint64_t now
   }
 }
 
-void SimulatedCia402Drive::inject_fault(std::uint16_t error_code) {
+void SimulatedCia402Drive::inject_fault(std::uint16_t error_code, bool with_emcy) {
   fault_active_ = true;
   fault_code_ = error_code;
   od_.error_register = 0x01;  // generic error
   if (power_ != SimPowerState::kFault) {
     enter_power(SimPowerState::kFaultReactionActive, power_since_us_);
   }
-  if (nmt_ == SimNmtState::kPreOperational || nmt_ == SimNmtState::kOperational) {
+  if (with_emcy && (nmt_ == SimNmtState::kPreOperational || nmt_ == SimNmtState::kOperational)) {
     send_emcy(error_code, od_.error_register);
   }
 }

@@ -24,7 +24,8 @@
 //            the target velocity (0x60FF, counts/s) is latched and converted
 //            to joint rad/s through the gear. Quick stop brakes (velocity 0,
 //            still powered) for quick_stop_time_us, then Switch on disabled.
-//   Faults   inject_fault(code): EMCY (code, error register 0x01) and Fault;
+//   Faults   inject_fault(code): EMCY (code, error register 0x01) and Fault
+//            (or Fault alone, without the EMCY, when asked);
 //            the same by itself (0x8130) when SYNC stops in Operation enabled;
 //            reaction active -> Fault at the next SYNC; a fault reset (rising
 //            edge of controlword bit 7) clears it, with an EMCY 0x0000.
@@ -123,8 +124,10 @@ class SimulatedCia402Drive {
   void set_position_counts(std::int64_t counts) { position_counts_ = counts; }
   /// Sends TPDO1 if a SYNC made it due since the last call.
   void publish_feedback();
-  /// A drive fault with this CiA 402 error code (e.g. 0x2310 overcurrent).
-  void inject_fault(std::uint16_t error_code);
+  /// A drive fault with this CiA 402 error code (e.g. 0x2310 overcurrent):
+  /// Fault reaction active, then Fault; an EMCY is sent unless `with_emcy` is
+  /// false (a drive that faults silently: only its statusword tells).
+  void inject_fault(std::uint16_t error_code, bool with_emcy = true);
 
   /// The latched target, joint side; 0 unless in Operation enabled and CSV.
   double velocity_ref_rad_s() const;

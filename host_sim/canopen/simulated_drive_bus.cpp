@@ -39,7 +39,8 @@ void SimulatedDriveBus::publish_feedback() {
   DriveInput in;
   for (std::size_t i = 0; i < kNumArms; ++i) {
     SimulatedCia402Drive& n = *nodes_[i];
-    n.set_position_counts(plant_.encoder_counts()[i]);
+    const std::int64_t counts = plant_.encoder_counts()[i] + encoder_offset_[i];
+    n.set_position_counts(encoder_frozen_[i] ? frozen_counts_[i] : counts);
     n.publish_feedback();
     in.velocity_ref_rad_s[i] = n.velocity_ref_rad_s();
     in.enabled[i] = n.enabled();
@@ -47,6 +48,13 @@ void SimulatedDriveBus::publish_feedback() {
   if (plant_.set_drive_input(in) != Status::kOk) {
     ++input_refused_;
   }
+}
+
+void SimulatedDriveBus::freeze_encoder(int axis) {
+  const auto i = static_cast<std::size_t>(axis);
+  if (encoder_frozen_[i]) return;
+  encoder_frozen_[i] = true;
+  frozen_counts_[i] = plant_.encoder_counts()[i] + encoder_offset_[i];
 }
 
 void SimulatedDriveBus::advance_one_tick(std::uint64_t now_us) {

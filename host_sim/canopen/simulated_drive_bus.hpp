@@ -59,6 +59,12 @@ class SimulatedDriveBus {
   /// does not move (as a real robot's brakes hold it; off by default).
   void set_brakes(bool on) { brakes_ = on; }
 
+  /// Sensor faults of drive `axis` (0-based), from the next feedback on: the
+  /// position it reports jumps by `counts` (motor side) and keeps the offset;
+  /// or it stays at the value it reports now (a frozen encoder).
+  void jump_encoder(int axis, std::int64_t counts) { encoder_offset_[static_cast<std::size_t>(axis)] += counts; }
+  void freeze_encoder(int axis);
+
   /// plant.set_drive_input() refusals (a non-finite velocity; never expected).
   std::uint64_t input_refused() const { return input_refused_; }
 
@@ -71,6 +77,9 @@ class SimulatedDriveBus {
   std::array<std::unique_ptr<SimulatedCia402Drive>, kNumArms> nodes_{};
   std::uint64_t input_refused_ = 0;
   bool brakes_ = false;
+  std::array<std::int64_t, kNumArms> encoder_offset_{};
+  std::array<bool, kNumArms> encoder_frozen_{};
+  std::array<std::int64_t, kNumArms> frozen_counts_{};
 };
 
 }  // namespace robotenis::host_sim
