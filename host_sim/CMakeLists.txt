@@ -13,6 +13,6 @@ add_subdirectory(canopen)
 # The simulated robot as a controller sees it (in-process drives or the CAN
 # stack, and robotenis-plant's peer on real buses), and the lock-step
 # simulation: the controller stack against it. The wall clock is injected.
-add_library(robotenis_simulation STATIC drive_side.cpp simulation.cpp)
+add_library(robotenis_simulation STATIC drive_side.cpp simulation.cpp fault_matrix.cpp)
 target_link_libraries(robotenis_simulation PUBLIC robotenis_host_sim robotenis_sim_canopen robotenis_canopen robotenis_system
                       PRIVATE robotenis_warnings)

@@ -65,6 +65,106 @@ class Tracking {
   std::uint64_t total_n_ = 0;
 };
 
+/// The largest distance of `p` outside the workspace box. [m]
+double outside_box_m(const Limits& l, const Vec3& p) {
+  double sq = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    const auto i = static_cast<std::size_t>(k);
+    const double d = std::max({0.0, l.workspace_min_m[i] - p(k), p(k) - l.workspace_max_m[i]});
+    sq += d * d;
+  }
+  return std::sqrt(sq);
+}
+
+/// What a stop did, tick by tick, from the plant's truth. The platform's
+/// motion is measured by its displacement from one tick to the next (a held
+/// brake stops it even though the integrator's velocity is kept).
+class StopTracker {
+ public:
+  void observe(std::uint64_t tick, double period, const Limits& limits, const ControllerTelemetry& tm,
+               const PlantTruth& truth, bool all_disabled) {
+    r_.workspace_excursion_mm = std::max(r_.workspace_excursion_mm, 1000.0 * outside_box_m(limits, truth.p_m));
+    for (double a : truth.alpha_rad) {
+      r_.joint_excursion_rad = std::max({r_.joint_excursion_rad, limits.joint_min_rad - a, a - limits.joint_max_rad});
+    }
+    const double moved_m = have_prev_ ? (truth.p_m - prev_p_).norm() : 0.0;
+    prev_p_ = truth.p_m;
+    have_prev_ = true;
+    if (!r_.detected && (tm.state == ControllerState::kStopping || tm.state == ControllerState::kStopped)) {
+      r_.detected = true;
+      r_.detected_tick = tick;
+      r_.speed_at_detection_mps = truth.v_mps.norm();
+      moving_tick_ = tick;
+    }
+    if (!r_.detected) return;
+    if (all_disabled && !disabled_seen_) {
+      disabled_seen_ = true;
+      r_.speed_at_disable_mps = truth.v_mps.norm();  // what the brakes had to hold (or the arms were left with)
+    }
+    for (double t : truth.drive_torque_Nm) r_.peak_stop_torque_Nm = std::max(r_.peak_stop_torque_Nm, std::fabs(t));
+    if (tick > r_.detected_tick) distance_m_ += moved_m;
+    if (moved_m >= kStandstillMps * period) {
+      moving_tick_ = tick;  // the platform moved over the tick before this one
+      r_.stop_distance_mm = 1000.0 * distance_m_;
+    }
+    last_tick_ = tick;
+  }
+
+  bool detected() const { return r_.detected; }
+  std::uint64_t detected_tick() const { return r_.detected_tick; }
+  /// The platform has not moved for `ticks` ticks since the stop began.
+  bool still_for(std::uint64_t ticks) const { return r_.detected && last_tick_ >= moving_tick_ + ticks; }
+
+  void injected(std::uint64_t tick) {
+    r_.fault_injected = true;
+    r_.injection_tick = tick;
+  }
+
+  StopReport report(double period, bool completed, bool drives_disabled) {
+    r_.limit_touched = r_.workspace_excursion_mm > 0.0 || r_.joint_excursion_rad > 0.0;
+    if (r_.detected) {
+      r_.standstill = still_for(kStillTicks);
+      const std::uint64_t end = r_.standstill ? moving_tick_ : last_tick_;
+      r_.stop_time_s = static_cast<double>(end - r_.detected_tick) * period;
+      if (!r_.standstill) r_.stop_distance_mm = 1000.0 * distance_m_;
+    }
+    r_.why = verdict(completed, drives_disabled);
+    r_.outcome = !r_.why.empty() ? "uncontrolled" : (completed ? "continued" : "controlled_stop");
+    return r_;
+  }
+
+  /// Ticks without motion that make a standstill.
+  static constexpr std::uint64_t kStillTicks = 10;
+
+ private:
+  /// Why the run is uncontrolled, or "".
+  std::string verdict(bool completed, bool drives_disabled) const {
+    char why[160];
+    if (r_.limit_touched) {
+      (void)std::snprintf(why, sizeof why, "limit touched: %.1f mm outside the workspace, %.2f deg past a joint limit",
+                          r_.workspace_excursion_mm, r_.joint_excursion_rad * 180.0 / 3.14159265358979323846);
+      return why;
+    }
+    if (completed) return "";
+    if (!r_.detected) return "the run timed out without a stop";
+    if (!drives_disabled) return "a drive was still enabled at the end";
+    if (r_.speed_at_disable_mps > kDisableSpeedMps) {
+      (void)std::snprintf(why, sizeof why, "the drives were disabled with the platform at %.3f m/s",
+                          r_.speed_at_disable_mps);
+      return why;
+    }
+    if (!r_.standstill) return "the platform was still moving at the end";
+    return "";
+  }
+
+  StopReport r_{};
+  Vec3 prev_p_ = Vec3::Zero();
+  bool have_prev_ = false;
+  bool disabled_seen_ = false;
+  double distance_m_ = 0.0;
+  std::uint64_t moving_tick_ = 0, last_tick_ = 0;
+};
+
 LogRow log_row(std::uint64_t tick, double period, bool flying, const ControllerTelemetry& tm, const PlantTruth& truth) {
   LogRow r{};
   r.t_s = static_cast<double>(tick) * period;
@@ -111,6 +211,8 @@ class Run {
 
  private:
   void observe(std::uint64_t tick, SimSummary& summary, std::vector<LogRow>* log);
+  void note_instants(std::uint64_t tick, const ControllerTelemetry& tm, const PlantTruth& truth,
+                     const SimSummary& summary);
 
   const RobotParams& params_;
   const Motion& motion_;
@@ -119,6 +221,10 @@ class Run {
   Tracking tracking_;
   std::unique_ptr<SimulatedRobot> robot_;
   std::unique_ptr<ControllerStack> stack_;
+  StopTracker stop_;
+  RunInstants instants_{};
+  double peak_motion_torque_ = 0.0;
+  bool seen_enabling_ = false, seen_approach_ = false, seen_motion_ = false;
   std::uint64_t ticks_ = 0;
   std::uint64_t wall_start_ns_ = 0, wall_end_ns_ = 0;
 };
@@ -129,7 +235,12 @@ void Run::fly(SimSummary& summary, std::vector<LogRow>* log) {
       std::ceil((motion_.duration_s() + options_.controller.settle_s + options_.timeout_margin_s) / period));
   const std::uint64_t period_ns = stack_->period_ns();
   const std::uint64_t period_us = period_ns / 1000U;
+  const bool faulty = options_.fault.kind != BusFault::Kind::kNone && robot_->over_can();
   const auto fault_tick = static_cast<std::uint64_t>(std::llround(options_.fault.at_s / period));
+  const bool overrun = faulty && options_.fault.kind == BusFault::Kind::kTickOverrun;
+  const bool operator_stop = options_.operator_stop_at_s >= 0.0;
+  const auto stop_tick = static_cast<std::uint64_t>(std::llround(std::max(0.0, options_.operator_stop_at_s) / period));
+  const auto window_ticks = static_cast<std::uint64_t>(std::ceil(options_.stop_window_s / period));
   if (log != nullptr) {
     log->clear();
     log->reserve(static_cast<std::size_t>(max_ticks) + 1);
@@ -138,12 +249,24 @@ void Run::fly(SimSummary& summary, std::vector<LogRow>* log) {
   if (options_.on_loop_start) options_.on_loop_start();
   wall_start_ns_ = wall != nullptr ? wall->now_ns() : 0;
   std::uint64_t tick = 0;
-  for (; tick < max_ticks && !stack_->controller().finished(); ++tick) {
+  // After a stop the run goes on until the platform stands still (the
+  // controller idle): what the plant does once the drives are off is measured too.
+  for (; tick < max_ticks; ++tick) {
+    const ControllerState state = stack_->controller().state();
+    if (state == ControllerState::kDone) break;
+    if (state == ControllerState::kStopped && stop_.still_for(StopTracker::kStillTicks)) break;
+    if (stop_.detected() && tick > stop_.detected_tick() + window_ticks) break;
     clock_.begin_tick(tick * period_ns);
     robot_->begin_tick(tick * period_us);
-    if (options_.fault.kind != BusFault::Kind::kNone && tick == fault_tick) robot_->inject(options_.fault, params_);
+    if (faulty && tick == fault_tick) {
+      robot_->inject(options_.fault, params_);
+      stop_.injected(tick);
+    }
+    if (operator_stop && tick == stop_tick) stack_->controller().request_stop(StopReason::kOperatorStop);
+    // A late tick: the controller does not run for kOverrunPeriods periods, the plant and the drives do.
+    const bool late = overrun && tick >= fault_tick && tick < fault_tick + kOverrunPeriods;
     // Task failures are counted in the scheduler's statistics; the tick itself cannot fail once started.
-    (void)stack_->tick();  // read -> trajectory -> dynamics -> control -> write -> supervision -> telemetry
+    if (!late) (void)stack_->tick();  // read -> trajectory -> dynamics -> control -> write -> supervision -> telemetry
     robot_->sample_load();
     observe(tick, summary, log);
     robot_->advance(tick * period_us);  // the plant integrates this period with the command now due
@@ -175,8 +298,35 @@ void Run::observe(std::uint64_t tick, SimSummary& summary, std::vector<LogRow>* 
       summary.peak_enabling_torque_Nm = std::max(summary.peak_enabling_torque_Nm, torque);
     }
   }
+  note_instants(tick, tm, truth, summary);
+  stop_.observe(tick, params_.control_period_s, params_.limits, tm, truth, robot_->all_disabled());
   if (log != nullptr)
     log->push_back(log_row(tick, params_.control_period_s, flying, tm, truth));  // reserved: no allocation
+}
+
+void Run::note_instants(std::uint64_t tick, const ControllerTelemetry& tm, const PlantTruth& truth,
+                        const SimSummary& summary) {
+  if (!seen_enabling_ && tm.mode == SequencerMode::kEnabling) {
+    seen_enabling_ = true;
+    instants_.enabling_tick = tick;
+  }
+  if (!seen_approach_ && tm.mode == SequencerMode::kApproach) {
+    seen_approach_ = true;
+    instants_.approach_tick = tick;
+  }
+  if (tm.mode != SequencerMode::kMotion) return;
+  if (!seen_motion_) {
+    seen_motion_ = true;
+    instants_.motion_tick = tick;
+  }
+  instants_.motion_end_tick = tick;
+  if (truth.v_mps.norm() >= summary.peak_speed_mps) instants_.peak_speed_tick = tick;
+  for (double t : truth.drive_torque_Nm) {
+    if (std::fabs(t) > peak_motion_torque_) {
+      peak_motion_torque_ = std::fabs(t);
+      instants_.peak_torque_tick = tick;
+    }
+  }
 }
 
 void Run::report(SimSummary& summary) {
@@ -207,6 +357,9 @@ void Run::report(SimSummary& summary) {
     summary.stop_reason = tm.stop_reason != StopReason::kNone ? to_string(tm.stop_reason) : "timed out";
     if (tm.stop_arm != 0) summary.stop_reason += " (arm " + std::to_string(tm.stop_arm) + ")";
   }
+  summary.instants = instants_;
+  summary.stop = stop_.report(params_.control_period_s, summary.completed, summary.drives_disabled_at_end);
+  summary.stop.drive_states = robot_->drive_states();
 }
 
 }  // namespace
@@ -228,7 +381,9 @@ Result<void> run_simulation(const RobotParams& params, const Motion& motion, con
 }
 
 Result<void> write_log_csv(const std::string& path, const std::vector<LogRow>& log) {
-  FILE* f = std::fopen(path.c_str(), "w");
+  // Written to a temporary file renamed over `path`: a reader never sees half a log.
+  const std::string tmp = path + ".tmp";
+  FILE* f = std::fopen(tmp.c_str(), "w");
   if (f == nullptr) return make_error(Status::kIoError, "cannot write '%s'", path.c_str());
   std::fputs(
       "t,motion_t,state,segment,xd,yd,zd,x,y,z,vx,vy,vz,ax,ay,az,alpha_d1,alpha_d2,alpha_d3,alpha1,alpha2,alpha3,"
@@ -245,7 +400,10 @@ Result<void> write_log_csv(const std::string& path, const std::vector<LogRow>& l
     std::fputc('\n', f);
   }
   const bool ok = std::ferror(f) == 0;
-  if (std::fclose(f) != 0 || !ok) return make_error(Status::kIoError, "cannot write '%s'", path.c_str());
+  if (std::fclose(f) != 0 || !ok || std::rename(tmp.c_str(), path.c_str()) != 0) {
+    (void)std::remove(tmp.c_str());
+    return make_error(Status::kIoError, "cannot write '%s'", path.c_str());
+  }
   return {};
 }
 

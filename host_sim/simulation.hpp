@@ -27,6 +27,12 @@ struct SimOptions {
   PlantOptions plant{};
   SimBus bus = SimBus::kDirect;
   BusFault fault{};
+  /// An operator stop requested at this simulation time (< 0: none): e.g. to
+  /// inject a fault during a stop.
+  double operator_stop_at_s = -1.0;
+  /// A run whose stop has begun ends at the latest this long after it began
+  /// (it ends earlier once the controller is finished).
+  double stop_window_s = 1.5;
   bool record_log = true;
   /// Give up (and report) if the run has not finished after the motion's
   /// duration plus this much.
@@ -66,6 +72,52 @@ struct TaskTiming {
   double min_us = 0.0, mean_us = 0.0, max_us = 0.0;
 };
 
+/// How a run ended, from the plant's truth (not from what the controller believed).
+struct StopReport {
+  /// "continued": the motion was flown to its end; "controlled_stop": stopped
+  /// before the end, to a standstill, every drive disabled (below
+  /// kDisableSpeedMps), no limit touched; "uncontrolled": a workspace or joint
+  /// limit was touched, a drive was still enabled, the drives were disabled
+  /// at speed, or the robot was still moving when the run ended (`why` says which).
+  std::string outcome;
+  std::string why;
+  bool fault_injected = false;
+  std::uint64_t injection_tick = 0;  // the tick the fault was injected on
+  bool detected = false;             // the controller began a stop
+  std::uint64_t detected_tick = 0;   // the first tick of the stop
+  double speed_at_detection_mps = 0.0;
+  double speed_at_disable_mps = 0.0;  // platform speed when every drive was off (what the brakes had to hold)
+  bool standstill = false;            // the platform came to rest (below kStandstillMps) and stayed
+  double stop_time_s = 0.0;           // from the first tick of the stop to standstill (or to the end of the run)
+  double stop_distance_mm = 0.0;      // path length of the platform over that time
+  double peak_stop_torque_Nm = 0.0;   // largest drive torque from the first tick of the stop on
+  /// Largest distance of the platform outside the workspace box over the run
+  /// (RobotParams::limits.workspace_*), and largest arm angle beyond the joint
+  /// limits; 0 when it never left.
+  double workspace_excursion_mm = 0.0;
+  double joint_excursion_rad = 0.0;
+  bool limit_touched = false;
+  std::string drive_states;  // the drives' states when the run ended, drive 1 first
+};
+
+/// The platform speed below which the robot counts as standing still. [m/s]
+inline constexpr double kStandstillMps = 1e-3;
+/// Disabling the drives (the holding brakes take the robot) faster than this
+/// is no controlled stop: the platform is dropped, not stopped. The simulated
+/// brakes hold at once, which no real brake does at speed, so a stop that
+/// ends on them is judged by the speed they had to take. [m/s]
+inline constexpr double kDisableSpeedMps = 0.05;
+
+/// Instants of a run, to place faults (the fault matrix's phases).
+struct RunInstants {
+  std::uint64_t enabling_tick = 0;     // first tick of the enabling
+  std::uint64_t approach_tick = 0;     // first tick of the approach to the motion's start
+  std::uint64_t motion_tick = 0;       // first tick of the motion
+  std::uint64_t motion_end_tick = 0;   // last tick of the motion (or of the run)
+  std::uint64_t peak_speed_tick = 0;   // largest platform speed during the motion
+  std::uint64_t peak_torque_tick = 0;  // largest drive torque during the motion
+};
+
 struct SimSummary {
   std::string control;                  // "ffpd", "ffpd-vel", "pd"
   std::string model;                    // "full", "lumped", "massless"
@@ -92,7 +144,10 @@ struct SimSummary {
   double realtime_factor = 0.0;  // simulated time / wall time
   // Over the CAN bus only (bus == "can"):
   std::string bus = "direct";
-  BusReport can{};  // mean and busiest cycle's load, frames sent and received, malformed, missed TPDOs, SDO transfers
+  BusReport can{};
+  StopReport stop{};
+  RunInstants
+      instants{};  // mean and busiest cycle's load, frames sent and received, malformed, missed TPDOs, SDO transfers
 };
 
 /// Flies `motion` (validated first: a rejected motion never enables the drives)

@@ -1,0 +1,100 @@
+#include "host_sim/fault_matrix.hpp"
+
+#include <algorithm>
+
+namespace robotenis::host_sim {
+namespace {
+
+struct Phase {
+  const char* name;
+  std::uint64_t fault_tick;
+  bool operator_stop;  // an operator stop at the peak-speed tick first
+};
+
+Result<MatrixCell> run_cell(const RobotParams& params, const Motion& motion, const SimOptions& base,
+                            const FaultKindInfo* kind, int drive, const Phase& phase, std::uint64_t stop_tick) {
+  SimOptions o = base;
+  o.record_log = false;
+  o.bus = SimBus::kCan;
+  o.fault = BusFault{};
+  const double period = params.control_period_s;
+  if (kind != nullptr) {
+    o.fault.kind = kind->kind;
+    o.fault.axis = drive > 0 ? drive : 1;
+    o.fault.at_s = static_cast<double>(phase.fault_tick) * period;
+  }
+  o.operator_stop_at_s = phase.operator_stop ? static_cast<double>(stop_tick) * period : -1.0;
+  SimSummary s;
+  ROBOTENIS_TRY(run_simulation(params, motion, o, s, nullptr));
+  MatrixCell c;
+  c.fault = kind != nullptr ? kind->name : "operator-stop";
+  c.drive = drive;
+  c.phase = phase.name;
+  c.injection_tick = kind != nullptr ? phase.fault_tick : stop_tick;
+  c.stop = s.stop;
+  c.stop_reason = s.stop_reason;
+  c.peak_torque_Nm = std::max({s.peak_torque_Nm[0], s.peak_torque_Nm[1], s.peak_torque_Nm[2]});
+  c.max_position_error_mm = s.max_position_error_mm;
+  c.outcome = s.stop.outcome;
+  return c;
+}
+
+}  // namespace
+
+Result<FaultMatrix> run_fault_matrix(const RobotParams& params, const Motion& motion, const SimOptions& base,
+                                     const std::function<void(const MatrixCell&)>& progress) {
+  SimOptions nominal = base;
+  nominal.record_log = false;
+  nominal.bus = SimBus::kCan;
+  nominal.fault = BusFault{};
+  nominal.operator_stop_at_s = -1.0;
+  SimSummary s;
+  ROBOTENIS_TRY(run_simulation(params, motion, nominal, s, nullptr));
+  if (!s.completed) {
+    return make_error(Status::kFault, "the nominal run over CAN did not complete (%s): no phase to place faults in",
+                      s.stop_reason.c_str());
+  }
+  FaultMatrix m;
+  m.instants = s.instants;
+  m.nominal_peak_speed_mps = s.peak_speed_mps;
+  const RunInstants& in = s.instants;
+  const Phase phases[] = {
+      {"bring-up", (in.enabling_tick + in.approach_tick) / 2, false},
+      {"approach", (in.approach_tick + in.motion_tick) / 2, false},
+      {"peak-speed", in.peak_speed_tick, false},
+      {"peak-torque", in.peak_torque_tick, false},
+      {"during-stop", in.peak_speed_tick + kDuringStopDelayTicks, true},
+  };
+  const std::uint64_t stop_tick = in.peak_speed_tick;
+  auto add = [&](const MatrixCell& c) {
+    m.cells.push_back(c);
+    if (progress) progress(c);
+  };
+  ROBOTENIS_ASSIGN_OR_RETURN(MatrixCell baseline,
+                             run_cell(params, motion, base, nullptr, 0, {"peak-speed", stop_tick, true}, stop_tick));
+  add(baseline);
+  std::size_t n = 0;
+  const FaultKindInfo* kinds = fault_kinds(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    if (kinds[k].not_applicable != nullptr) {
+      MatrixCell c;
+      c.fault = kinds[k].name;
+      c.phase = "-";
+      c.not_applicable = kinds[k].not_applicable;
+      c.outcome = "not_applicable";
+      add(c);
+      continue;
+    }
+    const int drives = kinds[k].bus_wide ? 1 : kNumArms;
+    for (int d = 1; d <= drives; ++d) {
+      for (const Phase& p : phases) {
+        ROBOTENIS_ASSIGN_OR_RETURN(MatrixCell c,
+                                   run_cell(params, motion, base, &kinds[k], kinds[k].bus_wide ? 0 : d, p, stop_tick));
+        add(c);
+      }
+    }
+  }
+  return m;
+}
+
+}  // namespace robotenis::host_sim

@@ -1,0 +1,55 @@
+// The fault matrix: every fault kind the simulation can inject, on every
+// drive (once for the kinds that concern the whole bus), at every phase of a
+// run, each flown over the CAN stack and judged from the plant's truth.
+//
+// The phases are instants of a nominal run (no fault) of the same motion:
+//   bring-up     half way through the drives' enabling
+//   approach     half way from the first tick of the approach to the motion's start
+//   peak-speed   the tick of the largest platform speed of the motion
+//   peak-torque  the tick of the largest drive torque of the motion
+//   during-stop  an operator stop at the tick of peak speed, the fault
+//                kDuringStopDelayTicks later, while the robot decelerates
+// Besides the cells, the matrix has one row "operator-stop" (no fault, an
+// operator stop at peak speed: the stopping distance from the motion's peak
+// speed) and one row per kind that is not applicable, with its reason.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "host_sim/simulation.hpp"
+
+namespace robotenis::host_sim {
+
+/// How long after the operator stop the during-stop fault comes. [ticks]
+inline constexpr std::uint64_t kDuringStopDelayTicks = 20;
+
+struct MatrixCell {
+  std::string fault;  // the --fault name, or "operator-stop"
+  int drive = 0;      // 1..3, 0 for the whole bus
+  std::string phase;  // bring-up, approach, peak-speed, peak-torque, during-stop ("-" if not applicable)
+  std::uint64_t injection_tick = 0;
+  std::string not_applicable;  // why the kind cannot be injected (outcome "not_applicable")
+  StopReport stop{};
+  std::string stop_reason;             // the controller's, "" if it did not stop
+  double peak_torque_Nm = 0.0;         // largest drive torque over the run
+  double max_position_error_mm = 0.0;  // over the motion flown, plant truth vs desired
+  std::string outcome;                 // controlled_stop, continued, uncontrolled, not_applicable
+};
+
+struct FaultMatrix {
+  RunInstants instants{};  // of the nominal run
+  double nominal_peak_speed_mps = 0.0;
+  std::vector<MatrixCell> cells;
+};
+
+/// Runs the matrix for `motion` with the options `base` (its bus and fault
+/// are replaced: every run is over CAN). `progress`, if set, is called after
+/// each cell. The nominal run must complete.
+/// @retval the validation error of the motion, or kFault if the nominal run does not complete
+Result<FaultMatrix> run_fault_matrix(const RobotParams& params, const Motion& motion, const SimOptions& base,
+                                     const std::function<void(const MatrixCell&)>& progress = {});
+
+}  // namespace robotenis::host_sim
