@@ -6,9 +6,19 @@
 #include "config/parse.hpp"
 
 namespace robotenis::tools {
+namespace {
+
+const char* g_prog = "robotenis";  // set by run_cli
+
+}  // namespace
 
 void print_error(const char* prog, const Error& e) {
   std::fprintf(stderr, "%s: error: %s\n", prog, config::describe(e).c_str());
+}
+
+int run_time_failure(const Error& e) {
+  print_error(g_prog, e);
+  return kExitFailure;
 }
 
 int guarded_main(const char* prog, const std::function<int()>& body) noexcept {
@@ -23,6 +33,7 @@ int guarded_main(const char* prog, const std::function<int()>& body) noexcept {
 }
 
 int run_cli(CLI::App& app, int argc, char** argv, const char* prog, const std::function<Result<int>()>& body) {
+  g_prog = prog;
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp&) {

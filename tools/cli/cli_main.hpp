@@ -36,8 +36,15 @@ void print_error(const char* prog, const Error& e);
 /// "prog: error: internal: <what>" and kExitFailure: no exception leaves main.
 int guarded_main(const char* prog, const std::function<int()>& body) noexcept;
 
+/// For a body that fails at run time, after its input was accepted (e.g. an
+/// output file that cannot be written once the run is over): prints
+/// "prog: error: <message>" (prog as given to run_cli) and returns kExitFailure,
+/// which the body returns as its exit status.
+int run_time_failure(const Error& e);
+
 /// Parses argv into `app`, then runs `body()`: its exit status, or, when it
-/// fails, "prog: error: <message>" and kExitBadInput. For apps with
+/// fails, "prog: error: <message>" and kExitBadInput (a failed Result from the
+/// body means bad input; run-time failures go through run_time_failure()). For apps with
 /// subcommands, `body` runs the one that was parsed.
 int run_cli(CLI::App& app, int argc, char** argv, const char* prog, const std::function<Result<int>()>& body);
 

@@ -13,6 +13,7 @@
 #include "config/robot_file.hpp"
 #include "dynamics/inverse_dynamics.hpp"
 #include "kinematics/kinematics.hpp"
+#include "tools/cli/cli_main.hpp"
 #include "trajectory/trajectory.hpp"
 
 namespace robotenis::tools {
@@ -97,7 +98,7 @@ Result<int> run_dynamics(const MotionOptions& o) {
     out += line;
   }
   if (std::fwrite(out.data(), 1, out.size(), stdout) != out.size() || std::fflush(stdout) != 0) {
-    return make_error(Status::kIoError, "cannot write the torques to standard output");
+    return run_time_failure(make_error(Status::kIoError, "cannot write the torques to standard output"));
   }
   return 0;
 }
@@ -132,6 +133,9 @@ Result<int> run_models(MotionOptions o) {
     std::printf("%-9s %12.3f %12.3f %12.3f %22s\n", to_string(models[m]), peak.x(), peak.y(), peak.z(), diff_text);
   }
   std::printf("(paper, against a multibody model: its model within 12 %%, negligible forearms off by 48 %%)\n");
+  if (std::fflush(stdout) != 0 || std::ferror(stdout) != 0) {
+    return run_time_failure(make_error(Status::kIoError, "cannot write the table to standard output"));
+  }
   return 0;
 }
 

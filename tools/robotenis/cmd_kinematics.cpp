@@ -9,9 +9,18 @@
 #include "config/parse.hpp"
 #include "config/robot_file.hpp"
 #include "kinematics/kinematics.hpp"
+#include "tools/cli/cli_main.hpp"
 
 namespace robotenis::tools {
 namespace {
+
+/// Three numbers on a line of standard output; a failed write is a run-time failure (exit 1).
+int print_point(const Vec3& v) {
+  if (std::printf("%.12g %.12g %.12g\n", v.x(), v.y(), v.z()) < 0 || std::fflush(stdout) != 0) {
+    return run_time_failure(make_error(Status::kIoError, "cannot write to standard output"));
+  }
+  return 0;
+}
 
 struct KinOptions {
   std::vector<std::string> values;
@@ -34,8 +43,7 @@ Result<int> run_ik(const KinOptions& o) {
   const DeltaKinematics kin(params);
   const Result<Vec3> a = kin.inverse_checked(p);
   if (!a.ok()) return with_context(a.error(), "point rejected");
-  std::printf("%.12g %.12g %.12g\n", a->x(), a->y(), a->z());
-  return 0;
+  return print_point(*a);
 }
 
 Result<int> run_fk(const KinOptions& o) {
@@ -49,8 +57,7 @@ Result<int> run_fk(const KinOptions& o) {
   if (!p.ok()) return with_context(p.error(), "angles rejected");
   const Result<void> ws = kin.check_workspace(*p);
   if (!ws.ok()) return with_context(ws.error(), "angles rejected: the platform would be outside the workspace");
-  std::printf("%.12g %.12g %.12g\n", p->x(), p->y(), p->z());
-  return 0;
+  return print_point(*p);
 }
 
 }  // namespace

@@ -18,6 +18,7 @@
 #include "config/motion_file.hpp"
 #include "config/parse.hpp"
 #include "config/robot_file.hpp"
+#include "host_sim/fault_matrix.hpp"
 #include "host_sim/simulation.hpp"
 #include "platform/linux/monotonic_clock.hpp"
 #include "tools/cli/cli_common.hpp"
@@ -36,16 +37,41 @@ struct SimCliOptions {
   std::string kp, kd, lead;
   std::string fault, fault_axis = "1", fault_at = "1.0";
   bool compare = false;
+  bool fault_matrix = false;
 };
 
 constexpr double kMaxLeadPeriods = 10.0;
 constexpr double kEarliestFaultS = 0.1;  // the drives are up by then
+
+constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
+
+/// How the run ended, as JSON (plant truth).
+Json stop_json(const host_sim::StopReport& r, const std::string& stop_reason) {
+  Json j{{"outcome", r.outcome},
+         {"why", r.why},
+         {"stop_reason", stop_reason},
+         {"fault_injected", r.fault_injected},
+         {"injection_tick", r.fault_injected ? Json(r.injection_tick) : Json(nullptr)},
+         {"detected_tick", r.detected ? Json(r.detected_tick) : Json(nullptr)},
+         {"speed_at_detection_mps", r.speed_at_detection_mps},
+         {"speed_at_disable_mps", r.speed_at_disable_mps},
+         {"standstill", r.standstill},
+         {"stop_time_s", r.stop_time_s},
+         {"stop_distance_mm", r.stop_distance_mm},
+         {"peak_stop_torque_Nm", r.peak_stop_torque_Nm},
+         {"workspace_excursion_mm", r.workspace_excursion_mm},
+         {"joint_excursion_deg", r.joint_excursion_rad * kRadToDeg},
+         {"limit_touched", r.limit_touched},
+         {"drive_states", r.drive_states}};
+  return j;
+}
 
 /// The summary as a JSON object (the keys of the summary file: max_position_error_mm, ...).
 Json summary_json(const host_sim::SimSummary& s) {
   Json j{{"control", s.control},
          {"model", s.model},
          {"completed", s.completed},
+         {"outcome", s.stop.outcome},
          {"stop_reason", s.stop_reason},
          {"motion_duration_s", s.motion_duration_s},
          {"max_position_error_mm", s.max_position_error_mm},
@@ -77,6 +103,7 @@ Json summary_json(const host_sim::SimSummary& s) {
     tasks.push_back({{"name", t.name}, {"min_us", t.min_us}, {"mean_us", t.mean_us}, {"max_us", t.max_us}});
   }
   j["tasks"] = tasks;
+  j["stop"] = stop_json(s.stop, s.stop_reason);
   return j;
 }
 
@@ -84,6 +111,25 @@ std::string shell_quote(const std::string& s) {
   std::string q = "'";
   for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
   return q + "'";
+}
+
+/// How the run ended: the outcome, and for a stop what it did (plant truth).
+void print_stop(const host_sim::SimSummary& s) {
+  const host_sim::StopReport& r = s.stop;
+  std::printf("  outcome: %s%s%s\n", r.outcome.c_str(), r.why.empty() ? "" : ": ", r.why.c_str());
+  if (r.fault_injected)
+    std::printf("  fault injected at tick %llu\n", static_cast<unsigned long long>(r.injection_tick));
+  if (r.detected) {
+    std::printf(
+        "  stop from tick %llu at %.3f m/s: %s after %.3f s and %.1f mm, peak torque %.1f N m during the stop\n",
+        static_cast<unsigned long long>(r.detected_tick), r.speed_at_detection_mps,
+        r.standstill ? "standstill" : "STILL MOVING", r.stop_time_s, r.stop_distance_mm, r.peak_stop_torque_Nm);
+    std::printf("  platform speed when every drive was off: %.3f m/s\n", r.speed_at_disable_mps);
+  }
+  std::printf("  largest excursion: %.1f mm outside the workspace, %.2f deg beyond the joint limits%s\n",
+              r.workspace_excursion_mm, r.joint_excursion_rad * kRadToDeg, r.limit_touched ? " (LIMIT TOUCHED)" : "");
+  std::printf("  drives at the end: %s%s\n", r.drive_states.c_str(),
+              s.completed || s.drives_disabled_at_end ? "" : " (NOT ALL DISABLED)");
 }
 
 void print_summary(const host_sim::SimSummary& s) {
@@ -115,8 +161,7 @@ void print_summary(const host_sim::SimSummary& s) {
         static_cast<unsigned long long>(s.can.frames_received), static_cast<unsigned long long>(s.can.malformed),
         static_cast<unsigned long long>(s.can.missed_tpdo), static_cast<unsigned long long>(s.can.sdo_transfers));
   }
-  if (!s.completed)
-    std::printf("  drives %s at the end\n", s.drives_disabled_at_end ? "all disabled" : "STILL ENABLED");
+  print_stop(s);
 }
 
 Result<void> check_plot_dir(const std::string& dir) {
@@ -139,11 +184,53 @@ Result<void> run_plotter(const std::vector<std::string>& args) {
   return {};
 }
 
+/// Writes `j` to `path` atomically (a temporary file renamed over it): a reader never sees half a file.
 Result<void> write_json(const std::string& path, const Json& j) {
-  std::ofstream f(path);
-  f << j.dump(2) << "\n";
-  if (!f) return make_error(Status::kIoError, "cannot write '%s'", path.c_str());
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp);
+    f << j.dump(2) << "\n";
+    f.flush();
+    if (!f) {
+      (void)std::remove(tmp.c_str());
+      return make_error(Status::kIoError, "cannot write '%s'", path.c_str());
+    }
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    (void)std::remove(tmp.c_str());
+    return make_error(Status::kIoError, "cannot write '%s': %s", path.c_str(), std::strerror(errno));
+  }
   return {};
+}
+
+/// The files a run writes, from the options: --json, --log, and in --plots the CSV, JSON and figures.
+std::vector<std::string> output_files(const SimCliOptions& o) {
+  std::vector<std::string> files;
+  if (!o.json.empty()) files.push_back(o.json);
+  if (!o.log.empty()) files.push_back(o.log);
+  if (!o.plots.empty()) {
+    for (const char* f : {"run.csv", "compare.json", "position.png", "position_error.png", "speed.png", "torques.png",
+                          "comparison.png"}) {
+      files.push_back(o.plots + "/" + f);
+    }
+  }
+  return files;
+}
+
+/// A refused run leaves no output behind: a file it would have written that
+/// holds a previous run's results is removed (only regular files are touched).
+void remove_stale_outputs(const SimCliOptions& o) {
+  for (const std::string& f : output_files(o)) {
+    struct stat st {};
+    if (::lstat(f.c_str(), &st) == 0 && S_ISREG(st.st_mode)) (void)std::remove(f.c_str());
+  }
+}
+
+/// The exit status of a run: 0 flown to its end, 3 a controlled stop, 4 uncontrolled.
+int exit_status(const host_sim::StopReport& r) {
+  if (r.outcome == "uncontrolled") return kExitUncontrolled;
+  if (r.outcome == "controlled_stop") return kExitStopped;
+  return 0;
 }
 
 /// --fault, --fault-axis, --fault-at (only with --bus can, within the motion).
@@ -206,10 +293,20 @@ Result<SimSetup> setup(const SimCliOptions& o, Motion& motion) {
   } else if (o.bus != "direct") {
     return make_error(Status::kInvalidArgument, "--bus: '%s' is not one of direct, can", o.bus.c_str());
   }
-  ROBOTENIS_ASSIGN_OR_RETURN(s.options.fault, parse_fault(o, s.options.bus, motion));
+  if (!o.fault_matrix) {
+    ROBOTENIS_ASSIGN_OR_RETURN(s.options.fault, parse_fault(o, s.options.bus, motion));
+  }
   ROBOTENIS_ASSIGN_OR_RETURN(s.options.plant, parse_plant_options(o.plant));
   if (o.compare && !o.log.empty()) {
     return make_error(Status::kInvalidArgument, "--log goes with a single run, not with --compare");
+  }
+  if (o.fault_matrix) {
+    if (o.compare) return make_error(Status::kInvalidArgument, "--fault-matrix and --compare are separate runs");
+    if (!o.fault.empty()) return make_error(Status::kInvalidArgument, "--fault-matrix injects every fault: no --fault");
+    if (!o.log.empty() || !o.plots.empty()) {
+      return make_error(Status::kInvalidArgument, "--fault-matrix writes --json only, no --log or --plots");
+    }
+    s.options.bus = host_sim::SimBus::kCan;  // faults are injected over the CAN stack
   }
   ROBOTENIS_TRY(check_output_file(o.log, "--log"));
   ROBOTENIS_TRY(check_output_file(o.json, "--json"));
@@ -229,6 +326,7 @@ Result<int> run_compare(const SimCliOptions& o, const SimSetup& setup, const Mot
       {ControlForm::kFfpdVel, DynamicsModel::kLumped}, {ControlForm::kFfpdVel, DynamicsModel::kFull},
   };
   Json runs = Json::array();
+  int status = 0;  // the worst of the runs: 4 above 3 above 0
   std::printf("%-9s %-10s %14s %14s %18s %10s\n", "control", "model", "max err [mm]", "rms err [mm]",
               "peak torque [N m]", "completed");
   for (const Case& c : cases) {
@@ -244,14 +342,19 @@ Result<int> run_compare(const SimCliOptions& o, const SimSetup& setup, const Mot
     std::printf("%-9s %-10s %14.3f %14.3f %18.2f %10s\n", s.control.c_str(), s.model.c_str(), s.max_position_error_mm,
                 s.rms_position_error_mm, peak, s.completed ? "yes" : s.stop_reason.c_str());
     runs.push_back(summary_json(s));
+    status = std::max(status, exit_status(s.stop));
   }
   const std::string json_path = !o.json.empty() ? o.json : (o.plots.empty() ? "" : o.plots + "/compare.json");
-  if (!json_path.empty()) ROBOTENIS_TRY(write_json(json_path, runs));
+  if (!json_path.empty()) {
+    const Result<void> w = write_json(json_path, runs);
+    if (!w.ok()) return run_time_failure(w.error());
+  }
   if (!o.plots.empty()) {
-    ROBOTENIS_TRY(run_plotter({"--compare", json_path, o.plots}));
+    const Result<void> p = run_plotter({"--compare", json_path, o.plots});
+    if (!p.ok()) return run_time_failure(p.error());
     std::printf("plots: %s/comparison.png\n", o.plots.c_str());
   }
-  return 0;
+  return status;
 }
 
 Result<int> run_single(const SimCliOptions& o, const SimSetup& setup, const Motion& motion) {
@@ -261,25 +364,128 @@ Result<int> run_single(const SimCliOptions& o, const SimSetup& setup, const Moti
   const Result<void> r = host_sim::run_simulation(setup.params, motion, setup.options, s, want_log ? &log : nullptr);
   if (!r.ok()) return with_context(r.error(), "simulation refused");
   print_summary(s);
-  if (!o.json.empty()) ROBOTENIS_TRY(write_json(o.json, summary_json(s)));
+  if (!o.json.empty()) {
+    const Result<void> w = write_json(o.json, summary_json(s));
+    if (!w.ok()) return run_time_failure(w.error());
+  }
   std::string log_path = o.log;
   if (!o.plots.empty() && log_path.empty()) log_path = o.plots + "/run.csv";
-  if (!log_path.empty()) ROBOTENIS_TRY(host_sim::write_log_csv(log_path, log));
+  if (!log_path.empty()) {
+    const Result<void> w = host_sim::write_log_csv(log_path, log);
+    if (!w.ok()) return run_time_failure(w.error());
+  }
   if (!o.log.empty()) std::printf("log: %s\n", o.log.c_str());
   if (!o.plots.empty()) {
-    ROBOTENIS_TRY(run_plotter({log_path, o.plots}));
+    const Result<void> p = run_plotter({log_path, o.plots});
+    if (!p.ok()) return run_time_failure(p.error());
     std::printf("plots: %s/position.png, position_error.png, speed.png, torques.png\n", o.plots.c_str());
   }
-  if (!s.completed) return make_error(Status::kFault, "the motion was not completed: %s", s.stop_reason.c_str());
-  return 0;
+  if (!s.completed) std::fprintf(stderr, "robotenis: the motion was not completed: %s\n", s.stop_reason.c_str());
+  return exit_status(s.stop);
 }
 
-Result<int> run_sim(const SimCliOptions& o) {
+Json cell_json(const host_sim::MatrixCell& c) {
+  const host_sim::StopReport& r = c.stop;
+  const bool na = c.outcome == "not_applicable";
+  Json j{{"fault", c.fault},
+         {"drive", c.drive > 0 ? Json(c.drive) : Json("all")},
+         {"phase", c.phase},
+         {"injection_tick", na ? Json(nullptr) : Json(c.injection_tick)},
+         {"detected_tick", r.detected ? Json(r.detected_tick) : Json(nullptr)},
+         {"stop_reason", c.stop_reason},
+         {"stop_time_s", r.stop_time_s},
+         {"stop_distance_mm", r.stop_distance_mm},
+         {"speed_at_detection_mps", r.speed_at_detection_mps},
+         {"peak_torque_Nm", c.peak_torque_Nm},
+         {"max_position_error_mm", c.max_position_error_mm},
+         {"peak_stop_torque_Nm", r.peak_stop_torque_Nm},
+         {"workspace_excursion_mm", r.workspace_excursion_mm},
+         {"joint_excursion_deg", r.joint_excursion_rad * kRadToDeg},
+         {"limit_touched", r.limit_touched},
+         {"drive_states", r.drive_states},
+         {"outcome", c.outcome},
+         {"why", na ? c.not_applicable : r.why}};
+  return j;
+}
+
+void print_cell(const host_sim::MatrixCell& c) {
+  const host_sim::StopReport& r = c.stop;
+  if (c.outcome == "not_applicable") {
+    std::printf("| %-16s | %-3s | %-11s | %s | not_applicable | %s |\n", c.fault.c_str(), "all", c.phase.c_str(),
+                "- | - | - | - | - | - | - | - | - | -", c.not_applicable.c_str());
+    return;
+  }
+  char detected[24] = "-";
+  if (r.detected)
+    (void)std::snprintf(detected, sizeof detected, "%llu", static_cast<unsigned long long>(r.detected_tick));
+  std::printf(
+      "| %-16s | %-3s | %-11s | %5llu | %5s | %-24s | %5.3f | %6.1f | %5.3f | %5.1f | %6.1f | %5.1f | %5.2f | %-15s | "
+      "%s |\n",
+      c.fault.c_str(), c.drive > 0 ? std::to_string(c.drive).c_str() : "all", c.phase.c_str(),
+      static_cast<unsigned long long>(c.injection_tick), detected, c.stop_reason.empty() ? "-" : c.stop_reason.c_str(),
+      r.stop_time_s, r.stop_distance_mm, r.speed_at_disable_mps, c.peak_torque_Nm, c.max_position_error_mm,
+      r.workspace_excursion_mm, r.joint_excursion_rad * kRadToDeg, c.outcome.c_str(),
+      r.why.empty() ? r.drive_states.c_str() : r.why.c_str());
+  (void)std::fflush(stdout);
+}
+
+Result<int> run_matrix(const SimCliOptions& o, const SimSetup& setup, const Motion& motion) {
+  std::printf(
+      "| fault            | drv | phase       | inject | stop  | stop reason              | stop s | stop mm | off m/s "
+      "|"
+      " peak Nm | err mm | out mm | out deg | outcome         | why (uncontrolled) or drives at the end |\n"
+      "|------------------|-----|-------------|--------|-------|--------------------------|--------|---------|---------"
+      "|"
+      "---------|--------|--------|---------|-----------------|------|\n");
+  ROBOTENIS_ASSIGN_OR_RETURN(const host_sim::FaultMatrix m,
+                             host_sim::run_fault_matrix(setup.params, motion, setup.options, print_cell));
+  Json cells = Json::array();
+  std::size_t uncontrolled = 0;
+  for (const host_sim::MatrixCell& c : m.cells) {
+    cells.push_back(cell_json(c));
+    uncontrolled += c.outcome == "uncontrolled" ? 1U : 0U;
+  }
+  std::printf(
+      "%zu cells, %zu uncontrolled; phases from the nominal run: enabling tick %llu, approach %llu, motion %llu,"
+      " peak speed %.3f m/s at tick %llu, peak torque at tick %llu\n",
+      m.cells.size(), uncontrolled, static_cast<unsigned long long>(m.instants.enabling_tick),
+      static_cast<unsigned long long>(m.instants.approach_tick),
+      static_cast<unsigned long long>(m.instants.motion_tick), m.nominal_peak_speed_mps,
+      static_cast<unsigned long long>(m.instants.peak_speed_tick),
+      static_cast<unsigned long long>(m.instants.peak_torque_tick));
+  if (!o.json.empty()) {
+    const Result<void> w = write_json(o.json, cells);
+    if (!w.ok()) return run_time_failure(w.error());
+  }
+  return uncontrolled > 0 ? kExitUncontrolled : 0;
+}
+
+Result<int> run_sim_checked(const SimCliOptions& o) {
   static Motion motion;  // large fixed-capacity object: keep it off the stack
   ROBOTENIS_ASSIGN_OR_RETURN(SimSetup s, setup(o, motion));
   static const platform::MonotonicClock wall_clock;  // task timings and the real-time factor
   s.options.wall_clock = &wall_clock;
+  if (o.fault_matrix) return run_matrix(o, s, motion);
   return o.compare ? run_compare(o, s, motion) : run_single(o, s, motion);
+}
+
+Result<int> run_sim(const SimCliOptions& o) {
+  const Result<int> r = run_sim_checked(o);
+  if (!r.ok()) remove_stale_outputs(o);  // refused: nothing of a previous run may look like this one's
+  return r;
+}
+
+std::string fault_help() {
+  std::string h = "with --bus can, a fault to inject:";
+  std::size_t n = 0;
+  const host_sim::FaultKindInfo* kinds = host_sim::fault_kinds(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    h += std::string(i == 0 ? " " : "; ") + kinds[i].name + " (" +
+         (kinds[i].not_applicable != nullptr ? std::string("not applicable: ") + kinds[i].not_applicable
+                                             : std::string(kinds[i].description)) +
+         ")";
+  }
+  return h;
 }
 
 }  // namespace
@@ -300,7 +506,7 @@ void add_sim_command(CLI::App& app, Commands& commands) {
                   "feed-forward lead [s] (default 1.5 control periods: one tick of bus delay + half a tick)");
   sim->add_option("--bus", o->bus,
                   "drive bus: direct (in-process drives, default) or can (CiA 402 over an in-memory CAN bus)");
-  sim->add_option("--fault", o->fault, "with --bus can: inject heartbeat, tpdo, emcy, bus-off or corrupt-tpdo");
+  sim->add_option("--fault", o->fault, fault_help());
   sim->add_option("--fault-axis", o->fault_axis, "the drive (1..3) the fault concerns (default 1)");
   sim->add_option("--fault-at", o->fault_at, "when the fault is injected [s] (default 1.0)");
   add_plant_options(sim, o->plant);
@@ -310,6 +516,18 @@ void add_sim_command(CLI::App& app, Commands& commands) {
   sim->add_option("--json", o->json, "write the summary (a list with --compare) as JSON");
   sim->add_flag("--compare", o->compare,
                 "run plain PD and eq. (11) with each model, literal and with velocity feed-forward");
+  sim->add_flag("--fault-matrix", o->fault_matrix,
+                "every fault kind x every drive x every phase (bring-up, approach, peak speed, peak torque, during a "
+                "stop), over CAN: a table, and with --json a list of cells");
+  sim->footer(
+      "Exit status: 0 the motion was flown to its end (--compare: every run; --fault-matrix: no cell uncontrolled),\n"
+      "1 a run-time failure (an output could not be written), 2 bad input (nothing moved), 3 a controlled stop\n"
+      "before the end, 4 an uncontrolled stop (a workspace or joint limit touched, a drive left enabled, the robot\n"
+      "still moving; --fault-matrix: some cell).\n"
+      "Outputs: a run that stops (3, 4) writes its outputs, which say how it stopped. A refused run (2) writes\n"
+      "none and removes the files it would have written (--json, --log, and run.csv, compare.json and the\n"
+      "figures in --plots), so that no previous run's results are left looking like its own. JSON files are\n"
+      "written whole or not at all (a temporary file renamed).");
   commands.push_back({sim, [o] { return run_sim(*o); }});
 }
 
