@@ -1,6 +1,9 @@
 #include "host_sim/simulation.hpp"
 
+#include <sys/stat.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -380,9 +383,15 @@ Result<void> run_simulation(const RobotParams& params, const Motion& motion, con
   return {};
 }
 
+bool replaceable_file(const std::string& path) {
+  struct stat st {};
+  if (::lstat(path.c_str(), &st) != 0) return errno == ENOENT;
+  return S_ISREG(st.st_mode);  // not a symbolic link (/dev/stdout), a device or a pipe
+}
+
 Result<void> write_log_csv(const std::string& path, const std::vector<LogRow>& log) {
-  // Written to a temporary file renamed over `path`: a reader never sees half a log.
-  const std::string tmp = path + ".tmp";
+  // A regular file is written to a temporary file renamed over it: a reader never sees half a log.
+  const std::string tmp = replaceable_file(path) ? path + ".tmp" : path;
   FILE* f = std::fopen(tmp.c_str(), "w");
   if (f == nullptr) return make_error(Status::kIoError, "cannot write '%s'", path.c_str());
   std::fputs(
@@ -400,8 +409,8 @@ Result<void> write_log_csv(const std::string& path, const std::vector<LogRow>& l
     std::fputc('\n', f);
   }
   const bool ok = std::ferror(f) == 0;
-  if (std::fclose(f) != 0 || !ok || std::rename(tmp.c_str(), path.c_str()) != 0) {
-    (void)std::remove(tmp.c_str());
+  if (std::fclose(f) != 0 || !ok || (tmp != path && std::rename(tmp.c_str(), path.c_str()) != 0)) {
+    if (tmp != path) (void)std::remove(tmp.c_str());
     return make_error(Status::kIoError, "cannot write '%s'", path.c_str());
   }
   return {};

@@ -156,6 +156,11 @@ struct SimSummary {
 Result<void> run_simulation(const RobotParams& params, const Motion& motion, const SimOptions& options,
                             SimSummary& summary, std::vector<LogRow>* log);
 
+/// True if `path` is a regular file or does not exist: an output that may be
+/// replaced by renaming a temporary file over it (never a symbolic link, a
+/// device or a pipe, which are written directly).
+bool replaceable_file(const std::string& path);
+
 /// Writes the log as CSV (one header line, one row a tick); the error names the file.
 Result<void> write_log_csv(const std::string& path, const std::vector<LogRow>& log);
 

@@ -184,19 +184,21 @@ Result<void> run_plotter(const std::vector<std::string>& args) {
   return {};
 }
 
-/// Writes `j` to `path` atomically (a temporary file renamed over it): a reader never sees half a file.
+/// Writes `j` to `path`: a regular file (or a new one) atomically, through a
+/// temporary file renamed over it, so that a reader never sees half a file;
+/// anything else (a terminal, a pipe, /dev/stdout) directly.
 Result<void> write_json(const std::string& path, const Json& j) {
-  const std::string tmp = path + ".tmp";
+  const std::string tmp = host_sim::replaceable_file(path) ? path + ".tmp" : path;
   {
     std::ofstream f(tmp);
     f << j.dump(2) << "\n";
     f.flush();
     if (!f) {
-      (void)std::remove(tmp.c_str());
+      if (tmp != path) (void)std::remove(tmp.c_str());
       return make_error(Status::kIoError, "cannot write '%s'", path.c_str());
     }
   }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+  if (tmp != path && std::rename(tmp.c_str(), path.c_str()) != 0) {
     (void)std::remove(tmp.c_str());
     return make_error(Status::kIoError, "cannot write '%s': %s", path.c_str(), std::strerror(errno));
   }
