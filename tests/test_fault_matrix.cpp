@@ -1,0 +1,249 @@
+// The fault matrix: every fault kind on every drive at every phase of the
+// table-tennis motion, flown over the CAN stack and judged from the plant's
+// truth. Run once per process (about 15 s); the groups check it:
+//   FaultMatrix          its shape, the phases, the detection of each kind,
+//                        the continues against the physics of a late frame
+//                        and a late tick, and the stop from peak speed
+//   FaultMatrixProperty  every cell ends in a controlled stop or a reasoned
+//                        continue, and no cell touches a workspace or joint
+//                        limit (a CTest of its own: fault_matrix_property)
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "config/motion_file.hpp"
+#include "host_sim/fault_matrix.hpp"
+
+#include <CppUTest/TestHarness.h>
+
+using namespace robotenis;
+using host_sim::FaultMatrix;
+using host_sim::MatrixCell;
+
+namespace {
+
+constexpr double kVmax = 4.0;   // [m/s], the command line's default motion
+constexpr double kAmax = 98.1;  // [m/s^2]
+const double kPeriod = RobotParams{}.control_period_s;
+
+/// The waypoints, read before main() so CppUTest's leak checker does not count them.
+const std::vector<Vec3> kWaypoints = [] {
+  const Result<std::vector<Vec3>> w = config::load_waypoints("");
+  return w.ok() ? *w : std::vector<Vec3>{};
+}();
+
+/// The matrix, run once (before main(), for the same reason).
+struct Measured {
+  bool ok = false;
+  FaultMatrix m;
+};
+const Measured kMeasured = [] {
+  Measured r;
+  static Motion motion;
+  if (!motion.build(kWaypoints.data(), static_cast<int>(kWaypoints.size()), kVmax, kAmax).ok()) return r;
+  Result<FaultMatrix> m = host_sim::run_fault_matrix(RobotParams{}, motion, host_sim::SimOptions{});
+  if (!m.ok()) return r;
+  r.m = *m;
+  r.ok = true;
+  return r;
+}();
+
+const FaultMatrix& matrix() {
+  CHECK_TEXT(kMeasured.ok, "the fault matrix did not run");
+  return kMeasured.m;
+}
+
+std::string name(const MatrixCell& c) {
+  return c.fault + "/" + (c.drive > 0 ? std::to_string(c.drive) : std::string("all")) + "/" + c.phase;
+}
+
+const MatrixCell* find(const std::string& fault, int drive, const std::string& phase) {
+  for (const MatrixCell& c : matrix().cells) {
+    if (c.fault == fault && c.drive == drive && c.phase == phase) return &c;
+  }
+  return nullptr;
+}
+
+const char* const kPhases[] = {"bring-up", "approach", "peak-speed", "peak-torque", "during-stop"};
+
+/// The kinds whose continue is reasoned: transient disturbances of the
+/// communication or of the timing that cost the controller a period or a few
+/// of fresh feedback and nothing else (2 malformed frames, 5 late ones, one
+/// reordered, 12 late SYNCs, one tick 5 periods late). The supervision
+/// tolerates them by design (its feedback timeout is 3 consecutive ticks
+/// without a fresh position); their effect on the path is bounded below.
+const std::set<std::string> kTransientKinds = {"corrupt-tpdo", "delayed-frames", "reordered-frames", "sync-jitter",
+                                               "tick-overrun"};
+
+/// Fails with the list of the cells for which `bad` says why.
+template <typename F>
+void check_cells(const char* property, F bad) {
+  std::string failures;
+  int n = 0;
+  for (const MatrixCell& c : matrix().cells) {
+    const std::string why = bad(c);
+    if (why.empty()) continue;
+    ++n;
+    failures += "\n  " + name(c) + ": " + why;
+  }
+  if (n > 0) std::printf("\n%s: %d cell(s) fail:%s\n", property, n, failures.c_str());
+  CHECK_TEXT(n == 0, (std::string(property) + ":" + failures).c_str());
+}
+
+}  // namespace
+
+TEST_GROUP(FaultMatrix){};
+
+TEST(FaultMatrix, EveryKindOnEveryDriveAtEveryPhaseIsACell) {
+  std::size_t n = 0;
+  const host_sim::FaultKindInfo* kinds = host_sim::fault_kinds(n);
+  std::size_t expected = 1;  // the operator stop
+  for (std::size_t k = 0; k < n; ++k) {
+    if (kinds[k].not_applicable != nullptr) {
+      const MatrixCell* c = find(kinds[k].name, 0, "-");
+      CHECK_TEXT(c != nullptr, kinds[k].name);
+      STRCMP_EQUAL("not_applicable", c->outcome.c_str());
+      CHECK(!c->not_applicable.empty());
+      ++expected;
+      continue;
+    }
+    const int first = kinds[k].bus_wide ? 0 : 1;
+    const int last = kinds[k].bus_wide ? 0 : 3;
+    for (int d = first; d <= last; ++d) {
+      for (const char* p : kPhases) {
+        const std::string what = std::string(kinds[k].name) + "/" + std::to_string(d) + "/" + p;
+        CHECK_TEXT(find(kinds[k].name, d, p) != nullptr, what.c_str());
+        ++expected;
+      }
+    }
+  }
+  LONGS_EQUAL(expected, matrix().cells.size());
+  // 11 kinds per drive, 3 bus-wide, 1 not applicable: 11 x 3 x 5 + 3 x 5 + 1 + the operator stop.
+  LONGS_EQUAL(182, matrix().cells.size());
+}
+
+TEST(FaultMatrix, ThePhasesAreInstantsOfTheNominalRun) {
+  const host_sim::RunInstants& in = matrix().instants;
+  CHECK(in.enabling_tick < in.approach_tick);
+  CHECK(in.approach_tick < in.motion_tick);
+  CHECK(in.motion_tick < in.peak_speed_tick && in.peak_speed_tick < in.motion_end_tick);
+  CHECK(in.motion_tick < in.peak_torque_tick && in.peak_torque_tick < in.motion_end_tick);
+  // The motion's profile reaches its speed limit on its long segments.
+  DOUBLES_EQUAL(kVmax, matrix().nominal_peak_speed_mps, 0.01);
+  const MatrixCell* bring_up = find("emcy", 1, "bring-up");
+  const MatrixCell* approach = find("emcy", 1, "approach");
+  const MatrixCell* during = find("emcy", 1, "during-stop");
+  CHECK(bring_up != nullptr && approach != nullptr && during != nullptr);
+  CHECK(bring_up->injection_tick >= in.enabling_tick && bring_up->injection_tick < in.approach_tick);
+  CHECK(approach->injection_tick >= in.approach_tick && approach->injection_tick < in.motion_tick);
+  LONGS_EQUAL(in.peak_speed_tick + host_sim::kDuringStopDelayTicks, during->injection_tick);
+  // During a stop: the operator's stop came first.
+  STRCMP_EQUAL("operator stop", during->stop_reason.c_str());
+  LONGS_EQUAL(in.peak_speed_tick, during->stop.detected_tick);
+}
+
+TEST(FaultMatrix, EachFaultIsReportedForWhatItIsOnItsDrive) {
+  // Outside a stop already under way, the stop names the fault and the drive.
+  const std::map<std::string, std::string> reason = {{"heartbeat", "heartbeat lost"},
+                                                     {"tpdo", "feedback lost"},
+                                                     {"emcy", "drive fault"},
+                                                     {"drive-fault", "drive fault"}};
+  for (const auto& [fault, what] : reason) {
+    for (int d = 1; d <= 3; ++d) {
+      for (const char* p : {"bring-up", "approach", "peak-speed", "peak-torque"}) {
+        const MatrixCell* c = find(fault, d, p);
+        CHECK(c != nullptr);
+        const std::string want = what + " (arm " + std::to_string(d) + ")";
+        CHECK_TEXT(c->stop.detected, name(*c).c_str());
+        STRCMP_EQUAL_TEXT(want.c_str(), c->stop_reason.c_str(), name(*c).c_str());
+        CHECK_TEXT(c->stop.detected_tick >= c->injection_tick, name(*c).c_str());
+        // An EMCY is seen on the tick it arrives; a silent fault in the next statusword (TPDO1, every
+        // SYNC); a lost TPDO1 after the feedback timeout (3 ticks without a fresh position) and one more.
+        const std::uint64_t latency = c->stop.detected_tick - c->injection_tick;
+        if (fault == "emcy") CHECK_TEXT(latency == 0, name(*c).c_str());
+        if (fault == "drive-fault") CHECK_TEXT(latency <= 1, name(*c).c_str());
+        if (fault == "tpdo") CHECK_TEXT(latency <= 4, name(*c).c_str());
+      }
+    }
+  }
+  for (const char* p : {"bring-up", "approach", "peak-speed", "peak-torque"}) {
+    const MatrixCell* c = find("bus-off", 0, p);
+    CHECK(c != nullptr);
+    STRCMP_EQUAL_TEXT("bus off", c->stop_reason.c_str(), p);
+    LONGS_EQUAL(c->injection_tick, c->stop.detected_tick);
+  }
+}
+
+TEST(FaultMatrix, ATransientContinueStaysOnThePathByWhatOneLatePeriodExplains) {
+  // A late, lost or reordered feedback frame (or a late SYNC) leaves the controller one period behind on one
+  // arm for a tick or a few: the platform cannot be off its path by more than it travels in one period at the
+  // motion's peak speed (4 mm at 4 m/s). Measured: at most 1.9 mm (5 late frames of drive 3 at peak speed).
+  const double bound_mm = 1000.0 * kVmax * kPeriod;
+  for (const MatrixCell& c : matrix().cells) {
+    if (c.outcome != "continued" || c.fault == "tick-overrun" || kTransientKinds.count(c.fault) == 0) continue;
+    CHECK_TEXT(c.max_position_error_mm <= bound_mm, name(c).c_str());
+  }
+}
+
+TEST(FaultMatrix, ALateTickDelaysTheMotionByItsLength) {
+  // The controller's time is its tick count: a tick kOverrunPeriods periods late makes it fly the rest of the
+  // motion that much later. At the instant of peak speed the platform is then behind its desired position by
+  // the distance flown in that time, 5 ms x 4 m/s = 20 mm (measured 20.0 mm), and nothing stops.
+  const MatrixCell* c = find("tick-overrun", 0, "peak-speed");
+  CHECK(c != nullptr);
+  STRCMP_EQUAL("continued", c->outcome.c_str());
+  const double lag_mm = 1000.0 * kVmax * static_cast<double>(host_sim::kOverrunPeriods) * kPeriod;
+  DOUBLES_EQUAL(lag_mm, c->max_position_error_mm, 0.05 * lag_mm);
+  // Nowhere else is the motion faster than its peak: no late tick costs more.
+  for (const char* p : kPhases) {
+    const MatrixCell* o = find("tick-overrun", 0, p);
+    CHECK(o != nullptr);
+    CHECK_TEXT(o->max_position_error_mm <= 1.05 * lag_mm, p);
+  }
+}
+
+TEST(FaultMatrix, AnOperatorStopAtPeakSpeedComesToAStandstill) {
+  const MatrixCell* c = find("operator-stop", 0, "peak-speed");
+  CHECK(c != nullptr);
+  const host_sim::StopReport& r = c->stop;
+  std::printf("\n  operator stop at %.3f m/s: %.1f mm in %.3f s\n", r.speed_at_detection_mps, r.stop_distance_mm,
+              r.stop_time_s);
+  STRCMP_EQUAL("controlled_stop", c->outcome.c_str());
+  DOUBLES_EQUAL(kVmax, r.speed_at_detection_mps, 0.01);
+  CHECK(r.standstill);
+  // Slowing down all the way, the platform covers less than it would at its initial speed, and at least what
+  // the robot's acceleration limit (10 g) allows: v^2 / (2 a).
+  CHECK(r.stop_distance_mm < 1000.0 * r.speed_at_detection_mps * r.stop_time_s);
+  CHECK(r.stop_distance_mm > 1000.0 * kVmax * kVmax / (2.0 * kAmax) * 0.99);
+  CHECK(r.speed_at_disable_mps < host_sim::kDisableSpeedMps);
+}
+
+TEST_GROUP(FaultMatrixProperty){};
+
+TEST(FaultMatrixProperty, EveryCellEndsInAControlledStopOrAReasonedContinue) {
+  check_cells("controlled stop or reasoned continue", [](const MatrixCell& c) -> std::string {
+    if (c.outcome == "controlled_stop") return "";
+    if (c.outcome == "not_applicable") return c.fault == "target-stream-stop" ? "" : "not applicable";
+    if (c.outcome == "continued") {
+      return kTransientKinds.count(c.fault) != 0
+                 ? ""
+                 : "continued (" + std::to_string(c.max_position_error_mm).substr(0, 5) +
+                       " mm off the path) after a fault that must stop it";
+    }
+    return c.outcome + ": " + c.stop.why;
+  });
+}
+
+TEST(FaultMatrixProperty, NoCellTouchesAWorkspaceOrJointLimit) {
+  check_cells("no limit touched", [](const MatrixCell& c) -> std::string {
+    if (!c.stop.limit_touched) return "";
+    char why[120];
+    (void)std::snprintf(why, sizeof why, "%.1f mm outside the workspace, %.2f deg past a joint limit",
+                        c.stop.workspace_excursion_mm, c.stop.joint_excursion_rad * 180.0 / 3.14159265358979323846);
+    return why;
+  });
+}
