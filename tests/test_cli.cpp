@@ -66,11 +66,11 @@ int count_lines(const std::string& s) {
   return n;
 }
 
-/// Bad input: non-zero exit, nothing on stdout, one stderr line containing `needle`.
+/// Bad input: exit 2, nothing on stdout, one stderr line containing `needle`.
 void check_rejected(const std::string& args, const std::string& needle) {
   const Run r = robotenis_cli(args);
   const std::string ctx = "robotenis " + args + "\nstderr: " + r.err;
-  CHECK_TEXT(r.status != 0, ctx.c_str());
+  LONGS_EQUAL_TEXT(2, r.status, ctx.c_str());
   CHECK_TEXT(r.out.empty(), ctx.c_str());
   CHECK_EQUAL_TEXT(1, count_lines(r.err), ctx.c_str());
   CHECK_TEXT(r.err.find(needle) != std::string::npos, ("expected '" + needle + "' in: " + ctx).c_str());
@@ -331,6 +331,90 @@ TEST(CliSim, RejectedMotionAndBadOptions) {
   check_rejected("sim --log /nonexistent/dir/log.csv", "--log: cannot write '/nonexistent/dir/log.csv'");
   check_rejected("sim --json /nonexistent/dir/s.json", "--json: cannot write");
   check_rejected("sim --compare --log " + temp_dir() + "/c.csv", "--log goes with a single run, not with --compare");
+}
+
+TEST(CliSim, TheNewFaultKindsAndTheMatrixOptionsAreChecked) {
+  check_rejected("sim --bus can --fault warp", "--fault: 'warp' is not one of heartbeat, tpdo, emcy, bus-off");
+  check_rejected("sim --bus can --fault target-stream-stop",
+                 "'target-stream-stop' is not applicable: the controller takes no run-time targets yet");
+  check_rejected("sim --fault-matrix --fault emcy", "--fault-matrix injects every fault: no --fault");
+  check_rejected("sim --fault-matrix --compare", "--fault-matrix and --compare are separate runs");
+  check_rejected("sim --fault-matrix --log " + temp_dir() + "/m.csv", "--fault-matrix writes --json only");
+}
+
+namespace {
+
+bool exists(const std::string& path) { return std::ifstream(path).good(); }
+
+}  // namespace
+
+TEST(CliSim, AStopByAFaultExitsThreeAndTheSummarySaysHowItEnded) {
+  const std::string json = temp_dir() + "/stop.json";
+  const Run r = robotenis_cli("sim --bus can --fault heartbeat --fault-axis 2 --fault-at 1.0 --json " + json);
+  LONGS_EQUAL_TEXT(3, r.status, r.err.c_str());
+  CHECK(r.out.find("STOPPED: heartbeat lost (arm 2)") != std::string::npos);
+  CHECK(r.out.find("outcome: controlled_stop") != std::string::npos);
+  CHECK(r.out.find("fault injected at tick 1000") != std::string::npos);
+  CHECK(r.out.find("largest excursion: 0.0 mm outside the workspace") != std::string::npos);
+  const nlohmann::json j = nlohmann::json::parse(slurp(json));
+  STRCMP_EQUAL("controlled_stop", j.at("outcome").get<std::string>().c_str());
+  const nlohmann::json& s = j.at("stop");
+  LONGS_EQUAL(1000, s.at("injection_tick").get<long>());
+  // Heartbeats come every 10 ms; the master gives up after a few missed ones: detected after the fault.
+  CHECK(s.at("detected_tick").get<long>() > 1000);
+  CHECK(s.at("standstill").get<bool>());
+  CHECK(!s.at("limit_touched").get<bool>());
+  CHECK(s.at("stop_time_s").get<double>() > 0.0);
+  STRCMP_EQUAL("switch on disabled, switch on disabled, switch on disabled",
+               s.at("drive_states").get<std::string>().c_str());
+}
+
+TEST(CliSim, UnstableGainsEndInAStopWhoseExitStatusIsItsOutcome) {
+  // Gains inside the accepted range but unstable for the plant: a following-error stop. Whether it stays
+  // controlled is the stop's business; the exit status and the summary must say which it was.
+  const std::string json = temp_dir() + "/unstable.json";
+  const Run r = robotenis_cli("sim --kp 1000 --kd 0 --json " + json);
+  const nlohmann::json j = nlohmann::json::parse(slurp(json));
+  const std::string outcome = j.at("outcome").get<std::string>();
+  CHECK_TEXT(outcome == "controlled_stop" || outcome == "uncontrolled", outcome.c_str());
+  LONGS_EQUAL_TEXT(outcome == "controlled_stop" ? 3 : 4, r.status, outcome.c_str());
+  CHECK(r.out.find("outcome: " + outcome) != std::string::npos);
+  CHECK(r.out.find("largest excursion: ") != std::string::npos);
+  const nlohmann::json& s = j.at("stop");
+  for (const char* key :
+       {"detected_tick", "stop_time_s", "stop_distance_mm", "peak_stop_torque_Nm", "workspace_excursion_mm",
+        "joint_excursion_deg", "limit_touched", "drive_states", "speed_at_disable_mps"}) {
+    CHECK_TEXT(s.contains(key), key);
+  }
+  CHECK(!s.at("detected_tick").is_null());
+  // Uncontrolled says why; a limit touched is uncontrolled.
+  if (outcome == "uncontrolled") CHECK(!s.at("why").get<std::string>().empty());
+  if (s.at("limit_touched").get<bool>()) STRCMP_EQUAL("uncontrolled", outcome.c_str());
+}
+
+TEST(CliSim, ARefusedRunLeavesNoPreviousOutputBehind) {
+  const std::string json = write_file("old.json", "{\"completed\": true}\n");
+  const std::string log = write_file("old.csv", "t\n0\n");
+  const std::string plots = temp_dir() + "/oldplots";
+  (void)std::system(("mkdir -p " + plots).c_str());
+  const std::string png = write_file("oldplots/speed.png", "png");
+  check_rejected("sim --kp -5 --json " + json + " --log " + log + " --plots " + plots, "--kp: must be >= 0");
+  CHECK(!exists(json));
+  CHECK(!exists(log));
+  CHECK(!exists(png));
+  // The same for a motion refused by its validation.
+  const std::string json2 = write_file("old2.json", "{}\n");
+  check_rejected("sim --vmax 200 --amax 3000 --json " + json2, "motion rejected");
+  CHECK(!exists(json2));
+}
+
+TEST(CliSim, AnOutputThatCannotBeWrittenAfterTheRunIsARunTimeFailure) {
+  // /dev/full accepts the open (checked before the run) and refuses the data.
+  const Run sim = robotenis_cli("sim --json /dev/full");
+  LONGS_EQUAL_TEXT(1, sim.status, sim.err.c_str());
+  CHECK(sim.err.find("cannot write '/dev/full'") != std::string::npos);
+  const int raw = std::system((std::string(ROBOTENIS_CLI_PATH) + " ik 0 0 0.75 >/dev/full 2>/dev/null").c_str());
+  LONGS_EQUAL(1, WIFEXITED(raw) ? WEXITSTATUS(raw) : -1);
 }
 
 TEST_GROUP(CliFirmwareAndPlant){};
