@@ -180,6 +180,104 @@ TEST(Simulation, RejectedMotionNeverStarts) {
   LONGS_EQUAL(0, s.ticks);  // not a single tick ran, so the drives were never enabled
 }
 
+TEST_GROUP(SimulationFaults){};
+
+namespace {
+
+/// A run over CAN with `kind` injected on `axis` at `at_s`, with its log.
+SimSummary fly_fault(host_sim::BusFault::Kind kind, int axis, double at_s, std::vector<host_sim::LogRow>& log) {
+  SimOptions o;
+  o.bus = host_sim::SimBus::kCan;
+  o.fault.kind = kind;
+  o.fault.axis = axis;
+  o.fault.at_s = at_s;
+  SimSummary s;
+  const Result<void> r = host_sim::run_simulation(RobotParams{}, tabletennis(), o, s, &log);
+  CHECK_TEXT(r.ok(), r.error().what);
+  return s;
+}
+
+double outside_box_mm(const std::array<double, 3>& p) {
+  const Limits l = RobotParams{}.limits;
+  double sq = 0.0;
+  for (std::size_t k = 0; k < 3; ++k) {
+    const double d = std::max({0.0, l.workspace_min_m[k] - p[k], p[k] - l.workspace_max_m[k]});
+    sq += d * d;
+  }
+  return 1000.0 * std::sqrt(sq);
+}
+
+}  // namespace
+
+TEST(SimulationFaults, TheStopReportAgreesWithTheLoggedTruth) {
+  // An EMCY on arm 3 at the motion's peak speed (tick 597): whatever the stop does, the report must say
+  // what the log of the plant's truth shows, recomputed here from the rows.
+  std::vector<host_sim::LogRow> log;
+  const SimSummary s = fly_fault(host_sim::BusFault::Kind::kEmcy, 3, 0.597, log);
+  const host_sim::StopReport& r = s.stop;
+  std::printf("\n  emcy arm 3 at peak speed: %s %s; %.1f mm outside, %.1f mm in %.3f s\n", r.outcome.c_str(),
+              r.why.c_str(), r.workspace_excursion_mm, r.stop_distance_mm, r.stop_time_s);
+  CHECK(r.fault_injected);
+  LONGS_EQUAL(597, r.injection_tick);
+  CHECK(r.detected);
+  LONGS_EQUAL(s.ticks, log.size());
+  std::size_t first_stop = log.size();
+  double outside = 0.0;
+  for (std::size_t k = 0; k < log.size(); ++k) {
+    const auto state = static_cast<ControllerState>(log[k].state);
+    if (first_stop == log.size() && (state == ControllerState::kStopping || state == ControllerState::kStopped)) {
+      first_stop = k;
+    }
+    outside = std::max(outside, outside_box_mm(log[k].p_m));
+  }
+  LONGS_EQUAL(first_stop, r.detected_tick);
+  DOUBLES_EQUAL(outside, r.workspace_excursion_mm, 1e-9);
+  CHECK(r.limit_touched == (r.workspace_excursion_mm > 0.0 || r.joint_excursion_rad > 0.0));
+  const auto& v = log[first_stop].v_m_s;
+  DOUBLES_EQUAL(std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]), r.speed_at_detection_mps, 1e-12);
+  // The path length from the first tick of the stop to the standstill (the end of the stop time).
+  const std::size_t end = first_stop + static_cast<std::size_t>(std::llround(r.stop_time_s / s.period_s));
+  CHECK(end < log.size());
+  double path_mm = 0.0;
+  for (std::size_t k = first_stop + 1; k <= end; ++k) {
+    double sq = 0.0;
+    for (std::size_t i = 0; i < 3; ++i) sq += (log[k].p_m[i] - log[k - 1].p_m[i]) * (log[k].p_m[i] - log[k - 1].p_m[i]);
+    path_mm += 1000.0 * std::sqrt(sq);
+  }
+  DOUBLES_EQUAL(path_mm, r.stop_distance_mm, 1e-6);
+  if (r.limit_touched) STRCMP_EQUAL("uncontrolled", r.outcome.c_str());
+}
+
+TEST(SimulationFaults, TheDriveAndEncoderFaultsDoWhatTheySay) {
+  const std::size_t at = 1000;  // the injection tick (1.0 s)
+  std::vector<host_sim::LogRow> log;
+  // No torque at all on arm 2 from the tick after the injection, while the drive still reports itself enabled.
+  (void)fly_fault(host_sim::BusFault::Kind::kTorqueLost, 2, 1.0, log);
+  CHECK(log.size() > at + 2);
+  CHECK(log[at].drive_torque_Nm[1] != 0.0);
+  for (std::size_t k = at + 1; k < log.size(); ++k) DOUBLES_EQUAL(0.0, log[k].drive_torque_Nm[1], 0.0);
+  // Arm 1's torque limited to 10 % of the drive's 150 N m, and reached.
+  (void)fly_fault(host_sim::BusFault::Kind::kTorqueSaturated, 1, 1.0, log);
+  double peak = 0.0;
+  for (std::size_t k = at + 1; k < log.size(); ++k) peak = std::max(peak, std::fabs(log[k].drive_torque_Nm[0]));
+  DOUBLES_EQUAL(host_sim::kSaturatedTorqueScale * RobotParams{}.drive.torque_limit_Nm, peak, 1e-9);
+  // Arm 3's encoder frozen: the controller reads the same angle every tick while the platform moves.
+  (void)fly_fault(host_sim::BusFault::Kind::kEncoderFrozen, 3, 1.0, log);
+  CHECK(log.size() > at + 5);
+  for (std::size_t k = at + 3; k < log.size(); ++k) DOUBLES_EQUAL(log[at + 2].alpha_rad[2], log[k].alpha_rad[2], 0.0);
+  CHECK(log.back().p_m != log[at + 2].p_m);
+  // Arm 1's encoder jumps by 0.05 rad: one step of the measured angle departs from its trend by that much
+  // (the trend is the step before, at most a few mrad at these rates).
+  (void)fly_fault(host_sim::BusFault::Kind::kEncoderJump, 1, 1.0, log);
+  double largest = 0.0;
+  for (std::size_t k = at; k < at + 4; ++k) {
+    const double step = log[k + 1].alpha_rad[0] - log[k].alpha_rad[0];
+    const double trend = log[k].alpha_rad[0] - log[k - 1].alpha_rad[0];
+    largest = std::max(largest, std::fabs(step - trend));
+  }
+  DOUBLES_EQUAL(host_sim::kEncoderJumpRad, largest, 0.005);
+}
+
 TEST_GROUP(PlantAgainstCore){};
 
 TEST(PlantAgainstCore, InverseDynamicsTorquesReproduceTheMotionOpenLoop) {
