@@ -124,6 +124,19 @@ TEST(DirectDrives, DisabledDrivesLeaveTheArmsFree) {
   CHECK(r.plant.truth().p_m.z() > 0.8);  // it fell
 }
 
+TEST(DirectDrives, BrakesHoldTheArmsWhileEveryDriveIsDisabled) {
+  Rig r;
+  r.drives.set_brakes(true);
+  const Vec3 start = r.plant.truth().p_m;
+  for (int k = 0; k < 100; ++k) r.tick(command(3.0, -2.0, 5.0, false));
+  CHECK(r.plant.truth().p_m == start);  // held exactly where it stood
+  // Enabled, the drives move the arms again, one tick after the command as always.
+  r.tick(command(1.0, 1.0, 1.0, true));
+  CHECK(r.plant.truth().p_m == start);
+  r.tick(command(1.0, 1.0, 1.0, true));
+  CHECK(r.plant.truth().p_m != start);
+}
+
 TEST(DirectDrives, FeedbackIsTheEncoderSampleAtTheStartOfTheTick) {
   Rig r;
   const DriveCommand cmd = command(-0.3, -0.2, -0.4, true);
