@@ -329,8 +329,8 @@ Result<int> run_compare(const SimCliOptions& o, const SimSetup& setup, const Mot
   };
   Json runs = Json::array();
   int status = 0;  // the worst of the runs: 4 above 3 above 0
-  std::printf("%-9s %-10s %14s %14s %18s %10s\n", "control", "model", "max err [mm]", "rms err [mm]",
-              "peak torque [N m]", "completed");
+  std::printf("%-9s %-10s %14s %14s %18s %-15s %s\n", "control", "model", "max err [mm]", "rms err [mm]",
+              "peak torque [N m]", "outcome", "completed");
   for (const Case& c : cases) {
     host_sim::SimOptions opt = setup.options;
     opt.controller.gains.form = c.form;
@@ -341,8 +341,9 @@ Result<int> run_compare(const SimCliOptions& o, const SimSetup& setup, const Mot
     if (!r.ok()) return with_context(r.error(), "simulation refused");
     if (c.form == ControlForm::kPd || c.form == ControlForm::kPdVel) s.model = "none";
     const double peak = std::max({s.peak_torque_Nm[0], s.peak_torque_Nm[1], s.peak_torque_Nm[2]});
-    std::printf("%-9s %-10s %14.3f %14.3f %18.2f %10s\n", s.control.c_str(), s.model.c_str(), s.max_position_error_mm,
-                s.rms_position_error_mm, peak, s.completed ? "yes" : s.stop_reason.c_str());
+    std::printf("%-9s %-10s %14.3f %14.3f %18.2f %-15s %s\n", s.control.c_str(), s.model.c_str(),
+                s.max_position_error_mm, s.rms_position_error_mm, peak, s.stop.outcome.c_str(),
+                s.completed ? "yes" : s.stop_reason.c_str());
     runs.push_back(summary_json(s));
     status = std::max(status, exit_status(s.stop));
   }
