@@ -369,11 +369,16 @@ TEST(CliSim, AStopByAFaultExitsThreeAndTheSummarySaysHowItEnded) {
                s.at("drive_states").get<std::string>().c_str());
 }
 
-TEST(CliSim, UnstableGainsEndInAStopWhoseExitStatusIsItsOutcome) {
-  // Gains inside the accepted range but unstable for the plant: a following-error stop. Whether it stays
-  // controlled is the stop's business; the exit status and the summary must say which it was.
-  const std::string json = temp_dir() + "/unstable.json";
-  const Run r = robotenis_cli("sim --kp 1000 --kd 0 --json " + json);
+TEST(CliSim, UnstableGainsAreRefusedBeforeAnythingMoves) {
+  // Kp 1000 /s without damping is past the loop's stability boundary (675 /s on the reference robot).
+  check_rejected("sim --kp 1000 --kd 0", "Kp above its bound");
+}
+
+TEST(CliSim, AFaultStopsTheRunWithAnExitStatusThatIsItsOutcome) {
+  // A drive fault at full speed: whether the stop stays controlled is the stop's business;
+  // the exit status and the summary must say which it was.
+  const std::string json = temp_dir() + "/fault.json";
+  const Run r = robotenis_cli("sim --bus can --fault emcy --fault-axis 2 --fault-at 1.0 --json " + json);
   const nlohmann::json j = nlohmann::json::parse(slurp(json));
   const std::string outcome = j.at("outcome").get<std::string>();
   CHECK_TEXT(outcome == "controlled_stop" || outcome == "uncontrolled", outcome.c_str());

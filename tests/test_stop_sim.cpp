@@ -32,7 +32,7 @@ using robotenis::host_sim::SimSummary;
 namespace {
 
 constexpr double kNudge_m = 0.010;
-constexpr double kHold_s = 0.6;
+constexpr double kHold_s = 1.0;
 
 struct Probe {
   Vec3 pose;
@@ -42,7 +42,7 @@ struct Probe {
 Motion nudge_at(const Vec3& p) {
   Motion m;
   const Vec3 w[2] = {p, p + Vec3(kNudge_m, 0.0, 0.0)};
-  CHECK(m.build(w, 2, 0.2, 5.0).ok());
+  CHECK(m.build(w, 2, 1.0, 50.0).ok());  // brisk enough to excite the loop well above the encoder's resolution
   return m;
 }
 
@@ -58,11 +58,15 @@ bool unstable_in_sim(const Motion& motion, double kp, double kd) {
   const Result<void> r = host_sim::run_simulation(RobotParams{}, motion, o, s, &log);
   CHECK_TEXT(r.ok(), r.error().what);
   if (!s.completed) return true;  // a following-error stop: the loop ran away
-  // The joint error over the first and the last third of the hold.
-  const double end = log.back().t_s;
+  // The joint error over the first and the last third of the hold (the motion done, before the
+  // finishing stop that the run flies after it).
+  double end = 0.0;
+  for (const LogRow& row : log)
+    if (row.state == static_cast<std::uint8_t>(ControllerState::kDone)) end = row.t_s;
   double early = 0.0;
   double late = 0.0;
   for (const LogRow& row : log) {
+    if (row.t_s > end) break;
     const double age = end - row.t_s;
     double e = 0.0;
     for (std::size_t i = 0; i < 3; ++i) e = std::max(e, std::fabs(row.alpha_d_rad[i] - row.alpha_rad[i]));
@@ -102,7 +106,7 @@ LoopStability nominal_at(const Vec3& p) {
 
 TEST_GROUP(LoopBoundaryInSim){};
 
-// Predicted and measured within 2 % (measured: within 0.5 %; the bisection
+// Predicted and measured within 2 % (measured: within 0.7 %; the bisection
 // resolves 0.2 %): the model leaves out the velocity terms, the pose's change
 // over the nudge and the encoder quantisation.
 TEST(LoopBoundaryInSim, PredictedBoundaryMatchesTheSimulatedRobot) {
