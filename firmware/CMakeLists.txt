@@ -7,6 +7,7 @@ add_library(robotenis_firmware STATIC
   kinematics/kinematics.cpp
   dynamics/inverse_dynamics.cpp
   trajectory/trajectory.cpp
+  trajectory/motion_path.cpp
   trajectory/path_stop.cpp
   control/control_law.cpp
   supervision/supervisor.cpp
@@ -18,6 +19,7 @@ add_library(robotenis_firmware STATIC
   controller/controller.cpp
   planning/poly_segment.cpp
   planning/pass_through.cpp
+  planning/pass_through_motion.cpp
   planning/feasibility.cpp
   scheduler/scheduler.cpp
 )

@@ -89,7 +89,7 @@ LogRow log_row(std::uint64_t tick, double period, bool flying, const ControllerT
 /// One run: the simulated robot, the controller stack on it, and the loop.
 class Run {
  public:
-  Run(const RobotParams& params, const Motion& motion, const SimOptions& options)
+  Run(const RobotParams& params, const MotionPath& motion, const SimOptions& options)
       : params_(params),
         motion_(motion),
         options_(options),
@@ -99,7 +99,7 @@ class Run {
   /// Builds and starts everything; a rejected motion never enables the drives.
   Result<void> build() {
     ROBOTENIS_ASSIGN_OR_RETURN(robot_,
-                               SimulatedRobot::make(params_, options_.plant, motion_.segment(0).start(), options_.bus));
+                               SimulatedRobot::make(params_, options_.plant, motion_.start_point(), options_.bus));
     stack_ = std::make_unique<ControllerStack>();
     ROBOTENIS_TRY(stack_->assemble(params_, options_.controller, robot_->port(), clock_));
     ROBOTENIS_TRY(stack_->load_motion(motion_));
@@ -113,7 +113,7 @@ class Run {
   void observe(std::uint64_t tick, SimSummary& summary, std::vector<LogRow>* log);
 
   const RobotParams& params_;
-  const Motion& motion_;
+  const MotionPath& motion_;
   const SimOptions& options_;
   LockstepClock clock_;
   Tracking tracking_;
@@ -211,7 +211,7 @@ void Run::report(SimSummary& summary) {
 
 }  // namespace
 
-Result<void> run_simulation(const RobotParams& params, const Motion& motion, const SimOptions& options,
+Result<void> run_simulation(const RobotParams& params, const MotionPath& motion, const SimOptions& options,
                             SimSummary& summary, std::vector<LogRow>* log) {
   summary = SimSummary{};
   summary.control = to_string(options.controller.gains.form);

@@ -98,7 +98,7 @@ struct SimSummary {
 /// Flies `motion` (validated first: a rejected motion never enables the drives)
 /// and fills `summary`, and `log` if asked for.
 /// @retval the validation or configuration error; kOk otherwise (check summary.completed)
-Result<void> run_simulation(const RobotParams& params, const Motion& motion, const SimOptions& options,
+Result<void> run_simulation(const RobotParams& params, const MotionPath& motion, const SimOptions& options,
                             SimSummary& summary, std::vector<LogRow>* log);
 
 /// Writes the log as CSV (one header line, one row a tick); the error names the file.

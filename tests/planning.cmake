@@ -1,2 +1,7 @@
 # The boundary-condition segments and the pass-through planner (firmware/planning).
 robotenis_add_test(test_planning SOURCES test_planning.cpp LIBS robotenis_firmware robotenis_warnings LABELS core)
+
+# The pass-through plan as a MotionPath, path validation, and the paper's motion flown.
+robotenis_add_test(test_pass_through_motion SOURCES test_pass_through_motion.cpp
+  LIBS robotenis_simulation robotenis_config robotenis_warnings LABELS sim)
+target_compile_definitions(test_pass_through_motion PRIVATE ROBOTENIS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

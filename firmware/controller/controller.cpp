@@ -53,13 +53,13 @@ Result<void> Controller::configure(const RobotParams& params, const ControllerCo
   return {};
 }
 
-Result<void> Controller::load_motion(const Motion& motion) {
+Result<void> Controller::load_motion(const MotionPath& motion) {
   if (!configured_) return Error{Status::kNotReady, 0, "controller is not configured"};
   if (state() != ControllerState::kIdle) return Error{Status::kNotReady, 0, "a motion can only be loaded while idle"};
   motion_ = nullptr;
   trajectory_.set_motion(nullptr);
   sequencer_.set_motion(nullptr);
-  ROBOTENIS_TRY(validate_motion(motion, DeltaKinematics(params_)));
+  ROBOTENIS_TRY(validate_path(motion, DeltaKinematics(params_)));
   motion_ = &motion;
   trajectory_.set_motion(motion_);
   sequencer_.set_motion(motion_);

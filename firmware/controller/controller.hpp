@@ -81,10 +81,10 @@ class Controller {
   /// @retval kInvalidArgument  bad parameters or gains (`what` says which)
   Result<void> configure(const RobotParams& params, const ControllerConfig& config, DrivePort& drives);
 
-  /// The motion to fly; it must outlive the run. Validated here (validate_motion):
+  /// The motion to fly; it must outlive the run. Validated here (validate_path):
   /// a rejected motion is never started, and the drives are never enabled for it.
   /// @retval the validation error (segment and reason), or kNotReady if running
-  Result<void> load_motion(const Motion& motion);
+  Result<void> load_motion(const MotionPath& motion);
 
   /// Enables the drives and flies the loaded motion once they are enabled.
   /// @retval kNotReady  not configured, no motion, or not idle
@@ -115,14 +115,14 @@ class Controller {
   const ControllerCounters& counters() const { return snapshot_.counters; }
   /// The tick's signals as the last task left them (for tests and tools).
   const TickSignals& signals() const { return pins_; }
-  const Motion* motion() const { return motion_; }
+  const MotionPath* motion() const { return motion_; }
   /// The records of the telemetry task, oldest first; drain with pop().
   TelemetryBuffer& telemetry_buffer() { return telemetry_buffer_; }
 
  private:
   RobotParams params_{};
   DrivePort* drives_ = nullptr;
-  const Motion* motion_ = nullptr;
+  const MotionPath* motion_ = nullptr;
   bool configured_ = false;
 
   TickSignals pins_{};

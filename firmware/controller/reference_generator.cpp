@@ -22,15 +22,15 @@ void ReferenceGenerator::fly(TickSignals& pins) {
   } else {
     // Time from the tick index, never accumulated: a run is exact and deterministic.
     tau = pins.tick > plan.start_tick ? static_cast<double>(pins.tick - plan.start_tick) * period_ : 0.0;
-    if (plan.kind == ReferenceKind::kMotion) hint_ = motion_->segment_at(tau, hint_);
+    if (plan.kind == ReferenceKind::kMotion) hint_ = motion_->piece_at(tau, hint_);
     pins.desired = path_at(plan, tau);
     pins.lead = path_at(plan, tau + lead_);
   }
   const bool in_motion = plan.kind == ReferenceKind::kMotion;
-  if (in_motion) hint_ = motion_->segment_at(tau, hint_);
+  if (in_motion) hint_ = motion_->piece_at(tau, hint_);
   pins.path_time_s = tau;
   pins.motion_time_s = in_motion ? tau : 0.0;
-  pins.segment = in_motion && tau <= motion_->duration_s() ? hint_ + 1 : 0;
+  pins.segment = in_motion && tau <= motion_->duration_s() ? motion_->segment_of_piece(hint_) + 1 : 0;
   pins.path_speed_m_s = pins.desired.v_m_s.norm();
   pins.path_at_rest = stopping_ && stop_.at_rest();
   last_tau_ = tau;

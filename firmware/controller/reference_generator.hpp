@@ -22,7 +22,7 @@ class ReferenceGenerator {
   ReferenceGenerator(double period_s, double lead_s, double stop_decel_m_s2)
       : period_(period_s), lead_(lead_s), stop_(stop_decel_m_s2, period_s, lead_s) {}
 
-  void set_motion(const Motion* motion) { motion_ = motion; }
+  void set_motion(const MotionPath* motion) { motion_ = motion; }
   void update(TickSignals& pins);
 
  private:
@@ -32,8 +32,8 @@ class ReferenceGenerator {
   double period_ = 0.0;
   double lead_ = 0.0;
   PathStop stop_{};
-  const Motion* motion_ = nullptr;
-  int hint_ = 0;  // the motion segment of the last sample (constant-time lookup)
+  const MotionPath* motion_ = nullptr;
+  int hint_ = 0;  // the motion piece of the last sample (constant-time lookup)
   ReferenceKind kind_ = ReferenceKind::kNone;
   std::uint64_t start_tick_ = 0;
   bool stopping_ = false;

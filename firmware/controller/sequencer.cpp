@@ -119,7 +119,7 @@ void Sequencer::on_idle(TickSignals& pins, const SupervisorVerdict& feedback) {
   }
   // The robot must stand near the motion's start before anything is enabled.
   const Result<Vec3> p = kin_.forward(pins.alpha_rad);
-  if (!p.ok() || (*p - motion_->segment(0).start()).norm() > config_.approach_tolerance_m) {
+  if (!p.ok() || (*p - motion_->start_point()).norm() > config_.approach_tolerance_m) {
     request_stop(StopReason::kStartMismatch, 0, pins);  // from idle: stopped, never enabled
     return;
   }
@@ -139,7 +139,7 @@ void Sequencer::on_enabling(TickSignals& pins) {
     return;
   }
   // Every drive holds: move to the motion's start along a straight segment.
-  const Vec3 start = motion_->segment(0).start();
+  const Vec3 start = motion_->start_point();
   const Result<Segment> seg =
       Segment::make(plan_.hold_p_m, start, config_.approach_speed_m_s, config_.approach_accel_m_s2);
   if (!seg.ok()) {
@@ -167,7 +167,7 @@ void Sequencer::on_holding(TickSignals& pins) {
   if (check(supervisor_.check_tracking(pins.alpha_d_rad, pins.alpha_rad), pins)) return;
   if (elapsed_s() < config_.enable_settle_s) return;
   const Result<Vec3> p = kin_.forward(pins.alpha_rad);
-  if (!p.ok() || (*p - motion_->segment(0).start()).norm() > config_.start_tolerance_m) {
+  if (!p.ok() || (*p - motion_->start_point()).norm() > config_.start_tolerance_m) {
     request_stop(StopReason::kStartMismatch, 0, pins);
     return;
   }
@@ -180,7 +180,7 @@ void Sequencer::on_holding(TickSignals& pins) {
 void Sequencer::on_motion(TickSignals& pins) {
   if (check(supervisor_.check_tracking(pins.alpha_d_rad, pins.alpha_rad), pins)) return;
   if (pins.motion_time_s >= motion_->duration_s() + config_.settle_s) {
-    hold_at(motion_->segment(motion_->segment_count() - 1).end());
+    hold_at(motion_->end_point());
     enter(SequencerMode::kDone);
   }
 }

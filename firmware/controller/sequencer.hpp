@@ -36,7 +36,7 @@ class Sequencer {
   Sequencer() = default;
   Sequencer(const RobotParams& params, const ControllerConfig& config);
 
-  void set_motion(const Motion* motion) { motion_ = motion; }
+  void set_motion(const MotionPath* motion) { motion_ = motion; }
   /// @retval kNotReady  no motion, or not idle
   Status request_start();
   /// Brings the robot to a controlled stop from any active mode; the first reason stands.
@@ -69,7 +69,7 @@ class Sequencer {
   DeltaKinematics kin_{RobotParams{}};
   Supervisor supervisor_{};
   double period_ = 0.0;
-  const Motion* motion_ = nullptr;
+  const MotionPath* motion_ = nullptr;
   SequencerMode mode_ = SequencerMode::kIdle;
   StopPhase phase_ = StopPhase::kNone;
   ReferencePlan plan_{};

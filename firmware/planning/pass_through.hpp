@@ -37,6 +37,7 @@ struct PassThroughLimits {
 struct PlannedPiece {
   PolySegment poly{};
   int segment = 0;
+  double start_s = 0.0;  // its start along the motion (PassThroughMotion sets it)
 };
 
 /// The most pieces a segment is flown as.

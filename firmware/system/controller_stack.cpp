@@ -26,7 +26,7 @@ Result<void> ControllerStack::assemble(const RobotParams& params, const Controll
   return {};
 }
 
-Result<void> ControllerStack::load_motion(const Motion& motion) { return controller_.load_motion(motion); }
+Result<void> ControllerStack::load_motion(const MotionPath& motion) { return controller_.load_motion(motion); }
 
 Result<void> ControllerStack::start() {
   if (!scheduler_.has_value()) return make_error(Status::kNotReady, "the controller stack is not assembled");

@@ -41,7 +41,7 @@ class ControllerStack {
                         const Clock& clock);
 
   /// The motion to fly (validated by the controller; it must outlive the run).
-  Result<void> load_motion(const Motion& motion);
+  Result<void> load_motion(const MotionPath& motion);
 
   /// Freezes the task table and starts the controller (the drives are enabled on the next ticks).
   /// @retval kNotReady  not assembled, no motion, or already started

@@ -8,6 +8,7 @@
 
 #include "core/status.hpp"
 #include "kinematics/kinematics.hpp"
+#include "trajectory/motion_path.hpp"
 
 namespace robotenis {
 
@@ -19,14 +20,6 @@ inline constexpr double kMaxSegmentDuration_s = 600.0;
 inline constexpr double kPeakVelocityFactor = 35.0 / 16.0;
 /// Peak of |d2s/du2| = 420 u^2 (1-u)^2 (1-2u), at u* = (5 - sqrt 5) / 10.
 double peak_acceleration_factor();
-
-/// One Cartesian sample: position, velocity, acceleration, jerk.
-struct CartesianSample {
-  Vec3 p_m = Vec3::Zero();
-  Vec3 v_m_s = Vec3::Zero();
-  Vec3 a_m_s2 = Vec3::Zero();
-  Vec3 j_m_s3 = Vec3::Zero();
-};
 
 class Segment {
  public:
@@ -51,7 +44,7 @@ class Segment {
 };
 
 /// A rest-to-rest motion through up to kMaxWaypoints waypoints.
-class Motion {
+class Motion final : public MotionPath {
  public:
   static constexpr int kMaxWaypoints = 256;
   static constexpr int kMaxSegments = kMaxWaypoints - 1;
@@ -61,11 +54,21 @@ class Motion {
   /// @retval kCapacityExceeded more than kMaxWaypoints waypoints
   Result<void> build(const Vec3* waypoints_m, int count, double v_max_m_s, double a_max_m_s2);
 
-  int segment_count() const { return count_; }
+  int segment_count() const override { return count_; }
   const Segment& segment(int i) const { return segments_[static_cast<std::size_t>(i)]; }
   /// Start time of segment i (i = count gives the total duration).
   double segment_start_s(int i) const { return start_s_[static_cast<std::size_t>(i)]; }
-  double duration_s() const { return start_s_[static_cast<std::size_t>(count_)]; }
+  double duration_s() const override { return start_s_[static_cast<std::size_t>(count_)]; }
+
+  // As a MotionPath: one piece per segment.
+  int piece_count() const override { return count_; }
+  double piece_start_s(int i) const override { return segment_start_s(i); }
+  int segment_of_piece(int i) const override { return i; }
+  int piece_at(double t_s, int hint) const override { return segment_at(t_s, hint); }
+  Vec3 start_point() const override { return count_ > 0 ? segments_[0].start() : Vec3::Zero(); }
+  Vec3 end_point() const override {
+    return count_ > 0 ? segments_[static_cast<std::size_t>(count_ - 1)].end() : Vec3::Zero();
+  }
 
   /// Index of the segment active at time t (0-based; clamped to the first and last).
   /// A binary search over the segment start times (at most 8 steps).
@@ -76,7 +79,7 @@ class Motion {
   /// Sample at time t from the motion's start; at rest before 0 and after the end.
   CartesianSample eval(double t_s) const;
   /// The same, with segment_at(t, hint): constant time along a motion.
-  CartesianSample eval(double t_s, int hint) const;
+  CartesianSample eval(double t_s, int hint) const override;
 
  private:
   std::array<Segment, kMaxSegments> segments_{};
@@ -97,5 +100,12 @@ struct MotionCheckOptions {
 /// and `what` the reason.
 /// @retval kOutsideWorkspace, kUnreachable, kJointLimit, kNearSingular, kInvalidArgument
 Result<void> validate_motion(const Motion& motion, const DeltaKinematics& kin, const MotionCheckOptions& options = {});
+
+/// The same checks for any path the controller flies (a rest-to-rest Motion or
+/// a pass-through plan), piece by piece, with the workspace checked along the
+/// pieces too (a pass-through curve leaves the straight lines between the
+/// waypoints): every sample stays inside the box by the distance the platform
+/// can travel in half a sample spacing. `index` is the 1-based segment.
+Result<void> validate_path(const MotionPath& path, const DeltaKinematics& kin, const MotionCheckOptions& options = {});
 
 }  // namespace robotenis
