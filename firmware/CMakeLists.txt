@@ -20,6 +20,7 @@ add_library(robotenis_firmware STATIC
   planning/poly_segment.cpp
   planning/pass_through.cpp
   planning/pass_through_motion.cpp
+  planning/time_scale.cpp
   planning/feasibility.cpp
   scheduler/scheduler.cpp
 )

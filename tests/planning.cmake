@@ -5,3 +5,8 @@ robotenis_add_test(test_planning SOURCES test_planning.cpp LIBS robotenis_firmwa
 robotenis_add_test(test_pass_through_motion SOURCES test_pass_through_motion.cpp
   LIBS robotenis_simulation robotenis_config robotenis_warnings LABELS sim)
 target_compile_definitions(test_pass_through_motion PRIVATE ROBOTENIS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
+# The torque check before a motion is accepted, and --time-scale auto.
+robotenis_add_test(test_time_scale SOURCES test_time_scale.cpp
+  LIBS robotenis_firmware robotenis_config robotenis_warnings LABELS core)
+target_compile_definitions(test_time_scale PRIVATE ROBOTENIS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

@@ -133,7 +133,10 @@ TEST(ValidatePath, ACurveThatBulgesOutOfTheBoxIsCaughtBetweenWaypoints) {
   CHECK_FALSE(r.ok());
   LONGS_EQUAL(static_cast<int>(Status::kOutsideWorkspace), static_cast<int>(r.error().code));
   tight.limits.workspace_max_m[0] = x_max + 1e-4;  // just above the dense maximum: accepted
-  CHECK(validate_path(m, DeltaKinematics(tight)).ok());
+  MotionCheckOptions kinematic_only;
+  kinematic_only.torque_margin = 0.0;  // this turn at 10 g needs more torque than the drives give (see below)
+  const Result<void> ok = validate_path(m, DeltaKinematics(tight), kinematic_only);
+  CHECK_TEXT(ok.ok(), ok.ok() ? "" : ok.error().what);
 }
 
 TEST_GROUP(PaperMotion){};

@@ -88,3 +88,38 @@ void FeasibilityAccumulator::check(int k, double t_mid_s, double tau, double rat
 }
 
 }  // namespace robotenis::detail
+
+namespace robotenis {
+
+Result<FeasibilityViolation> check_feasibility(const MotionPath& path, const DeltaKinematics& kin,
+                                               const InverseDynamics& dyn, const FeasibilityOptions& opt,
+                                               SegmentFeasibility* per_segment, int capacity) {
+  if (!(opt.sample_period_s > 0.0) || !(opt.torque_margin > 0.0) || !(opt.torque_margin <= 1.0)) {
+    return make_error(Status::kInvalidArgument, "feasibility: sample period > 0 and a torque margin in (0, 1] needed");
+  }
+  detail::FeasibilityAccumulator acc(kin.params().drive, opt, per_segment, capacity);
+  const double T = path.duration_s();
+  const int n = static_cast<int>(std::ceil(T / opt.sample_period_s));
+  const double h = n > 0 ? T / n : 0.0;
+  int hint = 0;
+  for (int i = 0; i <= n; ++i) {
+    const double t = i * h;
+    hint = path.piece_at(t, hint);
+    const int segment = path.segment_of_piece(hint);
+    const CartesianSample c = path.eval(t, hint);
+    const Result<detail::JointSample> js = detail::joint_sample(kin, dyn, c.p_m, c.v_m_s, c.a_m_s2);
+    if (!js.ok()) {
+      Error e = js.error();
+      e.index = segment + 1;
+      return e;
+    }
+    acc.add(segment, t, c.v_m_s, c.a_m_s2, *js);
+  }
+  acc.finish();
+  for (int s = 0; s < path.segment_count() && s < capacity && per_segment != nullptr; ++s) {
+    per_segment[s].duration_s = path.segment_start_s(s + 1) - path.segment_start_s(s);
+  }
+  return acc.first();
+}
+
+}  // namespace robotenis

@@ -7,8 +7,8 @@
 // bounded too (for the sampled torque of a motion of the project's
 // polynomials, sampled at 1 ms, this margin is well under 1 N·m).
 //
-// Allocation-free; works on any path with duration_s(), segment_count(),
-// segment_at(t, hint) and eval(t, hint) (a Motion).
+// Allocation-free; works on any MotionPath (a rest-to-rest Motion, a
+// pass-through plan).
 #pragma once
 
 #include <array>
@@ -17,12 +17,9 @@
 #include "core/status.hpp"
 #include "dynamics/inverse_dynamics.hpp"
 #include "kinematics/kinematics.hpp"
+#include "trajectory/trajectory.hpp"
 
 namespace robotenis {
-
-/// Share of the drives' torque limit a motion may use by default (the rest is
-/// the controller's margin for what the model does not know).
-inline constexpr double kDefaultTorqueMargin = 0.9;
 
 struct FeasibilityOptions {
   double torque_margin = kDefaultTorqueMargin;
@@ -97,32 +94,8 @@ class FeasibilityAccumulator {
 /// `capacity`, may be null) and returns the first violation, or one with
 /// segment 0 when the path is feasible.
 /// @retval an IK or dynamics failure along the path (`index` = the segment)
-template <typename Path>
-Result<FeasibilityViolation> check_feasibility(const Path& path, const DeltaKinematics& kin, const InverseDynamics& dyn,
-                                               const FeasibilityOptions& opt, SegmentFeasibility* per_segment,
-                                               int capacity) {
-  detail::FeasibilityAccumulator acc(kin.params().drive, opt, per_segment, capacity);
-  const double T = path.duration_s();
-  const int n = static_cast<int>(std::ceil(T / opt.sample_period_s));
-  const double h = n > 0 ? T / n : 0.0;
-  int hint = 0;
-  for (int i = 0; i <= n; ++i) {
-    const double t = i * h;
-    hint = path.segment_at(t, hint);
-    const auto c = path.eval(t, hint);
-    const Result<detail::JointSample> js = detail::joint_sample(kin, dyn, c.p_m, c.v_m_s, c.a_m_s2);
-    if (!js.ok()) {
-      Error e = js.error();
-      e.index = hint + 1;
-      return e;
-    }
-    acc.add(hint, t, c.v_m_s, c.a_m_s2, *js);
-  }
-  acc.finish();
-  for (int s = 0; s < path.segment_count() && s < capacity && per_segment != nullptr; ++s) {
-    per_segment[s].duration_s = path.segment_start_s(s + 1) - path.segment_start_s(s);
-  }
-  return acc.first();
-}
+Result<FeasibilityViolation> check_feasibility(const MotionPath& path, const DeltaKinematics& kin,
+                                               const InverseDynamics& dyn, const FeasibilityOptions& opt,
+                                               SegmentFeasibility* per_segment, int capacity);
 
 }  // namespace robotenis

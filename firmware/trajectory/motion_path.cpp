@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "dynamics/inverse_dynamics.hpp"
+#include "planning/feasibility.hpp"
 #include "trajectory/trajectory.hpp"
 
 namespace robotenis {
@@ -67,6 +69,25 @@ Error check_piece(const MotionPath& path, int piece, const DeltaKinematics& kin,
   return Error{};
 }
 
+Result<void> check_torque(const MotionPath& path, const DeltaKinematics& kin, const MotionCheckOptions& options) {
+  if (options.torque_margin == 0.0) return {};
+  FeasibilityOptions fo;
+  fo.torque_margin = options.torque_margin;
+  fo.sample_period_s = options.sample_period_s;
+  const InverseDynamics dyn(kin.params(), DynamicsModel::kFull);
+  ROBOTENIS_ASSIGN_OR_RETURN(const FeasibilityViolation v, check_feasibility(path, kin, dyn, fo, nullptr, 0));
+  if (v.segment == 0) return {};
+  const Error e{Status::kJointLimit,
+                static_cast<std::int16_t>(v.arm),
+                v.torque ? "torque the motion needs above the drive's torque limit x margin [N m] "
+                           "(lower --vmax/--amax, or --time-scale auto)"
+                         : "joint velocity above the drive velocity limit [rad/s]",
+                v.needed,
+                v.limit,
+                v.segment};
+  return with_context(e, "at t = %.3f s", v.t_s);
+}
+
 }  // namespace
 
 double MotionPath::segment_start_s(int s) const {
@@ -94,7 +115,7 @@ Result<void> validate_path(const MotionPath& path, const DeltaKinematics& kin, c
       return e;
     }
   }
-  return Error{};
+  return check_torque(path, kin, options);
 }
 
 }  // namespace robotenis

@@ -109,6 +109,31 @@ Result<void> Motion::build(const Vec3* waypoints_m, int count, double v_max_m_s,
   return Error{};
 }
 
+Result<Segment> Segment::stretched(double factor) const {
+  if (!(factor >= 1.0) || !(factor * duration_s_ <= kMaxSegmentDuration_s)) {
+    return Error{Status::kInvalidArgument, 0, "a segment is slowed by a factor >= 1, to at most 600 s", factor, 1.0};
+  }
+  Segment s = *this;
+  s.duration_s_ = factor * duration_s_;
+  return s;
+}
+
+Result<void> Motion::stretch_segment(int i, double factor) {
+  if (i < 0 || i >= count_) return Error{Status::kInvalidArgument, 0, "no such segment", static_cast<double>(i + 1)};
+  Result<Segment> s = segments_[static_cast<std::size_t>(i)].stretched(factor);
+  if (!s.ok()) {
+    Error e = s.error();
+    e.index = i + 1;
+    return e;
+  }
+  segments_[static_cast<std::size_t>(i)] = *s;
+  for (int k = i; k < count_; ++k) {
+    start_s_[static_cast<std::size_t>(k) + 1U] =
+        start_s_[static_cast<std::size_t>(k)] + segments_[static_cast<std::size_t>(k)].duration_s();
+  }
+  return {};
+}
+
 int Motion::segment_at(double t_s) const {
   // Largest i with start_s_[i] <= t, in [0, count_ - 1].
   int lo = 0;

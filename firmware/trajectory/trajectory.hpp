@@ -32,6 +32,10 @@ class Segment {
   /// Sample at local time t in [0, duration]; clamped outside (at rest at the ends).
   CartesianSample eval(double t_s) const;
 
+  /// The same segment flown `factor` (>= 1) times slower: its duration times `factor`.
+  /// @retval kInvalidArgument  a factor below 1 or not finite, or a duration over kMaxSegmentDuration_s
+  Result<Segment> stretched(double factor) const;
+
   const Vec3& start() const { return start_; }
   const Vec3& end() const { return end_; }
   double duration_s() const { return duration_s_; }
@@ -53,6 +57,10 @@ class Motion final : public MotionPath {
   /// @retval kInvalidArgument  fewer than 2 waypoints, a bad limit, a zero-length segment
   /// @retval kCapacityExceeded more than kMaxWaypoints waypoints
   Result<void> build(const Vec3* waypoints_m, int count, double v_max_m_s, double a_max_m_s2);
+
+  /// Flies segment i (0-based) `factor` times slower (Segment::stretched); the
+  /// later segments start later by what it gained.
+  Result<void> stretch_segment(int i, double factor);
 
   int segment_count() const override { return count_; }
   const Segment& segment(int i) const { return segments_[static_cast<std::size_t>(i)]; }
@@ -87,10 +95,18 @@ class Motion final : public MotionPath {
   int count_ = 0;
 };
 
+/// Share of the drives' torque limit a motion may use by default (the rest is
+/// the controller's margin for what the model does not know).
+inline constexpr double kDefaultTorqueMargin = 0.9;
+
 /// Limits checked when a motion is validated, beyond the kinematic ones.
 struct MotionCheckOptions {
   double sample_period_s = 0.001;    // the motion is checked at this spacing along each segment
   bool check_joint_velocity = true;  // |alpha_dot| within the drive velocity limit
+  /// validate_path: the torque the motion needs (the full model, every sample
+  /// period with a bound between samples) within this share of the drives'
+  /// torque limit; 0 skips the check.
+  double torque_margin = kDefaultTorqueMargin;
 };
 
 /// Validates a motion before it may run: every waypoint inside the workspace
@@ -104,8 +120,11 @@ Result<void> validate_motion(const Motion& motion, const DeltaKinematics& kin, c
 /// The same checks for any path the controller flies (a rest-to-rest Motion or
 /// a pass-through plan), piece by piece, with the workspace checked along the
 /// pieces too (a pass-through curve leaves the straight lines between the
-/// waypoints): every sample stays inside the box by the distance the platform
-/// can travel in half a sample spacing. `index` is the 1-based segment.
+/// waypoints): the box holds every sample and what lies between two of them.
+/// Then the torque check (planning/feasibility.hpp) with `torque_margin`; its
+/// error names the segment (`index`), the drive (`arm`), the torque needed
+/// (`value`), the allowed one (`limit`) and the time (in the context line).
+/// `index` is the 1-based segment.
 Result<void> validate_path(const MotionPath& path, const DeltaKinematics& kin, const MotionCheckOptions& options = {});
 
 }  // namespace robotenis
