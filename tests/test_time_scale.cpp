@@ -71,7 +71,7 @@ TEST(TorqueCheck, APaperMotionTooStrongForItsDrivesIsRefusedWithTheSegmentDriveT
   const Result<void> r = validate_path(m, DeltaKinematics(weak));
   CHECK_FALSE(r.ok());
   const Error& e = r.error();
-  LONGS_EQUAL(static_cast<int>(Status::kJointLimit), static_cast<int>(e.code));
+  LONGS_EQUAL(static_cast<int>(Status::kDriveLimit), static_cast<int>(e.code));
   DOUBLES_EQUAL(117.0, e.limit, 1e-9);
   CHECK(e.arm >= 1 && e.arm <= 3);
   CHECK(e.index >= 1 && e.index <= m.segment_count());

@@ -15,7 +15,8 @@ add_executable(robotenis
   robotenis/main.cpp
   robotenis/cmd_kinematics.cpp
   robotenis/cmd_dynamics.cpp
-  robotenis/cmd_sim.cpp)
+  robotenis/cmd_sim.cpp
+  robotenis/cmd_check.cpp)
 target_link_libraries(robotenis PRIVATE robotenis_cli robotenis_config robotenis_simulation robotenis_platform
                       nlohmann_json::nlohmann_json robotenis_warnings)
 target_compile_definitions(robotenis PRIVATE ROBOTENIS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

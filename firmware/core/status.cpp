@@ -23,6 +23,7 @@ const char* to_string(Status s) {
     case Status::kMalformed: return "malformed";
     case Status::kFault: return "fault";
     case Status::kIoError: return "i/o error";
+    case Status::kDriveLimit: return "drive limit";
   }
   return "unknown status";
 }

@@ -41,6 +41,7 @@ enum class [[nodiscard]] Status : std::uint8_t {
   kMalformed,         // a frame or record does not have the expected form
   kFault,             // a drive or device reported a fault
   kIoError,           // the operating system refused an operation
+  kDriveLimit,        // a motion needs more torque or joint speed than the drives give
 };
 // clang-format on
 

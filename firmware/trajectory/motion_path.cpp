@@ -77,7 +77,7 @@ Result<void> check_torque(const MotionPath& path, const DeltaKinematics& kin, co
   const InverseDynamics dyn(kin.params(), DynamicsModel::kFull);
   ROBOTENIS_ASSIGN_OR_RETURN(const FeasibilityViolation v, check_feasibility(path, kin, dyn, fo, nullptr, 0));
   if (v.segment == 0) return {};
-  const Error e{Status::kJointLimit,
+  const Error e{Status::kDriveLimit,
                 static_cast<std::int16_t>(v.arm),
                 v.torque ? "torque the motion needs above the drive's torque limit x margin [N m] "
                            "(lower --vmax/--amax, or --time-scale auto)"

@@ -21,5 +21,6 @@ using Commands = std::vector<Command>;
 void add_kinematics_commands(CLI::App& app, Commands& commands);  // ik, fk
 void add_dynamics_commands(CLI::App& app, Commands& commands);    // dynamics, models
 void add_sim_command(CLI::App& app, Commands& commands);          // sim
+void add_check_command(CLI::App& app, Commands& commands);        // check
 
 }  // namespace robotenis::tools
