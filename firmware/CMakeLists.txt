@@ -7,6 +7,7 @@ add_library(robotenis_firmware STATIC
   kinematics/kinematics.cpp
   dynamics/inverse_dynamics.cpp
   trajectory/trajectory.cpp
+  trajectory/motion_path.cpp
   trajectory/path_stop.cpp
   control/control_law.cpp
   control/loop_stability.cpp
@@ -21,6 +22,8 @@ add_library(robotenis_firmware STATIC
   controller/controller.cpp
   planning/poly_segment.cpp
   planning/pass_through.cpp
+  planning/pass_through_motion.cpp
+  planning/time_scale.cpp
   planning/feasibility.cpp
   scheduler/scheduler.cpp
 )

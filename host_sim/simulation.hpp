@@ -153,7 +153,7 @@ struct SimSummary {
 /// Flies `motion` (validated first: a rejected motion never enables the drives)
 /// and fills `summary`, and `log` if asked for.
 /// @retval the validation or configuration error; kOk otherwise (check summary.completed)
-Result<void> run_simulation(const RobotParams& params, const Motion& motion, const SimOptions& options,
+Result<void> run_simulation(const RobotParams& params, const MotionPath& motion, const SimOptions& options,
                             SimSummary& summary, std::vector<LogRow>* log);
 
 /// True if `path` is a regular file or does not exist: an output that may be

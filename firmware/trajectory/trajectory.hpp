@@ -8,6 +8,7 @@
 
 #include "core/status.hpp"
 #include "kinematics/kinematics.hpp"
+#include "trajectory/motion_path.hpp"
 
 namespace robotenis {
 
@@ -20,14 +21,6 @@ inline constexpr double kPeakVelocityFactor = 35.0 / 16.0;
 /// Peak of |d2s/du2| = 420 u^2 (1-u)^2 (1-2u), at u* = (5 - sqrt 5) / 10.
 double peak_acceleration_factor();
 
-/// One Cartesian sample: position, velocity, acceleration, jerk.
-struct CartesianSample {
-  Vec3 p_m = Vec3::Zero();
-  Vec3 v_m_s = Vec3::Zero();
-  Vec3 a_m_s2 = Vec3::Zero();
-  Vec3 j_m_s3 = Vec3::Zero();
-};
-
 class Segment {
  public:
   /// The shortest segment from `start` to `end` under v_max and a_max:
@@ -38,6 +31,10 @@ class Segment {
 
   /// Sample at local time t in [0, duration]; clamped outside (at rest at the ends).
   CartesianSample eval(double t_s) const;
+
+  /// The same segment flown `factor` (>= 1) times slower: its duration times `factor`.
+  /// @retval kInvalidArgument  a factor below 1 or not finite, or a duration over kMaxSegmentDuration_s
+  Result<Segment> stretched(double factor) const;
 
   const Vec3& start() const { return start_; }
   const Vec3& end() const { return end_; }
@@ -51,7 +48,7 @@ class Segment {
 };
 
 /// A rest-to-rest motion through up to kMaxWaypoints waypoints.
-class Motion {
+class Motion final : public MotionPath {
  public:
   static constexpr int kMaxWaypoints = 256;
   static constexpr int kMaxSegments = kMaxWaypoints - 1;
@@ -61,11 +58,25 @@ class Motion {
   /// @retval kCapacityExceeded more than kMaxWaypoints waypoints
   Result<void> build(const Vec3* waypoints_m, int count, double v_max_m_s, double a_max_m_s2);
 
-  int segment_count() const { return count_; }
+  /// Flies segment i (0-based) `factor` times slower (Segment::stretched); the
+  /// later segments start later by what it gained.
+  Result<void> stretch_segment(int i, double factor);
+
+  int segment_count() const override { return count_; }
   const Segment& segment(int i) const { return segments_[static_cast<std::size_t>(i)]; }
   /// Start time of segment i (i = count gives the total duration).
   double segment_start_s(int i) const { return start_s_[static_cast<std::size_t>(i)]; }
-  double duration_s() const { return start_s_[static_cast<std::size_t>(count_)]; }
+  double duration_s() const override { return start_s_[static_cast<std::size_t>(count_)]; }
+
+  // As a MotionPath: one piece per segment.
+  int piece_count() const override { return count_; }
+  double piece_start_s(int i) const override { return segment_start_s(i); }
+  int segment_of_piece(int i) const override { return i; }
+  int piece_at(double t_s, int hint) const override { return segment_at(t_s, hint); }
+  Vec3 start_point() const override { return count_ > 0 ? segments_[0].start() : Vec3::Zero(); }
+  Vec3 end_point() const override {
+    return count_ > 0 ? segments_[static_cast<std::size_t>(count_ - 1)].end() : Vec3::Zero();
+  }
 
   /// Index of the segment active at time t (0-based; clamped to the first and last).
   /// A binary search over the segment start times (at most 8 steps).
@@ -76,7 +87,7 @@ class Motion {
   /// Sample at time t from the motion's start; at rest before 0 and after the end.
   CartesianSample eval(double t_s) const;
   /// The same, with segment_at(t, hint): constant time along a motion.
-  CartesianSample eval(double t_s, int hint) const;
+  CartesianSample eval(double t_s, int hint) const override;
 
  private:
   std::array<Segment, kMaxSegments> segments_{};
@@ -84,10 +95,18 @@ class Motion {
   int count_ = 0;
 };
 
+/// Share of the drives' torque limit a motion may use by default (the rest is
+/// the controller's margin for what the model does not know).
+inline constexpr double kDefaultTorqueMargin = 0.9;
+
 /// Limits checked when a motion is validated, beyond the kinematic ones.
 struct MotionCheckOptions {
   double sample_period_s = 0.001;    // the motion is checked at this spacing along each segment
   bool check_joint_velocity = true;  // |alpha_dot| within the drive velocity limit
+  /// validate_path: the torque the motion needs (the full model, every sample
+  /// period with a bound between samples) within this share of the drives'
+  /// torque limit; 0 skips the check.
+  double torque_margin = kDefaultTorqueMargin;
 };
 
 /// Validates a motion before it may run: every waypoint inside the workspace
@@ -97,5 +116,15 @@ struct MotionCheckOptions {
 /// and `what` the reason.
 /// @retval kOutsideWorkspace, kUnreachable, kJointLimit, kNearSingular, kInvalidArgument
 Result<void> validate_motion(const Motion& motion, const DeltaKinematics& kin, const MotionCheckOptions& options = {});
+
+/// The same checks for any path the controller flies (a rest-to-rest Motion or
+/// a pass-through plan), piece by piece, with the workspace checked along the
+/// pieces too (a pass-through curve leaves the straight lines between the
+/// waypoints): the box holds every sample and what lies between two of them.
+/// Then the torque check (planning/feasibility.hpp) with `torque_margin`; its
+/// error names the segment (`index`), the drive (`arm`), the torque needed
+/// (`value`), the allowed one (`limit`) and the time (in the context line).
+/// `index` is the 1-based segment.
+Result<void> validate_path(const MotionPath& path, const DeltaKinematics& kin, const MotionCheckOptions& options = {});
 
 }  // namespace robotenis
