@@ -8,7 +8,8 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_SOURCE_DI
 add_library(robotenis_config STATIC
   parse.cpp
   robot_file.cpp
+  toml_guard.cpp
   motion_file.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/builtin_motion.cpp)
 target_include_directories(robotenis_config PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(robotenis_config PUBLIC robotenis_firmware PRIVATE robotenis_tomlplusplus robotenis_warnings)
+target_link_libraries(robotenis_config PUBLIC robotenis_firmware PRIVATE robotenis_canopen robotenis_tomlplusplus robotenis_warnings)

@@ -1,6 +1,5 @@
 #include "config/motion_file.hpp"
 
-#include <fstream>
 #include <sstream>
 
 #include "config/parse.hpp"
@@ -70,6 +69,10 @@ Result<std::vector<Vec3>> parse_motion_text(const std::string& text, const std::
       continue;
     }
     ROBOTENIS_ASSIGN_OR_RETURN(const Vec3 p, parse_waypoint(t, where));
+    if (points.size() >= static_cast<std::size_t>(Motion::kMaxWaypoints)) {
+      return file_error(Status::kCapacityExceeded, "motion file", name,
+                        where.at + "more than " + std::to_string(Motion::kMaxWaypoints) + " waypoints (the limit)");
+    }
     points.push_back(p);
   }
   const Where file{name, ": "};
@@ -81,12 +84,8 @@ Result<std::vector<Vec3>> parse_motion_text(const std::string& text, const std::
 }
 
 Result<std::vector<Vec3>> load_motion_file(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) return file_error(Status::kIoError, "motion file", path, ": cannot be opened");
-  std::ostringstream buf;
-  buf << f.rdbuf();
-  if (f.bad()) return file_error(Status::kIoError, "motion file", path, ": read error");
-  return parse_motion_text(buf.str(), path);
+  ROBOTENIS_ASSIGN_OR_RETURN(const std::string text, read_regular_file(path, "motion file", kMaxMotionFileBytes));
+  return parse_motion_text(text, path);
 }
 
 Result<std::vector<Vec3>> load_waypoints(const std::string& path) {

@@ -12,7 +12,13 @@
 
 namespace robotenis::config {
 
-/// The waypoints of the file at `path`; the error names the file and line.
+/// The largest motion file read [bytes]: 256 waypoints take under 20 KB; the
+/// rest of the room is for comments.
+inline constexpr std::size_t kMaxMotionFileBytes = 1U << 20U;
+
+/// The waypoints of the file at `path`, a regular file of at most
+/// kMaxMotionFileBytes with at most Motion::kMaxWaypoints waypoints; the error
+/// names the file and line.
 Result<std::vector<Vec3>> load_motion_file(const std::string& path);
 /// The same from text already in memory; `name` is used in messages.
 Result<std::vector<Vec3>> parse_motion_text(const std::string& text, const std::string& name);

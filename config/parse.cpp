@@ -4,6 +4,9 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <system_error>
 
 namespace robotenis::config {
 
@@ -98,6 +101,36 @@ Error in_file(const Error& e, const char* kind, const std::string& path) {
   Error joined = e;  // the code, arm, index, quantity and values stay
   joined.context = file_error(e.code, kind, path, own.empty() ? "" : ": " + own).context;
   return joined;
+}
+
+Result<std::string> read_regular_file(const std::string& path, const char* kind, std::size_t max_bytes) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::file_status st = fs::status(path, ec);  // follows symlinks; never opens the file
+  if (ec || !fs::exists(st)) return file_error(Status::kIoError, kind, path, ": cannot be opened (no such file)");
+  if (fs::is_directory(st)) return file_error(Status::kInvalidArgument, kind, path, ": is a directory, not a file");
+  if (!fs::is_regular_file(st)) {
+    return file_error(Status::kInvalidArgument, kind, path,
+                      ": is not a regular file (a FIFO, a device or a socket): refused");
+  }
+  const std::uintmax_t size = fs::file_size(path, ec);
+  if (ec) return file_error(Status::kIoError, kind, path, ": cannot be opened");
+  if (size > max_bytes) {
+    return file_error(Status::kInvalidArgument, kind, path,
+                      ": larger than the limit of " + std::to_string(max_bytes) + " bytes");
+  }
+  std::ifstream f(path, std::ios::binary);
+  if (!f) return file_error(Status::kIoError, kind, path, ": cannot be opened");
+  // Read at most one byte past the limit: a file that grew meanwhile is still refused.
+  std::string bytes(max_bytes + 1, '\0');
+  f.read(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  if (f.bad()) return file_error(Status::kIoError, kind, path, ": read error");
+  bytes.resize(static_cast<std::size_t>(f.gcount()));
+  if (bytes.size() > max_bytes) {
+    return file_error(Status::kInvalidArgument, kind, path,
+                      ": larger than the limit of " + std::to_string(max_bytes) + " bytes");
+  }
+  return bytes;
 }
 
 std::string describe(const Error& e, const char* index_name) {

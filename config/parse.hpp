@@ -37,6 +37,13 @@ Error file_error(Status code, const char* kind, const std::string& path, const s
 /// `e` (its own context, if any, after a ": ") said of the file at `path`, shortened the same way.
 Error in_file(const Error& e, const char* kind, const std::string& path);
 
+/// The bytes of the file at `path`, which must be a regular file (not a
+/// directory, a FIFO, a device such as /dev/zero, or a socket: those are refused
+/// before they are opened, so that nothing blocks or reads without end) of at
+/// most `max_bytes`. Errors: "<kind> '<path>': is a directory" / "is not a regular
+/// file (a FIFO, a device ...)" / "larger than N bytes" / "cannot be opened".
+Result<std::string> read_regular_file(const std::string& path, const char* kind, std::size_t max_bytes);
+
 /// One line describing an error; `index_name` names Error::index.
 std::string describe(const Error& e, const char* index_name = "segment");
 

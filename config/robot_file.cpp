@@ -8,6 +8,9 @@
 #include <toml++/toml.h>
 
 #include "config/parse.hpp"
+#include "config/toml_guard.hpp"
+#include "drivers/can/can_frame.hpp"
+#include "drivers/canopen/codec.hpp"
 
 namespace robotenis::config {
 namespace {
@@ -18,6 +21,7 @@ using Schema = std::map<std::string, std::map<std::string, Setter>>;
 
 constexpr double kMaxByte = 255.0;           // what a node id field holds
 constexpr double kMaxUint32 = 4294967295.0;  // what the bitrate field holds
+constexpr double kPercent = 100.0;
 
 bool read_number(const toml::node& n, double& out) {
   if (auto v = n.value<double>()) {
@@ -156,21 +160,55 @@ Result<RobotParams> read_robot(const toml::table& root) {
 
 }  // namespace
 
-Result<RobotParams> load_robot_file(const std::string& path) {
+std::uint64_t busiest_cycle_bits(const RobotParams& p) {
+  std::uint64_t bits = can::frame_bits_on_wire_worst_case(canopen::encode_sync());
+  for (const std::uint8_t node : p.can.node_ids) {
+    bits += can::frame_bits_on_wire_worst_case(canopen::encode_rpdo1(node, canopen::Rpdo1{}));
+    bits += can::frame_bits_on_wire_worst_case(canopen::encode_tpdo1(node, canopen::Tpdo1{}));
+    bits += can::frame_bits_on_wire_worst_case(canopen::encode_heartbeat(node, canopen::NmtState::kOperational));
+  }
+  return bits;
+}
+
+Result<void> check_bus_capacity(const RobotParams& p) {
+  const double bits = static_cast<double>(busiest_cycle_bits(p));
+  const double capacity = static_cast<double>(p.can.bitrate_bps) * p.control_period_s;
+  if (!(bits <= capacity)) {
+    const double load_percent = bits / capacity * kPercent;
+    return make_error(Status::kInvalidArgument,
+                      "can.bitrate_bps: %u too low: a %g ms cycle takes up to %.0f bits (%.0f %%), "
+                      "needs >= %.0f bit/s",
+                      static_cast<unsigned>(p.can.bitrate_bps), p.control_period_s * 1e3, bits, load_percent,
+                      std::ceil(bits / p.control_period_s));
+  }
+  return {};
+}
+
+Result<RobotParams> parse_robot_text(const std::string& text, const std::string& name) {
+  ROBOTENIS_TRY(check_toml_bytes(text, name, kMaxRobotFileBytes));
   toml::table root;
   try {
-    root = toml::parse_file(path);
+    root = toml::parse(std::string_view(text), name);
   } catch (const toml::parse_error& e) {
     const std::string description(e.description());
     if (e.source().begin.line != 0) {
-      return config::file_error(Status::kMalformed, "robot file", path,
+      return config::file_error(Status::kMalformed, "robot file", name,
                                 " line " + std::to_string(e.source().begin.line) + ": " + description);
     }
-    return config::file_error(Status::kMalformed, "robot file", path, ": " + description);
+    return config::file_error(Status::kMalformed, "robot file", name, ": " + description);
   }
-  const Result<RobotParams> p = read_robot(root);
-  if (!p.ok()) return in_file(p.error(), "robot file", path);
+  Result<RobotParams> p = read_robot(root);
+  if (p.ok()) {
+    const Result<void> bus = check_bus_capacity(*p);
+    if (!bus.ok()) p = bus.error();
+  }
+  if (!p.ok()) return in_file(p.error(), "robot file", name);
   return p;
+}
+
+Result<RobotParams> load_robot_file(const std::string& path) {
+  ROBOTENIS_ASSIGN_OR_RETURN(const std::string text, read_regular_file(path, "robot file", kMaxRobotFileBytes));
+  return parse_robot_text(text, path);
 }
 
 Result<RobotParams> load_robot(const std::string& path) {

@@ -3,6 +3,8 @@
 // out-of-domain values are errors that name the file and the key.
 #pragma once
 
+#include <cstddef>
+#include <cstdint>
 #include <string>
 
 #include "core/status.hpp"
@@ -10,8 +12,23 @@
 
 namespace robotenis::config {
 
-/// The robot of the file at `path`, validated (validate()).
+/// The largest robot file read [bytes]; the reference robot takes under 2 KB.
+inline constexpr std::size_t kMaxRobotFileBytes = 64U * 1024U;
+
+/// The robot of the file at `path` (a regular file of at most
+/// kMaxRobotFileBytes), validated: validate() and check_bus_capacity().
 Result<RobotParams> load_robot_file(const std::string& path);
+/// The same from the text of a robot file; `name` is used in messages.
+Result<RobotParams> parse_robot_text(const std::string& text, const std::string& name);
+
+/// The bits on the wire of the busiest cycle the drive bus can have: the
+/// codec's three RPDO1, SYNC and three TPDO1, with the three heartbeats in the
+/// same cycle, each frame at its worst-case stuffing.
+std::uint64_t busiest_cycle_bits(const RobotParams& p);
+/// That cycle fits in one control period at the bus's bitrate:
+/// busiest_cycle_bits <= can.bitrate_bps x control.period_s; otherwise an error
+/// naming can.bitrate_bps with the load and the lowest bitrate that would do.
+Result<void> check_bus_capacity(const RobotParams& p);
 /// The robot of --robot FILE, or the reference robot when `path` is empty.
 Result<RobotParams> load_robot(const std::string& path);
 

@@ -104,7 +104,7 @@ TEST(ConfigFiles, TheReferenceRobotFileIsTheBuiltInRobot) {
   DOUBLES_EQUAL(ref.drive.velocity_gain_Nms_per_rad, r->drive.velocity_gain_Nms_per_rad, 1e-12);
   LONGS_EQUAL(ref.can.bitrate_bps, r->can.bitrate_bps);
   CHECK(config::load_robot("").ok());  // no file: the reference robot
-  CHECK(config::load_robot("/nonexistent/robot.toml").status() == Status::kMalformed);
+  CHECK(config::load_robot("/nonexistent/robot.toml").status() == Status::kIoError);
 }
 
 TEST(ConfigFiles, TheBuiltInMotionIsTheShippedFile) {

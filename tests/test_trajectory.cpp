@@ -355,6 +355,7 @@ TEST(Trajectory, ValidateRejectsAnUnreachableWaypoint) {
   // so that no interior sample trips first on the way there.
   MotionCheckOptions only_ends;
   only_ends.sample_period_s = 10.0;
+  only_ends.min_samples_per_segment = 1;
   const Error e = robotenis::validate_motion(m, kin_wide, only_ends);
   CHECK_STATUS(Status::kUnreachable, e.code);
   LONGS_EQUAL(2, e.index);
@@ -406,6 +407,7 @@ TEST(Trajectory, ValidateRejectsAnInteriorJointLimitCrossing) {
   // ... and at the waypoints alone the motion passes ...
   MotionCheckOptions only_ends;
   only_ends.sample_period_s = 10.0;
+  only_ends.min_samples_per_segment = 1;
   CHECK_STATUS(Status::kOk, robotenis::validate_motion(m, kin_narrow, only_ends).status());
   // ... but the interior of segment 2 crosses the limit.
   const Error e = robotenis::validate_motion(m, kin_narrow);

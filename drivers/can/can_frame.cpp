@@ -18,6 +18,14 @@ std::uint32_t frame_bits_on_wire(const Frame& f) {
   return static_cast<std::uint32_t>(stuffed.size + wire::kFixedTailBits);
 }
 
+std::uint32_t frame_bits_on_wire_worst_case(const Frame& f) {
+  constexpr std::size_t kStuffFirstRun = 5;
+  constexpr std::size_t kStuffNextRun = 4;
+  const std::size_t n = wire::region_bits(f).size;
+  const std::size_t stuff = n >= kStuffFirstRun ? 1 + (n - kStuffFirstRun) / kStuffNextRun : 0;
+  return static_cast<std::uint32_t>(n + stuff + wire::kFixedTailBits);
+}
+
 namespace wire {
 namespace {
 

@@ -54,4 +54,11 @@ struct BusCounters {
 /// delimiter, ACK, EOF and the 3-bit interframe space.
 std::uint32_t frame_bits_on_wire(const Frame& f);
 
+/// The most bits a frame of `f`'s format and length can take on the wire,
+/// whatever its identifier and data: the stuffed region (SOF to CRC, n bits)
+/// at its worst, n + (n - 1) / 4 (a stuff bit after the first 5 equal bits,
+/// then after every 4 more), plus the fixed tail. frame_bits_on_wire(f) never
+/// exceeds it.
+std::uint32_t frame_bits_on_wire_worst_case(const Frame& f);
+
 }  // namespace robotenis::can

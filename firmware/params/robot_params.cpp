@@ -7,12 +7,84 @@ namespace {
 
 // A forearm shorter than a tenth of the arm leaves no usable workspace.
 constexpr double kMinForearmToArmRatio = 0.1;
-// [s] The slowest control period the controller is tuned for.
-constexpr double kMaxControlPeriod_s = 0.1;
+// [s] The control periods the controller accepts, a decade either side of the
+// reference 1 ms: below 0.1 ms no drive bus closes a cycle (seven frames take
+// 0.68 ms at 1 Mbit/s), above 10 ms the 1 kHz tuning of the loop no longer holds.
+constexpr double kMinControlPeriod_s = kMinControlPeriodValue_s;
+constexpr double kMaxControlPeriod_s = kMaxControlPeriodValue_s;
+/// The largest value of a 32-bit CiA 402 object (0x60FF target velocity, 0x6064 position).
+constexpr double kMaxInt32 = 2147483647.0;
 
 bool finite(double v) { return std::isfinite(v); }
 
 Error bad(const char* what, double value) { return Error{Status::kInvalidArgument, 0, what, value, 0.0}; }
+
+/// The drive's numbers, and that its counts fit the 32-bit CiA 402 objects.
+Result<void> validate_drive(const RobotParams& p) {
+  const DriveParams& d = p.drive;
+  if (!finite(d.velocity_gain_Nms_per_rad) || d.velocity_gain_Nms_per_rad <= 0.0)
+    return bad("drive.velocity_gain_Nms_per_rad must be > 0", d.velocity_gain_Nms_per_rad);
+  if (!finite(d.torque_limit_Nm) || d.torque_limit_Nm <= 0.0)
+    return bad("drive.torque_limit_Nm must be > 0", d.torque_limit_Nm);
+  if (!finite(d.velocity_limit_rad_s) || d.velocity_limit_rad_s <= 0.0)
+    return bad("drive.velocity_limit_rad_s must be > 0", d.velocity_limit_rad_s);
+  if (!finite(d.gear_ratio) || d.gear_ratio <= 0.0) return bad("drive.gear_ratio must be > 0", d.gear_ratio);
+  if (!finite(d.encoder_counts_per_motor_rev) || d.encoder_counts_per_motor_rev < 1.0)
+    return bad("drive.encoder_counts_per_motor_rev must be >= 1", d.encoder_counts_per_motor_rev);
+  // Motor counts per joint radian; the target velocity (0x60FF, counts/s) at the
+  // velocity limit and the position (0x6064, counts) over the joint range must
+  // be 32-bit integers.
+  const double counts_per_rad = d.encoder_counts_per_motor_rev * d.gear_ratio / (2.0 * kPi);
+  const double counts_s = counts_per_rad * d.velocity_limit_rad_s;
+  if (!(counts_s <= kMaxInt32))
+    return Error{Status::kInvalidArgument, 0,
+                 "drive.encoder_counts_per_motor_rev x gear_ratio: counts/s at drive.velocity_limit_rad_s overflow "
+                 "the 32-bit target velocity 0x60FF",
+                 counts_s, kMaxInt32};
+  const Limits& l = p.limits;
+  const double reach = std::fmax(std::fabs(l.joint_min_rad), std::fabs(l.joint_max_rad));
+  if (!(counts_per_rad * reach <= kMaxInt32))
+    return Error{Status::kInvalidArgument, 0,
+                 "drive.encoder_counts_per_motor_rev x gear_ratio: counts over limits.joint_deg overflow the "
+                 "32-bit position actual 0x6064",
+                 counts_per_rad * reach, kMaxInt32};
+  return Error{};
+}
+
+/// A period that the drives' interpolation period 0x60C2 carries: n x 10^k s
+/// with n in 1..255 and k in -6..0 (CiA 402).
+bool interpolation_period_representable(double period_s) {
+  constexpr int kIndexMin = -6;
+  constexpr double kUnitsMax = 255.0;
+  constexpr double kDecimal = 10.0;
+  constexpr double kRelativeTolerance = 1e-9;
+  double scale = 1.0;
+  for (int idx = 0; idx >= kIndexMin; --idx, scale /= kDecimal) {
+    const double units = period_s / scale;
+    const double r = std::nearbyint(units);
+    if (r >= 1.0 && r <= kUnitsMax && std::fabs(units - r) <= kRelativeTolerance * r) return true;
+  }
+  return false;
+}
+
+Result<void> validate_timing_and_bus(const RobotParams& p) {
+  if (!finite(p.control_period_s) || p.control_period_s < kMinControlPeriod_s ||
+      p.control_period_s > kMaxControlPeriod_s)
+    return Error{Status::kInvalidArgument, 0, "control.period_s must be in [0.0001, 0.01] s", p.control_period_s,
+                 p.control_period_s < kMinControlPeriod_s ? kMinControlPeriod_s : kMaxControlPeriod_s};
+  if (!interpolation_period_representable(p.control_period_s))
+    return bad("control.period_s must be n x 10^k s (n 1..255), as the drives' 0x60C2 carries it", p.control_period_s);
+  if (p.can.bitrate_bps == 0 || p.can.bitrate_bps > kMaxCanBitrate_bps)
+    return bad("can.bitrate_bps must be in (0, 1e6]", static_cast<double>(p.can.bitrate_bps));
+  for (int i = 0; i < kNumArms; ++i) {
+    const std::uint8_t id = p.can.node_ids[static_cast<std::size_t>(i)];
+    if (id < kMinCanNodeId || id > kMaxCanNodeId) return bad("can.node_ids must be in 1..127", id);
+    for (int j = 0; j < i; ++j) {
+      if (p.can.node_ids[static_cast<std::size_t>(j)] == id) return bad("can.node_ids must be distinct", id);
+    }
+  }
+  return Error{};
+}
 
 }  // namespace
 
@@ -50,28 +122,8 @@ Result<void> validate(const RobotParams& p) {
       l.joint_min_rad <= -kPi || l.joint_max_rad >= kPi) {
     return bad("limits.joint_deg must be finite with -180 < min < max < 180", l.joint_min_rad);
   }
-  const DriveParams& d = p.drive;
-  if (!finite(d.velocity_gain_Nms_per_rad) || d.velocity_gain_Nms_per_rad <= 0.0)
-    return bad("drive.velocity_gain_Nms_per_rad must be > 0", d.velocity_gain_Nms_per_rad);
-  if (!finite(d.torque_limit_Nm) || d.torque_limit_Nm <= 0.0)
-    return bad("drive.torque_limit_Nm must be > 0", d.torque_limit_Nm);
-  if (!finite(d.velocity_limit_rad_s) || d.velocity_limit_rad_s <= 0.0)
-    return bad("drive.velocity_limit_rad_s must be > 0", d.velocity_limit_rad_s);
-  if (!finite(d.gear_ratio) || d.gear_ratio <= 0.0) return bad("drive.gear_ratio must be > 0", d.gear_ratio);
-  if (!finite(d.encoder_counts_per_motor_rev) || d.encoder_counts_per_motor_rev < 1.0)
-    return bad("drive.encoder_counts_per_motor_rev must be >= 1", d.encoder_counts_per_motor_rev);
-  if (!finite(p.control_period_s) || p.control_period_s <= 0.0 || p.control_period_s > kMaxControlPeriod_s)
-    return bad("control.period_s must be in (0, 0.1]", p.control_period_s);
-  if (p.can.bitrate_bps == 0 || p.can.bitrate_bps > kMaxCanBitrate_bps)
-    return bad("can.bitrate_bps must be in (0, 1e6]", static_cast<double>(p.can.bitrate_bps));
-  for (int i = 0; i < kNumArms; ++i) {
-    const std::uint8_t id = p.can.node_ids[static_cast<std::size_t>(i)];
-    if (id < kMinCanNodeId || id > kMaxCanNodeId) return bad("can.node_ids must be in 1..127", id);
-    for (int j = 0; j < i; ++j) {
-      if (p.can.node_ids[static_cast<std::size_t>(j)] == id) return bad("can.node_ids must be distinct", id);
-    }
-  }
-  return Error{};
+  ROBOTENIS_TRY(validate_drive(p));
+  return validate_timing_and_bus(p);
 }
 
 }  // namespace robotenis

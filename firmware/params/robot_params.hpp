@@ -21,6 +21,9 @@ inline constexpr std::uint8_t kMinCanNodeId = 1;
 inline constexpr std::uint8_t kMaxCanNodeId = 127;
 /// [bit/s] The fastest CAN bit rate (CiA 301).
 inline constexpr std::uint32_t kMaxCanBitrate_bps = 1'000'000;
+/// [s] The control periods validate() accepts (a decade either side of 1 ms).
+inline constexpr double kMinControlPeriodValue_s = 1e-4;
+inline constexpr double kMaxControlPeriodValue_s = 1e-2;
 
 // The defaults below are the reference robot's data sheet: the robot
 // parameters that every other number of the firmware is named after.
@@ -73,7 +76,13 @@ struct RobotParams {
 // NOLINTEND(readability-magic-numbers)
 
 /// Checks that every parameter is finite and in its physical domain
-/// (lengths and masses positive, L_b > |R - r|, limits ordered, ...).
+/// (lengths and masses positive, L_b > |R - r|, limits ordered, ...), and that
+/// the rest of the system can represent it: the control period in
+/// [kMinControlPeriodValue_s, kMaxControlPeriodValue_s], encoder counts whose
+/// velocity at the drive limit and whose position over the joint range fit the
+/// 32-bit CiA 402 objects, CAN node ids 1..127 and distinct. (Whether the bus
+/// bitrate carries the cyclic frames is checked where the frames are known:
+/// config::check_bus_capacity.)
 /// @retval kOk               the parameters are usable
 /// @retval kInvalidArgument  `what` names the first bad parameter
 Result<void> validate(const RobotParams& p);

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "dynamics/inverse_dynamics.hpp"
+
 namespace robotenis {
 namespace {
 
@@ -104,6 +106,15 @@ Result<void> Motion::build(const Vec3* waypoints_m, int count, double v_max_m_s,
     }
     segments_[static_cast<std::size_t>(i)] = *s;
     start_s_[static_cast<std::size_t>(i) + 1U] = start_s_[static_cast<std::size_t>(i)] + s->duration_s();
+    if (!(start_s_[static_cast<std::size_t>(i) + 1U] <= kMaxMotionDuration_s)) {
+      count_ = 0;
+      return Error{Status::kCapacityExceeded,
+                   0,
+                   "motion too long: its segments together would last over [s]",
+                   start_s_[static_cast<std::size_t>(i) + 1U],
+                   kMaxMotionDuration_s,
+                   i + 1};
+    }
   }
   count_ = count - 1;
   return Error{};
@@ -142,52 +153,79 @@ CartesianSample Motion::eval(double t_s, int hint) const {
   return segments_[static_cast<std::size_t>(i)].eval(t_s - start_s_[static_cast<std::size_t>(i)]);
 }
 
+namespace {
+
+/// Checks one sample of a segment; `h` is the spacing of the samples around it.
+Error check_sample(const CartesianSample& s, double h, const DeltaKinematics& kin, const InverseDynamics& dyn,
+                   const MotionCheckOptions& options) {
+  const Result<JointMotion> j = kin.inverse_motion(s.p_m, s.v_m_s, s.a_m_s2);
+  if (!j.ok()) return j.error();
+  Error e = kin.check_joint_limits(j->alpha_rad);
+  const PoseTerms terms = kin.pose_terms(s.p_m, j->alpha_rad);
+  if (e.code == Status::kOk) e = kin.check_conditioning(terms);
+  if (e.code != Status::kOk) return e;
+  const DriveParams& d = kin.params().drive;
+  for (int i = 0; i < kNumArms && options.check_joint_velocity; ++i) {
+    // To first order, the rate anywhere within h/2 of this sample.
+    const double reach = std::fabs(j->alpha_dot_rad_s[i]) + std::fabs(j->alpha_ddot_rad_s2[i]) * 0.5 * h;
+    if (reach > d.velocity_limit_rad_s) {
+      return Error{Status::kJointLimit, static_cast<std::int16_t>(i + 1),
+                   "joint velocity above the drive velocity limit [rad/s]", reach, d.velocity_limit_rad_s};
+    }
+  }
+  if (!options.check_torque) return Error{};
+  const Result<DynamicsResult> tau = dyn.compute(terms, *j, s.v_m_s, s.a_m_s2);
+  if (!tau.ok()) return tau.error();
+  for (int i = 0; i < kNumArms; ++i) {
+    if (!(std::fabs(tau->tau_Nm[i]) <= d.torque_limit_Nm)) {
+      return Error{Status::kJointLimit, static_cast<std::int16_t>(i + 1),
+                   "torque the motion needs above the drive torque limit [N m] (lower --amax or --vmax)",
+                   tau->tau_Nm[i], d.torque_limit_Nm};
+    }
+  }
+  return Error{};
+}
+
+/// Every check of one segment: its waypoints, then its samples.
+Error check_segment(const Segment& seg, const DeltaKinematics& kin, const InverseDynamics& dyn,
+                    const MotionCheckOptions& options) {
+  for (const Vec3* w : {&seg.start(), &seg.end()}) {
+    Error e = kin.check_workspace(*w);
+    if (e.code != Status::kOk) return e;
+  }
+  const double by_count = seg.duration_s() / options.min_samples_per_segment;
+  const double h = by_count < options.sample_period_s ? by_count : options.sample_period_s;
+  const double n_samples = std::ceil(seg.duration_s() / h);
+  if (!(n_samples < kMaxValidationSamples)) {
+    return Error{Status::kInvalidArgument, 0, "too many validation samples in a segment", n_samples,
+                 kMaxValidationSamples};
+  }
+  const int steps = static_cast<int>(n_samples);
+  for (int n = 0; n <= steps; ++n) {
+    const double t = n == steps ? seg.duration_s() : n * h;
+    Error e = check_sample(seg.eval(t), h, kin, dyn, options);
+    if (e.code != Status::kOk) return e;
+  }
+  return Error{};
+}
+
+}  // namespace
+
 Result<void> validate_motion(const Motion& motion, const DeltaKinematics& kin, const MotionCheckOptions& options) {
   if (motion.segment_count() < 1) return Error{Status::kInvalidArgument, 0, "the motion is empty"};
   if (!(options.sample_period_s > 0.0)) {
     return Error{Status::kInvalidArgument, 0, "sample period must be > 0", options.sample_period_s, 0.0};
   }
-  const double v_limit = kin.params().drive.velocity_limit_rad_s;
+  if (options.min_samples_per_segment < 1) {
+    return Error{Status::kInvalidArgument, 0, "at least 1 validation interval per segment",
+                 static_cast<double>(options.min_samples_per_segment), 1.0};
+  }
+  const InverseDynamics dyn(kin.params(), DynamicsModel::kFull);
   for (int k = 0; k < motion.segment_count(); ++k) {
-    const Segment& seg = motion.segment(k);
-    const std::int32_t index = k + 1;
-    for (const Vec3* w : {&seg.start(), &seg.end()}) {
-      Error e = kin.check_workspace(*w);
-      if (e.code != Status::kOk) {
-        e.index = index;
-        return e;
-      }
-    }
-    const double n_samples = std::ceil(seg.duration_s() / options.sample_period_s);
-    if (!(n_samples < kMaxValidationSamples)) {
-      return Error{Status::kInvalidArgument, 0,    "too many validation samples in a segment", n_samples,
-                   kMaxValidationSamples,    index};
-    }
-    const int steps = static_cast<int>(n_samples);
-    for (int n = 0; n <= steps; ++n) {
-      const double t = n == steps ? seg.duration_s() : n * options.sample_period_s;
-      const CartesianSample s = seg.eval(t);
-      const Result<JointMotion> j = kin.inverse_motion(s.p_m, s.v_m_s, s.a_m_s2);
-      Error e;
-      if (!j.ok()) {
-        e = j.error();
-      } else {
-        e = kin.check_joint_limits(j->alpha_rad);
-        if (e.code == Status::kOk) e = kin.check_conditioning(kin.pose_terms(s.p_m, j->alpha_rad));
-        if (e.code == Status::kOk && options.check_joint_velocity) {
-          for (int i = 0; i < kNumArms; ++i) {
-            if (std::fabs(j->alpha_dot_rad_s[i]) > v_limit) {
-              e = Error{Status::kJointLimit, static_cast<std::int16_t>(i + 1),
-                        "joint velocity above the drive velocity limit [rad/s]", j->alpha_dot_rad_s[i], v_limit};
-              break;
-            }
-          }
-        }
-      }
-      if (e.code != Status::kOk) {
-        e.index = index;
-        return e;
-      }
+    Error e = check_segment(motion.segment(k), kin, dyn, options);
+    if (e.code != Status::kOk) {
+      e.index = k + 1;
+      return e;
     }
   }
   return Error{};

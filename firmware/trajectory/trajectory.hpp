@@ -14,6 +14,10 @@ namespace robotenis {
 /// The longest segment the project accepts: limits that would stretch one
 /// segment beyond this are taken for a mistake (a v_max in mm/s, say).
 inline constexpr double kMaxSegmentDuration_s = 600.0;
+/// The longest motion the project accepts, all its segments together: ten
+/// minutes of flight (600 000 ticks of 1 ms), bounded so that no input can
+/// make a run, its validation or its log grow without limit.
+inline constexpr double kMaxMotionDuration_s = 600.0;
 
 /// Peak of ds/du, at u = 1/2.
 inline constexpr double kPeakVelocityFactor = 35.0 / 16.0;
@@ -58,7 +62,8 @@ class Motion {
 
   /// Builds the chained segments. Errors name the segment (`index`, 1-based).
   /// @retval kInvalidArgument  fewer than 2 waypoints, a bad limit, a zero-length segment
-  /// @retval kCapacityExceeded more than kMaxWaypoints waypoints
+  /// @retval kCapacityExceeded more than kMaxWaypoints waypoints, or the segments together
+  ///                           last more than kMaxMotionDuration_s
   Result<void> build(const Vec3* waypoints_m, int count, double v_max_m_s, double a_max_m_s2);
 
   int segment_count() const { return count_; }
@@ -86,16 +91,27 @@ class Motion {
 
 /// Limits checked when a motion is validated, beyond the kinematic ones.
 struct MotionCheckOptions {
-  double sample_period_s = 0.001;    // the motion is checked at this spacing along each segment
-  bool check_joint_velocity = true;  // |alpha_dot| within the drive velocity limit
+  double sample_period_s = 0.001;  // the motion is checked at this spacing along each segment at most
+  /// ... and at this many intervals per segment at least, however short the
+  /// segment: a segment shorter than a tick is checked inside, not only at its
+  /// resting ends. 1 checks the ends only.
+  int min_samples_per_segment = 64;
+  bool check_joint_velocity = true;  // |alpha_dot| (+ |alpha_ddot| h / 2) within the drive velocity limit
+  bool check_torque = true;          // the feed-forward torque (full model) within the drive torque limit
 };
 
 /// Validates a motion before it may run: every waypoint inside the workspace
-/// and reachable, and along every segment (sampled at `sample_period_s` and at
-/// both ends) reachability, joint limits, conditioning and joint velocity.
+/// and reachable, and along every segment (sampled at h = min(sample_period_s,
+/// T / min_samples_per_segment) and at both ends) reachability, joint limits,
+/// conditioning, the joint velocity and the torque the motion needs.
+/// Between two samples the joint rate is bounded to first order: each sample
+/// checks |alpha_dot| + |alpha_ddot| h / 2 against the drive's velocity limit,
+/// so that a peak between samples cannot pass unseen. The torque check
+/// rejects accelerations the drives cannot give (a_max far above the robot's).
 /// The error's `index` is the 1-based segment, `arm` the arm concerned (if any)
 /// and `what` the reason.
-/// @retval kOutsideWorkspace, kUnreachable, kJointLimit, kNearSingular, kInvalidArgument
+/// @retval kOutsideWorkspace, kUnreachable, kJointLimit, kNearSingular, kInvalidArgument,
+///         (kJointLimit also for a joint rate or a torque above the drive's limit)
 Result<void> validate_motion(const Motion& motion, const DeltaKinematics& kin, const MotionCheckOptions& options = {});
 
 }  // namespace robotenis

@@ -1,0 +1,122 @@
+#include "config/toml_guard.hpp"
+
+#include <cstdio>
+
+#include "config/parse.hpp"
+
+namespace robotenis::config {
+namespace {
+
+constexpr unsigned char kFirstPrintable = 0x20;
+constexpr unsigned char kDelete = 0x7F;
+
+bool printable_ascii(unsigned char c) {
+  return (c >= kFirstPrintable && c < kDelete) || c == '\t' || c == '\n' || c == '\r';
+}
+
+bool bare_key_or_quote(char c) {
+  return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '-' ||
+         c == '"' || c == '\'';
+}
+
+/// A line of code starting at `text[begin]` that is a table header, "[key]" or
+/// "[[key]]", starts with a key (or is "[]", which toml++ reports itself).
+bool header_starts_with_key(const std::string& text, std::size_t begin) {
+  const auto skip_blanks = [&text](std::size_t k) {
+    while (k < text.size() && (text[k] == ' ' || text[k] == '\t')) ++k;
+    return k;
+  };
+  std::size_t i = skip_blanks(begin);
+  if (i >= text.size() || text[i] != '[') return true;  // not a header
+  i = skip_blanks(i + 1);
+  if (i < text.size() && text[i] == '[') i = skip_blanks(i + 1);
+  return i >= text.size() || text[i] == ']' || bare_key_or_quote(text[i]);
+}
+
+/// Where the scan is: in code, a comment, or one of TOML's four strings.
+enum class Where { kCode, kComment, kBasic, kLiteral, kMultiBasic, kMultiLiteral };
+
+/// Walks the text as TOML's lexer does, far enough to tell code from comments
+/// and strings; `reason` says what the first refused character broke.
+class Scanner {
+ public:
+  explicit Scanner(const std::string& text) : text_(text) {}
+
+  /// The 1-based line of the first refused character, 0 when there is none.
+  std::size_t run(const char*& reason) {
+    std::size_t line = 1;
+    for (i_ = 0; i_ < text_.size(); ++i_) {
+      const char c = text_[i_];
+      if (!printable_ascii(static_cast<unsigned char>(c))) {
+        reason = "a character that is not printable ASCII (a robot file is ASCII text)";
+        return line;
+      }
+      if (where_ == Where::kCode && (i_ == 0 || text_[i_ - 1] == '\n') && !header_starts_with_key(text_, i_)) {
+        reason = "a table header must start with a key: [section]";
+        return line;
+      }
+      if (where_ == Where::kCode && (c == '{' || c == '}')) {
+        reason = "'{' or '}' outside a comment or a string (robot files use [section] tables, not inline ones)";
+        return line;
+      }
+      step(c);
+      if (c == '\n') ++line;
+    }
+    return 0;
+  }
+
+ private:
+  bool at(const char* s) const { return text_.compare(i_, std::char_traits<char>::length(s), s) == 0; }
+
+  void step(char c) {
+    switch (where_) {
+      case Where::kCode:
+        if (c == '#') where_ = Where::kComment;
+        else if (at("\"\"\"")) open(Where::kMultiBasic, 2);
+        else if (at("'''")) open(Where::kMultiLiteral, 2);
+        else if (c == '"') where_ = Where::kBasic;
+        else if (c == '\'') where_ = Where::kLiteral;
+        break;
+      case Where::kComment:
+        if (c == '\n') where_ = Where::kCode;
+        break;
+      case Where::kBasic:  // single-line: a line break ends it (toml++ reports the error)
+        if (c == '\\') ++i_;
+        else if (c == '"' || c == '\n') where_ = Where::kCode;
+        break;
+      case Where::kLiteral:
+        if (c == '\'' || c == '\n') where_ = Where::kCode;
+        break;
+      case Where::kMultiBasic:
+        if (c == '\\') ++i_;
+        else if (at("\"\"\"")) open(Where::kCode, 2);
+        break;
+      case Where::kMultiLiteral:
+        if (at("'''")) open(Where::kCode, 2);
+        break;
+    }
+  }
+  void open(Where w, std::size_t skip) {
+    where_ = w;
+    i_ += skip;
+  }
+
+  const std::string& text_;
+  std::size_t i_ = 0;
+  Where where_ = Where::kCode;
+};
+
+}  // namespace
+
+Result<void> check_toml_bytes(const std::string& text, const std::string& name, std::size_t max_bytes) {
+  if (text.size() > max_bytes) {
+    return file_error(Status::kInvalidArgument, "robot file", name,
+                      ": larger than the limit of " + std::to_string(max_bytes) + " bytes");
+  }
+  const char* reason = "";
+  const std::size_t line = Scanner(text).run(reason);
+  if (line == 0) return {};
+  return file_error(Status::kMalformed, "robot file", name, " line " + std::to_string(line) + ": " + reason);
+}
+
+}  // namespace robotenis::config
