@@ -545,7 +545,10 @@ Status Cia402Master::send_cyclic(const DriveCommand& cmd) {
     Rpdo1 p;
     p.controlword = next_controlword(n, cmd.enable);
     if (cmd.enable && n.status.power == PowerState::kOperationEnabled && p.controlword == kCwEnableOperation) {
-      (void)units_.rad_s_to_counts_s(cmd.velocity_rad_s[i], p.target_velocity_counts_s);  // finite: checked
+      // Never a reference beyond the drive's limit, whatever the caller asks (finite: checked).
+      const double limit = params_.drive.velocity_limit_rad_s;
+      (void)units_.rad_s_to_counts_s(std::fmax(-limit, std::fmin(limit, cmd.velocity_rad_s[i])),
+                                     p.target_velocity_counts_s);
     }
     const Status s = send(encode_rpdo1(n.status.node_id, p));
     result.note(s);
