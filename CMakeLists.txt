@@ -12,6 +12,7 @@ endif()
 option(ROBOTENIS_WERROR "Treat warnings as errors" OFF)
 option(ROBOTENIS_SANITIZE "Build with AddressSanitizer and UBSan (host only)" OFF)
 option(ROBOTENIS_BUILD_TESTS "Build the CppUTest suites" ON)
+option(ROBOTENIS_FUZZ "Build the libFuzzer harnesses (clang; tests/fuzz.cmake)" OFF)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
@@ -43,6 +44,10 @@ if(ROBOTENIS_SANITIZE)
   # Keep assertions in this build: EIGEN_NO_MALLOC then really aborts on any
   # heap use by Eigen, and Eigen's own range checks run.
   add_compile_options(-UNDEBUG)
+endif()
+if(ROBOTENIS_FUZZ)
+  # Coverage feedback for libFuzzer in every library the harnesses reach.
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 # The layers, each including only from the ones before it (tools/check_layers.sh):

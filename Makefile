@@ -12,6 +12,8 @@
 #   make target  cross-build for a 64-bit Arm Linux board into build/target/ (static binaries),
 #                then a smoke test of them under qemu-aarch64
 #   make mcu     the Cortex-M7 images into build/mcu/, then their tests under QEMU (CTest label mcu)
+#   make fuzz    the libFuzzer harnesses (tests/fuzz/, clang) under ASan + UBSan in build/fuzz/,
+#                each for FUZZ_SECONDS (default 60) from its committed corpus; tools/fuzz.sh
 
 BUILD_DIR ?= build/host
 JOBS ?= 2
@@ -20,7 +22,9 @@ ifeq ($(CI),true)
   CMAKE_FLAGS += -DROBOTENIS_WERROR=ON
 endif
 
-.PHONY: all deps build run test bench asan lint format target mcu clean
+FUZZ_SECONDS ?= 60
+
+.PHONY: all deps build run test bench asan lint format target mcu fuzz clean
 
 all: build
 
@@ -50,6 +54,12 @@ lint: deps
 
 format:
 	@tools/format.sh
+
+fuzz: deps
+	@CC=clang-14 CXX=clang++-14 cmake -S . -B build/fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DROBOTENIS_SANITIZE=ON \
+	  -DROBOTENIS_FUZZ=ON $(CMAKE_FLAGS) >/dev/null
+	@cmake --build build/fuzz -j$(JOBS) --target fuzz_harnesses
+	@FUZZ_SECONDS=$(FUZZ_SECONDS) tools/fuzz.sh build/fuzz
 
 mcu: build
 	@tools/mcu/build.sh $(BUILD_DIR) build/mcu
