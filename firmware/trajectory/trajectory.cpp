@@ -156,8 +156,9 @@ CartesianSample Motion::eval(double t_s, int hint) const {
 namespace {
 
 /// Checks one sample of a segment; `h` is the spacing of the samples around it.
+/// The kinematic checks, or (`torque_pass`) the torque only.
 Error check_sample(const CartesianSample& s, double h, const DeltaKinematics& kin, const InverseDynamics& dyn,
-                   const MotionCheckOptions& options) {
+                   const MotionCheckOptions& options, bool torque_pass) {
   const Result<JointMotion> j = kin.inverse_motion(s.p_m, s.v_m_s, s.a_m_s2);
   if (!j.ok()) return j.error();
   Error e = kin.check_joint_limits(j->alpha_rad);
@@ -165,7 +166,7 @@ Error check_sample(const CartesianSample& s, double h, const DeltaKinematics& ki
   if (e.code == Status::kOk) e = kin.check_conditioning(terms);
   if (e.code != Status::kOk) return e;
   const DriveParams& d = kin.params().drive;
-  for (int i = 0; i < kNumArms && options.check_joint_velocity; ++i) {
+  for (int i = 0; i < kNumArms && options.check_joint_velocity && !torque_pass; ++i) {
     // To first order, the rate anywhere within h/2 of this sample.
     const double reach = std::fabs(j->alpha_dot_rad_s[i]) + std::fabs(j->alpha_ddot_rad_s2[i]) * 0.5 * h;
     if (reach > d.velocity_limit_rad_s) {
@@ -173,7 +174,7 @@ Error check_sample(const CartesianSample& s, double h, const DeltaKinematics& ki
                    "joint velocity above the drive velocity limit [rad/s]", reach, d.velocity_limit_rad_s};
     }
   }
-  if (!options.check_torque) return Error{};
+  if (!options.check_torque || !torque_pass) return Error{};
   const Result<DynamicsResult> tau = dyn.compute(terms, *j, s.v_m_s, s.a_m_s2);
   if (!tau.ok()) return tau.error();
   for (int i = 0; i < kNumArms; ++i) {
@@ -201,10 +202,14 @@ Error check_segment(const Segment& seg, const DeltaKinematics& kin, const Invers
                  kMaxValidationSamples};
   }
   const int steps = static_cast<int>(n_samples);
-  for (int n = 0; n <= steps; ++n) {
-    const double t = n == steps ? seg.duration_s() : n * h;
-    Error e = check_sample(seg.eval(t), h, kin, dyn, options);
-    if (e.code != Status::kOk) return e;
+  // Kinematics first (reach, joint limits, conditioning, joint rate) over the
+  // whole segment, then the torque: a speed too high is named as such.
+  for (const bool torque_pass : {false, true}) {
+    for (int n = 0; n <= steps; ++n) {
+      const double t = n == steps ? seg.duration_s() : n * h;
+      Error e = check_sample(seg.eval(t), h, kin, dyn, options, torque_pass);
+      if (e.code != Status::kOk) return e;
+    }
   }
   return Error{};
 }
