@@ -13,7 +13,7 @@
 namespace robotenis::config {
 
 /// The largest robot file read [bytes]; the reference robot takes under 2 KB.
-inline constexpr std::size_t kMaxRobotFileBytes = 64U * 1024U;
+inline constexpr std::size_t kMaxRobotFileBytes = std::size_t{64} * 1024U;
 
 /// The robot of the file at `path` (a regular file of at most
 /// kMaxRobotFileBytes), validated: validate() and check_bus_capacity().
