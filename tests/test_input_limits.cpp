@@ -212,3 +212,39 @@ TEST(RobotParameters, NodeIdsAreCanOpenNodeIds) {
   }
   CHECK(robot("[can]\nnode_ids = [127, 5, 64]\n").ok());
 }
+
+TEST_GROUP(TomlGuard){};
+
+// The inputs fuzzing found that reach an assertion or TOML_UNREACHABLE inside
+// toml++ 3.3.0 (tests/fuzz/robot_toml/crash-*), each a class: refused, with the
+// line and the reason, before toml++ sees them.
+TEST(TomlGuard, TheClassesThatReachTomlAssertionsAreRefused) {
+  struct Case {
+    const char* text;
+    const char* reason;
+  };
+  const Case cases[] = {
+      {"[geometry]\nbase_radius_m = 0.2 # \xc3\xa9\n", "line 2: a character that is not printable ASCII"},
+      {"[=drive]\n", "line 1: a table header must start with a key"},
+      {"[drive]\n[.x]\n", "line 2: a table header must start with a key"},
+      {"[\n", "line 1: a table header must start with a key"},
+      {"[[ =a]]\n", "line 1: a table header must start with a key"},
+      {"- =[}", "line 1: '{' or '}' outside a comment or a string"},
+      {"a = [1,\n }\n", "line 2: '{' or '}'"},
+      {"a = {b = [}}", "line 1: '{' or '}'"},
+      {"x = 1\x01\n", "not printable ASCII"},
+  };
+  for (const Case& c : cases) {
+    const Result<RobotParams> r = robot(c.text);
+    CHECK_TEXT(!r.ok(), c.text);
+    STATUS_EQUAL(Status::kMalformed, r.status());
+    CHECK_TEXT(contains(message_of(r.error()), c.reason), message_of(r.error()).c_str());
+    CHECK_TEXT(contains(message_of(r.error()), "robot file 'r.toml'"), message_of(r.error()).c_str());
+  }
+  // What robot files use stays: comments with braces and brackets, quoted keys,
+  // strings (refused later by the schema, with its own message).
+  CHECK(robot("# {a} [=b]\n[geometry] # c }\nbase_radius_m = 0.2\n[\"drive\"]\n").ok());
+  const Result<RobotParams> s = robot("[drive]\ngear_ratio = \"{ten}\"\n");
+  CHECK_TEXT(contains(message_of(s.error()), "drive.gear_ratio: expected a finite number"),
+             message_of(s.error()).c_str());
+}
