@@ -30,7 +30,7 @@ FeasibilityAccumulator::FeasibilityAccumulator(const DriveParams& drive, const F
     : per_segment_(per_segment),
       capacity_(per_segment != nullptr ? capacity : 0),
       tau_limit_(opt.torque_margin * drive.torque_limit_Nm),
-      rate_limit_(drive.velocity_limit_rad_s) {
+      rate_limit_(opt.check_rate ? drive.velocity_limit_rad_s : HUGE_VAL) {
   for (int s = 0; s < capacity_; ++s) per_segment_[s] = SegmentFeasibility{};
 }
 
@@ -119,6 +119,31 @@ Result<FeasibilityViolation> check_feasibility(const MotionPath& path, const Del
   for (int s = 0; s < path.segment_count() && s < capacity && per_segment != nullptr; ++s) {
     per_segment[s].duration_s = path.segment_start_s(s + 1) - path.segment_start_s(s);
   }
+  return acc.first();
+}
+
+Result<FeasibilityViolation> check_piece_feasibility(const MotionPath& path, int piece, const DeltaKinematics& kin,
+                                                     const InverseDynamics& dyn, const FeasibilityOptions& opt,
+                                                     int intervals) {
+  if (piece < 0 || piece >= path.piece_count() || intervals < 2) {
+    return make_error(Status::kInvalidArgument, "feasibility: no piece %d, or fewer than 2 intervals", piece + 1);
+  }
+  detail::FeasibilityAccumulator acc(kin.params().drive, opt, nullptr, 0);
+  const double t0 = path.piece_start_s(piece);
+  const double h = (path.piece_start_s(piece + 1) - t0) / intervals;
+  const int segment = path.segment_of_piece(piece);
+  for (int i = 0; i <= intervals; ++i) {
+    const double t = t0 + i * h;
+    const CartesianSample c = path.eval(t, piece);
+    const Result<detail::JointSample> js = detail::joint_sample(kin, dyn, c.p_m, c.v_m_s, c.a_m_s2);
+    if (!js.ok()) {
+      Error e = js.error();
+      e.index = segment + 1;
+      return e;
+    }
+    acc.add(segment, t, c.v_m_s, c.a_m_s2, *js);
+  }
+  acc.finish();
   return acc.first();
 }
 

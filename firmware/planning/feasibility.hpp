@@ -24,6 +24,7 @@ namespace robotenis {
 struct FeasibilityOptions {
   double torque_margin = kDefaultTorqueMargin;
   double sample_period_s = 1e-3;
+  bool check_rate = true;  // the drives' velocity limit too
 };
 
 /// The figures of one segment, as the check found them.
@@ -97,5 +98,12 @@ class FeasibilityAccumulator {
 Result<FeasibilityViolation> check_feasibility(const MotionPath& path, const DeltaKinematics& kin,
                                                const InverseDynamics& dyn, const FeasibilityOptions& opt,
                                                SegmentFeasibility* per_segment, int capacity);
+
+/// The same over piece `piece` alone, at `intervals` equal intervals (for a
+/// piece shorter than a few sample periods, which the whole path's sampling
+/// would step over).
+Result<FeasibilityViolation> check_piece_feasibility(const MotionPath& path, int piece, const DeltaKinematics& kin,
+                                                     const InverseDynamics& dyn, const FeasibilityOptions& opt,
+                                                     int intervals);
 
 }  // namespace robotenis

@@ -1,5 +1,6 @@
 #include "trajectory/motion_path.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "dynamics/inverse_dynamics.hpp"
@@ -31,16 +32,21 @@ Error check_sample(const CartesianSample& s, double h, const DeltaKinematics& ki
   return Error{};
 }
 
-/// The box between two samples: each axis stays within h^2/8 max|p''| of the
-/// larger (smaller) end, with max|p''| bounded to first order by the samples'
-/// acceleration and jerk.
+/// The box between two samples. An axis whose velocity keeps its sign over the
+/// interval (to first order) is monotone there: its extremes are the samples.
+/// One whose velocity changes sign turns inside the interval, and stays within
+/// h^2/8 max|p''| of the larger (smaller) end, with max|p''| bounded to first
+/// order by the samples' acceleration and jerk.
 Error check_between(const CartesianSample& a, const CartesianSample& b, double h, const DeltaKinematics& kin) {
   const double accel = std::fmax(a.a_m_s2.norm(), b.a_m_s2.norm()) + h * std::fmax(a.j_m_s3.norm(), b.j_m_s3.norm());
   const double bulge = kChordFactor * h * h * accel;
   Vec3 hi = a.p_m.cwiseMax(b.p_m);
   Vec3 lo = a.p_m.cwiseMin(b.p_m);
-  hi.array() += bulge;
-  lo.array() -= bulge;
+  for (int k = 0; k < 3; ++k) {
+    if (a.v_m_s[k] * b.v_m_s[k] >= 0.0) continue;  // no turn on this axis: monotone (or still) there
+    hi[k] += bulge;
+    lo[k] -= bulge;
+  }
   Error e = kin.check_workspace(hi);
   if (e.code == Status::kOk) e = kin.check_workspace(lo);
   return e;
@@ -49,7 +55,9 @@ Error check_between(const CartesianSample& a, const CartesianSample& b, double h
 Error check_piece(const MotionPath& path, int piece, const DeltaKinematics& kin, const MotionCheckOptions& options) {
   const double t0 = path.piece_start_s(piece);
   const double t1 = path.piece_start_s(piece + 1);
-  const double n_samples = std::ceil((t1 - t0) / options.sample_period_s);
+  const double by_count = (t1 - t0) / options.min_samples_per_segment;
+  const double spacing = by_count < options.sample_period_s ? by_count : options.sample_period_s;
+  const double n_samples = spacing > 0.0 ? std::ceil((t1 - t0) / spacing) : 1.0;
   if (!(n_samples < kMaxPathSamples)) {
     return Error{Status::kInvalidArgument, 0, "too many validation samples in a piece", n_samples, kMaxPathSamples};
   }
@@ -70,12 +78,20 @@ Error check_piece(const MotionPath& path, int piece, const DeltaKinematics& kin,
 }
 
 Result<void> check_torque(const MotionPath& path, const DeltaKinematics& kin, const MotionCheckOptions& options) {
-  if (options.torque_margin == 0.0) return {};
+  if (!options.check_torque || options.torque_margin == 0.0) return {};
   FeasibilityOptions fo;
   fo.torque_margin = options.torque_margin;
   fo.sample_period_s = options.sample_period_s;
+  fo.check_rate = options.check_joint_velocity;
   const InverseDynamics dyn(kin.params(), DynamicsModel::kFull);
-  ROBOTENIS_ASSIGN_OR_RETURN(const FeasibilityViolation v, check_feasibility(path, kin, dyn, fo, nullptr, 0));
+  ROBOTENIS_ASSIGN_OR_RETURN(FeasibilityViolation v, check_feasibility(path, kin, dyn, fo, nullptr, 0));
+  // A piece shorter than min_samples_per_segment sample periods is checked again on its own, as densely.
+  for (int i = 0; i < path.piece_count() && v.segment == 0; ++i) {
+    const double t0 = path.piece_start_s(i);
+    const double t1 = path.piece_start_s(i + 1);
+    if (t1 - t0 >= options.min_samples_per_segment * options.sample_period_s) continue;
+    ROBOTENIS_ASSIGN_OR_RETURN(v, check_piece_feasibility(path, i, kin, dyn, fo, std::max(2, options.min_samples_per_segment)));
+  }
   if (v.segment == 0) return {};
   const Error e{Status::kDriveLimit,
                 static_cast<std::int16_t>(v.arm),
@@ -107,6 +123,10 @@ Result<void> validate_path(const MotionPath& path, const DeltaKinematics& kin, c
   if (path.piece_count() < 1) return Error{Status::kInvalidArgument, 0, "the motion is empty"};
   if (!(options.sample_period_s > 0.0)) {
     return Error{Status::kInvalidArgument, 0, "sample period must be > 0", options.sample_period_s, 0.0};
+  }
+  if (options.min_samples_per_segment < 1) {
+    return Error{Status::kInvalidArgument, 0, "at least 1 validation interval per segment",
+                 static_cast<double>(options.min_samples_per_segment), 1.0};
   }
   for (int i = 0; i < path.piece_count(); ++i) {
     Error e = check_piece(path, i, kin, options);

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+
 namespace robotenis {
 namespace {
 
@@ -20,8 +21,6 @@ constexpr double kD3sRoot = 5.0;  // the 5 of 1 - 5u + 5u^2
 /// The peak of |s''| is at u* = (5 - sqrt 5) / 10.
 constexpr double kPeakAccelRootA = 5.0;
 constexpr double kPeakAccelRootB = 10.0;
-/// A segment is validated at most at this many sample points.
-constexpr double kMaxValidationSamples = 1e7;
 
 // s and its derivatives with respect to u.
 struct Profile {
@@ -104,6 +103,15 @@ Result<void> Motion::build(const Vec3* waypoints_m, int count, double v_max_m_s,
     }
     segments_[static_cast<std::size_t>(i)] = *s;
     start_s_[static_cast<std::size_t>(i) + 1U] = start_s_[static_cast<std::size_t>(i)] + s->duration_s();
+    if (!(start_s_[static_cast<std::size_t>(i) + 1U] <= kMaxMotionDuration_s)) {
+      count_ = 0;
+      return Error{Status::kCapacityExceeded,
+                   0,
+                   "motion too long: its segments together would last over [s]",
+                   start_s_[static_cast<std::size_t>(i) + 1U],
+                   kMaxMotionDuration_s,
+                   i + 1};
+    }
   }
   count_ = count - 1;
   return Error{};
@@ -165,57 +173,6 @@ CartesianSample Motion::eval(double t_s, int hint) const {
   if (count_ == 0) return CartesianSample{};
   const int i = segment_at(t_s, hint);
   return segments_[static_cast<std::size_t>(i)].eval(t_s - start_s_[static_cast<std::size_t>(i)]);
-}
-
-Result<void> validate_motion(const Motion& motion, const DeltaKinematics& kin, const MotionCheckOptions& options) {
-  if (motion.segment_count() < 1) return Error{Status::kInvalidArgument, 0, "the motion is empty"};
-  if (!(options.sample_period_s > 0.0)) {
-    return Error{Status::kInvalidArgument, 0, "sample period must be > 0", options.sample_period_s, 0.0};
-  }
-  const double v_limit = kin.params().drive.velocity_limit_rad_s;
-  for (int k = 0; k < motion.segment_count(); ++k) {
-    const Segment& seg = motion.segment(k);
-    const std::int32_t index = k + 1;
-    for (const Vec3* w : {&seg.start(), &seg.end()}) {
-      Error e = kin.check_workspace(*w);
-      if (e.code != Status::kOk) {
-        e.index = index;
-        return e;
-      }
-    }
-    const double n_samples = std::ceil(seg.duration_s() / options.sample_period_s);
-    if (!(n_samples < kMaxValidationSamples)) {
-      return Error{Status::kInvalidArgument, 0,    "too many validation samples in a segment", n_samples,
-                   kMaxValidationSamples,    index};
-    }
-    const int steps = static_cast<int>(n_samples);
-    for (int n = 0; n <= steps; ++n) {
-      const double t = n == steps ? seg.duration_s() : n * options.sample_period_s;
-      const CartesianSample s = seg.eval(t);
-      const Result<JointMotion> j = kin.inverse_motion(s.p_m, s.v_m_s, s.a_m_s2);
-      Error e;
-      if (!j.ok()) {
-        e = j.error();
-      } else {
-        e = kin.check_joint_limits(j->alpha_rad);
-        if (e.code == Status::kOk) e = kin.check_conditioning(kin.pose_terms(s.p_m, j->alpha_rad));
-        if (e.code == Status::kOk && options.check_joint_velocity) {
-          for (int i = 0; i < kNumArms; ++i) {
-            if (std::fabs(j->alpha_dot_rad_s[i]) > v_limit) {
-              e = Error{Status::kJointLimit, static_cast<std::int16_t>(i + 1),
-                        "joint velocity above the drive velocity limit [rad/s]", j->alpha_dot_rad_s[i], v_limit};
-              break;
-            }
-          }
-        }
-      }
-      if (e.code != Status::kOk) {
-        e.index = index;
-        return e;
-      }
-    }
-  }
-  return Error{};
 }
 
 }  // namespace robotenis

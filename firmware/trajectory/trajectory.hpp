@@ -15,6 +15,10 @@ namespace robotenis {
 /// The longest segment the project accepts: limits that would stretch one
 /// segment beyond this are taken for a mistake (a v_max in mm/s, say).
 inline constexpr double kMaxSegmentDuration_s = 600.0;
+/// The longest motion the project accepts, all its segments together: ten
+/// minutes of flight (600 000 ticks of 1 ms), bounded so that no input can
+/// make a run, its validation or its log grow without limit.
+inline constexpr double kMaxMotionDuration_s = 600.0;
 
 /// Peak of ds/du, at u = 1/2.
 inline constexpr double kPeakVelocityFactor = 35.0 / 16.0;
@@ -55,7 +59,8 @@ class Motion final : public MotionPath {
 
   /// Builds the chained segments. Errors name the segment (`index`, 1-based).
   /// @retval kInvalidArgument  fewer than 2 waypoints, a bad limit, a zero-length segment
-  /// @retval kCapacityExceeded more than kMaxWaypoints waypoints
+  /// @retval kCapacityExceeded more than kMaxWaypoints waypoints, or the segments together
+  ///                           last more than kMaxMotionDuration_s
   Result<void> build(const Vec3* waypoints_m, int count, double v_max_m_s, double a_max_m_s2);
 
   /// Flies segment i (0-based) `factor` times slower (Segment::stretched); the
@@ -101,30 +106,37 @@ inline constexpr double kDefaultTorqueMargin = 0.9;
 
 /// Limits checked when a motion is validated, beyond the kinematic ones.
 struct MotionCheckOptions {
-  double sample_period_s = 0.001;    // the motion is checked at this spacing along each segment
-  bool check_joint_velocity = true;  // |alpha_dot| within the drive velocity limit
-  /// validate_path: the torque the motion needs (the full model, every sample
-  /// period with a bound between samples) within this share of the drives'
-  /// torque limit; 0 skips the check.
+  double sample_period_s = 0.001;  // the motion is checked at this spacing along each piece at most
+  /// ... and at this many intervals per piece at least, however short the
+  /// piece: a segment shorter than a tick is checked inside, not only at its
+  /// resting ends. 1 checks the ends only.
+  int min_samples_per_segment = 64;
+  bool check_joint_velocity = true;  // |alpha_dot| (+ |alpha_ddot| h / 2) within the drive velocity limit
+  /// The torque the motion needs (the full model, every sample period, with a
+  /// bound between samples; planning/feasibility.hpp) within `torque_margin`
+  /// of the drives' torque limit.
+  bool check_torque = true;
   double torque_margin = kDefaultTorqueMargin;
 };
 
-/// Validates a motion before it may run: every waypoint inside the workspace
-/// and reachable, and along every segment (sampled at `sample_period_s` and at
-/// both ends) reachability, joint limits, conditioning and joint velocity.
-/// The error's `index` is the 1-based segment, `arm` the arm concerned (if any)
-/// and `what` the reason.
-/// @retval kOutsideWorkspace, kUnreachable, kJointLimit, kNearSingular, kInvalidArgument
-Result<void> validate_motion(const Motion& motion, const DeltaKinematics& kin, const MotionCheckOptions& options = {});
-
-/// The same checks for any path the controller flies (a rest-to-rest Motion or
-/// a pass-through plan), piece by piece, with the workspace checked along the
-/// pieces too (a pass-through curve leaves the straight lines between the
-/// waypoints): the box holds every sample and what lies between two of them.
-/// Then the torque check (planning/feasibility.hpp) with `torque_margin`; its
-/// error names the segment (`index`), the drive (`arm`), the torque needed
-/// (`value`), the allowed one (`limit`) and the time (in the context line).
-/// `index` is the 1-based segment.
+/// Validates a motion before it may run, piece by piece (a rest-to-rest Motion
+/// has one piece a segment; a pass-through plan up to three): sampled at
+/// h = min(sample_period_s, T / min_samples_per_segment) and at both ends of
+/// each piece, every sample inside the workspace, reachable, within the joint
+/// limits and well conditioned; between two samples the box holds the platform
+/// (each axis within h^2/8 max|p''| of the samples) and the joint rate is
+/// bounded to first order (|alpha_dot| + |alpha_ddot| h / 2 within the drive's
+/// velocity limit), so that what lies between samples cannot pass unseen.
+/// Then, with check_torque, the torque the motion needs (planning/feasibility.hpp)
+/// within `torque_margin` of the drives' limit: kDriveLimit naming the drive
+/// (`arm`), the torque needed (`value`), the allowed one (`limit`) and the time
+/// (in the context line). `index` is the 1-based segment, `what` the reason.
+/// @retval kOutsideWorkspace, kUnreachable, kJointLimit, kNearSingular, kDriveLimit, kInvalidArgument
 Result<void> validate_path(const MotionPath& path, const DeltaKinematics& kin, const MotionCheckOptions& options = {});
+/// validate_path() of a rest-to-rest motion.
+inline Result<void> validate_motion(const Motion& motion, const DeltaKinematics& kin,
+                                    const MotionCheckOptions& options = {}) {
+  return validate_path(motion, kin, options);
+}
 
 }  // namespace robotenis
