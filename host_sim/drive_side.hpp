@@ -126,6 +126,7 @@ class PlantPeer {
 
   const Plant& plant() const { return *plant_; }
   const SimulatedDriveBus& drives() const { return *drives_; }
+  SimulatedDriveBus& drives() { return *drives_; }  // fault injection (robotenis-plant --inject-*)
   std::uint64_t periods() const { return periods_; }
 
  private:

@@ -43,10 +43,25 @@ MemoryBus::Endpoint& MemoryBus::attach(std::size_t rx_capacity) {
   return e;
 }
 
+void MemoryBus::recover_bus_off() {
+  if (bus_off_recovery_us_ == 0) {
+    return;
+  }
+  for (std::size_t i = 0; i < endpoint_count_; ++i) {
+    Endpoint& e = endpoints_[i];
+    if (e.state_ == ErrorState::kBusOff && now_us_ - e.bus_off_since_us_ >= bus_off_recovery_us_) {
+      e.state_ = ErrorState::kErrorActive;
+      ++e.counters_.error_frames;
+      ++bus_off_recoveries_;
+    }
+  }
+}
+
 void MemoryBus::set_time_us(std::uint64_t t_us) {
   if (t_us > now_us_) {
     now_us_ = t_us;
   }
+  recover_bus_off();
   // Deliver due frames earliest first; equal times keep the sending order,
   // which is the queue order.
   for (;;) {
@@ -95,6 +110,9 @@ void MemoryBus::force_error_state(Endpoint& endpoint, ErrorState state) {
   if (endpoint.state_ != state) {
     endpoint.state_ = state;
     ++endpoint.counters_.error_frames;
+    if (state == ErrorState::kBusOff) {
+      endpoint.bus_off_since_us_ = now_us_;
+    }
   }
 }
 

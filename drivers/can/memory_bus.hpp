@@ -96,6 +96,7 @@ class MemoryBusEndpoint final : public CanBus {
   MemoryBus* bus_ = nullptr;  // null: not on a bus (attach() refused)
   RingBuffer<Frame, kMaxRxFrames> rx_;
   ErrorState state_ = ErrorState::kErrorActive;
+  std::uint64_t bus_off_since_us_ = 0;  // bus time it went bus-off
   BusCounters counters_;
 };
 
@@ -139,6 +140,15 @@ class MemoryBus {
   void force_bus_off(Endpoint& endpoint, bool on);
   /// Sets an endpoint's error state; each change counts as an error frame.
   void force_error_state(Endpoint& endpoint, ErrorState state);
+  /// The bus-off recovery of a CAN controller (ISO 11898-1: 128 x 11 recessive
+  /// bits, then the driver's restart): an endpoint put bus-off returns to
+  /// error-active once the bus time has moved on by `recovery_us` after it went
+  /// off (counted as an error frame, like the restart report of a real
+  /// controller). 0, the default: it stays bus-off until force_bus_off(false).
+  void set_bus_off_recovery_us(std::uint64_t recovery_us) { bus_off_recovery_us_ = recovery_us; }
+  std::uint64_t bus_off_recovery_us() const { return bus_off_recovery_us_; }
+  /// Recoveries from bus-off made by the recovery time, over the whole bus.
+  std::uint64_t bus_off_recoveries() const { return bus_off_recoveries_; }
 
   const FaultCounters& fault_counters() const { return faults_; }
   /// Bits of every frame put on the bus, stuffing included (the bus load).
@@ -161,6 +171,7 @@ class MemoryBus {
 
   Status transmit(const Endpoint& from, const Frame& frame);
   void deliver(const Endpoint* from, const Frame& frame, std::uint64_t stamp_us);
+  void recover_bus_off();
 
   std::size_t rx_capacity_;
   std::size_t endpoint_count_ = 0;
@@ -171,6 +182,8 @@ class MemoryBus {
   RingBuffer<RuleSlot, kMaxFaultRules> rules_;
   std::uint64_t now_us_ = 0;
   std::uint64_t bits_on_bus_ = 0;
+  std::uint64_t bus_off_recovery_us_ = 0;
+  std::uint64_t bus_off_recoveries_ = 0;
   FaultCounters faults_;
 };
 

@@ -458,8 +458,10 @@ Status Cia402Master::DoRead(std::uint64_t now_us, DriveFeedback& out) {
   return bus_off ? Status::kBusOff : Status::kOk;
 }
 
-std::uint16_t Cia402Master::next_controlword(const Node& n, bool enable) const {
+std::uint16_t Cia402Master::next_controlword(const Node& n, const DriveCommand& cmd) const {
+  const bool enable = cmd.enable;
   const bool enabling = enable && n.status.fault == DriveFault::kNone;
+  const bool resetting = !enable && cmd.fault_reset;
   switch (n.status.power) {
     case PowerState::kOperationEnabled: return enable ? kCwEnableOperation : kCwDisableVoltage;
     case PowerState::kSwitchedOn: return enabling ? kCwEnableOperation : kCwDisableVoltage;
@@ -467,7 +469,8 @@ std::uint16_t Cia402Master::next_controlword(const Node& n, bool enable) const {
     case PowerState::kSwitchOnDisabled: return enabling ? kCwShutdown : kCwDisableVoltage;
     case PowerState::kFault:
       // Bit 7 acts on its rising edge: 0x80 only after a word without it.
-      return (enabling && (n.status.controlword & kCwFaultReset) == 0) ? kCwFaultReset : kCwDisableVoltage;
+      return ((enabling || resetting) && (n.status.controlword & kCwFaultReset) == 0) ? kCwFaultReset
+                                                                                      : kCwDisableVoltage;
     default: return kCwDisableVoltage;
   }
 }
@@ -543,7 +546,7 @@ Status Cia402Master::send_cyclic(const DriveCommand& cmd) {
       continue;
     }
     Rpdo1 p;
-    p.controlword = next_controlword(n, cmd.enable);
+    p.controlword = next_controlword(n, cmd);
     if (cmd.enable && n.status.power == PowerState::kOperationEnabled && p.controlword == kCwEnableOperation) {
       (void)units_.rad_s_to_counts_s(cmd.velocity_rad_s[i], p.target_velocity_counts_s);  // finite: checked
     }
@@ -552,6 +555,7 @@ Status Cia402Master::send_cyclic(const DriveCommand& cmd) {
     if (s == Status::kOk) {
       n.status.controlword = p.controlword;
       n.status.target_velocity_counts_s = p.target_velocity_counts_s;
+      if (p.controlword == kCwFaultReset) ++stats_.fault_resets_sent;
     }
   }
   const Status sync = send(encode_sync());
@@ -575,8 +579,12 @@ Status Cia402Master::DoWrite(std::uint64_t now_us, const DriveCommand& cmd) {
     return Status::kOk;
   }
   const bool bus_off = bus_.error_state() == can::ErrorState::kBusOff;
-  if (cmd.enable && !last_enable_) {
+  const bool fault_reset = cmd.fault_reset && !cmd.enable;
+  if ((cmd.enable && !last_enable_) || fault_reset) {
     acknowledge_faults(now_us, bus_off);
+  }
+  if (fault_reset) {
+    ++stats_.fault_reset_cycles;
   }
   last_enable_ = cmd.enable;
   if (bus_off) {

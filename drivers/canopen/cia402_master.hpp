@@ -26,8 +26,11 @@
 //   enable is asked from tick 0 (1 boot + 19 SDO + 1 start + 3 power steps).
 //
 // Faults (AxisFeedback::fault), latched: the first one stays until the
-// command's enable rises again (false -> true), which also sends the drive a
-// fault reset and restarts a failed configuration. A latched fault blocks new
+// command's enable rises again (false -> true), or for as long as the command
+// asks for a fault reset (DriveCommand::fault_reset, with enable false); both
+// send a drive in Fault the fault reset (controlword bit 7, a rising edge every
+// second cycle until it leaves Fault) and restart a failed configuration. A
+// bus-off is acknowledged only once the bus is back (the CAN layer's restart). A latched fault blocks new
 // enabling; a drive already in Operation enabled follows cmd.enable, so that the
 // controller's own controlled stop still acts on it.
 //   kBusOff          the bus's error_state() is bus-off (overrides the others)
@@ -137,6 +140,8 @@ struct MasterStats {
   std::uint64_t unexpected_bootups = 0;  // a node restarted while configured
   std::uint64_t heartbeat_timeouts = 0;
   std::uint64_t bus_off_cycles = 0;
+  std::uint64_t fault_reset_cycles = 0;  // cycles run with DriveCommand::fault_reset set
+  std::uint64_t fault_resets_sent = 0;   // controlwords with bit 7 set (each a rising edge)
   // Bus load of one cycle: the frames this master received in read() (the
   // drives' answers to the previous SYNC) and sent in write().
   std::uint32_t last_cycle_frames = 0;
@@ -248,7 +253,7 @@ class Cia402Master final : public DrivePort {
   void restart_configuration(Node& n, std::uint64_t now_us);
   void advance_configuration(Node& n, std::uint64_t now_us);
   Status send_step(Node& n, std::uint64_t now_us);
-  std::uint16_t next_controlword(const Node& n, bool enable) const;
+  std::uint16_t next_controlword(const Node& n, const DriveCommand& cmd) const;
   Status send(const can::Frame& f);
   void close_cycle();
 

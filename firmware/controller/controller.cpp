@@ -70,6 +70,11 @@ Status Controller::start() { return configured_ ? sequencer_.request_start() : S
 
 void Controller::request_stop(StopReason reason) { sequencer_.request_stop(reason, 0, pins_); }
 
+Result<void> Controller::reset() {
+  if (!configured_) return Error{Status::kNotReady, 0, "controller is not configured"};
+  return sequencer_.request_reset(pins_);
+}
+
 Status Controller::add_tasks(Scheduler& s) {
   struct Entry {
     const char* name;
@@ -133,6 +138,7 @@ Status Controller::task_write(const TickContext& tick) {
   DriveCommand cmd;
   for (int i = 0; i < kNumArms; ++i) cmd.velocity_rad_s[static_cast<std::size_t>(i)] = pins_.velocity_ref_rad_s[i];
   cmd.enable = pins_.enable;
+  cmd.fault_reset = pins_.fault_reset && !pins_.enable;
   const Status st = drives_->write(tick_time_us(tick), cmd);
   if (st != Status::kOk) ++pins_.counters.write_failures;
   return st;

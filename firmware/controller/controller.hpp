@@ -91,6 +91,11 @@ class Controller {
   Status start();
   /// Brings the robot to a controlled stop (from any active state).
   void request_stop(StopReason reason);
+  /// After a stop: resets the drives' faults, enables them again holding where
+  /// the robot stands and flies the loaded motion again from an approach to its
+  /// start (Sequencer::request_reset, which says when it is refused).
+  Result<void> reset();
+  const ResetReport& reset_report() const { return sequencer_.reset_report(); }
 
   /// Adds the seven tasks, in order, to `scheduler` (every tick).
   /// @retval the scheduler's error if the table is full or started

@@ -92,8 +92,8 @@ void Sequencer::update(TickSignals& pins) {
     case SequencerMode::kHolding: on_holding(pins); break;
     case SequencerMode::kMotion: on_motion(pins); break;
     case SequencerMode::kStopping: on_stopping(pins); break;
-    case SequencerMode::kDone:
-    case SequencerMode::kStopped: break;
+    case SequencerMode::kStopped: on_stopped(pins); break;
+    case SequencerMode::kDone: break;
   }
   publish(pins);
 }
@@ -231,6 +231,111 @@ void Sequencer::publish(TickSignals& pins) const {
   pins.following_path = out == DriveOutput::kClosedLoop && plan_.kind != ReferenceKind::kNone;
   pins.stop_reason = reason_;
   pins.stop_arm = arm_;
+}
+
+const char* to_string(ResetState s) {
+  switch (s) {
+    case ResetState::kNone: return "none";
+    case ResetState::kResetting: return "resetting";
+    case ResetState::kRecovered: return "recovered";
+    case ResetState::kFailed: return "failed";
+  }
+  return "unknown";
+}
+
+Result<void> Sequencer::check_approach(const Vec3& from_m) const {
+  if (!kin_.inverse(from_m).ok()) {
+    return make_error(Status::kOutsideWorkspace, "the robot stands where no arm pose reaches");
+  }
+  const Vec3 to = motion_->segment(0).start();
+  // The point where the robot stands may lie in the stop's margin outside the
+  // workspace box; every later point of the line must pass every setpoint check.
+  for (int k = 1; k <= kApproachCheckPoints; ++k) {
+    const Vec3 p = from_m + (to - from_m) * (static_cast<double>(k) / kApproachCheckPoints);
+    const Result<Vec3> alpha = kin_.inverse_checked(p);
+    if (!alpha.ok()) {
+      return make_error(Status::kOutsideWorkspace,
+                        "no straight approach from (%.3f, %.3f, %.3f) m to the motion's start: %s", from_m.x(),
+                        from_m.y(), from_m.z(), alpha.error().context.data());
+    }
+  }
+  return {};
+}
+
+Result<void> Sequencer::request_reset(const TickSignals& pins) {
+  if (motion_ == nullptr) return make_error(Status::kNotReady, "reset refused: no motion loaded");
+  if (mode_ != SequencerMode::kStopped) {
+    return make_error(Status::kNotReady, "reset refused: the robot is not stopped (mode %s)", to_string(mode_));
+  }
+  if (reset_.state == ResetState::kResetting) return make_error(Status::kNotReady, "reset refused: a reset is running");
+  for (int i = 0; i < kNumArms; ++i) {
+    const AxisFeedback& a = pins.feedback.axis[static_cast<std::size_t>(i)];
+    if (a.fault != DriveFault::kNone && !a.fresh) {
+      Error e = make_error(Status::kUnavailable, "reset refused: drive %d reports %s and sends no feedback", i + 1,
+                           to_string(a.fault));
+      e.arm = static_cast<std::int16_t>(a.fault == DriveFault::kBusOff ? 0 : i + 1);
+      return e;
+    }
+  }
+  const Result<Vec3> p = kin_.forward(pins.alpha_rad);
+  if (!p.ok()) return make_error(Status::kOutsideWorkspace, "reset refused: the arm angles give no platform position");
+  const Result<void> approach = check_approach(*p);
+  if (!approach.ok()) return with_context(approach.error(), "reset refused");
+  reset_.state = ResetState::kResetting;
+  reset_.arm = 0;
+  reset_.fault = DriveFault::kNone;
+  reset_.ticks = 0;
+  reset_ticks_ = 0;
+  clean_ticks_ = 0;
+  return {};
+}
+
+void Sequencer::finish_reset(TickSignals& pins, const Vec3& p_m) {
+  pins.fault_reset = false;
+  reset_.state = ResetState::kRecovered;
+  reset_.ticks = reset_ticks_;
+  ++reset_.resets;
+  reason_ = StopReason::kNone;
+  arm_ = 0;
+  phase_ = StopPhase::kNone;
+  supervisor_.reset();
+  idle_wait_ticks_ = 0;
+  enabling_ticks_ = 0;
+  hold_at(p_m);  // enable holding where the robot stands; on_enabling then plans the approach
+  enter(SequencerMode::kEnabling);
+}
+
+void Sequencer::on_stopped(TickSignals& pins) {
+  if (reset_.state != ResetState::kResetting) {
+    pins.fault_reset = false;
+    return;
+  }
+  pins.fault_reset = true;
+  ++reset_ticks_;
+  std::int16_t arm = -1;
+  DriveFault fault = DriveFault::kNone;
+  for (int i = 0; i < kNumArms && arm < 0; ++i) {
+    const DriveFault f = pins.feedback.axis[static_cast<std::size_t>(i)].fault;
+    if (f != DriveFault::kNone) {
+      arm = static_cast<std::int16_t>(f == DriveFault::kBusOff ? 0 : i + 1);
+      fault = f;
+    }
+  }
+  clean_ticks_ = arm < 0 ? clean_ticks_ + 1 : 0;
+  if (clean_ticks_ >= kResetCleanTicks && pins.have_feedback) {
+    const Result<Vec3> p = kin_.forward(pins.alpha_rad);
+    if (p.ok()) {
+      finish_reset(pins, *p);
+      return;
+    }
+  }
+  if (static_cast<double>(reset_ticks_) * period_ >= kResetTimeout_s) {
+    pins.fault_reset = false;
+    reset_.state = ResetState::kFailed;
+    reset_.arm = arm < 0 ? 0 : arm;
+    reset_.fault = fault;
+    reset_.ticks = reset_ticks_;
+  }
 }
 
 }  // namespace robotenis

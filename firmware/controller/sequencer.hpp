@@ -31,6 +31,32 @@
 
 namespace robotenis {
 
+/// Where the recovery after a stop stands (Sequencer::request_reset()).
+enum class ResetState : std::uint8_t {
+  kNone,       // no reset asked since the last stop
+  kResetting,  // drives disabled, their faults being reset
+  kRecovered,  // every fault cleared; the drives are being enabled again
+  kFailed,     // a fault did not clear in time (ResetReport says which)
+};
+
+const char* to_string(ResetState s);
+
+/// The last reset's outcome, for telemetry and the operator's reply.
+struct ResetReport {
+  ResetState state = ResetState::kNone;
+  std::int16_t arm = 0;                 // kFailed: the first drive (1..3) whose fault stayed, 0 for the bus
+  DriveFault fault = DriveFault::kNone;  // kFailed: that fault
+  std::uint32_t ticks = 0;              // ticks the reset took (kRecovered, kFailed)
+  std::uint32_t resets = 0;             // resets that recovered, since configuration
+};
+
+/// A fault reset lasts at most this long; a fault that still holds then stays.
+inline constexpr double kResetTimeout_s = 1.0;
+/// Every drive free of faults for this many consecutive ticks: the reset is done.
+inline constexpr std::uint32_t kResetCleanTicks = 20;
+/// Points along the approach, from where the robot stands, checked before a reset is taken.
+inline constexpr int kApproachCheckPoints = 32;
+
 class Sequencer {
  public:
   Sequencer() = default;
@@ -41,6 +67,23 @@ class Sequencer {
   Status request_start();
   /// Brings the robot to a controlled stop from any active mode; the first reason stands.
   void request_stop(StopReason reason, std::int16_t arm, TickSignals& pins);
+
+  /// Recovery after a stop, without a restart: from kStopped only (drives
+  /// disabled). The drives' faults are reset (TickSignals::fault_reset, for at
+  /// most kResetTimeout_s, until every drive is free of faults for
+  /// kResetCleanTicks); then the drives are enabled again holding where the
+  /// robot stands, and the loaded motion is flown again from an approach to its
+  /// start. Allocation-free. Refused, with the reason in the error, while the
+  /// robot is not stopped (moving, or a reset already running), without a
+  /// motion, while a drive with a fault sends no feedback (a bus still off, a
+  /// drive silent), or when the straight approach from where the robot stands
+  /// leaves the workspace. A fault that does not clear ends the reset in
+  /// ResetState::kFailed, still stopped.
+  /// @retval kNotReady  not stopped, a reset running, or no motion
+  /// @retval kUnavailable  a faulted drive is silent (`arm`: 1..3, 0 for the bus)
+  /// @retval kOutsideWorkspace  no straight approach
+  Result<void> request_reset(const TickSignals& pins);
+  const ResetReport& reset_report() const { return reset_; }
 
   /// The supervision task.
   void update(TickSignals& pins);
@@ -62,6 +105,9 @@ class Sequencer {
   void on_holding(TickSignals& pins);
   void on_motion(TickSignals& pins);
   void on_stopping(TickSignals& pins);
+  void on_stopped(TickSignals& pins);
+  void finish_reset(TickSignals& pins, const Vec3& p_m);
+  Result<void> check_approach(const Vec3& from_m) const;
   void publish(TickSignals& pins) const;
   double elapsed_s() const { return static_cast<double>(mode_ticks_) * period_; }
 
@@ -79,6 +125,9 @@ class Sequencer {
   std::uint32_t mode_ticks_ = 0;       // ticks in the current mode (or stop phase)
   std::uint32_t idle_wait_ticks_ = 0;  // ticks since start() without usable feedback
   std::uint32_t enabling_ticks_ = 0;   // ticks spent bringing the drives up
+  ResetReport reset_{};
+  std::uint32_t reset_ticks_ = 0;  // ticks of the running reset
+  std::uint32_t clean_ticks_ = 0;  // consecutive ticks of it without any fault
 };
 
 }  // namespace robotenis

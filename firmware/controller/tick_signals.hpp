@@ -139,6 +139,7 @@ struct TickSignals {
   bool following_path = false;  // closed loop on a reference (a hold, the approach, the motion, the stop)
   StopReason stop_reason = StopReason::kNone;
   std::int16_t stop_arm = 0;
+  bool fault_reset = false;  // drives disabled, their faults being reset (Sequencer::request_reset)
 
   ControllerCounters counters{};
 };

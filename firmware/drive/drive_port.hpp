@@ -46,6 +46,11 @@ struct DriveFeedback {
 struct DriveCommand {
   std::array<double, kNumArms> velocity_rad_s{};  // joint side
   bool enable = false;
+  /// Level-triggered like `enable`, and only with enable false: while set, the
+  /// port acknowledges the faults it has latched (a fault that still holds is
+  /// reported again by the next read) and asks every drive in Fault to clear it
+  /// (CiA 402: controlword bit 7, on its rising edge).
+  bool fault_reset = false;
 };
 
 class DrivePort {
