@@ -20,9 +20,14 @@ target_link_libraries(robotenis PRIVATE robotenis_cli robotenis_config robotenis
                       nlohmann_json::nlohmann_json robotenis_warnings)
 target_compile_definitions(robotenis PRIVATE ROBOTENIS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
-# The firmware as a Linux real-time process on a SocketCAN bus.
+# The firmware as a Linux real-time process on a SocketCAN bus, with its
+# operator link (UDP commands and SIGUSR1; a receiver thread).
+find_package(Threads REQUIRED)
+add_library(robotenis_operator_link STATIC fw/operator_link.cpp)
+target_include_directories(robotenis_operator_link PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(robotenis_operator_link PUBLIC robotenis_firmware Threads::Threads PRIVATE robotenis_warnings)
 add_executable(robotenis-fw fw/fw_main.cpp)
-target_link_libraries(robotenis-fw PRIVATE robotenis_cli robotenis_config robotenis_system robotenis_canopen
+target_link_libraries(robotenis-fw PRIVATE robotenis_operator_link robotenis_cli robotenis_config robotenis_system robotenis_canopen
                       robotenis_socketcan robotenis_platform nlohmann_json::nlohmann_json robotenis_warnings)
 
 # Simulated CiA 402 drives and the plant on a SocketCAN bus.

@@ -5,13 +5,28 @@
 //   robotenis-fw --can IFACE [--motion FILE] [--vmax V] [--amax A] [--robot FILE.toml]
 //                [--control ffpd|ffpd-vel|pd] [--model full|lumped|massless]
 //                [--priority N] [--cpu N] [--json FILE] [--fail-above-mm E] [--max-missed-tpdo N]
+//                [--udp-port P] [--udp-address A] [--repeat-for S] [--exit-on-fault]
+//
+// The motion is flown once; the process then ends (status 0). With
+// --repeat-for S it is flown again and again, back to back, for S seconds.
+// A fault stops the robot in a controlled way; the process then waits, drives
+// disabled, for the operator: RESET (UDP, see tools/fw/operator_link.hpp, or
+// SIGUSR1) resets the drives' faults, enables them holding where the robot
+// stands and flies the motion again at once, from an approach to its start.
+// A reset that is refused (not stopped, a drive still faulted) is answered with
+// the reason and changes nothing. --exit-on-fault ends the process at a fault
+// stop instead (status 3).
 //
 // SIGINT / SIGTERM: controlled stop (references ramp down, drives disabled),
-// then NMT stop. Exit status: 0 the motion was flown (or stopped on request),
-// 1 a fault stopped the robot or the bus could not be opened, 2 bad input.
+// then NMT stop, and exit. Exit status (tools/cli/cli_main.hpp): 0 the motion
+// was flown, or the run was stopped on request (signal, STOP) with no fault left
+// standing; 1 the bus could not be opened, or --fail-above-mm; 2 bad input;
+// 3 the run ended in a fault stop that was not recovered; 4 a drive was still
+// enabled at the end.
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -34,6 +49,7 @@
 #include "system/controller_stack.hpp"
 #include "tools/cli/cli_common.hpp"
 #include "tools/cli/cli_main.hpp"
+#include "tools/fw/operator_link.hpp"
 
 using namespace robotenis;
 
@@ -42,7 +58,9 @@ namespace {
 constexpr const char* kProg = "robotenis-fw";
 constexpr int kMaxFifoPriority = 99;
 constexpr int kMaxMissedTpdo = 1000;
-constexpr double kRunMarginS = 30.0;  // the run gives up this long after the motion's end
+constexpr double kRunMarginS = 30.0;  // a single flight gives up this long after the motion's end
+constexpr double kMaxRepeatS = 7.0 * 24.0 * 3600.0;
+constexpr std::size_t kStopReasons = static_cast<std::size_t>(StopReason::kKinematics) + 1;
 
 struct FwOptions {
   std::string iface, motion, robot, control = "ffpd-vel", model = "full", json;
@@ -51,6 +69,10 @@ struct FwOptions {
   int cpu = -1;
   double fail_above_mm = 0.0;
   int max_missed = 3;
+  int udp_port = -1;  // -1: no UDP link
+  std::string udp_address = "127.0.0.1";
+  std::string repeat_for = "0";
+  bool exit_on_fault = false;
 };
 
 /// Everything a run needs, checked before the bus is opened.
@@ -58,6 +80,7 @@ struct FwSetup {
   RobotParams params;
   ControllerConfig controller;
   platform::RealtimeRequest realtime;
+  double repeat_for_s = 0.0;
 };
 
 /// The controller's configuration: law, model and the feedback-loss threshold.
@@ -84,6 +107,14 @@ Result<std::unique_ptr<can::SocketCanBus>> open_drive_bus(const std::string& ifa
   return can::SocketCanBus::open(iface.c_str(), canopen::master_receive_filters(params.can.node_ids));
 }
 
+Result<void> check_operator_options(const FwOptions& o, FwSetup& s) {
+  if (o.udp_port < -1 || o.udp_port > 65535) {
+    return make_error(Status::kInvalidArgument, "--udp-port: %d is not a UDP port (0..65535)", o.udp_port);
+  }
+  ROBOTENIS_ASSIGN_OR_RETURN(s.repeat_for_s, config::parse_in_range(o.repeat_for, "--repeat-for", 0.0, kMaxRepeatS));
+  return {};
+}
+
 Result<FwSetup> setup(const FwOptions& o, Motion& motion) {
   FwSetup s;
   ROBOTENIS_ASSIGN_OR_RETURN(s.params, config::load_robot(o.robot));
@@ -100,25 +131,116 @@ Result<FwSetup> setup(const FwOptions& o, Motion& motion) {
   if (!std::isfinite(o.fail_above_mm) || o.fail_above_mm < 0.0) {
     return make_error(Status::kInvalidArgument, "--fail-above-mm: must be a finite number >= 0 (0: no bound)");
   }
+  ROBOTENIS_TRY(check_operator_options(o, s));
   ROBOTENIS_TRY(tools::check_output_file(o.json, "--json"));
   s.realtime.fifo_priority = o.priority;
   s.realtime.cpu = o.cpu;
   return s;
 }
 
+bool is_fault_stop(StopReason r) {
+  return r != StopReason::kNone && r != StopReason::kOperatorStop && r != StopReason::kFinished;
+}
+
+/// Durations of the recovery, in ticks: the last and the largest.
+struct Span {
+  std::uint64_t last = 0, max = 0, n = 0;
+  void add(std::uint64_t ticks) {
+    last = ticks;
+    max = std::max(max, ticks);
+    ++n;
+  }
+};
+
 /// What the run measured.
 struct FwReport {
   std::uint64_t ticks = 0;
   double max_error_mm = 0.0;
-  double motion_time_s = 0.0;  // how far along the motion the robot got
+  double motion_time_s = 0.0;  // how far along the motion the robot got (the last flight)
   double load_sum = 0.0;       // bus load of the operational cycles, for the mean
   std::uint64_t load_n = 0;
   bool signalled = false;
-  bool completed = false;
+  bool operator_stop = false;  // STOP over UDP
+  bool completed = false;      // the last flight reached the motion's end
+  std::uint64_t motions_started = 0, motions_completed = 0, motions_stopped = 0;
+  std::array<std::uint64_t, kStopReasons> stops{};  // by reason
+  std::uint64_t fault_events = 0;                   // a drive's fault appeared (any drive, rising edge)
+  std::uint64_t resets_accepted = 0, resets_refused = 0, resets_recovered = 0, resets_failed = 0;
+  std::uint64_t reset_signals = 0;  // SIGUSR1
+  Span fault_to_stopped, reset_to_ready, fault_to_ready;
   double mean_load() const { return load_n > 0 ? load_sum / static_cast<double>(load_n) : 0.0; }
 };
 
-/// This tick's telemetry record into the report: tracking from the encoders, completion.
+/// The loop's memory of the last tick, for the edges it counts.
+struct Watch {
+  SequencerMode mode = SequencerMode::kIdle;
+  ResetState reset = ResetState::kNone;
+  bool any_fault = false;
+  bool in_flight = false;        // a motion started and neither completed nor stopped yet
+  std::uint64_t fault_tick = 0;  // tick of the last fault's appearance (0: none pending)
+  std::uint64_t reset_tick = 0;  // tick the last accepted reset was asked (0: none pending)
+  bool operator_reset = false;   // that reset came from the operator (not a re-flight)
+  std::uint64_t flight_start = 0;  // tick of the start, or of the last accepted reset
+};
+
+/// The fault, stop and reset edges of this tick, counted in the report and told on stderr.
+void count_edges(const Controller& c, std::uint64_t tick, Watch& w, FwReport& r) {
+  const TickSignals& pins = c.signals();
+  bool any_fault = false;
+  for (const AxisFeedback& a : pins.feedback.axis) any_fault = any_fault || a.fault != DriveFault::kNone;
+  if (any_fault && !w.any_fault && !pins.fault_reset) {
+    ++r.fault_events;
+    w.fault_tick = tick;
+  }
+  w.any_fault = any_fault;
+  const SequencerMode m = c.mode();
+  if (m == SequencerMode::kMotion && w.mode != SequencerMode::kMotion) {
+    ++r.motions_started;
+    w.in_flight = true;
+    r.completed = false;
+  }
+  if (m == SequencerMode::kDone && w.mode != SequencerMode::kDone) {
+    ++r.motions_completed;
+    w.in_flight = false;
+    r.completed = true;
+  }
+  if (m == SequencerMode::kStopped && w.mode != SequencerMode::kStopped) {
+    const StopReason why = c.telemetry().stop_reason;
+    ++r.stops[static_cast<std::size_t>(why)];
+    if (w.in_flight) ++r.motions_stopped;
+    w.in_flight = false;
+    if (is_fault_stop(why) && w.fault_tick != 0) r.fault_to_stopped.add(tick - w.fault_tick);
+    if (is_fault_stop(why)) {
+      std::fprintf(stderr, "%s: stopped at tick %llu: %s (arm %d); waiting for RESET\n", kProg,
+                   static_cast<unsigned long long>(tick), to_string(why), c.telemetry().stop_arm);
+    }
+  }
+  // Ready again: every drive enabled after a reset (the enabling done).
+  if (w.mode == SequencerMode::kEnabling && m != SequencerMode::kEnabling && m != SequencerMode::kStopping &&
+      w.reset_tick != 0) {
+    if (w.operator_reset) {
+      r.reset_to_ready.add(tick - w.reset_tick);
+      if (w.fault_tick != 0) r.fault_to_ready.add(tick - w.fault_tick);
+      std::fprintf(stderr, "%s: ready again at tick %llu, %.1f ms after the reset\n", kProg,
+                   static_cast<unsigned long long>(tick), static_cast<double>(tick - w.reset_tick));
+    }
+    w.reset_tick = 0;
+    w.fault_tick = 0;
+  }
+  const ResetState rs = c.reset_report().state;
+  if (rs != w.reset && w.operator_reset) {
+    if (rs == ResetState::kRecovered) ++r.resets_recovered;
+    if (rs == ResetState::kFailed) {
+      ++r.resets_failed;
+      std::fprintf(stderr, "%s: reset failed: drive %d still reports %s\n", kProg, c.reset_report().arm,
+                   to_string(c.reset_report().fault));
+    }
+  }
+  w.reset = rs;
+  w.mode = m;
+}
+
+/// This tick's telemetry record into the report: tracking from the encoders.
 void observe(ControllerStack& stack, const DeltaKinematics& kin, FwReport& r) {
   TelemetryRecord record;
   if (!stack.controller().telemetry_buffer().pop(record)) return;  // the telemetry task runs every tick
@@ -129,76 +251,222 @@ void observe(ControllerStack& stack, const DeltaKinematics& kin, FwReport& r) {
     const Result<Vec3> p = kin.forward(t.alpha_rad);
     if (p.ok()) r.max_error_mm = std::max(r.max_error_mm, 1000.0 * (*p - t.desired.p_m).norm());
   }
-  if (t.state == ControllerState::kDone) {
-    r.completed = true;
-    stack.controller().request_stop(StopReason::kFinished);
-  }
 }
 
-/// The loop: sleep to the deadline, run one tick. Nothing allocates here.
-FwReport fly(ControllerStack& stack, const canopen::Cia402Master& master, platform::PeriodicTimer& timer,
-             const DeltaKinematics& kin, std::uint64_t limit_ticks) {
+/// A reset asked by the operator (or the re-flight of --repeat-for); the answer into `out`.
+void do_reset(Controller& c, std::uint64_t tick, bool by_operator, Watch& w, FwReport& r, char* out, std::size_t n) {
+  const Result<void> res = c.reset();
+  if (!res.ok()) {
+    if (by_operator) ++r.resets_refused;
+    std::snprintf(out, n, "ERR %s", res.error().context.data());
+    return;
+  }
+  if (by_operator) ++r.resets_accepted;
+  w.reset_tick = tick;
+  w.flight_start = tick;
+  w.operator_reset = by_operator;
+  std::snprintf(out, n, "OK reset: resetting the drives' faults, then the motion again from the approach");
+}
+
+void status_text(const Controller& c, const FwReport& r, char* out, std::size_t n) {
+  const ControllerTelemetry& t = c.telemetry();
+  std::snprintf(out, n,
+                "OK mode=%s stop_reason=%s arm=%d reset=%s motions=%llu completed=%llu stopped=%llu faults=%llu "
+                "resets=%llu refused=%llu",
+                to_string(c.mode()), to_string(t.stop_reason), t.stop_arm, to_string(c.reset_report().state),
+                static_cast<unsigned long long>(r.motions_started),
+                static_cast<unsigned long long>(r.motions_completed),
+                static_cast<unsigned long long>(r.motions_stopped), static_cast<unsigned long long>(r.fault_events),
+                static_cast<unsigned long long>(r.resets_accepted), static_cast<unsigned long long>(r.resets_refused));
+}
+
+/// The operator's commands of this tick: SIGUSR1, then the UDP mailbox (one a tick).
+void serve_operator(Controller& c, tools::OperatorLink* link, std::uint64_t tick, Watch& w, FwReport& r) {
+  char answer[tools::kMaxAnswerBytes];
+  if (tools::take_reset_signal()) {
+    ++r.reset_signals;
+    do_reset(c, tick, true, w, r, answer, sizeof answer);
+    std::fprintf(stderr, "%s: SIGUSR1: %s\n", kProg, answer);
+  }
+  tools::OperatorCommand cmd = tools::OperatorCommand::kNone;
+  if (link == nullptr || !link->take(cmd)) return;
+  switch (cmd) {
+    case tools::OperatorCommand::kReset: do_reset(c, tick, true, w, r, answer, sizeof answer); break;
+    case tools::OperatorCommand::kStop:
+      r.operator_stop = true;
+      c.request_stop(StopReason::kOperatorStop);
+      std::snprintf(answer, sizeof answer, "OK stop: mode %s", to_string(c.mode()));
+      break;
+    case tools::OperatorCommand::kStatus:
+    case tools::OperatorCommand::kNone: status_text(c, r, answer, sizeof answer); break;
+  }
+  link->answer(answer);
+  if (cmd != tools::OperatorCommand::kStatus) std::fprintf(stderr, "%s: UDP %s: %s\n", kProg, to_string(cmd), answer);
+}
+
+struct Loop {
+  ControllerStack& stack;
+  const canopen::Cia402Master& master;
+  platform::PeriodicTimer& timer;
+  tools::OperatorLink* link;
+  DeltaKinematics kin;
+  std::uint64_t single_flight_ticks;  // without --repeat-for: give up after this many ticks
+  std::uint64_t repeat_ticks;         // with --repeat-for: fly again until this tick
+  bool exit_on_fault;
+};
+
+/// After this tick: end the run, fly again, or go on.
+bool run_over(Loop& L, std::uint64_t tick, Watch& w, FwReport& r) {
+  Controller& c = L.stack.controller();
+  const bool stopped = c.mode() == SequencerMode::kStopped && c.reset_report().state != ResetState::kResetting;
+  if (c.mode() == SequencerMode::kDone) c.request_stop(StopReason::kFinished);
+  if (r.signalled) return stopped || c.mode() == SequencerMode::kIdle;
+  if (!stopped) return tick >= w.flight_start + L.single_flight_ticks;  // a flight that never ends
+  const StopReason why = c.telemetry().stop_reason;
+  if (why == StopReason::kFinished && tick < L.repeat_ticks) {
+    char answer[tools::kMaxAnswerBytes];
+    do_reset(c, tick, false, w, r, answer, sizeof answer);  // the next flight, back to back
+    return false;
+  }
+  if (why == StopReason::kFinished) return true;
+  return L.exit_on_fault && is_fault_stop(why);
+}
+
+/// The loop: sleep to the deadline, run one tick, count, serve the operator. Nothing allocates here.
+FwReport fly(Loop& L) {
   FwReport r;
-  while (stack.controller().state() != ControllerState::kStopped && r.ticks < limit_ticks) {
-    timer.wait_next();
-    if (platform::stop_requested() && !r.signalled) {
+  Watch w;
+  Controller& c = L.stack.controller();
+  for (;;) {
+    L.timer.wait_next();
+    if (platform::stop_requested()) {
+      // Every tick: a reset running when the signal came ends in enabling, which this then stops.
       r.signalled = true;
-      stack.controller().request_stop(StopReason::kOperatorStop);
+      c.request_stop(StopReason::kOperatorStop);
     }
     // Task failures are counted in the scheduler's statistics and reported below.
-    (void)stack.tick();
+    (void)L.stack.tick();
     ++r.ticks;
-    if (master.operational()) {
-      r.load_sum += master.stats().last_cycle_load;
+    if (L.master.operational()) {
+      r.load_sum += L.master.stats().last_cycle_load;
       ++r.load_n;
     }
-    observe(stack, kin, r);
+    observe(L.stack, L.kin, r);
+    count_edges(c, r.ticks, w, r);
+    if (!r.signalled) serve_operator(c, L.link, r.ticks, w, r);
+    if (run_over(L, r.ticks, w, r)) break;
   }
   return r;
 }
 
+double ms(std::uint64_t ticks, double period_s) { return static_cast<double>(ticks) * period_s * 1000.0; }
+
 void print_report(const FwReport& r, const ControllerStack& stack, const canopen::Cia402Master& master,
-                  const platform::PeriodicTimer& timer) {
+                  const platform::PeriodicTimer& timer, double period_s) {
   const ControllerTelemetry& t = stack.controller().telemetry();
-  const canopen::MasterStats& ms = master.stats();
+  const canopen::MasterStats& ms_ = master.stats();
   const SchedulerStats& ss = stack.scheduler().stats();
   const std::string arm = t.stop_arm != 0 ? ", arm " + std::to_string(t.stop_arm) : "";
   std::printf("%s: %s (stop reason: %s%s)\n", kProg, r.completed ? "motion completed" : "motion not completed",
               to_string(t.stop_reason), arm.c_str());
-  std::printf("  ticks %llu, timer overruns %llu (max lateness %.1f us), tick overruns %llu, worst tick %.1f us\n",
+  std::printf("  motions: %llu started, %llu completed, %llu stopped; %llu fault(s) seen; resets: %llu accepted, "
+              "%llu refused, %llu recovered, %llu failed\n",
+              static_cast<unsigned long long>(r.motions_started), static_cast<unsigned long long>(r.motions_completed),
+              static_cast<unsigned long long>(r.motions_stopped), static_cast<unsigned long long>(r.fault_events),
+              static_cast<unsigned long long>(r.resets_accepted), static_cast<unsigned long long>(r.resets_refused),
+              static_cast<unsigned long long>(r.resets_recovered), static_cast<unsigned long long>(r.resets_failed));
+  if (r.fault_to_ready.n > 0) {
+    std::printf("  recovery: fault to stopped %.0f ms (max %.0f), reset to ready %.0f ms (max %.0f)\n",
+                ms(r.fault_to_stopped.last, period_s), ms(r.fault_to_stopped.max, period_s),
+                ms(r.reset_to_ready.last, period_s), ms(r.reset_to_ready.max, period_s));
+  }
+  std::printf("  ticks %llu, timer overruns %llu (%llu periods missed, max lateness %.1f us), tick overruns %llu, "
+              "worst tick %.1f us\n",
               static_cast<unsigned long long>(r.ticks), static_cast<unsigned long long>(timer.overruns()),
+              static_cast<unsigned long long>(timer.skipped_periods()),
               static_cast<double>(timer.max_lateness_ns()) / 1000.0, static_cast<unsigned long long>(ss.overruns),
               static_cast<double>(ss.exec.max_ns) / 1000.0);
   std::printf("  tracking error (encoders + forward kinematics): max %.3f mm\n", r.max_error_mm);
   std::printf(
       "  bus: %llu frames sent, %llu received, load %.1f %% per cycle (max %.1f %%), %llu malformed, %llu missed "
       "TPDOs\n",
-      static_cast<unsigned long long>(ms.frames_sent), static_cast<unsigned long long>(ms.frames_received),
-      100.0 * r.mean_load(), 100.0 * ms.max_operational_load, static_cast<unsigned long long>(ms.malformed_frames),
-      static_cast<unsigned long long>(ms.missed_tpdo));
+      static_cast<unsigned long long>(ms_.frames_sent), static_cast<unsigned long long>(ms_.frames_received),
+      100.0 * r.mean_load(), 100.0 * ms_.max_operational_load, static_cast<unsigned long long>(ms_.malformed_frames),
+      static_cast<unsigned long long>(ms_.missed_tpdo));
+}
+
+nlohmann::ordered_json span_json(const Span& s, double period_s) {
+  return {{"n", s.n}, {"last_ms", ms(s.last, period_s)}, {"max_ms", ms(s.max, period_s)}};
 }
 
 Result<void> write_json(const std::string& path, const FwReport& r, const ControllerStack& stack,
-                        const canopen::Cia402Master& master, const platform::PeriodicTimer& timer) {
+                        const canopen::Cia402Master& master, const platform::PeriodicTimer& timer,
+                        const tools::OperatorLink* link, double period_s) {
   if (path.empty()) return {};
-  const canopen::MasterStats& ms = master.stats();
-  const nlohmann::ordered_json j{{"completed", r.completed},
-                                 {"stop_reason", to_string(stack.controller().telemetry().stop_reason)},
-                                 {"motion_time_s", r.motion_time_s},
-                                 {"max_position_error_mm", r.max_error_mm},
-                                 {"ticks", r.ticks},
-                                 {"timer_overruns", timer.overruns()},
-                                 {"overruns", stack.scheduler().stats().overruns},
-                                 {"bus_load_percent", 100.0 * r.mean_load()},
-                                 {"bus_load_max_percent", 100.0 * ms.max_operational_load},
-                                 {"frames_sent", ms.frames_sent},
-                                 {"frames_received", ms.frames_received},
-                                 {"malformed_frames", ms.malformed_frames},
-                                 {"missed_tpdo", ms.missed_tpdo}};
+  const canopen::MasterStats& ms_ = master.stats();
+  nlohmann::ordered_json stops = nlohmann::ordered_json::object();
+  for (std::size_t i = 0; i < kStopReasons; ++i) {
+    if (r.stops[i] > 0) stops[to_string(static_cast<StopReason>(i))] = r.stops[i];
+  }
+  const tools::OperatorLinkCounters u = link != nullptr ? link->counters() : tools::OperatorLinkCounters{};
+  const nlohmann::ordered_json j{
+      {"completed", r.completed},
+      {"stop_reason", to_string(stack.controller().telemetry().stop_reason)},
+      {"motion_time_s", r.motion_time_s},
+      {"max_position_error_mm", r.max_error_mm},
+      {"ticks", r.ticks},
+      {"timer_overruns", timer.overruns()},
+      {"missed_cycles", timer.skipped_periods()},
+      {"overruns", stack.scheduler().stats().overruns},
+      {"bus_load_percent", 100.0 * r.mean_load()},
+      {"bus_load_max_percent", 100.0 * ms_.max_operational_load},
+      {"frames_sent", ms_.frames_sent},
+      {"frames_received", ms_.frames_received},
+      {"malformed_frames", ms_.malformed_frames},
+      {"missed_tpdo", ms_.missed_tpdo},
+      {"motions_started", r.motions_started},
+      {"motions_completed", r.motions_completed},
+      {"motions_stopped", r.motions_stopped},
+      {"stops", stops},
+      {"fault_events", r.fault_events},
+      {"resets_accepted", r.resets_accepted},
+      {"resets_refused", r.resets_refused},
+      {"resets_recovered", r.resets_recovered},
+      {"resets_failed", r.resets_failed},
+      {"reset_signals", r.reset_signals},
+      {"fault_resets_sent", ms_.fault_resets_sent},
+      {"fault_to_stopped", span_json(r.fault_to_stopped, period_s)},
+      {"reset_to_ready", span_json(r.reset_to_ready, period_s)},
+      {"fault_to_ready", span_json(r.fault_to_ready, period_s)},
+      {"udp", {{"datagrams", u.datagrams}, {"bad", u.bad}, {"commands", u.commands}, {"busy", u.busy}}}};
   std::ofstream f(path);
   f << j.dump(2) << "\n";
   if (!f) return make_error(Status::kIoError, "cannot write '%s'", path.c_str());
   return {};
+}
+
+/// The exit status of a run that flew (see the top of the file).
+int exit_status(const FwReport& r, const ControllerStack& stack) {
+  for (const AxisFeedback& a : stack.controller().signals().feedback.axis) {
+    if (a.enabled) {
+      std::fprintf(stderr, "%s: error: a drive is still enabled at the end\n", kProg);
+      return tools::kExitUncontrolled;
+    }
+  }
+  const StopReason why = stack.controller().telemetry().stop_reason;
+  if (r.completed && why == StopReason::kFinished) return 0;
+  if (why == StopReason::kOperatorStop && (r.signalled || r.operator_stop)) return 0;
+  return tools::kExitStopped;
+}
+
+Result<std::unique_ptr<tools::OperatorLink>> open_link(const FwOptions& o) {
+  if (o.udp_port < 0) return std::unique_ptr<tools::OperatorLink>();
+  Result<std::unique_ptr<tools::OperatorLink>> link = tools::OperatorLink::open(o.udp_address, o.udp_port);
+  if (link.ok()) {
+    std::fprintf(stderr, "%s: operator commands on UDP %s:%d (RESET, STOP, STATUS)\n", kProg, o.udp_address.c_str(),
+                 (*link)->port());
+  }
+  return link;
 }
 
 Result<int> run(const FwOptions& o) {
@@ -207,6 +475,11 @@ Result<int> run(const FwOptions& o) {
   Result<std::unique_ptr<can::SocketCanBus>> bus = open_drive_bus(o.iface, s.params);
   if (!bus.ok()) {
     tools::print_error(kProg, bus.error());
+    return tools::kExitFailure;
+  }
+  Result<std::unique_ptr<tools::OperatorLink>> link = open_link(o);
+  if (!link.ok()) {
+    tools::print_error(kProg, link.error());
     return tools::kExitFailure;
   }
   auto master = std::make_unique<canopen::Cia402Master>(**bus);
@@ -227,24 +500,31 @@ Result<int> run(const FwOptions& o) {
   for (const std::string& w : platform::apply_realtime(s.realtime))
     std::fprintf(stderr, "%s: warning: %s\n", kProg, w.c_str());
   platform::install_stop_signals();
+  tools::install_reset_signal();
   std::fprintf(stderr, "%s: on %s, %d segments, %.3f s; enabling the drives\n", kProg, o.iface.c_str(),
                motion.segment_count(), motion.duration_s());
   platform::PeriodicTimer timer(stack->period_ns());
-  const auto limit_ticks = static_cast<std::uint64_t>((motion.duration_s() + kRunMarginS) / s.params.control_period_s);
-  const FwReport r = fly(*stack, *master, timer, DeltaKinematics(s.params), limit_ticks);
+  const double period = s.params.control_period_s;
+  Loop loop{*stack,
+            *master,
+            timer,
+            link->get(),
+            DeltaKinematics(s.params),
+            static_cast<std::uint64_t>((motion.duration_s() + kRunMarginS) / period),
+            static_cast<std::uint64_t>(s.repeat_for_s / period),
+            o.exit_on_fault};
+  const FwReport r = fly(loop);
   // The drives are disabled by the controlled stop already; a refused NMT stop changes nothing for the robot.
   (void)master->shutdown(clock.now_ns() / 1000U);
 
-  print_report(r, *stack, *master, timer);
-  ROBOTENIS_TRY(write_json(o.json, r, *stack, *master, timer));
+  print_report(r, *stack, *master, timer, period);
+  ROBOTENIS_TRY(write_json(o.json, r, *stack, *master, timer, link->get(), period));
   if (o.fail_above_mm > 0.0 && r.max_error_mm > o.fail_above_mm) {
     std::fprintf(stderr, "%s: error: tracking error %.3f mm above the bound of %.3f mm\n", kProg, r.max_error_mm,
                  o.fail_above_mm);
     return tools::kExitFailure;
   }
-  const bool clean =
-      r.completed || (r.signalled && stack->controller().telemetry().stop_reason == StopReason::kOperatorStop);
-  return clean ? 0 : tools::kExitFailure;
+  return exit_status(r, *stack);
 }
 
 }  // namespace
@@ -267,6 +547,10 @@ int program(int argc, char** argv) {
   app.add_option("--fail-above-mm", o.fail_above_mm, "exit 1 if the tracking error exceeds this [mm] (for tests)");
   app.add_option("--max-missed-tpdo", o.max_missed,
                  "consecutive cycles without a drive's feedback before the robot stops (default 3)");
+  app.add_option("--udp-port", o.udp_port, "take operator commands (RESET, STOP, STATUS) on this UDP port");
+  app.add_option("--udp-address", o.udp_address, "the address the UDP port is bound to (default 127.0.0.1)");
+  app.add_option("--repeat-for", o.repeat_for, "fly the motion again and again, back to back, for S seconds");
+  app.add_flag("--exit-on-fault", o.exit_on_fault, "end at a fault stop (exit 3) instead of waiting for RESET");
   return tools::run_cli(app, argc, argv, kProg, [&] { return run(o); });
 }
 
