@@ -11,6 +11,7 @@ endif()
 
 option(ROBOTENIS_WERROR "Treat warnings as errors" OFF)
 option(ROBOTENIS_SANITIZE "Build with AddressSanitizer and UBSan (host only)" OFF)
+option(ROBOTENIS_TSAN "Build with ThreadSanitizer (host only; make tsan)" OFF)
 option(ROBOTENIS_BUILD_TESTS "Build the CppUTest suites" ON)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
@@ -43,6 +44,13 @@ if(ROBOTENIS_SANITIZE)
   # Keep assertions in this build: EIGEN_NO_MALLOC then really aborts on any
   # heap use by Eigen, and Eigen's own range checks run.
   add_compile_options(-UNDEBUG)
+endif()
+if(ROBOTENIS_TSAN)
+  if(ROBOTENIS_SANITIZE)
+    message(FATAL_ERROR "ROBOTENIS_TSAN and ROBOTENIS_SANITIZE exclude each other (one sanitizer runtime a build)")
+  endif()
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer -UNDEBUG)
+  add_link_options(-fsanitize=thread)
 endif()
 
 # The layers, each including only from the ones before it (tools/check_layers.sh):

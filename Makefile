@@ -12,6 +12,10 @@
 #   make target  cross-build for a 64-bit Arm Linux board into build/target/ (static binaries),
 #                then a smoke test of them under qemu-aarch64
 #   make mcu     the Cortex-M7 images into build/mcu/, then their tests under QEMU (CTest label mcu)
+#   make soak    robotenis-fw and robotenis-plant back to back in the SocketCAN VM for DURATION
+#                seconds (default 120), drive faults injected at random (SOAK_SEED) and reset over UDP
+#   make tsan    the suites with threads or signal handling (CTest label tsan) under ThreadSanitizer,
+#                in build/tsan/
 
 BUILD_DIR ?= build/host
 JOBS ?= 2
@@ -20,7 +24,11 @@ ifeq ($(CI),true)
   CMAKE_FLAGS += -DROBOTENIS_WERROR=ON
 endif
 
-.PHONY: all deps build run test bench asan lint format target mcu clean
+.PHONY: all deps build run test bench asan lint format target mcu soak tsan clean
+DURATION ?= 120
+SOAK_SEED ?= 1
+# What `make tsan` builds: the suites labelled tsan (threads, signals, the real-time loop's pieces).
+TSAN_TARGETS ?= test_operator_link test_recovery test_scheduler test_memory_bus
 
 all: build
 
@@ -61,6 +69,16 @@ target:
 	  -DCMAKE_BUILD_TYPE=Release -DROBOTENIS_BUILD_TESTS=OFF $(CMAKE_FLAGS) >/dev/null
 	@cmake --build build/target -j$(JOBS)
 	@tools/check_target.sh build/target build/host
+
+soak: deps
+	@cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=Release $(CMAKE_FLAGS) >/dev/null
+	@cmake --build $(BUILD_DIR) -j$(JOBS) --target robotenis-fw robotenis-plant robotenis-fwcmd
+	@tests/vm/soak.sh $(BUILD_DIR) $(DURATION) $(SOAK_SEED)
+
+tsan: deps
+	@cmake -S . -B build/tsan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DROBOTENIS_TSAN=ON $(CMAKE_FLAGS) >/dev/null
+	@cmake --build build/tsan -j$(JOBS) --target $(TSAN_TARGETS)
+	@ctest --test-dir build/tsan --output-on-failure -j$(JOBS) -L tsan
 
 clean:
 	rm -rf build

@@ -130,6 +130,7 @@ Result<std::unique_ptr<PlantPeer>> PlantPeer::make(const RobotParams& params, st
   peer->drives_ = std::make_unique<SimulatedDriveBus>(buses, *peer->plant_, params, options.quick_stop_time_us,
                                                       options.sync_timeout_us);
   peer->syncs_seen_ = peer->drives_->syncs();
+  peer->brakes_ = options.brakes;
   return peer;
 }
 
@@ -138,7 +139,11 @@ std::uint64_t PlantPeer::service(std::uint64_t now_us) {
   const std::uint64_t syncs = drives_->syncs();
   if (syncs == syncs_seen_) return 0;
   const std::uint64_t n = syncs - syncs_seen_;
-  for (; syncs_seen_ < syncs; ++syncs_seen_) plant_->tick();
+  bool held = brakes_;
+  for (int i = 0; i < kNumArms; ++i) held = held && !drives_->node(i).enabled();
+  for (; syncs_seen_ < syncs; ++syncs_seen_) {
+    if (!held) plant_->tick();
+  }
   periods_ += n;
   drives_->publish_feedback();
   return n;

@@ -109,6 +109,7 @@ class SimulatedRobot {
 struct PlantPeerOptions {
   std::uint64_t quick_stop_time_us = 100000;  // quick stop ramp of a drive
   std::uint64_t sync_timeout_us = 10000;      // a drive without SYNC this long in Operation enabled faults
+  bool brakes = false;                        // holding brakes: the arms are held while no drive is enabled
 };
 
 class PlantPeer {
@@ -136,6 +137,7 @@ class PlantPeer {
   std::unique_ptr<SimulatedDriveBus> drives_;
   std::uint64_t syncs_seen_ = 0;
   std::uint64_t periods_ = 0;
+  bool brakes_ = false;
 };
 
 }  // namespace robotenis::host_sim

@@ -15,6 +15,7 @@
 #include <thread>
 #include <vector>
 
+#include "platform/linux/realtime.hpp"
 #include "tools/fw/operator_link.hpp"
 
 #include <CppUTest/TestHarness.h>
@@ -185,5 +186,46 @@ TEST(OperatorLink, SigusrOneIsOneResetRequest) {
   for (int i = 0; i < 1000 && !tools::take_reset_signal(); ++i) {
     if (i == 999) FAIL("SIGUSR1 from another thread was not seen");
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+}
+
+TEST(OperatorLink, ThePeriodicLoopServesCommandsAndEndsOnSigterm) {
+  // robotenis-fw's loop in small: a 1 ms absolute-deadline timer, the link's
+  // mailbox taken once a tick, SIGUSR1 and SIGTERM from other threads.
+  Result<std::unique_ptr<tools::OperatorLink>> link = tools::OperatorLink::open("127.0.0.1", 0);
+  CHECK(link.ok());
+  platform::install_stop_signals();
+  tools::install_reset_signal();
+  const int port = (*link)->port();
+  std::vector<std::string> replies;
+  std::thread operator_thread([&] {
+    Client client(port);
+    for (int i = 0; i < 20; ++i) replies.push_back(client.ask(i % 2 == 0 ? "STATUS" : "bad"));
+    (void)kill(getpid(), SIGUSR1);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    (void)kill(getpid(), SIGTERM);
+  });
+  platform::PeriodicTimer timer(1000000);
+  std::uint64_t ticks = 0, statuses = 0, resets = 0;
+  while (!platform::stop_requested() && ticks < 20000) {
+    (void)timer.wait_next();
+    ++ticks;
+    if (tools::take_reset_signal()) ++resets;
+    OperatorCommand c = OperatorCommand::kNone;
+    if ((*link)->take(c)) {
+      if (c == OperatorCommand::kStatus) ++statuses;
+      char answer[64];
+      std::snprintf(answer, sizeof answer, "OK tick %llu", static_cast<unsigned long long>(ticks));
+      (*link)->answer(answer);
+    }
+  }
+  operator_thread.join();
+  CHECK(platform::stop_requested());
+  CHECK(ticks < 20000);
+  CHECK_EQUAL(10U, statuses);
+  CHECK_EQUAL(1U, resets);
+  CHECK_EQUAL(20U, replies.size());
+  for (std::size_t i = 0; i < replies.size(); ++i) {
+    CHECK_TEXT(starts_with(replies[i], i % 2 == 0 ? "OK tick " : "ERR bad command"), replies[i].c_str());
   }
 }

@@ -32,3 +32,16 @@ if(TARGET robotenis-fw AND TARGET robotenis-plant)
   # Alone on the machine: other tests' load makes the emulated VM's timing worse.
   set_tests_properties(firmware_plant_vcan PROPERTIES RUN_SERIAL TRUE)
 endif()
+
+# Recovery without a restart (tests/vm/recovery_guest.sh): a drive fault injected
+# by the plant stops the robot; robotenis-fw waits; RESET over UDP (robotenis-fwcmd)
+# resets the fault and the motion is flown again to its end.
+if(TARGET robotenis-fw AND TARGET robotenis-plant AND TARGET robotenis-fwcmd)
+  robotenis_add_vm_test(firmware_recovery_vcan
+    TIMEOUT 400 VM_TIMEOUT 240 SMP 2
+    PROGS $<TARGET_FILE:robotenis-plant> $<TARGET_FILE:robotenis-fw> $<TARGET_FILE:robotenis-fwcmd>
+    FILES ${CMAKE_CURRENT_SOURCE_DIR}/vm/motion-short.csv ${CMAKE_CURRENT_SOURCE_DIR}/vm/recovery_guest.sh
+          ${CMAKE_CURRENT_SOURCE_DIR}/vm/operator.sh
+    COMMANDS sh /work/recovery_guest.sh)
+  set_tests_properties(firmware_recovery_vcan PROPERTIES RUN_SERIAL TRUE)
+endif()

@@ -36,3 +36,7 @@ target_link_libraries(robotenis-plant PRIVATE robotenis_cli robotenis_config rob
                       robotenis_platform nlohmann_json::nlohmann_json robotenis_warnings)
 
 add_subdirectory(bench)
+
+# One operator command to a running robotenis-fw (UDP), for operators and the VM tests.
+add_executable(robotenis-fwcmd fw/fwcmd_main.cpp)
+target_link_libraries(robotenis-fwcmd PRIVATE robotenis_cli robotenis_warnings)

@@ -254,9 +254,11 @@ Result<void> Sequencer::check_approach(const Vec3& from_m) const {
     const Vec3 p = from_m + (to - from_m) * (static_cast<double>(k) / kApproachCheckPoints);
     const Result<Vec3> alpha = kin_.inverse_checked(p);
     if (!alpha.ok()) {
+      const Error& e = alpha.error();
       return make_error(Status::kOutsideWorkspace,
-                        "no straight approach from (%.3f, %.3f, %.3f) m to the motion's start: %s", from_m.x(),
-                        from_m.y(), from_m.z(), alpha.error().context.data());
+                        "no straight approach from (%.3f, %.3f, %.3f) m to the motion's start: %s at (%.3f, %.3f, %.3f) m",
+                        from_m.x(), from_m.y(), from_m.z(), e.context[0] != '\0' ? e.context.data() : e.what, p.x(),
+                        p.y(), p.z());
     }
   }
   return {};

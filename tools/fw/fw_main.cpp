@@ -61,6 +61,7 @@ constexpr int kMaxMissedTpdo = 1000;
 constexpr double kRunMarginS = 30.0;  // a single flight gives up this long after the motion's end
 constexpr double kMaxRepeatS = 7.0 * 24.0 * 3600.0;
 constexpr std::size_t kStopReasons = static_cast<std::size_t>(StopReason::kKinematics) + 1;
+constexpr std::size_t kFaultKinds = static_cast<std::size_t>(DriveFault::kConfiguration) + 1;
 
 struct FwOptions {
   std::string iface, motion, robot, control = "ffpd-vel", model = "full", json;
@@ -164,7 +165,8 @@ struct FwReport {
   bool completed = false;      // the last flight reached the motion's end
   std::uint64_t motions_started = 0, motions_completed = 0, motions_stopped = 0;
   std::array<std::uint64_t, kStopReasons> stops{};  // by reason
-  std::uint64_t fault_events = 0;                   // a drive's fault appeared (any drive, rising edge)
+  std::uint64_t fault_events = 0;                   // a fault appeared (rising edge of "any drive faulted")
+  std::array<std::uint64_t, kFaultKinds> axis_faults{};  // rising edges per drive, summed, by DriveFault
   std::uint64_t resets_accepted = 0, resets_refused = 0, resets_recovered = 0, resets_failed = 0;
   std::uint64_t reset_signals = 0;  // SIGUSR1
   Span fault_to_stopped, reset_to_ready, fault_to_ready;
@@ -176,6 +178,7 @@ struct Watch {
   SequencerMode mode = SequencerMode::kIdle;
   ResetState reset = ResetState::kNone;
   bool any_fault = false;
+  std::array<DriveFault, kNumArms> fault{};
   bool in_flight = false;        // a motion started and neither completed nor stopped yet
   std::uint64_t fault_tick = 0;  // tick of the last fault's appearance (0: none pending)
   std::uint64_t reset_tick = 0;  // tick the last accepted reset was asked (0: none pending)
@@ -187,7 +190,14 @@ struct Watch {
 void count_edges(const Controller& c, std::uint64_t tick, Watch& w, FwReport& r) {
   const TickSignals& pins = c.signals();
   bool any_fault = false;
-  for (const AxisFeedback& a : pins.feedback.axis) any_fault = any_fault || a.fault != DriveFault::kNone;
+  for (std::size_t i = 0; i < kNumArms; ++i) {
+    const DriveFault f = pins.feedback.axis[i].fault;
+    any_fault = any_fault || f != DriveFault::kNone;
+    if (f != DriveFault::kNone && w.fault[i] == DriveFault::kNone && !pins.fault_reset) {
+      ++r.axis_faults[static_cast<std::size_t>(f)];
+    }
+    w.fault[i] = f;
+  }
   if (any_fault && !w.any_fault && !pins.fault_reset) {
     ++r.fault_events;
     w.fault_tick = tick;
@@ -408,6 +418,8 @@ Result<void> write_json(const std::string& path, const FwReport& r, const Contro
   for (std::size_t i = 0; i < kStopReasons; ++i) {
     if (r.stops[i] > 0) stops[to_string(static_cast<StopReason>(i))] = r.stops[i];
   }
+  nlohmann::ordered_json kinds = nlohmann::ordered_json::object();
+  for (std::size_t i = 1; i < kFaultKinds; ++i) kinds[to_string(static_cast<DriveFault>(i))] = r.axis_faults[i];
   const tools::OperatorLinkCounters u = link != nullptr ? link->counters() : tools::OperatorLinkCounters{};
   const nlohmann::ordered_json j{
       {"completed", r.completed},
@@ -429,6 +441,8 @@ Result<void> write_json(const std::string& path, const FwReport& r, const Contro
       {"motions_stopped", r.motions_stopped},
       {"stops", stops},
       {"fault_events", r.fault_events},
+      {"drive_faults", kinds},
+      {"drive_fault_events", r.axis_faults[static_cast<std::size_t>(DriveFault::kDriveFault)]},
       {"resets_accepted", r.resets_accepted},
       {"resets_refused", r.resets_refused},
       {"resets_recovered", r.resets_recovered},

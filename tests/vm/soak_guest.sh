@@ -1,0 +1,94 @@
+#!/bin/sh
+# Inside the VM (make soak, tests/vm/soak.sh): robotenis-fw and robotenis-plant
+# on vcan0 fly the short motion back to back for DURATION seconds, the plant
+# injecting drive faults at random moments (seeded), this script the operator
+# that resets every fault stop over UDP. At the end it checks and reports:
+#   - no fault was missed: every drive fault the plant caused (injected, or its
+#     SYNC watchdog) was seen by the firmware;
+#   - every motion either completed or stopped for a reported reason;
+#   - every accepted reset recovered;
+#   - the firmware's RSS did not grow and no file descriptor leaked (both
+#     sampled from /proc/PID every 2 s, from the first sample after 10 s on);
+#   - the overrun and missed-cycle counts (reported, not bounded: the VM's CPU
+#     is emulated and gives no real-time guarantee).
+# Usage: soak_guest.sh DURATION SEED
+set -u
+DURATION=${1:-120}
+SEED=${2:-1}
+TAG=soak
+. /work/operator.sh
+robotenis-plant --can vcan0 --brakes --sync-timeout-ms 50 --fault-every 2,6 --fault-seed "$SEED" \
+  --json /work/plant.json 2>/work/plant.log &
+PLANT=$!
+sleep 0.3
+robotenis-fw --can vcan0 --motion /work/motion-short.csv --vmax 2 --amax 39.24 --max-missed-tpdo 20 \
+  --udp-port "$PORT" --repeat-for "$DURATION" --json /work/fw.json 2>/work/fw.log &
+FW=$!
+t0=$(date +%s)
+next_sample=0
+: >/work/samples.txt
+while alive $FW; do
+  now=$(($(date +%s) - t0))
+  if [ $now -ge $next_sample ]; then
+    rss=$(sed -n 's/^VmRSS: *\([0-9]*\) kB/\1/p' /proc/$FW/status)
+    fds=$(ls /proc/$FW/fd | wc -l)
+    [ -n "$rss" ] && echo "$now $rss $fds" >>/work/samples.txt
+    next_sample=$((now + 2))
+  fi
+  if [ $now -gt $((DURATION + 300)) ]; then
+    echo "soak: the firmware did not end 300 s after its repeat time: SIGTERM"
+    kill -TERM $FW
+    break
+  fi
+  operate >/dev/null
+  sleep 0.2
+done
+wait $FW; fw_rc=$?
+kill -TERM $PLANT; wait $PLANT; plant_rc=$?
+wall=$(($(date +%s) - t0))
+echo "soak: --- robotenis-fw's log"; cat /work/fw.log
+echo "soak: --- robotenis-plant's log (last 20 lines)"; tail -n 20 /work/plant.log
+echo "soak: --- fw.json"; cat /work/fw.json
+echo "soak: --- RSS / fd samples (s, kB, fds)"; cat /work/samples.txt
+
+started=$(jnum /work/fw.json motions_started)
+completed=$(jnum /work/fw.json motions_completed)
+stopped=$(jnum /work/fw.json motions_stopped)
+inj=$(jnum /work/plant.json faults_injected)
+wd=$(jnum /work/plant.json sync_timeouts)
+seen=$(jnum /work/fw.json drive_fault_events)
+events=$(jnum /work/fw.json fault_events)
+accepted=$(jnum /work/fw.json resets_accepted)
+recovered=$(jnum /work/fw.json resets_recovered)
+refused=$(jnum /work/fw.json resets_refused)
+rfailed=$(jnum /work/fw.json resets_failed)
+# The samples from 10 s on (the first flights and the first reset have allocated what they will).
+awk '$1 >= 10' /work/samples.txt >/work/steady.txt
+n_samples=$(wc -l </work/steady.txt)
+rss0=$(head -n 1 /work/steady.txt | awk '{print $2}')
+rss1=$(tail -n 1 /work/steady.txt | awk '{print $2}')
+rss_max=$(awk 'BEGIN {m = 0} $2 > m {m = $2} END {print m}' /work/steady.txt)
+fd0=$(head -n 1 /work/steady.txt | awk '{print $3}')
+fd_other=$(awk -v f="$fd0" '$3 != f' /work/steady.txt | wc -l)
+reasons=$(sed -n '/"stops": {/,/}/p' /work/fw.json | grep -c '": ')
+echo "soak: === summary (seed $SEED, $DURATION s asked, $wall s of wall time)"
+echo "soak: motions: $started started, $completed completed, $stopped stopped"
+echo "soak: faults: $inj injected + $wd by the drives' SYNC watchdog; $seen drive faults seen by the firmware ($events fault events of any kind)"
+echo "soak: resets: $resets_sent sent by the operator, $accepted accepted, $recovered recovered, $refused refused, $rfailed failed"
+echo "soak: RSS: $rss0 kB at 10 s, $rss1 kB at the end, max $rss_max kB ($n_samples samples); fds: $fd0, $fd_other samples differ"
+echo "soak: timing: timer overruns $(jnum /work/fw.json timer_overruns), missed cycles $(jnum /work/fw.json missed_cycles), tick overruns $(jnum /work/fw.json overruns), missed TPDOs $(jnum /work/fw.json missed_tpdo)"
+echo "soak: recovery: reset to ready max $(sed -n '/"reset_to_ready"/,/}/s/.*"max_ms": \([0-9.]*\).*/\1/p' /work/fw.json) ms, fault to stopped max $(sed -n '/"fault_to_stopped"/,/}/s/.*"max_ms": \([0-9.]*\).*/\1/p' /work/fw.json) ms"
+check "robotenis-fw exit 0 (ended after a completed motion)" [ $fw_rc -eq 0 ]
+check "robotenis-plant exit 0" [ $plant_rc -eq 0 ]
+check "faults were injected" [ "$inj" -ge 1 ]
+check "no fault missed: drive faults seen = injected + watchdog" [ "$seen" -eq $((inj + wd)) ]
+check "every motion completed or stopped" [ "$started" -eq $((completed + stopped)) ]
+check "every stop has a reason (none is 'none')" sh -c '! sed -n "/\"stops\": {/,/}/p" /work/fw.json | grep -q "\"none\""'
+check "stops are reported by reason" [ "$reasons" -ge 1 ]
+check "every accepted reset recovered" [ "$recovered" -eq "$accepted" ]
+check "no reset failed" [ "$rfailed" -eq 0 ]
+check "RSS sampled" [ "$n_samples" -ge 2 ]
+check "RSS did not grow" [ "$rss_max" -le "$rss0" ]
+check "no file descriptor leaked" [ "$fd_other" -eq 0 ]
+echo "soak: $failed check(s) failed"
+[ $failed -eq 0 ]
