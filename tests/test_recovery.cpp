@@ -232,13 +232,15 @@ TEST(Recovery, BusOffRefusedWhileOffRecoveredAfterTheRecoveryTime) {
   const std::uint64_t off_at = b.tick();
   CHECK(b.run_to(SequencerMode::kStopped, kTicks));
   CHECK(b.controller().telemetry().stop_reason == StopReason::kBusOff);
-  if (b.tick() - off_at < kRecoveryUs / 1000U - 10U) {
-    // Still off: nothing from the drives, nothing to reset yet.
-    const Result<void> r = b.controller().reset();
-    CHECK_FALSE(r.ok());
-    CHECK(r.error().code == Status::kUnavailable);
-    CHECK_TEXT(contains(r.error(), "bus off"), r.error().context.data());
-  }
+  // Still off (the stop took less than the recovery time): nothing from the
+  // drives for longer than the feedback-loss threshold, nothing to reset yet.
+  CHECK(b.tick() - off_at < kRecoveryUs / 1000U - 10U);
+  CHECK(b.tick() - off_at > ControllerConfig{}.supervision.feedback_timeout_ticks);
+  const Result<void> refused = b.controller().reset();
+  CHECK_FALSE(refused.ok());
+  CHECK(refused.error().code == Status::kUnavailable);
+  CHECK_TEXT(contains(refused.error(), "bus off"), refused.error().context.data());
+  CHECK(b.controller().reset_report().state == ResetState::kNone);
   // The controller restarts after the recovery time; the drives, which lost
   // their SYNC, went to Fault by themselves meanwhile: the reset clears that too.
   CHECK(b.run_until([&] { return b.master_endpoint().error_state() == can::ErrorState::kErrorActive; }, kTicks));

@@ -1,6 +1,7 @@
 #include "controller/sequencer.hpp"
 
 #include <cmath>
+#include <cstdint>
 
 namespace robotenis {
 
@@ -76,6 +77,7 @@ void Sequencer::request_stop(StopReason reason, std::int16_t arm, TickSignals& p
 }
 
 void Sequencer::update(TickSignals& pins) {
+  note_feedback(pins);
   const bool expect_enabled = mode_ == SequencerMode::kApproach || mode_ == SequencerMode::kHolding ||
                               mode_ == SequencerMode::kMotion || mode_ == SequencerMode::kDone;
   const SupervisorVerdict fb = supervisor_.check_feedback(pins.feedback, expect_enabled);
@@ -272,9 +274,10 @@ Result<void> Sequencer::request_reset(const TickSignals& pins) {
   if (reset_.state == ResetState::kResetting) return make_error(Status::kNotReady, "reset refused: a reset is running");
   for (int i = 0; i < kNumArms; ++i) {
     const AxisFeedback& a = pins.feedback.axis[static_cast<std::size_t>(i)];
-    if (a.fault != DriveFault::kNone && !a.fresh) {
-      Error e = make_error(Status::kUnavailable, "reset refused: drive %d reports %s and sends no feedback", i + 1,
-                           to_string(a.fault));
+    const std::uint32_t silent = silent_ticks_[static_cast<std::size_t>(i)];
+    if (a.fault != DriveFault::kNone && silent > config_.supervision.feedback_timeout_ticks) {
+      Error e = make_error(Status::kUnavailable, "reset refused: drive %d reports %s and sent no feedback for %u ticks",
+                           i + 1, to_string(a.fault), silent);
       e.arm = static_cast<std::int16_t>(a.fault == DriveFault::kBusOff ? 0 : i + 1);
       return e;
     }
@@ -290,6 +293,17 @@ Result<void> Sequencer::request_reset(const TickSignals& pins) {
   reset_ticks_ = 0;
   clean_ticks_ = 0;
   return {};
+}
+
+namespace {
+constexpr std::uint32_t kSilentMax = 0xFFFFFFFFU;
+}  // namespace
+
+void Sequencer::note_feedback(const TickSignals& pins) {
+  for (std::size_t i = 0; i < kNumArms; ++i) {
+    std::uint32_t& n = silent_ticks_[i];
+    n = pins.feedback.axis[i].fresh ? 0U : (n < kSilentMax ? n + 1U : n);
+  }
 }
 
 void Sequencer::finish_reset(TickSignals& pins, const Vec3& p_m) {

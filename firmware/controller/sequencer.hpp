@@ -21,6 +21,7 @@
 // Writes: mode, stop_phase, state, plan, drive_output, following_path, stop_reason, stop_arm.
 #pragma once
 
+#include <array>
 #include <cstdint>
 
 #include "controller/controller_config.hpp"
@@ -75,8 +76,8 @@ class Sequencer {
   /// robot stands, and the loaded motion is flown again from an approach to its
   /// start. Allocation-free. Refused, with the reason in the error, while the
   /// robot is not stopped (moving, or a reset already running), without a
-  /// motion, while a drive with a fault sends no feedback (a bus still off, a
-  /// drive silent), or when the straight approach from where the robot stands
+  /// motion, while a drive with a fault has sent no feedback for longer than
+  /// the feedback-loss threshold (a bus still off, a drive silent), or when the straight approach from where the robot stands
   /// leaves the workspace. A fault that does not clear ends the reset in
   /// ResetState::kFailed, still stopped.
   /// @retval kNotReady  not stopped, a reset running, or no motion
@@ -106,6 +107,7 @@ class Sequencer {
   void on_motion(TickSignals& pins);
   void on_stopping(TickSignals& pins);
   void on_stopped(TickSignals& pins);
+  void note_feedback(const TickSignals& pins);
   void finish_reset(TickSignals& pins, const Vec3& p_m);
   Result<void> check_approach(const Vec3& from_m) const;
   void publish(TickSignals& pins) const;
@@ -128,6 +130,7 @@ class Sequencer {
   ResetReport reset_{};
   std::uint32_t reset_ticks_ = 0;  // ticks of the running reset
   std::uint32_t clean_ticks_ = 0;  // consecutive ticks of it without any fault
+  std::array<std::uint32_t, kNumArms> silent_ticks_{};  // consecutive ticks without fresh feedback, per drive
 };
 
 }  // namespace robotenis
