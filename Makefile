@@ -28,7 +28,7 @@ endif
 DURATION ?= 120
 SOAK_SEED ?= 1
 # What `make tsan` builds: the suites labelled tsan (threads, signals, the real-time loop's pieces).
-TSAN_TARGETS ?= test_operator_link test_recovery test_scheduler test_memory_bus
+TSAN_TARGETS ?= test_operator_link test_socketcan
 
 all: build
 

@@ -312,3 +312,34 @@ TEST(SocketCan, ReceiveOverflowIsCounted) {
   CHECK(b->counters().rx_dropped > 0);
   LONGS_EQUAL(sent, b->counters().frames_received + b->counters().rx_dropped);
 }
+
+TEST(SocketCan, BusOffRestartIsAskedAfterTheRecoveryTimeAndCounted) {
+  SocketCanBus::Options o;
+  o.bus_off_restart_us = 100000;  // 100 ms
+  Result<std::unique_ptr<SocketCanBus>> opened = SocketCanBus::open("vcan0", o);
+  CHECK(opened.ok());
+  SocketCanBus& a = **opened;
+  Frame got;
+  cansend("20000040#0000000000000000");  // CAN_ERR_BUSOFF
+  STATUS_EQUAL(Status::kWouldBlock, receive_within(a, got, 20000));
+  CHECK(a.error_state() == ErrorState::kBusOff);
+  LONGS_EQUAL(1, a.stats().bus_offs);
+  LONGS_EQUAL(0, a.stats().restart_requests);  // not before the recovery time
+  const std::uint64_t t0 = now_us();
+  while (a.stats().restart_requests == 0 && now_us() - t0 < 1000000) {
+    (void)a.receive(got);
+    usleep(1000);
+  }
+  LONGS_EQUAL(1, a.stats().restart_requests);
+  CHECK(now_us() - t0 >= 50000);  // the 100 ms, counted from the report (20 ms of it waited above)
+  // vcan has no CAN controller: the kernel refuses the restart, which is counted with its reason.
+  LONGS_EQUAL(1, a.stats().restart_failures);
+  CHECK(a.stats().last_restart_errno != 0);
+  CHECK(a.error_state() == ErrorState::kBusOff);
+  // The restart report, as a real controller sends it once restarted: active again.
+  cansend("20000100#0000000000000000");  // CAN_ERR_RESTARTED
+  STATUS_EQUAL(Status::kWouldBlock, receive_within(a, got, 100000));
+  CHECK(a.error_state() == ErrorState::kErrorActive);
+  LONGS_EQUAL(1, a.stats().restarts);
+  STATUS_EQUAL(Status::kOk, a.send(make(0x181, {1})));
+}

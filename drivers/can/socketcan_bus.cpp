@@ -3,7 +3,10 @@
 
 #include <linux/can.h>
 #include <linux/can/error.h>
+#include <linux/can/netlink.h>
 #include <linux/can/raw.h>
+#include <linux/netlink.h>
+#include <linux/rtnetlink.h>
 #include <net/if.h>
 #include <net/if_arp.h>
 #include <poll.h>
@@ -200,7 +203,88 @@ std::uint64_t realtime_stamp_to_monotonic_us(const timespec& stamp) {
   return t_ns > 0 ? static_cast<std::uint64_t>(t_ns / kNsPerUs) : 0;
 }
 
+// Appends one rtnetlink attribute; returns the attribute (to nest in) or null if it does not fit.
+rtattr* add_attr(nlmsghdr* h, std::size_t cap, unsigned short type, const void* data, std::size_t len) {
+  const std::size_t at = NLMSG_ALIGN(h->nlmsg_len);
+  if (at + RTA_SPACE(len) > cap) {
+    return nullptr;
+  }
+  auto* a = reinterpret_cast<rtattr*>(reinterpret_cast<unsigned char*>(h) + at);
+  a->rta_type = type;
+  a->rta_len = static_cast<unsigned short>(RTA_LENGTH(len));
+  if (len > 0) {
+    std::memcpy(reinterpret_cast<unsigned char*>(a) + RTA_LENGTH(0), data, len);
+  }
+  h->nlmsg_len = static_cast<std::uint32_t>(at + RTA_SPACE(len));
+  return a;
+}
+
+void end_nest(nlmsghdr* h, rtattr* a) {
+  a->rta_len = static_cast<unsigned short>(reinterpret_cast<unsigned char*>(h) + h->nlmsg_len -
+                                           reinterpret_cast<unsigned char*>(a));
+}
+
+// `ip link set IFACE type can restart`: RTM_NEWLINK, IFLA_LINKINFO { IFLA_INFO_KIND "can",
+// IFLA_INFO_DATA { IFLA_CAN_RESTART 1 } }. 0, or the errno the kernel answered.
+int request_can_restart(unsigned int ifindex) {
+  alignas(nlmsghdr) unsigned char buf[256]{};
+  auto* h = reinterpret_cast<nlmsghdr*>(buf);
+  h->nlmsg_len = NLMSG_LENGTH(sizeof(ifinfomsg));
+  h->nlmsg_type = RTM_NEWLINK;
+  h->nlmsg_flags = NLM_F_REQUEST | NLM_F_ACK;
+  auto* ifi = reinterpret_cast<ifinfomsg*>(buf + NLMSG_HDRLEN);
+  ifi->ifi_family = AF_UNSPEC;
+  ifi->ifi_index = static_cast<int>(ifindex);
+  const std::uint32_t one = 1;
+  rtattr* info = add_attr(h, sizeof buf, IFLA_LINKINFO, nullptr, 0);
+  (void)add_attr(h, sizeof buf, IFLA_INFO_KIND, "can", 4);
+  rtattr* data = add_attr(h, sizeof buf, IFLA_INFO_DATA, nullptr, 0);
+  (void)add_attr(h, sizeof buf, IFLA_CAN_RESTART, &one, sizeof one);
+  end_nest(h, data);
+  end_nest(h, info);
+  const int fd = socket(AF_NETLINK, SOCK_RAW | SOCK_CLOEXEC, NETLINK_ROUTE);
+  if (fd < 0) {
+    return errno;
+  }
+  sockaddr_nl kernel{};
+  kernel.nl_family = AF_NETLINK;
+  int result = 0;
+  if (sendto(fd, buf, h->nlmsg_len, 0, reinterpret_cast<const sockaddr*>(&kernel), sizeof kernel) < 0) {
+    result = errno;
+  } else {
+    alignas(nlmsghdr) unsigned char reply[512]{};
+    const ssize_t n = recv(fd, reply, sizeof reply, 0);
+    const auto* r = reinterpret_cast<const nlmsghdr*>(reply);
+    if (n < 0) {
+      result = errno;
+    } else if (static_cast<std::size_t>(n) >= NLMSG_HDRLEN + sizeof(nlmsgerr) && r->nlmsg_type == NLMSG_ERROR) {
+      nlmsgerr err{};
+      std::memcpy(&err, reply + NLMSG_HDRLEN, sizeof err);
+      result = -err.error;  // 0: acknowledged
+    }
+  }
+  close(fd);
+  return result;
+}
+
 }  // namespace
+
+void SocketCanBus::restart_if_due() {
+  if (restart_us_ == 0 || state_ != ErrorState::kBusOff) {
+    return;
+  }
+  const std::uint64_t now = monotonic_now_us();
+  if (now < next_restart_at_us_) {
+    return;
+  }
+  next_restart_at_us_ = now + restart_us_;
+  ++stats_.restart_requests;
+  const int e = request_can_restart(ifindex_);
+  if (e != 0) {
+    ++stats_.restart_failures;
+    stats_.last_restart_errno = e;
+  }
+}
 
 SocketCanBus::SocketCanBus(int fd, const char* iface) : fd_(fd) { copy_name(iface_, sizeof iface_, iface); }
 
@@ -231,7 +315,10 @@ Result<std::unique_ptr<SocketCanBus>> SocketCanBus::open(const char* iface, cons
   ROBOTENIS_TRY(check_interface(fd.get(), iface));
   ROBOTENIS_TRY(set_socket_options(fd.get(), iface, options, kfilters));
   ROBOTENIS_TRY(bind_to(fd.get(), iface, index));
-  return std::unique_ptr<SocketCanBus>(new SocketCanBus(fd.release(), iface));
+  std::unique_ptr<SocketCanBus> bus(new SocketCanBus(fd.release(), iface));
+  bus->ifindex_ = index;
+  bus->restart_us_ = options.bus_off_restart_us;
+  return bus;
 }
 
 Status SocketCanBus::wait_readable(std::int64_t timeout_us) {
@@ -315,6 +402,7 @@ Frame from_kernel(const canfd_frame& cf) {
 }  // namespace
 
 Status SocketCanBus::DoReceive(Frame& out) {
+  restart_if_due();
   for (int skipped = 0; skipped < kMaxSkippedPerReceive; ++skipped) {
     canfd_frame cf{};
     iovec iov{};
@@ -376,10 +464,15 @@ void SocketCanBus::on_error_frame(std::uint32_t can_id, const std::uint8_t* data
   }
 #endif
   if ((cls & CAN_ERR_BUSOFF) != 0) {
+    if (state_ != ErrorState::kBusOff) {
+      ++stats_.bus_offs;
+      next_restart_at_us_ = monotonic_now_us() + restart_us_;
+    }
     state_ = ErrorState::kBusOff;
     return;
   }
   if ((cls & CAN_ERR_RESTARTED) != 0) {
+    ++stats_.restarts;
     state_ = ErrorState::kErrorActive;
   }
   if ((cls & CAN_ERR_CRTL) != 0) {

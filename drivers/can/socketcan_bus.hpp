@@ -12,6 +12,15 @@
 // clock the control loop sleeps on), in microseconds. Error frames are
 // enabled: the controller's bus-off, error-passive and restart reports update
 // error_state() and count in error_frames; they are never returned as frames.
+//
+// Bus-off recovery: the CAN controller is restarted after the bus-off recovery
+// time, and its restart report (CAN_ERR_RESTARTED) brings error_state() back to
+// error-active, so that the master resumes. Either the kernel does it (the
+// interface's restart-ms, `ip link set can0 type can restart-ms 100`), or, with
+// Options::bus_off_restart_us, this bus asks the kernel for the restart itself
+// (rtnetlink, IFLA_CAN_RESTART: needs CAP_NET_ADMIN) that long after the
+// bus-off report, and again every bus_off_restart_us while still off.
+// A refused request is counted (SocketCanStats::restart_failures, last_restart_errno).
 #pragma once
 
 #include <array>
@@ -29,6 +38,11 @@ struct SocketCanStats {
   std::uint32_t last_error_class = 0;    // CAN_ERR_* class bits of the last error frame
   std::uint8_t tx_error_counter = 0;     // as last reported by the controller
   std::uint8_t rx_error_counter = 0;
+  std::uint64_t bus_offs = 0;              // bus-off reports
+  std::uint64_t restarts = 0;              // restart reports (CAN_ERR_RESTARTED)
+  std::uint64_t restart_requests = 0;      // explicit restarts asked (Options::bus_off_restart_us)
+  std::uint64_t restart_failures = 0;      // of them, refused by the kernel
+  int last_restart_errno = 0;              // why the last one was refused
 };
 
 class SocketCanBus final : public CanBus {
@@ -43,6 +57,10 @@ class SocketCanBus final : public CanBus {
     const Filter* filters = nullptr;  // none: every frame
     std::size_t n_filters = 0;
     int receive_buffer_bytes = 0;  // SO_RCVBUF; 0: the kernel's default
+    /// After a bus-off report, ask the kernel to restart the controller this
+    /// long after it (then again every as long while off). 0: leave it to the
+    /// interface's restart-ms. [µs]
+    std::uint64_t bus_off_restart_us = 0;
   };
 
   /// Opens a raw CAN socket on `iface`, non-blocking, with the receive filters,
@@ -91,8 +109,13 @@ class SocketCanBus final : public CanBus {
   const BusCounters& DoCounters() const override { return counters_; }
 
   void on_error_frame(std::uint32_t can_id, const std::uint8_t* data);
+  /// The explicit restart, when it is due (Options::bus_off_restart_us).
+  void restart_if_due();
 
   int fd_ = -1;
+  unsigned int ifindex_ = 0;
+  std::uint64_t restart_us_ = 0;
+  std::uint64_t next_restart_at_us_ = 0;  // monotonic [µs], while bus-off
   char iface_[kMaxNameLength + 1]{};
   ErrorState state_ = ErrorState::kErrorActive;
   BusCounters counters_;
