@@ -96,8 +96,8 @@ TEST(OperatorProtocol, TheThreeCommandsWithOrWithoutALineEnd) {
 TEST(OperatorProtocol, AnythingElseIsAnErrorThatNamesIt) {
   const std::string nul("RESET\0", 6);
   const std::string long_text(65, 'R');
-  const std::vector<std::string> bad = {"", "reset", "RESET ", " RESET", "RESETX", "RESET\n\n", nul, "\xff\xfe",
-                                        long_text};
+  const std::vector<std::string> bad = {"",          "reset", "RESET ",   " RESET", "RESETX",
+                                        "RESET\n\n", nul,     "\xff\xfe", long_text};
   for (const std::string& b : bad) {
     const Result<OperatorCommand> c = tools::parse_operator_command(b.data(), b.size());
     CHECK_FALSE_TEXT(c.ok(), b.c_str());

@@ -38,11 +38,11 @@ struct SocketCanStats {
   std::uint32_t last_error_class = 0;    // CAN_ERR_* class bits of the last error frame
   std::uint8_t tx_error_counter = 0;     // as last reported by the controller
   std::uint8_t rx_error_counter = 0;
-  std::uint64_t bus_offs = 0;              // bus-off reports
-  std::uint64_t restarts = 0;              // restart reports (CAN_ERR_RESTARTED)
-  std::uint64_t restart_requests = 0;      // explicit restarts asked (Options::bus_off_restart_us)
-  std::uint64_t restart_failures = 0;      // of them, refused by the kernel
-  int last_restart_errno = 0;              // why the last one was refused
+  std::uint64_t bus_offs = 0;          // bus-off reports
+  std::uint64_t restarts = 0;          // restart reports (CAN_ERR_RESTARTED)
+  std::uint64_t restart_requests = 0;  // explicit restarts asked (Options::bus_off_restart_us)
+  std::uint64_t restart_failures = 0;  // of them, refused by the kernel
+  int last_restart_errno = 0;          // why the last one was refused
 };
 
 class SocketCanBus final : public CanBus {

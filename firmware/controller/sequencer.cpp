@@ -257,10 +257,10 @@ Result<void> Sequencer::check_approach(const Vec3& from_m) const {
     const Result<Vec3> alpha = kin_.inverse_checked(p);
     if (!alpha.ok()) {
       const Error& e = alpha.error();
-      return make_error(Status::kOutsideWorkspace,
-                        "no straight approach from (%.3f, %.3f, %.3f) m to the motion's start: %s at (%.3f, %.3f, %.3f) m",
-                        from_m.x(), from_m.y(), from_m.z(), e.context[0] != '\0' ? e.context.data() : e.what, p.x(),
-                        p.y(), p.z());
+      return make_error(
+          Status::kOutsideWorkspace,
+          "no straight approach from (%.3f, %.3f, %.3f) m to the motion's start: %s at (%.3f, %.3f, %.3f) m",
+          from_m.x(), from_m.y(), from_m.z(), e.context[0] != '\0' ? e.context.data() : e.what, p.x(), p.y(), p.z());
     }
   }
   return {};

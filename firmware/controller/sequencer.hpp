@@ -45,10 +45,10 @@ const char* to_string(ResetState s);
 /// The last reset's outcome, for telemetry and the operator's reply.
 struct ResetReport {
   ResetState state = ResetState::kNone;
-  std::int16_t arm = 0;                 // kFailed: the first drive (1..3) whose fault stayed, 0 for the bus
+  std::int16_t arm = 0;                  // kFailed: the first drive (1..3) whose fault stayed, 0 for the bus
   DriveFault fault = DriveFault::kNone;  // kFailed: that fault
-  std::uint32_t ticks = 0;              // ticks the reset took (kRecovered, kFailed)
-  std::uint32_t resets = 0;             // resets that recovered, since configuration
+  std::uint32_t ticks = 0;               // ticks the reset took (kRecovered, kFailed)
+  std::uint32_t resets = 0;              // resets that recovered, since configuration
 };
 
 /// A fault reset lasts at most this long; a fault that still holds then stays.
@@ -77,9 +77,8 @@ class Sequencer {
   /// start. Allocation-free. Refused, with the reason in the error, while the
   /// robot is not stopped (moving, or a reset already running), without a
   /// motion, while a drive with a fault has sent no feedback for longer than
-  /// the feedback-loss threshold (a bus still off, a drive silent), or when the straight approach from where the robot stands
-  /// leaves the workspace. A fault that does not clear ends the reset in
-  /// ResetState::kFailed, still stopped.
+  /// the feedback-loss threshold (a bus still off, a drive silent), or when the straight approach from where the robot
+  /// stands leaves the workspace. A fault that does not clear ends the reset in ResetState::kFailed, still stopped.
   /// @retval kNotReady  not stopped, a reset running, or no motion
   /// @retval kUnavailable  a faulted drive is silent (`arm`: 1..3, 0 for the bus)
   /// @retval kOutsideWorkspace  no straight approach
@@ -128,8 +127,8 @@ class Sequencer {
   std::uint32_t idle_wait_ticks_ = 0;  // ticks since start() without usable feedback
   std::uint32_t enabling_ticks_ = 0;   // ticks spent bringing the drives up
   ResetReport reset_{};
-  std::uint32_t reset_ticks_ = 0;  // ticks of the running reset
-  std::uint32_t clean_ticks_ = 0;  // consecutive ticks of it without any fault
+  std::uint32_t reset_ticks_ = 0;                       // ticks of the running reset
+  std::uint32_t clean_ticks_ = 0;                       // consecutive ticks of it without any fault
   std::array<std::uint32_t, kNumArms> silent_ticks_{};  // consecutive ticks without fresh feedback, per drive
 };
 

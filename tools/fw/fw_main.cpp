@@ -164,8 +164,8 @@ struct FwReport {
   bool operator_stop = false;  // STOP over UDP
   bool completed = false;      // the last flight reached the motion's end
   std::uint64_t motions_started = 0, motions_completed = 0, motions_stopped = 0;
-  std::array<std::uint64_t, kStopReasons> stops{};  // by reason
-  std::uint64_t fault_events = 0;                   // a fault appeared (rising edge of "any drive faulted")
+  std::array<std::uint64_t, kStopReasons> stops{};       // by reason
+  std::uint64_t fault_events = 0;                        // a fault appeared (rising edge of "any drive faulted")
   std::array<std::uint64_t, kFaultKinds> axis_faults{};  // rising edges per drive, summed, by DriveFault
   std::uint64_t resets_accepted = 0, resets_refused = 0, resets_recovered = 0, resets_failed = 0;
   std::uint64_t reset_signals = 0;  // SIGUSR1
@@ -179,10 +179,10 @@ struct Watch {
   ResetState reset = ResetState::kNone;
   bool any_fault = false;
   std::array<DriveFault, kNumArms> fault{};
-  bool in_flight = false;        // a motion started and neither completed nor stopped yet
-  std::uint64_t fault_tick = 0;  // tick of the last fault's appearance (0: none pending)
-  std::uint64_t reset_tick = 0;  // tick the last accepted reset was asked (0: none pending)
-  bool operator_reset = false;   // that reset came from the operator (not a re-flight)
+  bool in_flight = false;          // a motion started and neither completed nor stopped yet
+  std::uint64_t fault_tick = 0;    // tick of the last fault's appearance (0: none pending)
+  std::uint64_t reset_tick = 0;    // tick the last accepted reset was asked (0: none pending)
+  bool operator_reset = false;     // that reset came from the operator (not a re-flight)
   std::uint64_t flight_start = 0;  // tick of the start, or of the last accepted reset
 };
 
@@ -379,23 +379,24 @@ void print_report(const FwReport& r, const ControllerStack& stack, const canopen
   const std::string arm = t.stop_arm != 0 ? ", arm " + std::to_string(t.stop_arm) : "";
   std::printf("%s: %s (stop reason: %s%s)\n", kProg, r.completed ? "motion completed" : "motion not completed",
               to_string(t.stop_reason), arm.c_str());
-  std::printf("  motions: %llu started, %llu completed, %llu stopped; %llu fault(s) seen; resets: %llu accepted, "
-              "%llu refused, %llu recovered, %llu failed\n",
-              static_cast<unsigned long long>(r.motions_started), static_cast<unsigned long long>(r.motions_completed),
-              static_cast<unsigned long long>(r.motions_stopped), static_cast<unsigned long long>(r.fault_events),
-              static_cast<unsigned long long>(r.resets_accepted), static_cast<unsigned long long>(r.resets_refused),
-              static_cast<unsigned long long>(r.resets_recovered), static_cast<unsigned long long>(r.resets_failed));
+  std::printf(
+      "  motions: %llu started, %llu completed, %llu stopped; %llu fault(s) seen; resets: %llu accepted, "
+      "%llu refused, %llu recovered, %llu failed\n",
+      static_cast<unsigned long long>(r.motions_started), static_cast<unsigned long long>(r.motions_completed),
+      static_cast<unsigned long long>(r.motions_stopped), static_cast<unsigned long long>(r.fault_events),
+      static_cast<unsigned long long>(r.resets_accepted), static_cast<unsigned long long>(r.resets_refused),
+      static_cast<unsigned long long>(r.resets_recovered), static_cast<unsigned long long>(r.resets_failed));
   if (r.fault_to_ready.n > 0) {
     std::printf("  recovery: fault to stopped %.0f ms (max %.0f), reset to ready %.0f ms (max %.0f)\n",
                 ms(r.fault_to_stopped.last, period_s), ms(r.fault_to_stopped.max, period_s),
                 ms(r.reset_to_ready.last, period_s), ms(r.reset_to_ready.max, period_s));
   }
-  std::printf("  ticks %llu, timer overruns %llu (%llu periods missed, max lateness %.1f us), tick overruns %llu, "
-              "worst tick %.1f us\n",
-              static_cast<unsigned long long>(r.ticks), static_cast<unsigned long long>(timer.overruns()),
-              static_cast<unsigned long long>(timer.skipped_periods()),
-              static_cast<double>(timer.max_lateness_ns()) / 1000.0, static_cast<unsigned long long>(ss.overruns),
-              static_cast<double>(ss.exec.max_ns) / 1000.0);
+  std::printf(
+      "  ticks %llu, timer overruns %llu (%llu periods missed, max lateness %.1f us), tick overruns %llu, "
+      "worst tick %.1f us\n",
+      static_cast<unsigned long long>(r.ticks), static_cast<unsigned long long>(timer.overruns()),
+      static_cast<unsigned long long>(timer.skipped_periods()), static_cast<double>(timer.max_lateness_ns()) / 1000.0,
+      static_cast<unsigned long long>(ss.overruns), static_cast<double>(ss.exec.max_ns) / 1000.0);
   std::printf("  tracking error (encoders + forward kinematics): max %.3f mm\n", r.max_error_mm);
   std::printf(
       "  bus: %llu frames sent, %llu received, load %.1f %% per cycle (max %.1f %%), %llu malformed, %llu missed "

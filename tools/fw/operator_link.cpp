@@ -15,8 +15,8 @@
 namespace robotenis::tools {
 namespace {
 
-constexpr int kPollMs = 100;            // the receiver looks at quit_ this often
-constexpr int kAnswerWaitMs = 500;      // the loop answers within a tick; this is a dead loop
+constexpr int kPollMs = 100;        // the receiver looks at quit_ this often
+constexpr int kAnswerWaitMs = 500;  // the loop answers within a tick; this is a dead loop
 constexpr int kMaxPort = 65535;
 constexpr std::size_t kQuotedBytes = 16;  // of a bad datagram, quoted in the reply
 
@@ -158,8 +158,8 @@ void OperatorLink::receive_loop() {
     if (poll(&p, 1, kPollMs) <= 0) continue;
     sockaddr_in peer{};
     socklen_t peer_len = sizeof peer;
-    const ssize_t n = recvfrom(fd_, buf.data(), buf.size(), MSG_DONTWAIT | MSG_TRUNC,
-                               reinterpret_cast<sockaddr*>(&peer), &peer_len);
+    const ssize_t n =
+        recvfrom(fd_, buf.data(), buf.size(), MSG_DONTWAIT | MSG_TRUNC, reinterpret_cast<sockaddr*>(&peer), &peer_len);
     if (n < 0) continue;
     // MSG_TRUNC: n is the datagram's real length, even beyond the buffer.
     const auto size = static_cast<std::size_t>(n);

@@ -22,12 +22,12 @@
 #include <poll.h>
 
 #include <array>
-#include <random>
-#include <vector>
 #include <cstdio>
 #include <fstream>
 #include <memory>
+#include <random>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -97,10 +97,10 @@ Result<FaultPlan> parse_fault_plan(const PlantCliOptions& o) {
                       o.fault_every.c_str());
   }
   constexpr double kMinGapS = 0.1, kMaxGapS = 86400.0;
-  ROBOTENIS_ASSIGN_OR_RETURN(f.min_s, config::parse_in_range(o.fault_every.substr(0, comma), "--fault-every (MIN)",
-                                                             kMinGapS, kMaxGapS));
-  ROBOTENIS_ASSIGN_OR_RETURN(f.max_s, config::parse_in_range(o.fault_every.substr(comma + 1), "--fault-every (MAX)",
-                                                             kMinGapS, kMaxGapS));
+  ROBOTENIS_ASSIGN_OR_RETURN(
+      f.min_s, config::parse_in_range(o.fault_every.substr(0, comma), "--fault-every (MIN)", kMinGapS, kMaxGapS));
+  ROBOTENIS_ASSIGN_OR_RETURN(
+      f.max_s, config::parse_in_range(o.fault_every.substr(comma + 1), "--fault-every (MAX)", kMinGapS, kMaxGapS));
   if (f.max_s < f.min_s) {
     return make_error(Status::kInvalidArgument, "--fault-every: MAX %g s is below MIN %g s", f.max_s, f.min_s);
   }
@@ -158,7 +158,9 @@ class FaultInjector {
 
  private:
   static constexpr std::size_t kReserve = 4096;
-  double gap() { return plan_.min_s + (plan_.max_s - plan_.min_s) * std::uniform_real_distribution<double>(0, 1)(rng_); }
+  double gap() {
+    return plan_.min_s + (plan_.max_s - plan_.min_s) * std::uniform_real_distribution<double>(0, 1)(rng_);
+  }
   FaultPlan plan_;
   std::mt19937_64 rng_;
   double next_s_ = -1.0;
