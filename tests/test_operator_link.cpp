@@ -215,7 +215,7 @@ TEST(OperatorLink, ThePeriodicLoopServesCommandsAndEndsOnSigterm) {
     if ((*link)->take(c)) {
       if (c == OperatorCommand::kStatus) ++statuses;
       char answer[64];
-      std::snprintf(answer, sizeof answer, "OK tick %llu", static_cast<unsigned long long>(ticks));
+      (void)std::snprintf(answer, sizeof answer, "OK tick %llu", static_cast<unsigned long long>(ticks));
       (*link)->answer(answer);
     }
   }

@@ -224,10 +224,15 @@ void end_nest(nlmsghdr* h, rtattr* a) {
                                            reinterpret_cast<unsigned char*>(a));
 }
 
+// Room for the restart request (header, ifinfomsg, four attributes) and for the kernel's answer.
+constexpr std::size_t kNetlinkRequestBytes = 256;
+constexpr std::size_t kNetlinkReplyBytes = 512;
+constexpr char kCanKind[] = "can";
+
 // `ip link set IFACE type can restart`: RTM_NEWLINK, IFLA_LINKINFO { IFLA_INFO_KIND "can",
 // IFLA_INFO_DATA { IFLA_CAN_RESTART 1 } }. 0, or the errno the kernel answered.
 int request_can_restart(unsigned int ifindex) {
-  alignas(nlmsghdr) unsigned char buf[256]{};
+  alignas(nlmsghdr) unsigned char buf[kNetlinkRequestBytes]{};
   auto* h = reinterpret_cast<nlmsghdr*>(buf);
   h->nlmsg_len = NLMSG_LENGTH(sizeof(ifinfomsg));
   h->nlmsg_type = RTM_NEWLINK;
@@ -237,7 +242,7 @@ int request_can_restart(unsigned int ifindex) {
   ifi->ifi_index = static_cast<int>(ifindex);
   const std::uint32_t one = 1;
   rtattr* info = add_attr(h, sizeof buf, IFLA_LINKINFO, nullptr, 0);
-  (void)add_attr(h, sizeof buf, IFLA_INFO_KIND, "can", 4);
+  (void)add_attr(h, sizeof buf, IFLA_INFO_KIND, kCanKind, sizeof kCanKind);
   rtattr* data = add_attr(h, sizeof buf, IFLA_INFO_DATA, nullptr, 0);
   (void)add_attr(h, sizeof buf, IFLA_CAN_RESTART, &one, sizeof one);
   end_nest(h, data);
@@ -252,7 +257,7 @@ int request_can_restart(unsigned int ifindex) {
   if (sendto(fd, buf, h->nlmsg_len, 0, reinterpret_cast<const sockaddr*>(&kernel), sizeof kernel) < 0) {
     result = errno;
   } else {
-    alignas(nlmsghdr) unsigned char reply[512]{};
+    alignas(nlmsghdr) unsigned char reply[kNetlinkReplyBytes]{};
     const ssize_t n = recv(fd, reply, sizeof reply, 0);
     const auto* r = reinterpret_cast<const nlmsghdr*>(reply);
     if (n < 0) {

@@ -268,26 +268,26 @@ void do_reset(Controller& c, std::uint64_t tick, bool by_operator, Watch& w, FwR
   const Result<void> res = c.reset();
   if (!res.ok()) {
     if (by_operator) ++r.resets_refused;
-    std::snprintf(out, n, "ERR %s", res.error().context.data());
+    (void)std::snprintf(out, n, "ERR %s", res.error().context.data());
     return;
   }
   if (by_operator) ++r.resets_accepted;
   w.reset_tick = tick;
   w.flight_start = tick;
   w.operator_reset = by_operator;
-  std::snprintf(out, n, "OK reset: resetting the drives' faults, then the motion again from the approach");
+  (void)std::snprintf(out, n, "OK reset: resetting the drives' faults, then the motion again from the approach");
 }
 
 void status_text(const Controller& c, const FwReport& r, char* out, std::size_t n) {
   const ControllerTelemetry& t = c.telemetry();
-  std::snprintf(out, n,
-                "OK mode=%s stop_reason=%s arm=%d reset=%s motions=%llu completed=%llu stopped=%llu faults=%llu "
-                "resets=%llu refused=%llu",
-                to_string(c.mode()), to_string(t.stop_reason), t.stop_arm, to_string(c.reset_report().state),
-                static_cast<unsigned long long>(r.motions_started),
-                static_cast<unsigned long long>(r.motions_completed),
-                static_cast<unsigned long long>(r.motions_stopped), static_cast<unsigned long long>(r.fault_events),
-                static_cast<unsigned long long>(r.resets_accepted), static_cast<unsigned long long>(r.resets_refused));
+  (void)std::snprintf(
+      out, n,
+      "OK mode=%s stop_reason=%s arm=%d reset=%s motions=%llu completed=%llu stopped=%llu faults=%llu "
+      "resets=%llu refused=%llu",
+      to_string(c.mode()), to_string(t.stop_reason), t.stop_arm, to_string(c.reset_report().state),
+      static_cast<unsigned long long>(r.motions_started), static_cast<unsigned long long>(r.motions_completed),
+      static_cast<unsigned long long>(r.motions_stopped), static_cast<unsigned long long>(r.fault_events),
+      static_cast<unsigned long long>(r.resets_accepted), static_cast<unsigned long long>(r.resets_refused));
 }
 
 /// The operator's commands of this tick: SIGUSR1, then the UDP mailbox (one a tick).
@@ -305,7 +305,7 @@ void serve_operator(Controller& c, tools::OperatorLink* link, std::uint64_t tick
     case tools::OperatorCommand::kStop:
       r.operator_stop = true;
       c.request_stop(StopReason::kOperatorStop);
-      std::snprintf(answer, sizeof answer, "OK stop: mode %s", to_string(c.mode()));
+      (void)std::snprintf(answer, sizeof answer, "OK stop: mode %s", to_string(c.mode()));
       break;
     case tools::OperatorCommand::kStatus:
     case tools::OperatorCommand::kNone: status_text(c, r, answer, sizeof answer); break;

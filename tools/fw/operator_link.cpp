@@ -34,7 +34,7 @@ std::string quoted(const char* data, std::size_t size) {
       s += static_cast<char>(c);
     } else {
       char hex[8];
-      std::snprintf(hex, sizeof hex, "\\x%02x", c);
+      (void)std::snprintf(hex, sizeof hex, "\\x%02x", c);
       s += hex;
     }
   }
@@ -111,7 +111,7 @@ bool OperatorLink::take(OperatorCommand& cmd) {
 }
 
 void OperatorLink::answer(const char* text) {
-  std::snprintf(answer_.data(), answer_.size(), "%s", text);
+  (void)std::snprintf(answer_.data(), answer_.size(), "%s", text);
   done_seq_.store(taken_seq_.load(std::memory_order_relaxed), std::memory_order_release);
 }
 
