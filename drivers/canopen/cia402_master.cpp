@@ -359,6 +359,9 @@ void Cia402Master::on_emcy(const can::Frame& f, Node* n) {
     return;
   }
   ++stats_.emcy_received;
+  if (e.error_code != 0) {
+    ++stats_.emcy_faults;
+  }
   n->status.last_emcy_code = e.error_code;
   if (e.error_code != 0 && !stopped_) {
     latch(*n, DriveFault::kDriveFault, e.error_code);

@@ -136,6 +136,7 @@ struct MasterStats {
   std::uint64_t missed_tpdo = 0;     // axis-cycles without TPDO1 while operational
   std::uint64_t start_timeouts = 0;  // nodes started that sent no TPDO1 in time
   std::uint64_t emcy_received = 0;   // every EMCY, error resets (code 0) included
+  std::uint64_t emcy_faults = 0;     // of them, those reporting a fault (code not 0)
   std::uint64_t heartbeats_received = 0;
   std::uint64_t unexpected_bootups = 0;  // a node restarted while configured
   std::uint64_t heartbeat_timeouts = 0;

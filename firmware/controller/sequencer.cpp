@@ -246,17 +246,15 @@ const char* to_string(ResetState s) {
 }
 
 Result<void> Sequencer::check_approach(const Vec3& from_m) const {
-  if (!kin_.inverse(from_m).ok()) {
-    return make_error(Status::kOutsideWorkspace, "the robot stands where no arm pose reaches");
-  }
   const Vec3 to = motion_->segment(0).start();
-  // The point where the robot stands may lie in the stop's margin outside the
-  // workspace box; every later point of the line must pass every setpoint check.
-  for (int k = 1; k <= kApproachCheckPoints; ++k) {
+  // Where the robot stands may lie in the stop's margin outside the workspace
+  // box: the line back must be reachable with every joint within its limits.
+  for (int k = 0; k <= kApproachCheckPoints; ++k) {
     const Vec3 p = from_m + (to - from_m) * (static_cast<double>(k) / kApproachCheckPoints);
-    const Result<Vec3> alpha = kin_.inverse_checked(p);
-    if (!alpha.ok()) {
-      const Error& e = alpha.error();
+    const Result<Vec3> alpha = kin_.inverse(p);
+    const Result<void> limits = alpha.ok() ? kin_.check_joint_limits(*alpha) : Result<void>{};
+    if (!alpha.ok() || !limits.ok()) {
+      const Error& e = alpha.ok() ? limits.error() : alpha.error();
       return make_error(
           Status::kOutsideWorkspace,
           "no straight approach from (%.3f, %.3f, %.3f) m to the motion's start: %s at (%.3f, %.3f, %.3f) m",

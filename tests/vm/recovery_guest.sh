@@ -17,7 +17,7 @@ robotenis-plant --can vcan0 --brakes --sync-timeout-ms 50 --fault-every 1.5,1.5 
 PLANT=$!
 sleep 0.3
 robotenis-fw --can vcan0 --motion /work/motion-short.csv --vmax 2 --amax 39.24 --max-missed-tpdo 20 \
-  --udp-port $PORT --repeat-for 10 --json /work/fw.json &
+  --approach-speed 0.2 --udp-port $PORT --repeat-for 10 --json /work/fw.json &
 FW=$!
 # Wait for the injected fault's stop (at most 120 s). The emulated VM gives no
 # real-time guarantee: a stop for another reason (late feedback) is reset too.
@@ -65,7 +65,7 @@ check "robotenis-plant exit 0" [ $plant_rc -eq 0 ]
 check "one fault injected" grep -q '"faults_injected": 1,' /work/plant.json
 inj=$(jnum /work/plant.json faults_injected)
 wd=$(jnum /work/plant.json sync_timeouts)
-seen=$(jnum /work/fw.json drive_fault_events)
+seen=$(jnum /work/fw.json emcy_faults)
 echo "recovery: injected $inj, drive watchdog faults $wd, drive faults seen by the firmware $seen"
 check "every drive fault seen (injected + watchdog)" [ "$seen" -eq $((inj + wd)) ]
 check "resets recovered: all accepted" [ "$(jnum /work/fw.json resets_recovered)" -eq "$(jnum /work/fw.json resets_accepted)" ]

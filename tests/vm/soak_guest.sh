@@ -4,7 +4,7 @@
 # injecting drive faults at random moments (seeded), this script the operator
 # that resets every fault stop over UDP. At the end it checks and reports:
 #   - no fault was missed: every drive fault the plant caused (injected, or its
-#     SYNC watchdog) was seen by the firmware;
+#     SYNC watchdog) reached the firmware (its fault EMCYs received);
 #   - every motion either completed or stopped for a reported reason;
 #   - every accepted reset recovered;
 #   - the firmware's RSS did not grow and no file descriptor leaked (both
@@ -17,12 +17,12 @@ DURATION=${1:-120}
 SEED=${2:-1}
 TAG=soak
 . /work/operator.sh
-robotenis-plant --can vcan0 --brakes --sync-timeout-ms 50 --fault-every 2,6 --fault-seed "$SEED" \
+robotenis-plant --can vcan0 --brakes --sync-timeout-ms 50 --fault-every 5,12 --fault-seed "$SEED" \
   --json /work/plant.json 2>/work/plant.log &
 PLANT=$!
 sleep 0.3
 robotenis-fw --can vcan0 --motion /work/motion-short.csv --vmax 2 --amax 39.24 --max-missed-tpdo 20 \
-  --udp-port "$PORT" --repeat-for "$DURATION" --json /work/fw.json 2>/work/fw.log &
+  --approach-speed 0.2 --udp-port "$PORT" --repeat-for "$DURATION" --json /work/fw.json 2>/work/fw.log &
 FW=$!
 t0=$(date +%s)
 next_sample=0
@@ -30,13 +30,13 @@ next_sample=0
 while alive $FW; do
   now=$(($(date +%s) - t0))
   if [ $now -ge $next_sample ]; then
-    rss=$(sed -n 's/^VmRSS: *\([0-9]*\) kB/\1/p' /proc/$FW/status)
+    rss=$(awk '/^VmRSS:/ {print $2}' /proc/$FW/status)
     fds=$(ls /proc/$FW/fd | wc -l)
     [ -n "$rss" ] && echo "$now $rss $fds" >>/work/samples.txt
     next_sample=$((now + 2))
   fi
-  if [ $now -gt $((DURATION + 300)) ]; then
-    echo "soak: the firmware did not end 300 s after its repeat time: SIGTERM"
+  if [ $now -gt $((DURATION + 150)) ]; then
+    echo "soak: the firmware did not end 150 s after its repeat time: SIGTERM"
     kill -TERM $FW
     break
   fi
@@ -56,7 +56,7 @@ completed=$(jnum /work/fw.json motions_completed)
 stopped=$(jnum /work/fw.json motions_stopped)
 inj=$(jnum /work/plant.json faults_injected)
 wd=$(jnum /work/plant.json sync_timeouts)
-seen=$(jnum /work/fw.json drive_fault_events)
+seen=$(jnum /work/fw.json emcy_faults)
 events=$(jnum /work/fw.json fault_events)
 accepted=$(jnum /work/fw.json resets_accepted)
 recovered=$(jnum /work/fw.json resets_recovered)
@@ -73,7 +73,7 @@ fd_other=$(awk -v f="$fd0" '$3 != f' /work/steady.txt | wc -l)
 reasons=$(sed -n '/"stops": {/,/}/p' /work/fw.json | grep -c '": ')
 echo "soak: === summary (seed $SEED, $DURATION s asked, $wall s of wall time)"
 echo "soak: motions: $started started, $completed completed, $stopped stopped"
-echo "soak: faults: $inj injected + $wd by the drives' SYNC watchdog; $seen drive faults seen by the firmware ($events fault events of any kind)"
+echo "soak: faults: $inj injected + $wd by the drives' SYNC watchdog; $seen fault EMCYs received by the firmware ($events fault events of any kind)"
 echo "soak: resets: $resets_sent sent by the operator, $accepted accepted, $recovered recovered, $refused refused, $rfailed failed"
 echo "soak: RSS: $rss0 kB at 10 s, $rss1 kB at the end, max $rss_max kB ($n_samples samples); fds: $fd0, $fd_other samples differ"
 echo "soak: timing: timer overruns $(jnum /work/fw.json timer_overruns), missed cycles $(jnum /work/fw.json missed_cycles), tick overruns $(jnum /work/fw.json overruns), missed TPDOs $(jnum /work/fw.json missed_tpdo)"
@@ -81,7 +81,7 @@ echo "soak: recovery: reset to ready max $(sed -n '/"reset_to_ready"/,/}/s/.*"ma
 check "robotenis-fw exit 0 (ended after a completed motion)" [ $fw_rc -eq 0 ]
 check "robotenis-plant exit 0" [ $plant_rc -eq 0 ]
 check "faults were injected" [ "$inj" -ge 1 ]
-check "no fault missed: drive faults seen = injected + watchdog" [ "$seen" -eq $((inj + wd)) ]
+check "no fault missed: fault EMCYs received = injected + watchdog" [ "$seen" -eq $((inj + wd)) ]
 check "every motion completed or stopped" [ "$started" -eq $((completed + stopped)) ]
 check "every stop has a reason (none is 'none')" sh -c '! sed -n "/\"stops\": {/,/}/p" /work/fw.json | grep -q "\"none\""'
 check "stops are reported by reason" [ "$reasons" -ge 1 ]

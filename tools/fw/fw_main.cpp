@@ -5,7 +5,7 @@
 //   robotenis-fw --can IFACE [--motion FILE] [--vmax V] [--amax A] [--robot FILE.toml]
 //                [--control ffpd|ffpd-vel|pd] [--model full|lumped|massless]
 //                [--priority N] [--cpu N] [--json FILE] [--fail-above-mm E] [--max-missed-tpdo N]
-//                [--udp-port P] [--udp-address A] [--repeat-for S] [--exit-on-fault]
+//                [--udp-port P] [--udp-address A] [--repeat-for S] [--approach-speed V] [--exit-on-fault]
 //
 // The motion is flown once; the process then ends (status 0). With
 // --repeat-for S it is flown again and again, back to back, for S seconds.
@@ -73,6 +73,7 @@ struct FwOptions {
   int udp_port = -1;  // -1: no UDP link
   std::string udp_address = "127.0.0.1";
   std::string repeat_for = "0";
+  std::string approach_speed = "0.05";
   bool exit_on_fault = false;
 };
 
@@ -93,6 +94,9 @@ Result<ControllerConfig> controller_config(const FwOptions& o) {
     return make_error(Status::kInvalidArgument, "--max-missed-tpdo: must be in 1..1000");
   }
   cfg.supervision.feedback_timeout_ticks = static_cast<std::uint32_t>(o.max_missed);
+  constexpr double kMinApproach = 0.01, kMaxApproach = 0.5;  // [m/s]
+  ROBOTENIS_ASSIGN_OR_RETURN(cfg.approach_speed_m_s,
+                             config::parse_in_range(o.approach_speed, "--approach-speed", kMinApproach, kMaxApproach));
   return cfg;
 }
 
@@ -321,7 +325,7 @@ struct Loop {
   tools::OperatorLink* link;
   DeltaKinematics kin;
   std::uint64_t single_flight_ticks;  // without --repeat-for: give up after this many ticks
-  std::uint64_t repeat_ticks;         // with --repeat-for: fly again until this tick
+  std::uint64_t repeat_until_ns;      // with --repeat-for: fly again until this time (monotonic), 0: once
   bool exit_on_fault;
 };
 
@@ -333,7 +337,7 @@ bool run_over(Loop& L, std::uint64_t tick, Watch& w, FwReport& r) {
   if (r.signalled) return stopped || c.mode() == SequencerMode::kIdle;
   if (!stopped) return tick >= w.flight_start + L.single_flight_ticks;  // a flight that never ends
   const StopReason why = c.telemetry().stop_reason;
-  if (why == StopReason::kFinished && tick < L.repeat_ticks) {
+  if (why == StopReason::kFinished && platform::monotonic_now_ns() < L.repeat_until_ns) {
     char answer[tools::kMaxAnswerBytes];
     do_reset(c, tick, false, w, r, answer, sizeof answer);  // the next flight, back to back
     return false;
@@ -450,6 +454,7 @@ Result<void> write_json(const std::string& path, const FwReport& r, const Contro
       {"resets_failed", r.resets_failed},
       {"reset_signals", r.reset_signals},
       {"fault_resets_sent", ms_.fault_resets_sent},
+      {"emcy_faults", ms_.emcy_faults},
       {"fault_to_stopped", span_json(r.fault_to_stopped, period_s)},
       {"reset_to_ready", span_json(r.reset_to_ready, period_s)},
       {"fault_to_ready", span_json(r.fault_to_ready, period_s)},
@@ -526,7 +531,7 @@ Result<int> run(const FwOptions& o) {
             link->get(),
             DeltaKinematics(s.params),
             static_cast<std::uint64_t>((motion.duration_s() + kRunMarginS) / period),
-            static_cast<std::uint64_t>(s.repeat_for_s / period),
+            s.repeat_for_s > 0.0 ? platform::monotonic_now_ns() + static_cast<std::uint64_t>(s.repeat_for_s * 1e9) : 0,
             o.exit_on_fault};
   const FwReport r = fly(loop);
   // The drives are disabled by the controlled stop already; a refused NMT stop changes nothing for the robot.
@@ -565,6 +570,8 @@ int program(int argc, char** argv) {
   app.add_option("--udp-port", o.udp_port, "take operator commands (RESET, STOP, STATUS) on this UDP port");
   app.add_option("--udp-address", o.udp_address, "the address the UDP port is bound to (default 127.0.0.1)");
   app.add_option("--repeat-for", o.repeat_for, "fly the motion again and again, back to back, for S seconds");
+  app.add_option("--approach-speed", o.approach_speed,
+                 "speed of the approach to the motion's start, after a reset too [m/s] (0.01..0.5, default 0.05)");
   app.add_flag("--exit-on-fault", o.exit_on_fault, "end at a fault stop (exit 3) instead of waiting for RESET");
   return tools::run_cli(app, argc, argv, kProg, [&] { return run(o); });
 }
