@@ -18,6 +18,7 @@
 #include "drivers/canopen/codec.hpp"
 #include "host_sim/drive_side.hpp"
 #include "scheduler/clock.hpp"
+#include "support/alloc_counter.hpp"
 #include "system/controller_stack.hpp"
 
 #include <CppUTest/TestHarness.h>
@@ -265,4 +266,22 @@ TEST(Recovery, ResetAfterACompletedMotionFliesItAgain) {
     CHECK(b.run_to(SequencerMode::kStopped, kTicks));
   }
   CHECK_EQUAL(2U, b.controller().reset_report().resets);
+}
+
+TEST(Recovery, TheStopTheResetAndTheNextFlightAllocateNothing) {
+  Bench b;
+  CHECK(run_into_motion(b));
+  // From the fault to the end of the next flight, every tick of the controller,
+  // the master, the bus and the simulated drives, and the reset itself.
+  test::AllocCounter::arm();
+  b.drive(2).inject_fault(kOverCurrent);
+  const bool stopped = b.run_to(SequencerMode::kStopped, kTicks);
+  const bool reset = b.controller().reset().ok();
+  const bool done = b.run_to(SequencerMode::kDone, kTicks);
+  test::AllocCounter::disarm();
+  CHECK(stopped);
+  CHECK(reset);
+  CHECK(done);
+  CHECK_EQUAL(1U, b.controller().reset_report().resets);
+  CHECK_EQUAL(0U, test::AllocCounter::count());
 }
