@@ -22,14 +22,14 @@ FW=$!
 # Wait for the injected fault's stop (at most 120 s). The emulated VM gives no
 # real-time guarantee: a stop for another reason (late feedback) is reset too.
 i=0
-while [ $i -lt 600 ]; do
+while [ $i -lt 120 ]; do
   s=$(status)
   case "$s" in
     *"mode=stopped stop_reason=drive fault"*) break ;;
     *"mode=stopped"*"reset=resetting"*) ;;
     *"mode=stopped"*) echo "$s"; robotenis-fwcmd --port $PORT RESET; other_stops=$((other_stops + 1)) ;;
   esac
-  sleep 0.2; i=$((i + 1))
+  sleep 1; i=$((i + 1))
 done
 echo "$s" | tee /work/status1.txt
 echo "recovery: $other_stops stop(s) for other reasons, reset before the fault"
@@ -51,9 +51,9 @@ check "the reset was taken (STATUS counts it)" grep -q "resets=1 " /work/status3
 # until then the operator resets any stop the VM's timing causes (a heartbeat or
 # a feedback late by tens of ms: the emulated CPU gives no real-time guarantee).
 i=0
-while alive $FW && [ $i -lt 750 ]; do
+while alive $FW && [ $i -lt 150 ]; do
   operate >/dev/null
-  sleep 0.2; i=$((i + 1))
+  sleep 1; i=$((i + 1))
 done
 alive $FW && kill -TERM $FW
 wait $FW; fw_rc=$?

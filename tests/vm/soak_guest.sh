@@ -8,7 +8,7 @@
 #   - every motion either completed or stopped for a reported reason;
 #   - every accepted reset recovered;
 #   - the firmware's RSS did not grow and no file descriptor leaked (both
-#     sampled from /proc/PID every 2 s, from the first sample after 10 s on);
+#     sampled from /proc/PID every 5 s, from the first sample after 10 s on);
 #   - the overrun and missed-cycle counts (reported, not bounded: the VM's CPU
 #     is emulated and gives no real-time guarantee).
 # Usage: soak_guest.sh DURATION SEED
@@ -26,22 +26,26 @@ robotenis-fw --can vcan0 --motion /work/motion-short.csv --vmax 2 --amax 39.24 -
 FW=$!
 t0=$(date +%s)
 next_sample=0
+signals=0
 : >/work/samples.txt
+# The operator: SIGUSR1 (RESET) once a second, the shell's own kill (no process
+# to start: the emulated CPU is the firmware's). A reset while the robot flies
+# is refused and counted (resets_refused); at a stop it recovers the robot.
 while alive $FW; do
   now=$(($(date +%s) - t0))
   if [ $now -ge $next_sample ]; then
     rss=$(awk '/^VmRSS:/ {print $2}' /proc/$FW/status)
     fds=$(ls /proc/$FW/fd | wc -l)
     [ -n "$rss" ] && echo "$now $rss $fds" >>/work/samples.txt
-    next_sample=$((now + 2))
+    next_sample=$((now + 5))
   fi
   if [ $now -gt $((DURATION + 150)) ]; then
     echo "soak: the firmware did not end 150 s after its repeat time: SIGTERM"
     kill -TERM $FW
     break
   fi
-  operate >/dev/null
-  sleep 0.2
+  kill -USR1 $FW 2>/dev/null && signals=$((signals + 1))
+  sleep 1
 done
 wait $FW; fw_rc=$?
 kill -TERM $PLANT; wait $PLANT; plant_rc=$?
@@ -74,7 +78,7 @@ reasons=$(sed -n '/"stops": {/,/}/p' /work/fw.json | grep -c '": ')
 echo "soak: === summary (seed $SEED, $DURATION s asked, $wall s of wall time)"
 echo "soak: motions: $started started, $completed completed, $stopped stopped"
 echo "soak: faults: $inj injected + $wd by the drives' SYNC watchdog; $seen fault EMCYs received by the firmware ($events fault events of any kind)"
-echo "soak: resets: $resets_sent sent by the operator, $accepted accepted, $recovered recovered, $refused refused, $rfailed failed"
+echo "soak: resets: $signals SIGUSR1 sent by the operator, $accepted accepted, $recovered recovered, $refused refused, $rfailed failed"
 echo "soak: RSS: $rss0 kB at 10 s, $rss1 kB at the end, max $rss_max kB ($n_samples samples); fds: $fd0, $fd_other samples differ"
 echo "soak: timing: timer overruns $(jnum /work/fw.json timer_overruns), missed cycles $(jnum /work/fw.json missed_cycles), tick overruns $(jnum /work/fw.json overruns), missed TPDOs $(jnum /work/fw.json missed_tpdo)"
 echo "soak: recovery: reset to ready max $(sed -n '/"reset_to_ready"/,/}/s/.*"max_ms": \([0-9.]*\).*/\1/p' /work/fw.json) ms, fault to stopped max $(sed -n '/"fault_to_stopped"/,/}/s/.*"max_ms": \([0-9.]*\).*/\1/p' /work/fw.json) ms"
