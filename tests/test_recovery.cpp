@@ -6,6 +6,7 @@
 // The end of each flight is checked on the plant's own state (where the
 // platform really is), not on the controller's view of it.
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <memory>
@@ -107,7 +108,7 @@ class Bench {
   }
 
  private:
-  std::uint64_t period_us() const { return static_cast<std::uint64_t>(params_.control_period_s * 1e6 + 0.5); }
+  std::uint64_t period_us() const { return static_cast<std::uint64_t>(std::llround(params_.control_period_s * 1e6)); }
 
   RobotParams params_{};
   std::unique_ptr<can::MemoryBus> bus_;

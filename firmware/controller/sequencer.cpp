@@ -346,7 +346,7 @@ void Sequencer::on_stopped(TickSignals& pins) {
   if (static_cast<double>(reset_ticks_) * period_ >= kResetTimeout_s) {
     pins.fault_reset = false;
     reset_.state = ResetState::kFailed;
-    reset_.arm = arm < 0 ? 0 : arm;
+    reset_.arm = arm < 0 ? std::int16_t{0} : arm;
     reset_.fault = fault;
     reset_.ticks = reset_ticks_;
   }
