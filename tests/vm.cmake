@@ -1,5 +1,7 @@
 # robotenis-fw and robotenis-plant as two processes on vcan0, inside the VM of
 # tests/vm/run_vm.sh (a real Linux CAN stack; the build machine's kernel has none).
+# Both firmware runs end at a fault stop (--exit-on-fault) instead of waiting for
+# the operator's RESET (the recovery has its own test below).
 #  1. the plant in the background; the firmware flies a short motion to completion
 #     with a tracking error under 5 mm (measured by the firmware from the encoders),
 #     then SIGTERM ends the plant (exit 0). The VM's CPU is emulated (TCG) and
@@ -18,10 +20,10 @@ if(TARGET robotenis-fw AND TARGET robotenis-plant)
     FILES ${CMAKE_CURRENT_SOURCE_DIR}/vm/motion-short.csv
     COMMANDS $<TARGET_FILE:robotenis-plant> --can vcan0 --sync-timeout-ms 50 &
              --next $<TARGET_FILE:robotenis-fw> --can vcan0 --motion /work/motion-short.csv --vmax 2 --amax 39.24
-                    --fail-above-mm 5 --max-missed-tpdo 20 --json /work/fw.json
+                    --fail-above-mm 5 --max-missed-tpdo 20 --exit-on-fault --json /work/fw.json
              --next kill -TERM $BG1
              --next $<TARGET_FILE:robotenis-plant> --can vcan0 --sync-timeout-ms 50 --duration 6 --json /work/plant2.json &
-             --next $<TARGET_FILE:robotenis-fw> --can vcan0 --max-missed-tpdo 20 --json /work/fw2.json &
+             --next $<TARGET_FILE:robotenis-fw> --can vcan0 --max-missed-tpdo 20 --exit-on-fault --json /work/fw2.json &
              --next sleep 1.5
              --next kill -TERM $BG3
              --next sleep 5.5
