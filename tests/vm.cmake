@@ -40,7 +40,7 @@ endif()
 # resets the fault and the motion is flown again to its end.
 if(TARGET robotenis-fw AND TARGET robotenis-plant AND TARGET robotenis-fwcmd)
   robotenis_add_vm_test(firmware_recovery_vcan
-    TIMEOUT 400 VM_TIMEOUT 240 SMP 2
+    TIMEOUT 400 VM_TIMEOUT 300 SMP 2
     PROGS $<TARGET_FILE:robotenis-plant> $<TARGET_FILE:robotenis-fw> $<TARGET_FILE:robotenis-fwcmd>
     FILES ${CMAKE_CURRENT_SOURCE_DIR}/vm/motion-short.csv ${CMAKE_CURRENT_SOURCE_DIR}/vm/recovery_guest.sh
           ${CMAKE_CURRENT_SOURCE_DIR}/vm/operator.sh

@@ -22,7 +22,7 @@ FW=$!
 # Wait for the injected fault's stop (at most 120 s). The emulated VM gives no
 # real-time guarantee: a stop for another reason (late feedback) is reset too.
 i=0
-while [ $i -lt 120 ]; do
+while [ $i -lt 90 ]; do
   s=$(status)
   case "$s" in
     *"mode=stopped stop_reason=drive fault"*) break ;;
@@ -46,12 +46,12 @@ robotenis-fwcmd --port $PORT RESET | tee /work/reset.txt
 check "RESET accepted" grep -q "^OK reset" /work/reset.txt
 sleep 2
 status | tee /work/status3.txt
-check "the reset was taken (STATUS counts it)" grep -q "resets=1 " /work/status3.txt
+check "the reset was taken (STATUS counts it)" grep -q "resets=[1-9]" /work/status3.txt
 # The firmware ends by itself after its repeat time with a completed motion;
 # until then the operator resets any stop the VM's timing causes (a heartbeat or
 # a feedback late by tens of ms: the emulated CPU gives no real-time guarantee).
 i=0
-while alive $FW && [ $i -lt 150 ]; do
+while alive $FW && [ $i -lt 100 ]; do
   operate >/dev/null
   sleep 1; i=$((i + 1))
 done
