@@ -11,6 +11,7 @@ endif()
 
 option(ROBOTENIS_WERROR "Treat warnings as errors" OFF)
 option(ROBOTENIS_SANITIZE "Build with AddressSanitizer and UBSan (host only)" OFF)
+option(ROBOTENIS_TSAN "Build with ThreadSanitizer (host only; make tsan)" OFF)
 option(ROBOTENIS_BUILD_TESTS "Build the CppUTest suites" ON)
 option(ROBOTENIS_FUZZ "Build the libFuzzer harnesses (clang; tests/fuzz.cmake)" OFF)
 
@@ -48,6 +49,13 @@ endif()
 if(ROBOTENIS_FUZZ)
   # Coverage feedback for libFuzzer in every library the harnesses reach.
   add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+if(ROBOTENIS_TSAN)
+  if(ROBOTENIS_SANITIZE)
+    message(FATAL_ERROR "ROBOTENIS_TSAN and ROBOTENIS_SANITIZE exclude each other (one sanitizer runtime a build)")
+  endif()
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer -UNDEBUG)
+  add_link_options(-fsanitize=thread)
 endif()
 
 # The layers, each including only from the ones before it (tools/check_layers.sh):

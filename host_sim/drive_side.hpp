@@ -146,6 +146,7 @@ class SimulatedRobot {
 struct PlantPeerOptions {
   std::uint64_t quick_stop_time_us = 100000;  // quick stop ramp of a drive
   std::uint64_t sync_timeout_us = 10000;      // a drive without SYNC this long in Operation enabled faults
+  bool brakes = false;                        // holding brakes: the arms are held while no drive is enabled
 };
 
 class PlantPeer {
@@ -163,6 +164,7 @@ class PlantPeer {
 
   const Plant& plant() const { return *plant_; }
   const SimulatedDriveBus& drives() const { return *drives_; }
+  SimulatedDriveBus& drives() { return *drives_; }  // fault injection (robotenis-plant --inject-*)
   std::uint64_t periods() const { return periods_; }
 
  private:
@@ -172,6 +174,7 @@ class PlantPeer {
   std::unique_ptr<SimulatedDriveBus> drives_;
   std::uint64_t syncs_seen_ = 0;
   std::uint64_t periods_ = 0;
+  bool brakes_ = false;
 };
 
 }  // namespace robotenis::host_sim

@@ -1,6 +1,7 @@
 #include "controller/sequencer.hpp"
 
 #include <cmath>
+#include <cstdint>
 
 namespace robotenis {
 namespace {
@@ -135,6 +136,7 @@ void Sequencer::supervise_excursion(TickSignals& pins) {
 }
 
 void Sequencer::update(TickSignals& pins) {
+  note_feedback(pins);
   supervise_excursion(pins);
   const bool expect_enabled = mode_ == SequencerMode::kApproach || mode_ == SequencerMode::kHolding ||
                               mode_ == SequencerMode::kMotion || mode_ == SequencerMode::kDone;
@@ -152,8 +154,8 @@ void Sequencer::update(TickSignals& pins) {
     case SequencerMode::kHolding: on_holding(pins); break;
     case SequencerMode::kMotion: on_motion(pins); break;
     case SequencerMode::kStopping: on_stopping(pins); break;
-    case SequencerMode::kDone:
-    case SequencerMode::kStopped: break;
+    case SequencerMode::kStopped: on_stopped(pins); break;
+    case SequencerMode::kDone: break;
   }
   publish(pins);
 }
@@ -303,6 +305,123 @@ void Sequencer::publish(TickSignals& pins) const {
   pins.following_path = out == DriveOutput::kClosedLoop && plan_.kind != ReferenceKind::kNone;
   pins.stop_reason = reason_;
   pins.stop_arm = arm_;
+}
+
+const char* to_string(ResetState s) {
+  switch (s) {
+    case ResetState::kNone: return "none";
+    case ResetState::kResetting: return "resetting";
+    case ResetState::kRecovered: return "recovered";
+    case ResetState::kFailed: return "failed";
+  }
+  return "unknown";
+}
+
+Result<void> Sequencer::check_approach(const Vec3& from_m) const {
+  const Vec3 to = motion_->segment(0).start();
+  // Where the robot stands may lie in the stop's margin outside the workspace
+  // box: the line back must be reachable with every joint within its limits.
+  for (int k = 0; k <= kApproachCheckPoints; ++k) {
+    const Vec3 p = from_m + (to - from_m) * (static_cast<double>(k) / kApproachCheckPoints);
+    const Result<Vec3> alpha = kin_.inverse(p);
+    const Result<void> limits = alpha.ok() ? kin_.check_joint_limits(*alpha) : Result<void>{};
+    if (!alpha.ok() || !limits.ok()) {
+      const Error& e = alpha.ok() ? limits.error() : alpha.error();
+      return make_error(
+          Status::kOutsideWorkspace,
+          "no straight approach from (%.3f, %.3f, %.3f) m to the motion's start: %s at (%.3f, %.3f, %.3f) m",
+          from_m.x(), from_m.y(), from_m.z(), e.context[0] != '\0' ? e.context.data() : e.what, p.x(), p.y(), p.z());
+    }
+  }
+  return {};
+}
+
+Result<void> Sequencer::request_reset(const TickSignals& pins) {
+  if (motion_ == nullptr) return make_error(Status::kNotReady, "reset refused: no motion loaded");
+  if (mode_ != SequencerMode::kStopped) {
+    return make_error(Status::kNotReady, "reset refused: the robot is not stopped (mode %s)", to_string(mode_));
+  }
+  if (reset_.state == ResetState::kResetting) return make_error(Status::kNotReady, "reset refused: a reset is running");
+  for (int i = 0; i < kNumArms; ++i) {
+    const AxisFeedback& a = pins.feedback.axis[static_cast<std::size_t>(i)];
+    const std::uint32_t silent = silent_ticks_[static_cast<std::size_t>(i)];
+    if (a.fault != DriveFault::kNone && silent > config_.supervision.feedback_timeout_ticks) {
+      Error e = make_error(Status::kUnavailable, "reset refused: drive %d reports %s and sent no feedback for %u ticks",
+                           i + 1, to_string(a.fault), silent);
+      e.arm = static_cast<std::int16_t>(a.fault == DriveFault::kBusOff ? 0 : i + 1);
+      return e;
+    }
+  }
+  const Result<Vec3> p = kin_.forward(pins.alpha_rad);
+  if (!p.ok()) return make_error(Status::kOutsideWorkspace, "reset refused: the arm angles give no platform position");
+  const Result<void> approach = check_approach(*p);
+  if (!approach.ok()) return with_context(approach.error(), "reset refused");
+  reset_.state = ResetState::kResetting;
+  reset_.arm = 0;
+  reset_.fault = DriveFault::kNone;
+  reset_.ticks = 0;
+  reset_ticks_ = 0;
+  clean_ticks_ = 0;
+  return {};
+}
+
+namespace {
+constexpr std::uint32_t kSilentMax = 0xFFFFFFFFU;
+}  // namespace
+
+void Sequencer::note_feedback(const TickSignals& pins) {
+  for (std::size_t i = 0; i < kNumArms; ++i) {
+    std::uint32_t& n = silent_ticks_[i];
+    n = pins.feedback.axis[i].fresh ? 0U : (n < kSilentMax ? n + 1U : n);
+  }
+}
+
+void Sequencer::finish_reset(TickSignals& pins, const Vec3& p_m) {
+  pins.fault_reset = false;
+  reset_.state = ResetState::kRecovered;
+  reset_.ticks = reset_ticks_;
+  ++reset_.resets;
+  reason_ = StopReason::kNone;
+  arm_ = 0;
+  phase_ = StopPhase::kNone;
+  supervisor_.reset();
+  idle_wait_ticks_ = 0;
+  enabling_ticks_ = 0;
+  hold_at(p_m);  // enable holding where the robot stands; on_enabling then plans the approach
+  enter(SequencerMode::kEnabling);
+}
+
+void Sequencer::on_stopped(TickSignals& pins) {
+  if (reset_.state != ResetState::kResetting) {
+    pins.fault_reset = false;
+    return;
+  }
+  pins.fault_reset = true;
+  ++reset_ticks_;
+  std::int16_t arm = -1;
+  DriveFault fault = DriveFault::kNone;
+  for (int i = 0; i < kNumArms && arm < 0; ++i) {
+    const DriveFault f = pins.feedback.axis[static_cast<std::size_t>(i)].fault;
+    if (f != DriveFault::kNone) {
+      arm = static_cast<std::int16_t>(f == DriveFault::kBusOff ? 0 : i + 1);
+      fault = f;
+    }
+  }
+  clean_ticks_ = arm < 0 ? clean_ticks_ + 1 : 0;
+  if (clean_ticks_ >= kResetCleanTicks && pins.have_feedback) {
+    const Result<Vec3> p = kin_.forward(pins.alpha_rad);
+    if (p.ok()) {
+      finish_reset(pins, *p);
+      return;
+    }
+  }
+  if (static_cast<double>(reset_ticks_) * period_ >= kResetTimeout_s) {
+    pins.fault_reset = false;
+    reset_.state = ResetState::kFailed;
+    reset_.arm = arm < 0 ? std::int16_t{0} : arm;
+    reset_.fault = fault;
+    reset_.ticks = reset_ticks_;
+  }
 }
 
 }  // namespace robotenis
