@@ -318,7 +318,7 @@ const char* to_string(ResetState s) {
 }
 
 Result<void> Sequencer::check_approach(const Vec3& from_m) const {
-  const Vec3 to = motion_->segment(0).start();
+  const Vec3 to = motion_->start_point();
   // Where the robot stands may lie in the stop's margin outside the workspace
   // box: the line back must be reachable with every joint within its limits.
   for (int k = 0; k <= kApproachCheckPoints; ++k) {
