@@ -61,8 +61,10 @@ std::uint64_t PeriodicTimer::wait_next() {
     if (g_stop) break;
   }
   const std::uint64_t now = monotonic_now_ns();
+  last_late_ns_ = 0;
   if (now > next_ns_) {
     const std::uint64_t late = now - next_ns_;
+    last_late_ns_ = late;
     if (late > max_late_ns_) max_late_ns_ = late;
     if (late > period_ns_) {
       ++overruns_;

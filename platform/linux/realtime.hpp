@@ -36,6 +36,8 @@ class PeriodicTimer {
   std::uint64_t overruns() const { return overruns_; }
   std::uint64_t skipped_periods() const { return skipped_; }
   std::uint64_t max_lateness_ns() const { return max_late_ns_; }
+  /// How late the last wake-up was after its deadline [ns] (0: on time).
+  std::uint64_t last_lateness_ns() const { return last_late_ns_; }
 
  private:
   std::uint64_t period_ns_;
@@ -43,6 +45,7 @@ class PeriodicTimer {
   std::uint64_t overruns_ = 0;
   std::uint64_t skipped_ = 0;
   std::uint64_t max_late_ns_ = 0;
+  std::uint64_t last_late_ns_ = 0;
 };
 
 }  // namespace robotenis::platform
