@@ -11,6 +11,8 @@
 #   make format  lay out every C++ file as .clang-format says
 #   make target  cross-build for a 64-bit Arm Linux board into build/target/ (static binaries),
 #                then a smoke test of them under qemu-aarch64
+#   make package the Debian packages for amd64 and arm64 into build/package/, checked with lintian,
+#                their systemd units with systemd-analyze verify
 #   make mcu     the Cortex-M7 images into build/mcu/, then their tests under QEMU (CTest label mcu)
 
 BUILD_DIR ?= build/host
@@ -20,7 +22,7 @@ ifeq ($(CI),true)
   CMAKE_FLAGS += -DROBOTENIS_WERROR=ON
 endif
 
-.PHONY: all deps build run test bench asan lint format target mcu clean
+.PHONY: all deps build run test bench asan lint format target package mcu clean
 
 all: build
 
@@ -61,6 +63,15 @@ target:
 	  -DCMAKE_BUILD_TYPE=Release -DROBOTENIS_BUILD_TESTS=OFF $(CMAKE_FLAGS) >/dev/null
 	@cmake --build build/target -j$(JOBS)
 	@tools/check_target.sh build/target build/host
+
+package: build
+	@tools/install-deps.sh --package
+	@cmake -S . -B build/package/arm64 -DCMAKE_TOOLCHAIN_FILE=cmake/toolchain-aarch64-linux-gnu.cmake \
+	  -DROBOTENIS_TARGET_STATIC=OFF -DCMAKE_BUILD_TYPE=Release -DROBOTENIS_BUILD_TESTS=OFF $(CMAKE_FLAGS) >/dev/null
+	@cmake --build build/package/arm64 -j$(JOBS)
+	@tools/package/build_deb.sh $(BUILD_DIR)/bin amd64 build/package
+	@tools/package/build_deb.sh build/package/arm64/bin arm64 build/package $(BUILD_DIR)/bin
+	@tools/package/verify_units.sh build/package/robotenis_*_amd64.deb
 
 clean:
 	rm -rf build

@@ -11,5 +11,9 @@ set(CMAKE_FIND_ROOT_PATH_MODE_PROGRAM NEVER)
 set(CMAKE_FIND_ROOT_PATH_MODE_LIBRARY ONLY)
 set(CMAKE_FIND_ROOT_PATH_MODE_INCLUDE BOTH)
 set(CMAKE_FIND_ROOT_PATH_MODE_PACKAGE BOTH)
-# One self-contained binary for the board: no shared libraries to match there.
-set(CMAKE_EXE_LINKER_FLAGS_INIT "-static")
+# By default one self-contained binary for the board: no shared libraries to
+# match there (make target). The Debian package (make package) links against
+# the board's own libc and libstdc++ instead: -DROBOTENIS_TARGET_STATIC=OFF.
+if(NOT DEFINED ROBOTENIS_TARGET_STATIC OR ROBOTENIS_TARGET_STATIC)
+  set(CMAKE_EXE_LINKER_FLAGS_INIT "-static")
+endif()

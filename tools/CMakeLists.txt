@@ -21,7 +21,7 @@ target_link_libraries(robotenis PRIVATE robotenis_cli robotenis_config robotenis
 target_compile_definitions(robotenis PRIVATE ROBOTENIS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 # The firmware as a Linux real-time process on a SocketCAN bus.
-add_executable(robotenis-fw fw/fw_main.cpp)
+add_executable(robotenis-fw fw/fw_main.cpp fw/board_checks.cpp)
 target_link_libraries(robotenis-fw PRIVATE robotenis_cli robotenis_config robotenis_system robotenis_canopen
                       robotenis_socketcan robotenis_platform nlohmann_json::nlohmann_json robotenis_warnings)
 

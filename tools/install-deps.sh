@@ -4,6 +4,7 @@
 #   tools/install-deps.sh           install what is missing
 #   tools/install-deps.sh --check   only report what is missing (exit 1 if anything is)
 #   tools/install-deps.sh --target  also the cross toolchain for the Arm board (make target)
+#   tools/install-deps.sh --package also what the Debian packages need (make package)
 set -euo pipefail
 
 PACKAGES=(
@@ -21,10 +22,15 @@ PACKAGES=(
   cppcheck clang-tidy clang-format        # make lint
 )
 
-if [ "${1:-}" = "--target" ]; then
-  PACKAGES+=(g++-aarch64-linux-gnu qemu-user-static)  # cross compiler; qemu-aarch64 runs the smoke test
-  shift
-fi
+check_only=false
+for arg in "$@"; do
+  case "$arg" in
+    --target) PACKAGES+=(g++-aarch64-linux-gnu qemu-user-static) ;;  # cross compiler; qemu-aarch64 runs the smoke test
+    --package) PACKAGES+=(g++-aarch64-linux-gnu binutils-aarch64-linux-gnu lintian help2man systemd) ;;  # make package
+    --check) check_only=true ;;
+    *) echo "install-deps: unknown option '$arg' (--target, --package, --check)" >&2; exit 2 ;;
+  esac
+done
 
 missing=()
 for p in "${PACKAGES[@]}"; do
@@ -34,7 +40,7 @@ done
 if [ ${#missing[@]} -eq 0 ]; then
   exit 0
 fi
-if [ "${1:-}" = "--check" ]; then
+if $check_only; then
   echo "missing Debian packages: ${missing[*]}" >&2
   exit 1
 fi
