@@ -72,6 +72,7 @@ package: build
 	@tools/package/build_deb.sh $(BUILD_DIR)/bin amd64 build/package
 	@tools/package/build_deb.sh build/package/arm64/bin arm64 build/package $(BUILD_DIR)/bin
 	@tools/package/verify_units.sh build/package/robotenis_*_amd64.deb
+	@tools/package/check_package.sh $(BUILD_DIR)/bin build/package/robotenis_*_amd64.deb build/package/robotenis_*_arm64.deb
 
 clean:
 	rm -rf build

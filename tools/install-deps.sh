@@ -26,7 +26,7 @@ check_only=false
 for arg in "$@"; do
   case "$arg" in
     --target) PACKAGES+=(g++-aarch64-linux-gnu qemu-user-static) ;;  # cross compiler; qemu-aarch64 runs the smoke test
-    --package) PACKAGES+=(g++-aarch64-linux-gnu binutils-aarch64-linux-gnu lintian help2man systemd) ;;  # make package
+    --package) PACKAGES+=(g++-aarch64-linux-gnu binutils-aarch64-linux-gnu qemu-user-static lintian help2man systemd) ;;  # make package
     --check) check_only=true ;;
     *) echo "install-deps: unknown option '$arg' (--target, --package, --check)" >&2; exit 2 ;;
   esac
