@@ -11,6 +11,8 @@
 #   make format  lay out every C++ file as .clang-format says
 #   make target  cross-build for a 64-bit Arm Linux board into build/target/ (static binaries),
 #                then a smoke test of them under qemu-aarch64
+#   make package the Debian packages for amd64 and arm64 into build/package/, checked with lintian,
+#                their systemd units with systemd-analyze verify
 #   make mcu     the Cortex-M7 images into build/mcu/, then their tests under QEMU (CTest label mcu)
 #   make fuzz    the libFuzzer harnesses (tests/fuzz/, clang) under ASan + UBSan in build/fuzz/,
 #                each for FUZZ_SECONDS (default 60) from its committed corpus; tools/fuzz.sh
@@ -32,7 +34,7 @@ SOAK_SEED ?= 1
 # What `make tsan` builds: the suites labelled tsan (threads, signals, the real-time loop's pieces).
 TSAN_TARGETS ?= test_operator_link test_socketcan
 
-.PHONY: all deps build run test bench asan lint format target mcu fuzz soak tsan clean
+.PHONY: all deps build run test bench asan lint format target package mcu fuzz soak tsan clean
 
 all: build
 
@@ -89,6 +91,16 @@ tsan: deps
 	@cmake -S . -B build/tsan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DROBOTENIS_TSAN=ON $(CMAKE_FLAGS) >/dev/null
 	@cmake --build build/tsan -j$(JOBS) --target $(TSAN_TARGETS)
 	@ctest --test-dir build/tsan --output-on-failure -j$(JOBS) -L tsan
+
+package: build
+	@tools/install-deps.sh --package
+	@cmake -S . -B build/package/arm64 -DCMAKE_TOOLCHAIN_FILE=cmake/toolchain-aarch64-linux-gnu.cmake \
+	  -DROBOTENIS_TARGET_STATIC=OFF -DCMAKE_BUILD_TYPE=Release -DROBOTENIS_BUILD_TESTS=OFF $(CMAKE_FLAGS) >/dev/null
+	@cmake --build build/package/arm64 -j$(JOBS)
+	@tools/package/build_deb.sh $(BUILD_DIR)/bin amd64 build/package
+	@tools/package/build_deb.sh build/package/arm64/bin arm64 build/package $(BUILD_DIR)/bin
+	@tools/package/verify_units.sh build/package/robotenis_*_amd64.deb
+	@tools/package/check_package.sh $(BUILD_DIR)/bin build/package/robotenis_*_amd64.deb build/package/robotenis_*_arm64.deb
 
 clean:
 	rm -rf build

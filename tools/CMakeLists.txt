@@ -27,7 +27,7 @@ find_package(Threads REQUIRED)
 add_library(robotenis_operator_link STATIC fw/operator_link.cpp)
 target_include_directories(robotenis_operator_link PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(robotenis_operator_link PUBLIC robotenis_firmware Threads::Threads PRIVATE robotenis_warnings)
-add_executable(robotenis-fw fw/fw_main.cpp)
+add_executable(robotenis-fw fw/fw_main.cpp fw/board_checks.cpp)
 target_link_libraries(robotenis-fw PRIVATE robotenis_operator_link robotenis_cli robotenis_config robotenis_system robotenis_canopen
                       robotenis_socketcan robotenis_platform nlohmann_json::nlohmann_json robotenis_warnings)
 
