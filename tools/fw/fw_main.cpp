@@ -47,7 +47,9 @@
 #include "platform/linux/monotonic_clock.hpp"
 #include "platform/linux/realtime.hpp"
 #include "system/controller_stack.hpp"
+#include "config/motion_request.hpp"
 #include "tools/cli/cli_common.hpp"
+#include "tools/fw/board_checks.hpp"
 #include "tools/cli/cli_main.hpp"
 #include "tools/fw/operator_link.hpp"
 
@@ -64,8 +66,8 @@ constexpr std::size_t kStopReasons = static_cast<std::size_t>(StopReason::kKinem
 constexpr std::size_t kFaultKinds = static_cast<std::size_t>(DriveFault::kConfiguration) + 1;
 
 struct FwOptions {
-  std::string iface, motion, robot, control = "ffpd-vel", model = "full", json;
-  std::string vmax = "4", amax = "98.1";
+  std::string iface, robot, control = "ffpd-vel", model = "full", json;
+  config::MotionRequest motion;  // --motion, --vmax, --amax, --pass-through, --torque-margin, --time-scale
   int priority = 80;
   int cpu = -1;
   double fail_above_mm = 0.0;
@@ -120,10 +122,13 @@ Result<void> check_operator_options(const FwOptions& o, FwSetup& s) {
   return {};
 }
 
-Result<FwSetup> setup(const FwOptions& o, Motion& motion) {
+Result<FwSetup> setup(const FwOptions& o, config::MotionStore& motion) {
   FwSetup s;
   ROBOTENIS_ASSIGN_OR_RETURN(s.params, config::load_robot(o.robot));
-  ROBOTENIS_TRY(config::load_valid_motion(o.motion, o.vmax, o.amax, DeltaKinematics(s.params), motion));
+  if (o.iface.empty()) return make_error(Status::kInvalidArgument, "--can: the CAN interface is required (e.g. can0)");
+  ROBOTENIS_TRY(config::build_motion(o.motion, s.params, motion));
+  const std::string scaled = config::describe_scaling(motion);
+  if (!scaled.empty()) std::fprintf(stderr, "%s: %s\n", kProg, scaled.c_str());
   ROBOTENIS_ASSIGN_OR_RETURN(s.controller, controller_config(o));
   ROBOTENIS_TRY(tools::check_interface_name(o.iface));
   if (o.priority < 0 || o.priority > kMaxFifoPriority) {
@@ -346,6 +351,24 @@ bool run_over(Loop& L, std::uint64_t tick, Watch& w, FwReport& r) {
   return L.exit_on_fault && is_fault_stop(why);
 }
 
+bool any_enabled(const ControllerStack& stack) {
+  for (const AxisFeedback& a : stack.controller().signals().feedback.axis)
+    if (a.enabled) return true;
+  return false;
+}
+
+/// After the last stop the controller commands every drive disabled; the drives say so a few
+/// cycles later. Ticks on until they do (at most kDisableWaitTicks), so that the exit status
+/// reads what the drives report, not the last command.
+void wait_disabled(Loop& L, FwReport& r) {
+  constexpr int kDisableWaitTicks = 200;
+  for (int i = 0; i < kDisableWaitTicks && any_enabled(L.stack); ++i) {
+    L.timer.wait_next();
+    (void)L.stack.tick();
+    ++r.ticks;
+  }
+}
+
 /// The loop: sleep to the deadline, run one tick, count, serve the operator. Nothing allocates here.
 FwReport fly(Loop& L) {
   FwReport r;
@@ -370,6 +393,7 @@ FwReport fly(Loop& L) {
     if (!r.signalled) serve_operator(c, L.link, r.ticks, w, r);
     if (run_over(L, r.ticks, w, r)) break;
   }
+  wait_disabled(L, r);
   return r;
 }
 
@@ -490,8 +514,9 @@ Result<std::unique_ptr<tools::OperatorLink>> open_link(const FwOptions& o) {
 }
 
 Result<int> run(const FwOptions& o) {
-  static Motion motion;  // large fixed-capacity object: keep it off the stack
-  ROBOTENIS_ASSIGN_OR_RETURN(const FwSetup s, setup(o, motion));
+  auto store = std::make_unique<config::MotionStore>();  // large fixed-capacity object: off the stack, before the loop
+  ROBOTENIS_ASSIGN_OR_RETURN(const FwSetup s, setup(o, *store));
+  const MotionPath& motion = *store->path;
   Result<std::unique_ptr<can::SocketCanBus>> bus = open_drive_bus(o.iface, s.params);
   if (!bus.ok()) {
     tools::print_error(kProg, bus.error());
@@ -554,10 +579,18 @@ namespace {
 int program(int argc, char** argv) {
   CLI::App app{"robotenis-fw: the RoboTenis controller as a real-time Linux process on a SocketCAN bus"};
   FwOptions o;
-  app.add_option("--can", o.iface, "CAN interface (e.g. can0, vcan0)")->required();
-  app.add_option("--motion", o.motion, "motion file (default: the built-in table-tennis motion)");
-  app.add_option("--vmax", o.vmax, "peak speed of every segment [m/s] (default 4)");
-  app.add_option("--amax", o.amax, "peak acceleration of every segment [m/s^2] (default 98.1)");
+  app.set_config("--config", "", "read options from this TOML file first (e.g. /etc/robotenis/robotenis.toml): "
+                 "each key an option's name without the dashes; the command line overrides it", false);
+  app.allow_config_extras(CLI::config_extras_mode::error);
+  app.add_option("--can", o.iface, "CAN interface (e.g. can0, vcan0); required but for --latency-test");
+  app.add_option("--motion", o.motion.file, "motion file (default: the built-in table-tennis motion)");
+  app.add_option("--vmax", o.motion.vmax, "speed limit of the motion [m/s] (default 4)");
+  app.add_option("--amax", o.motion.amax, "acceleration limit of the motion [m/s^2] (default 98.1)");
+  app.add_flag("--pass-through", o.motion.pass_through, "through the interior waypoints without stopping");
+  app.add_option("--torque-margin", o.motion.torque_margin,
+                 "share of the drives' torque limit a motion may need (default 0.9)");
+  app.add_option("--time-scale", o.motion.time_scale,
+                 "off (default: refuse a motion the drives cannot fly) or auto (slow what needs it)");
   app.add_option("--robot", o.robot, "robot file (reference-robot.toml format)");
   app.add_option("--control", o.control, "control law: ffpd, ffpd-vel (default), pd-vel, pd");
   app.add_option("--model", o.model, "feed-forward model: full (default), lumped, massless");
@@ -573,7 +606,32 @@ int program(int argc, char** argv) {
   app.add_option("--approach-speed", o.approach_speed,
                  "speed of the approach to the motion's start, after a reset too [m/s] (0.01..0.5, default 0.05)");
   app.add_flag("--exit-on-fault", o.exit_on_fault, "end at a fault stop (exit 3) instead of waiting for RESET");
-  return tools::run_cli(app, argc, argv, kProg, [&] { return run(o); });
+  std::string latency;
+  bool preflight = false;
+  bool advisory = false;
+  app.add_option("--latency-test", latency,
+                 "run the 1 ms loop alone for SECONDS at --priority and --cpu and report its wake-up lateness "
+                 "(exit 0 within the budget, 1 not)");
+  app.add_flag("--preflight", preflight, "check the board before the first motion: pass/fail and the fix of each item");
+  app.add_flag("--preflight-advisory", advisory, "with --preflight: report, but exit 0 even when an item fails");
+  return tools::run_cli(app, argc, argv, kProg, [&]() -> Result<int> {
+    tools::BoardCheckOptions b;
+    b.iface = o.iface;
+    b.robot = o.robot;
+    b.json = o.json;
+    b.priority = o.priority;
+    b.cpu = o.cpu;
+    if (!latency.empty()) {
+      constexpr double kMaxLatencyTest_s = 86400.0;
+      ROBOTENIS_ASSIGN_OR_RETURN(b.seconds, config::parse_in_range(latency, "--latency-test", 0.001, kMaxLatencyTest_s));
+      return tools::run_latency_test_mode(b);
+    }
+    if (preflight) {
+      if (o.iface.empty()) return make_error(Status::kInvalidArgument, "--preflight: give the CAN interface with --can");
+      return tools::run_preflight_mode(b, advisory);
+    }
+    return run(o);
+  });
 }
 
 }  // namespace
