@@ -1,7 +1,8 @@
 # The front door of the RoboTenis controller. CMake is the build; these are the
 # short names for what users do. Every target installs missing Debian packages first.
 #
-#   make run     build, then the main job
+#   make run     build, then the main job: the paper's motion flown through its via-points
+#                (MOTION=tabletennis: the rest-to-rest table-tennis motion)
 #   make test    build, then every test suite (CTest)
 #   make bench   build, then the timing benchmarks (writes build/host/bench.json)
 #   make build   the host build only, into build/host/
@@ -29,6 +30,7 @@ ifeq ($(CI),true)
 endif
 
 FUZZ_SECONDS ?= 60
+MOTION ?= paper
 DURATION ?= 120
 SOAK_SEED ?= 1
 # What `make tsan` builds: the suites labelled tsan (threads, signals, the real-time loop's pieces).
@@ -46,7 +48,7 @@ build: deps
 	@cmake --build $(BUILD_DIR) -j$(JOBS)
 
 run: build
-	@tools/run.sh $(BUILD_DIR)
+	@MOTION=$(MOTION) tools/run.sh $(BUILD_DIR)
 
 test: build
 	@ctest --test-dir $(BUILD_DIR) --output-on-failure -j$(JOBS)

@@ -47,17 +47,16 @@ Result<double> torque_margin(const MotionRequest& r) {
 
 }  // namespace
 
-Result<void> prepare_motion(const MotionRequest& r, const RobotParams& params, MotionStore& s) {
-  s.path = nullptr;
-  s.scaling = TimeScaleReport{};
-  s.scaling.factor.fill(1.0);
+namespace {
+
+/// Everything of prepare_motion() once the waypoints are in `s.waypoints`.
+Result<void> prepare_from_waypoints(const MotionRequest& r, const RobotParams& params, MotionStore& s) {
   ROBOTENIS_ASSIGN_OR_RETURN(const double vmax, parse_positive(r.vmax, "--vmax"));
   ROBOTENIS_ASSIGN_OR_RETURN(const double amax, parse_positive(r.amax, "--amax"));
   ROBOTENIS_ASSIGN_OR_RETURN(const double margin, torque_margin(r));
   if (r.time_scale != "off" && r.time_scale != "auto") {
     return make_error(Status::kInvalidArgument, "--time-scale: '%s' is not 'off' or 'auto'", r.time_scale.c_str());
   }
-  ROBOTENIS_ASSIGN_OR_RETURN(s.waypoints, load_waypoints(r.file));
   Result<void> built = build_path(r, vmax, amax, s);
   if (built.ok() && r.time_scale == "auto") built = scale(r, params, margin, s);
   if (!built.ok()) {
@@ -66,6 +65,30 @@ Result<void> prepare_motion(const MotionRequest& r, const RobotParams& params, M
   }
   s.scaling.segments = s.path->segment_count();
   return {};
+}
+
+void clear(MotionStore& s) {
+  s.path = nullptr;
+  s.scaling = TimeScaleReport{};
+  s.scaling.factor.fill(1.0);
+}
+
+}  // namespace
+
+Result<void> prepare_motion(const MotionRequest& r, const RobotParams& params, MotionStore& s) {
+  clear(s);
+  ROBOTENIS_ASSIGN_OR_RETURN(s.waypoints, load_waypoints(r.file));
+  return prepare_from_waypoints(r, params, s);
+}
+
+Result<void> build_motion_from_waypoints(const MotionRequest& r, const std::vector<Vec3>& waypoints,
+                                         const RobotParams& params, MotionStore& s) {
+  clear(s);
+  s.waypoints = waypoints;
+  ROBOTENIS_TRY(prepare_from_waypoints(r, params, s));
+  const Result<void> valid = check_motion(r, params, s);
+  if (!valid.ok()) s.path = nullptr;
+  return valid;
 }
 
 Result<void> check_motion(const MotionRequest& r, const RobotParams& params, const MotionStore& s) {

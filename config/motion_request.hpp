@@ -52,6 +52,10 @@ Result<void> prepare_motion(const MotionRequest& request, const RobotParams& par
 /// The checks build_motion() makes, with the request's torque margin.
 Result<void> check_motion(const MotionRequest& request, const RobotParams& params, const MotionStore& store);
 
+/// The same through `waypoints` given by the caller (request.file is not read).
+Result<void> build_motion_from_waypoints(const MotionRequest& request, const std::vector<Vec3>& waypoints,
+                                         const RobotParams& params, MotionStore& store);
+
 /// Builds and checks the motion of `request` into `store`; `store.path` is the motion to fly.
 /// @retval the error of the option or file named, or "motion rejected: <reason>" (a segment, a
 ///         drive, a time, a torque) when the robot cannot fly it

@@ -11,7 +11,7 @@ struct Phase {
   bool operator_stop;  // an operator stop at the peak-speed tick first
 };
 
-Result<MatrixCell> run_cell(const RobotParams& params, const Motion& motion, const SimOptions& base,
+Result<MatrixCell> run_cell(const RobotParams& params, const MotionPath& motion, const SimOptions& base,
                             const FaultKindInfo* kind, int drive, const Phase& phase, std::uint64_t stop_tick) {
   SimOptions o = base;
   o.record_log = false;
@@ -41,7 +41,7 @@ Result<MatrixCell> run_cell(const RobotParams& params, const Motion& motion, con
 
 }  // namespace
 
-Result<FaultMatrix> run_fault_matrix(const RobotParams& params, const Motion& motion, const SimOptions& base,
+Result<FaultMatrix> run_fault_matrix(const RobotParams& params, const MotionPath& motion, const SimOptions& base,
                                      const std::function<void(const MatrixCell&)>& progress) {
   SimOptions nominal = base;
   nominal.record_log = false;

@@ -49,7 +49,7 @@ struct FaultMatrix {
 /// are replaced: every run is over CAN). `progress`, if set, is called after
 /// each cell. The nominal run must complete.
 /// @retval the validation error of the motion, or kFault if the nominal run does not complete
-Result<FaultMatrix> run_fault_matrix(const RobotParams& params, const Motion& motion, const SimOptions& base,
+Result<FaultMatrix> run_fault_matrix(const RobotParams& params, const MotionPath& motion, const SimOptions& base,
                                      const std::function<void(const MatrixCell&)>& progress = {});
 
 }  // namespace robotenis::host_sim

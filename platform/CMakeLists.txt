@@ -10,4 +10,4 @@ add_library(robotenis_platform STATIC
   linux/drive_probe.cpp)
 target_include_directories(robotenis_platform PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(robotenis_platform PUBLIC robotenis_firmware robotenis_canopen Threads::Threads
-                      PRIVATE nlohmann_json::nlohmann_json robotenis_warnings)
+                      PRIVATE robotenis_warnings)

@@ -20,11 +20,13 @@
 #include "platform/linux/drive_probe.hpp"
 #include "platform/linux/latency_test.hpp"
 #include "platform/linux/preflight.hpp"
+#include "tools/fw/ip_link.hpp"
 
 #include <CppUTest/TestHarness.h>
 
 using namespace robotenis;
 using namespace robotenis::platform;
+using robotenis::tools::parse_ip_link_json;
 
 namespace {
 
@@ -189,7 +191,7 @@ TEST(Preflight, AVirtualLinkHasNoBitTimingAndAMissingOneIsAFailure) {
     LONGS_EQUAL(1, items.size());
     CHECK_FALSE(items[0].pass);
   }
-  CHECK_FALSE(query_can_link("can0; rm -rf /").exists);  // not an interface name: never reaches a shell
+  CHECK(query_ip_link("can0; rm -rf /").empty());  // not an interface name: never reaches a shell
 }
 
 TEST(Preflight, KernelAndCpuIsolationFromSys) {

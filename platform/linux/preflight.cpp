@@ -11,7 +11,6 @@
 #include <sstream>
 #include <thread>
 
-#include <nlohmann/json.hpp>
 
 namespace robotenis::platform {
 namespace {
@@ -60,57 +59,19 @@ bool in_cpu_list(const std::string& list, int cpu) {
   return false;
 }
 
-/// The member `key` of the object `o`, or nullptr (not an object, no such member).
-const nlohmann::json* member(const nlohmann::json& o, const char* key) {
-  if (!o.is_object()) return nullptr;
-  const auto it = o.find(key);
-  return it == o.end() ? nullptr : &*it;
-}
-
-std::string text_of(const nlohmann::json* v) {
-  const std::string* s = v != nullptr ? v->get_ptr<const std::string*>() : nullptr;
-  return s != nullptr ? *s : std::string();
-}
-
-std::uint32_t number_of(const nlohmann::json* v) {
-  const std::uint64_t* n = v != nullptr ? v->get_ptr<const std::uint64_t*>() : nullptr;
-  return n != nullptr && *n <= UINT32_MAX ? static_cast<std::uint32_t>(*n) : 0U;
-}
-
 }  // namespace
 
-CanLinkInfo parse_ip_link_json(const std::string& json_text) {
-  CanLinkInfo info;
-  const nlohmann::json j = nlohmann::json::parse(json_text, nullptr, /*allow_exceptions=*/false);
-  if (!j.is_array() || j.empty() || !j[0].is_object()) return info;
-  const nlohmann::json& link = j[0];
-  info.exists = true;
-  if (const nlohmann::json* flags = member(link, "flags"); flags != nullptr && flags->is_array()) {
-    for (const nlohmann::json& f : *flags) info.up = info.up || text_of(&f) == "UP";
-  }
-  const nlohmann::json* li = member(link, "linkinfo");
-  if (li == nullptr) return info;
-  info.kind = text_of(member(*li, "info_kind"));
-  const nlohmann::json* data = member(*li, "info_data");
-  if (data == nullptr) return info;
-  info.state = text_of(member(*data, "state"));
-  info.restart_ms = number_of(member(*data, "restart_ms"));
-  if (const nlohmann::json* bt = member(*data, "bittiming"); bt != nullptr)
-    info.bitrate = number_of(member(*bt, "bitrate"));
-  return info;
-}
-
-CanLinkInfo query_can_link(const std::string& iface) {
-  if (!valid_iface(iface)) return {};
+std::string query_ip_link(const std::string& iface) {
+  if (!valid_iface(iface)) return "";
   const std::string cmd = "ip -details -json link show dev " + iface + " 2>/dev/null";
   FILE* p = ::popen(cmd.c_str(), "r");
-  if (p == nullptr) return {};
+  if (p == nullptr) return "";
   std::string out;
   char buf[4096];
   std::size_t n = 0;
   while ((n = std::fread(buf, 1, sizeof buf, p)) > 0 && out.size() < kMaxIpAnswer) out.append(buf, n);
   (void)::pclose(p);
-  return parse_ip_link_json(out);
+  return out;
 }
 
 PreflightItem check_realtime_kernel(const std::string& sys_root) {

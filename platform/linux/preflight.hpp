@@ -29,10 +29,10 @@ struct CanLinkInfo {
   std::uint32_t restart_ms = 0;
 };
 
-/// Parses ip's JSON answer; `exists` is false for an empty list or an unparsable answer.
-CanLinkInfo parse_ip_link_json(const std::string& json_text);
-/// Runs `ip -details -json link show dev IFACE` (iproute2) and parses it.
-CanLinkInfo query_can_link(const std::string& iface);
+/// Runs `ip -details -json link show dev IFACE` (iproute2): its answer, or ""
+/// (no such interface, not an interface name, no ip). The programs parse it
+/// (tools/fw/ip_link.hpp: JSON is a library of the programs').
+std::string query_ip_link(const std::string& iface);
 
 /// The kernel: PREEMPT_RT (`<sys_root>/kernel/realtime` reads 1).
 PreflightItem check_realtime_kernel(const std::string& sys_root);

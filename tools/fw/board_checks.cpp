@@ -1,5 +1,7 @@
 #include "tools/fw/board_checks.hpp"
 
+#include "tools/fw/ip_link.hpp"
+
 #include <time.h>
 
 #include <cstdio>
@@ -99,7 +101,7 @@ Result<int> run_preflight_mode(const BoardCheckOptions& o, bool advisory) {
   for (platform::PreflightItem& i : platform::check_realtime_permissions(rt)) items.push_back(std::move(i));
   items.push_back(platform::check_cpu_isolation("/sys", o.cpu));
   const RobotParams p = params.ok() ? *params : RobotParams{};
-  const platform::CanLinkInfo link = platform::query_can_link(o.iface);
+  const platform::CanLinkInfo link = parse_ip_link_json(platform::query_ip_link(o.iface));
   const std::vector<platform::PreflightItem> can_items = platform::check_can_link(o.iface, link, p.can.bitrate_bps);
   items.insert(items.end(), can_items.begin(), can_items.end());
   if (platform::all_pass(can_items)) {

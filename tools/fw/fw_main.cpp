@@ -125,7 +125,6 @@ Result<void> check_operator_options(const FwOptions& o, FwSetup& s) {
 Result<FwSetup> setup(const FwOptions& o, config::MotionStore& motion) {
   FwSetup s;
   ROBOTENIS_ASSIGN_OR_RETURN(s.params, config::load_robot(o.robot));
-  if (o.iface.empty()) return make_error(Status::kInvalidArgument, "--can: the CAN interface is required (e.g. can0)");
   ROBOTENIS_TRY(config::build_motion(o.motion, s.params, motion));
   const std::string scaled = config::describe_scaling(motion);
   if (!scaled.empty()) std::fprintf(stderr, "%s: %s\n", kProg, scaled.c_str());
@@ -582,7 +581,7 @@ int program(int argc, char** argv) {
   app.set_config("--config", "", "read options from this TOML file first (e.g. /etc/robotenis/robotenis.toml): "
                  "each key an option's name without the dashes; the command line overrides it", false);
   app.allow_config_extras(CLI::config_extras_mode::error);
-  app.add_option("--can", o.iface, "CAN interface (e.g. can0, vcan0); required but for --latency-test");
+  CLI::Option* can = app.add_option("--can", o.iface, "CAN interface (e.g. can0, vcan0); required but for --latency-test");
   app.add_option("--motion", o.motion.file, "motion file (default: the built-in table-tennis motion)");
   app.add_option("--vmax", o.motion.vmax, "speed limit of the motion [m/s] (default 4)");
   app.add_option("--amax", o.motion.amax, "acceleration limit of the motion [m/s^2] (default 98.1)");
@@ -626,10 +625,8 @@ int program(int argc, char** argv) {
       ROBOTENIS_ASSIGN_OR_RETURN(b.seconds, config::parse_in_range(latency, "--latency-test", 0.001, kMaxLatencyTest_s));
       return tools::run_latency_test_mode(b);
     }
-    if (preflight) {
-      if (o.iface.empty()) return make_error(Status::kInvalidArgument, "--preflight: give the CAN interface with --can");
-      return tools::run_preflight_mode(b, advisory);
-    }
+    if (can->count() == 0) return make_error(Status::kInvalidArgument, "--can is required: the CAN interface (e.g. can0)");
+    if (preflight) return tools::run_preflight_mode(b, advisory);
     return run(o);
   });
 }

@@ -9,6 +9,7 @@
 
 #include "commands.hpp"
 #include "config/motion_file.hpp"
+#include "config/motion_request.hpp"
 #include "config/parse.hpp"
 #include "config/robot_file.hpp"
 #include "dynamics/inverse_dynamics.hpp"
@@ -21,6 +22,7 @@ namespace {
 
 struct MotionOptions {
   std::string from, to, motion, robot, vmax, amax, model = "full";
+  bool pass_through = false;
 };
 
 void add_motion_options(CLI::App* sub, MotionOptions& o) {
@@ -30,6 +32,7 @@ void add_motion_options(CLI::App* sub, MotionOptions& o) {
   sub->add_option("--vmax", o.vmax, "peak speed of every segment [m/s]")->required();
   sub->add_option("--amax", o.amax, "peak acceleration of every segment [m/s^2]")->required();
   sub->add_option("--robot", o.robot, "robot file (reference-robot.toml format)");
+  sub->add_flag("--pass-through", o.pass_through, "through the interior waypoints without stopping");
 }
 
 struct TorqueRow {
@@ -38,7 +41,7 @@ struct TorqueRow {
 };
 
 /// The motion's torques at every control period and exactly at its end.
-Result<std::vector<TorqueRow>> torque_profile(const Motion& motion, const DeltaKinematics& kin,
+Result<std::vector<TorqueRow>> torque_profile(const MotionPath& motion, const DeltaKinematics& kin,
                                               const InverseDynamics& dyn, double period_s) {
   std::vector<TorqueRow> rows;
   const double duration = motion.duration_s();
@@ -47,7 +50,7 @@ Result<std::vector<TorqueRow>> torque_profile(const Motion& motion, const DeltaK
   for (long k = 0; k <= steps + 1; ++k) {
     double t = static_cast<double>(k) * period_s;
     if (t > duration - 1e-12) t = duration;
-    const CartesianSample s = motion.eval(t);
+    const CartesianSample s = motion.eval(t, -1);
     const Result<JointMotion> j = kin.inverse_motion(s.p_m, s.v_m_s, s.a_m_s2);
     if (!j.ok()) return with_context(j.error(), "inverse kinematics failed at t = %g", t);
     const Result<DynamicsResult> d = dyn.compute(kin.pose_terms(s.p_m, j->alpha_rad), *j, s.v_m_s, s.a_m_s2);
@@ -73,19 +76,23 @@ Result<std::vector<Vec3>> waypoints_from_options(const MotionOptions& o) {
   return std::vector<Vec3>{from, to};
 }
 
-Result<void> motion_from(const MotionOptions& o, const DeltaKinematics& kin, Motion& motion) {
-  ROBOTENIS_ASSIGN_OR_RETURN(const double vmax, config::parse_positive(o.vmax, "--vmax"));
-  ROBOTENIS_ASSIGN_OR_RETURN(const double amax, config::parse_positive(o.amax, "--amax"));
+/// The motion of the options, built and checked into `store` (store.path).
+Result<void> motion_from(const MotionOptions& o, const RobotParams& params, config::MotionStore& store) {
   ROBOTENIS_ASSIGN_OR_RETURN(const std::vector<Vec3> waypoints, waypoints_from_options(o));
-  return config::build_valid_motion(waypoints, vmax, amax, kin, motion);
+  config::MotionRequest r;
+  r.vmax = o.vmax;
+  r.amax = o.amax;
+  r.pass_through = o.pass_through;
+  return config::build_motion_from_waypoints(r, waypoints, params, store);
 }
 
 Result<int> run_dynamics(const MotionOptions& o) {
   ROBOTENIS_ASSIGN_OR_RETURN(const RobotParams params, config::load_robot(o.robot));
   ROBOTENIS_ASSIGN_OR_RETURN(const DynamicsModel model, config::parse_model(o.model));
   const DeltaKinematics kin(params);
-  static Motion motion;  // large fixed-capacity object: keep it off the stack
-  ROBOTENIS_TRY(motion_from(o, kin, motion));
+  auto store = std::make_unique<config::MotionStore>();  // large fixed-capacity object: off the stack
+  ROBOTENIS_TRY(motion_from(o, params, *store));
+  const MotionPath& motion = *store->path;
   ROBOTENIS_ASSIGN_OR_RETURN(const std::vector<TorqueRow> rows,
                              torque_profile(motion, kin, InverseDynamics(params, model), params.control_period_s));
   std::string out = "t,x,y,z,alpha1,alpha2,alpha3,tau1,tau2,tau3\n";
@@ -107,8 +114,9 @@ Result<int> run_models(MotionOptions o) {
   if (!o.motion.empty()) o.from = o.to = "";
   ROBOTENIS_ASSIGN_OR_RETURN(const RobotParams params, config::load_robot(o.robot));
   const DeltaKinematics kin(params);
-  static Motion motion;
-  ROBOTENIS_TRY(motion_from(o, kin, motion));
+  auto store = std::make_unique<config::MotionStore>();
+  ROBOTENIS_TRY(motion_from(o, params, *store));
+  const MotionPath& motion = *store->path;
   const DynamicsModel models[3] = {DynamicsModel::kFull, DynamicsModel::kLumped, DynamicsModel::kMassless};
   std::vector<TorqueRow> profile[3];
   for (int m = 0; m < 3; ++m) {

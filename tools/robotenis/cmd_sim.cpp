@@ -16,6 +16,7 @@
 
 #include "commands.hpp"
 #include "config/motion_file.hpp"
+#include "config/motion_request.hpp"
 #include "config/parse.hpp"
 #include "config/robot_file.hpp"
 #include "host_sim/fault_matrix.hpp"
@@ -31,8 +32,8 @@ namespace {
 using Json = nlohmann::ordered_json;
 
 struct SimCliOptions {
-  std::string motion, robot, control = "ffpd-vel", model = "full", log, plots, json, bus = "direct";
-  std::string vmax = "4", amax = "98.1";
+  std::string robot, control = "ffpd-vel", model = "full", log, plots, json, bus = "direct";
+  config::MotionRequest motion;  // --motion, --vmax, --amax, --pass-through, --torque-margin, --time-scale
   PlantOptionText plant;
   std::string kp, kd, lead;
   std::string fault, fault_axis = "1", fault_at = "1.0";
@@ -176,8 +177,14 @@ Result<void> check_plot_dir(const std::string& dir) {
   return {};
 }
 
+/// The plotting script: the source tree's, or the installed package's.
+std::string plot_script() {
+  const std::string in_tree = std::string(ROBOTENIS_SOURCE_DIR) + "/tools/plot_run.py";
+  return ::access(in_tree.c_str(), R_OK) == 0 ? in_tree : std::string("/usr/share/robotenis/plot_run.py");
+}
+
 Result<void> run_plotter(const std::vector<std::string>& args) {
-  std::string cmd = "/usr/bin/python3 " + shell_quote(std::string(ROBOTENIS_SOURCE_DIR) + "/tools/plot_run.py");
+  std::string cmd = "/usr/bin/python3 " + shell_quote(plot_script());
   for (const std::string& a : args) cmd += " " + shell_quote(a);
   cmd += " >/dev/null";
   if (std::system(cmd.c_str()) != 0) return make_error(Status::kIoError, "plotting failed (%s)", cmd.c_str());
@@ -236,7 +243,7 @@ int exit_status(const host_sim::StopReport& r) {
 }
 
 /// --fault, --fault-axis, --fault-at (only with --bus can, within the motion).
-Result<host_sim::BusFault> parse_fault(const SimCliOptions& o, host_sim::SimBus bus, const Motion& motion) {
+Result<host_sim::BusFault> parse_fault(const SimCliOptions& o, host_sim::SimBus bus, const MotionPath& motion) {
   host_sim::BusFault f;
   if (o.fault.empty()) return f;
   if (bus != host_sim::SimBus::kCan) return make_error(Status::kInvalidArgument, "--fault needs --bus can");
@@ -285,10 +292,12 @@ struct SimSetup {
   host_sim::SimOptions options;
 };
 
-Result<SimSetup> setup(const SimCliOptions& o, Motion& motion) {
+Result<SimSetup> setup(const SimCliOptions& o, config::MotionStore& motion) {
   SimSetup s;
   ROBOTENIS_ASSIGN_OR_RETURN(s.params, config::load_robot(o.robot));
-  ROBOTENIS_TRY(config::load_valid_motion(o.motion, o.vmax, o.amax, DeltaKinematics(s.params), motion));
+  ROBOTENIS_TRY(config::build_motion(o.motion, s.params, motion));
+  const std::string scaled = config::describe_scaling(motion);
+  if (!scaled.empty()) std::printf("%s\n", scaled.c_str());
   ROBOTENIS_ASSIGN_OR_RETURN(s.options.controller, controller_config(o, s.params));
   if (o.bus == "can") {
     s.options.bus = host_sim::SimBus::kCan;
@@ -296,7 +305,7 @@ Result<SimSetup> setup(const SimCliOptions& o, Motion& motion) {
     return make_error(Status::kInvalidArgument, "--bus: '%s' is not one of direct, can", o.bus.c_str());
   }
   if (!o.fault_matrix) {
-    ROBOTENIS_ASSIGN_OR_RETURN(s.options.fault, parse_fault(o, s.options.bus, motion));
+    ROBOTENIS_ASSIGN_OR_RETURN(s.options.fault, parse_fault(o, s.options.bus, *motion.path));
   }
   ROBOTENIS_ASSIGN_OR_RETURN(s.options.plant, parse_plant_options(o.plant));
   if (o.compare && !o.log.empty()) {
@@ -316,7 +325,7 @@ Result<SimSetup> setup(const SimCliOptions& o, Motion& motion) {
   return s;
 }
 
-Result<int> run_compare(const SimCliOptions& o, const SimSetup& setup, const Motion& motion) {
+Result<int> run_compare(const SimCliOptions& o, const SimSetup& setup, const MotionPath& motion) {
   struct Case {
     ControlForm form;
     DynamicsModel model;
@@ -360,7 +369,7 @@ Result<int> run_compare(const SimCliOptions& o, const SimSetup& setup, const Mot
   return status;
 }
 
-Result<int> run_single(const SimCliOptions& o, const SimSetup& setup, const Motion& motion) {
+Result<int> run_single(const SimCliOptions& o, const SimSetup& setup, const MotionPath& motion) {
   std::vector<host_sim::LogRow> log;
   const bool want_log = !o.log.empty() || !o.plots.empty();
   host_sim::SimSummary s;
@@ -432,7 +441,7 @@ void print_cell(const host_sim::MatrixCell& c) {
   (void)std::fflush(stdout);
 }
 
-Result<int> run_matrix(const SimCliOptions& o, const SimSetup& setup, const Motion& motion) {
+Result<int> run_matrix(const SimCliOptions& o, const SimSetup& setup, const MotionPath& motion) {
   std::printf(
       "| fault            | drv | phase       | inject | stop  | stop reason              | stop s | stop mm | off m/s "
       "|"
@@ -464,8 +473,9 @@ Result<int> run_matrix(const SimCliOptions& o, const SimSetup& setup, const Moti
 }
 
 Result<int> run_sim_checked(const SimCliOptions& o) {
-  static Motion motion;  // large fixed-capacity object: keep it off the stack
-  ROBOTENIS_ASSIGN_OR_RETURN(SimSetup s, setup(o, motion));
+  auto store = std::make_unique<config::MotionStore>();  // large fixed-capacity object: off the stack
+  ROBOTENIS_ASSIGN_OR_RETURN(SimSetup s, setup(o, *store));
+  const MotionPath& motion = *store->path;
   static const platform::MonotonicClock wall_clock;  // task timings and the real-time factor
   s.options.wall_clock = &wall_clock;
   if (o.fault_matrix) return run_matrix(o, s, motion);
@@ -497,9 +507,15 @@ void add_sim_command(CLI::App& app, Commands& commands) {
   auto o = std::make_shared<SimCliOptions>();
   CLI::App* sim =
       app.add_subcommand("sim", "Fly a motion (default: the table-tennis motion) against the simulated robot");
-  sim->add_option("--motion", o->motion, "motion file (default: the built-in 20-segment table-tennis motion)");
-  sim->add_option("--vmax", o->vmax, "peak speed of every segment [m/s] (default 4)");
-  sim->add_option("--amax", o->amax, "peak acceleration of every segment [m/s^2] (default 98.1)");
+  sim->add_option("--motion", o->motion.file, "motion file (default: the built-in 20-segment table-tennis motion)");
+  sim->add_option("--vmax", o->motion.vmax, "speed limit of the motion [m/s] (default 4)");
+  sim->add_option("--amax", o->motion.amax, "acceleration limit of the motion [m/s^2] (default 98.1)");
+  sim->add_flag("--pass-through", o->motion.pass_through,
+                "through the interior waypoints without stopping (default: rest to rest, the 4-5-6-7 motion)");
+  sim->add_option("--torque-margin", o->motion.torque_margin,
+                  "share of the drives' torque limit a motion may need (default 0.9)");
+  sim->add_option("--time-scale", o->motion.time_scale,
+                  "off (default: refuse a motion the drives cannot fly) or auto (slow what needs it)");
   sim->add_option("--control", o->control,
                   "control law: ffpd (seed eq. 11), ffpd-vel (eq. 11 + desired velocity, default), pd-vel, pd (plain)");
   sim->add_option("--model", o->model, "feed-forward model: full (default), lumped, massless");
