@@ -513,6 +513,10 @@ Result<std::unique_ptr<tools::OperatorLink>> open_link(const FwOptions& o) {
 }
 
 Result<int> run(const FwOptions& o) {
+  // The signals first: a SIGUSR1 or SIGTERM that comes while the motion is checked (seconds on a
+  // slow board) is taken, not the default action that ends the process.
+  platform::install_stop_signals();
+  tools::install_reset_signal();
   auto store = std::make_unique<config::MotionStore>();  // large fixed-capacity object: off the stack, before the loop
   ROBOTENIS_ASSIGN_OR_RETURN(const FwSetup s, setup(o, *store));
   const MotionPath& motion = *store->path;
@@ -543,8 +547,6 @@ Result<int> run(const FwOptions& o) {
 
   for (const std::string& w : platform::apply_realtime(s.realtime))
     std::fprintf(stderr, "%s: warning: %s\n", kProg, w.c_str());
-  platform::install_stop_signals();
-  tools::install_reset_signal();
   std::fprintf(stderr, "%s: on %s, %d segments, %.3f s; enabling the drives\n", kProg, o.iface.c_str(),
                motion.segment_count(), motion.duration_s());
   platform::PeriodicTimer timer(stack->period_ns());
