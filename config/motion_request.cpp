@@ -33,8 +33,9 @@ Result<void> scale(const MotionRequest& r, const RobotParams& params, double mar
   fo.torque_margin = margin;
   fo.sample_period_s = params.control_period_s;
   if (r.pass_through) {
-    ROBOTENIS_ASSIGN_OR_RETURN(s.scaling, time_scale_auto(s.pass_through, s.waypoints.data(),
-                                                          static_cast<int>(s.waypoints.size()), s.limits, kin, dyn, fo));
+    ROBOTENIS_ASSIGN_OR_RETURN(
+        s.scaling, time_scale_auto(s.pass_through, s.waypoints.data(), static_cast<int>(s.waypoints.size()), s.limits,
+                                   kin, dyn, fo));
   } else {
     ROBOTENIS_ASSIGN_OR_RETURN(s.scaling, time_scale_auto(s.rest_to_rest, kin, dyn, fo));
   }

@@ -25,9 +25,9 @@
 namespace robotenis::config {
 
 struct MotionRequest {
-  std::string file;              // "" = the built-in table-tennis motion
-  std::string vmax = "4";        // [m/s], as typed
-  std::string amax = "98.1";     // [m/s^2], as typed
+  std::string file;           // "" = the built-in table-tennis motion
+  std::string vmax = "4";     // [m/s], as typed
+  std::string amax = "98.1";  // [m/s^2], as typed
   bool pass_through = false;
   std::string torque_margin = "0.9";
   std::string time_scale = "off";  // "off": an infeasible motion is refused; "auto": slowed

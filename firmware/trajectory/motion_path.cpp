@@ -90,7 +90,8 @@ Result<void> check_torque(const MotionPath& path, const DeltaKinematics& kin, co
     const double t0 = path.piece_start_s(i);
     const double t1 = path.piece_start_s(i + 1);
     if (t1 - t0 >= options.min_samples_per_segment * options.sample_period_s) continue;
-    ROBOTENIS_ASSIGN_OR_RETURN(v, check_piece_feasibility(path, i, kin, dyn, fo, std::max(2, options.min_samples_per_segment)));
+    ROBOTENIS_ASSIGN_OR_RETURN(
+        v, check_piece_feasibility(path, i, kin, dyn, fo, std::max(2, options.min_samples_per_segment)));
   }
   if (v.segment == 0) return {};
   const Error e{Status::kDriveLimit,

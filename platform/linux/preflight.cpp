@@ -11,7 +11,6 @@
 #include <sstream>
 #include <thread>
 
-
 namespace robotenis::platform {
 namespace {
 

@@ -56,8 +56,8 @@ int run_cli(CLI::App& app, int argc, char** argv, const char* prog, const std::f
     const std::string tag = "was not able to parse ";
     const std::size_t at = what.find(tag);
     if (at != std::string::npos) what = "unknown key '" + what.substr(at + tag.size()) + "'";
-    std::fprintf(stderr, "%s: error: --config: %s (each key is one of the options in %s --help)\n", prog,
-                 what.c_str(), prog);
+    std::fprintf(stderr, "%s: error: --config: %s (each key is one of the options in %s --help)\n", prog, what.c_str(),
+                 prog);
     return kExitBadInput;
   } catch (const CLI::ParseError& e) {
     std::fprintf(stderr, "%s: error: %s (see %s --help)\n", prog, e.what(), prog);

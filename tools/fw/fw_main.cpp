@@ -38,6 +38,7 @@
 #include <nlohmann/json.hpp>
 
 #include "config/motion_file.hpp"
+#include "config/motion_request.hpp"
 #include "config/parse.hpp"
 #include "config/robot_file.hpp"
 #include "controller/controller.hpp"
@@ -47,10 +48,9 @@
 #include "platform/linux/monotonic_clock.hpp"
 #include "platform/linux/realtime.hpp"
 #include "system/controller_stack.hpp"
-#include "config/motion_request.hpp"
 #include "tools/cli/cli_common.hpp"
-#include "tools/fw/board_checks.hpp"
 #include "tools/cli/cli_main.hpp"
+#include "tools/fw/board_checks.hpp"
 #include "tools/fw/operator_link.hpp"
 
 using namespace robotenis;
@@ -580,10 +580,13 @@ namespace {
 int program(int argc, char** argv) {
   CLI::App app{"robotenis-fw: the RoboTenis controller as a real-time Linux process on a SocketCAN bus"};
   FwOptions o;
-  app.set_config("--config", "", "read options from this TOML file first (e.g. /etc/robotenis/robotenis.toml): "
-                 "each key an option's name without the dashes; the command line overrides it", false);
+  app.set_config("--config", "",
+                 "read options from this TOML file first (e.g. /etc/robotenis/robotenis.toml): "
+                 "each key an option's name without the dashes; the command line overrides it",
+                 false);
   app.allow_config_extras(CLI::config_extras_mode::error);
-  CLI::Option* can = app.add_option("--can", o.iface, "CAN interface (e.g. can0, vcan0); required but for --latency-test");
+  CLI::Option* can =
+      app.add_option("--can", o.iface, "CAN interface (e.g. can0, vcan0); required but for --latency-test");
   app.add_option("--motion", o.motion.file, "motion file (default: the built-in table-tennis motion)");
   app.add_option("--vmax", o.motion.vmax, "speed limit of the motion [m/s] (default 4)");
   app.add_option("--amax", o.motion.amax, "acceleration limit of the motion [m/s^2] (default 98.1)");
@@ -624,10 +627,12 @@ int program(int argc, char** argv) {
     b.cpu = o.cpu;
     if (!latency.empty()) {
       constexpr double kMaxLatencyTest_s = 86400.0;
-      ROBOTENIS_ASSIGN_OR_RETURN(b.seconds, config::parse_in_range(latency, "--latency-test", 0.001, kMaxLatencyTest_s));
+      ROBOTENIS_ASSIGN_OR_RETURN(b.seconds,
+                                 config::parse_in_range(latency, "--latency-test", 0.001, kMaxLatencyTest_s));
       return tools::run_latency_test_mode(b);
     }
-    if (can->count() == 0) return make_error(Status::kInvalidArgument, "--can is required: the CAN interface (e.g. can0)");
+    if (can->count() == 0)
+      return make_error(Status::kInvalidArgument, "--can is required: the CAN interface (e.g. can0)");
     if (preflight) return tools::run_preflight_mode(b, advisory);
     return run(o);
   });

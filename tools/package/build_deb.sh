@@ -19,7 +19,7 @@ case "$arch" in
   arm64) strip=aarch64-linux-gnu-strip ;;
   *) echo "build_deb: error: unknown architecture '$arch' (amd64 or arm64)" >&2; exit 2 ;;
 esac
-for p in robotenis robotenis-fw robotenis-plant; do
+for p in robotenis robotenis-fw robotenis-plant robotenis-fwcmd; do
   [ -x "$bin/$p" ] || { echo "build_deb: error: $bin/$p not found (build it first)" >&2; exit 2; }
   [ -x "$help_bin/$p" ] || { echo "build_deb: error: $help_bin/$p not found" >&2; exit 2; }
 done
@@ -31,7 +31,7 @@ doc="$root/usr/share/doc/robotenis"
 install -d "$root/DEBIAN" "$root/usr/bin" "$root/usr/lib/robotenis" "$root/etc/robotenis" "$root/etc/default" \
   "$root/usr/share/robotenis" "$root/usr/share/man/man1" "$root/lib/systemd/system" "$doc/examples"
 
-for p in robotenis robotenis-fw robotenis-plant; do
+for p in robotenis robotenis-fw robotenis-plant robotenis-fwcmd; do
   install -m 0755 "$bin/$p" "$root/usr/bin/$p"
   "$strip" --strip-unneeded --remove-section=.comment --remove-section=.note "$root/usr/bin/$p"
 done
@@ -53,15 +53,16 @@ declare -A what=(
   [robotenis]="the RoboTenis controller's command line: kinematics, dynamics and the simulation"
   [robotenis-fw]="the RoboTenis controller as a real-time process on a SocketCAN bus"
   [robotenis-plant]="simulated CiA 402 drives and the robot on a SocketCAN bus"
+  [robotenis-fwcmd]="send one operator command (RESET, STOP, STATUS) to robotenis-fw over UDP"
 )
-for p in robotenis robotenis-fw robotenis-plant; do
+for p in robotenis robotenis-fw robotenis-plant robotenis-fwcmd; do
   help2man --no-info --no-discard-stderr --version-string="$version" --name="${what[$p]}" \
     --section=1 "$help_bin/$p" | gzip -9n >"$root/usr/share/man/man1/$p.1.gz"
   chmod 0644 "$root/usr/share/man/man1/$p.1.gz"
 done
 
 # Dependencies: the shared libraries the binaries need, at this Debian release's versions.
-needed=$(for p in robotenis robotenis-fw robotenis-plant; do
+needed=$(for p in robotenis robotenis-fw robotenis-plant robotenis-fwcmd; do
   readelf -d "$root/usr/bin/$p" | sed -n 's/.*NEEDED.*\[\(.*\)\]/\1/p'; done | sort -u)
 deps=("iproute2")
 for lib in $needed; do

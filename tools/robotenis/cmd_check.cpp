@@ -35,7 +35,8 @@ void print_table(const config::MotionStore& s, const SegmentFeasibility* seg, do
     const double k = s.scaling.factor[static_cast<std::size_t>(i)];
     std::printf("%7d  %12.4f  %11.3f  %9.2f  %10.1f  %10.1f  %10.1f      %s%s\n", i + 1, f.duration_s, f.peak_speed_m_s,
                 f.peak_accel_m_s2 / kG, f.peak_torque_Nm[0], f.peak_torque_Nm[1], f.peak_torque_Nm[2],
-                f.feasible ? "ok" : "TOO MUCH", k > 1.0 ? (" (slowed x" + std::to_string(k).substr(0, 5) + ")").c_str() : "");
+                f.feasible ? "ok" : "TOO MUCH",
+                k > 1.0 ? (" (slowed x" + std::to_string(k).substr(0, 5) + ")").c_str() : "");
   }
   std::printf("allowed: %.1f N m (%.2f x %.0f N m) and %.1f rad/s at each drive\n", margin * d.torque_limit_Nm, margin,
               d.torque_limit_Nm, d.velocity_limit_rad_s);
@@ -56,10 +57,8 @@ Result<void> write_json(const std::string& path, const config::MotionStore& s, c
                         {"time_scale", s.scaling.factor[static_cast<std::size_t>(i)]},
                         {"feasible", f.feasible}});
   }
-  const nlohmann::ordered_json j{{"accepted", verdict.ok()},
-                                 {"reason", message},
-                                 {"duration_s", s.path->duration_s()},
-                                 {"segments", segments}};
+  const nlohmann::ordered_json j{
+      {"accepted", verdict.ok()}, {"reason", message}, {"duration_s", s.path->duration_s()}, {"segments", segments}};
   std::ofstream f(path);
   f << j.dump(2) << "\n";
   if (!f) return make_error(Status::kIoError, "--json: cannot write '%s'", path.c_str());
@@ -81,8 +80,9 @@ Result<int> run_check(const CheckOptions& o) {
       *store->path, kin, InverseDynamics(params, DynamicsModel::kFull), fo, seg->data(), Motion::kMaxSegments);
   if (!figures.ok()) return with_context(figures.error(), "motion rejected");
   std::printf("robotenis check: %s, %d segments, %s, %.3f s\n",
-              o.motion.file.empty() ? "built-in table-tennis motion" : o.motion.file.c_str(), store->path->segment_count(),
-              o.motion.pass_through ? "pass-through" : "rest to rest", store->path->duration_s());
+              o.motion.file.empty() ? "built-in table-tennis motion" : o.motion.file.c_str(),
+              store->path->segment_count(), o.motion.pass_through ? "pass-through" : "rest to rest",
+              store->path->duration_s());
   print_table(*store, seg->data(), margin, params.drive);
   const std::string scaling = config::describe_scaling(*store);
   if (!scaling.empty()) std::printf("%s\n", scaling.c_str());
