@@ -347,7 +347,7 @@ Result<void> Sequencer::request_reset(const TickSignals& pins) {
     const std::uint32_t silent = silent_ticks_[static_cast<std::size_t>(i)];
     if (a.fault != DriveFault::kNone && silent > config_.supervision.feedback_timeout_ticks) {
       Error e = make_error(Status::kUnavailable, "reset refused: drive %d reports %s and sent no feedback for %u ticks",
-                           i + 1, to_string(a.fault), silent);
+                           i + 1, to_string(a.fault), static_cast<unsigned>(silent));
       e.arm = static_cast<std::int16_t>(a.fault == DriveFault::kBusOff ? 0 : i + 1);
       return e;
     }

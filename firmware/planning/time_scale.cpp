@@ -6,9 +6,10 @@
 namespace robotenis {
 namespace {
 
-constexpr double kExtra = 1.02;       // slow a little beyond the estimate, so that it converges from above
-constexpr double kMinStep = 1.01;     // and by at least 1 % a round
-constexpr double kMaxFactor = 100.0;  // beyond this, slowing is not what the motion needs
+constexpr double kExtra = 1.02;         // slow a little beyond the estimate, so that it converges from above
+constexpr double kMinStep = 1.01;       // and by at least 1 % a round
+constexpr double kMaxFactor = 100.0;    // beyond this, slowing is not what the motion needs
+constexpr std::size_t kLineSize = 160;  // one line naming a violation
 
 /// The factor a segment with these figures needs, from its worst drive.
 double needed_factor(const SegmentFeasibility& s, const DriveParams& d, double margin) {
@@ -24,7 +25,7 @@ double needed_factor(const SegmentFeasibility& s, const DriveParams& d, double m
 }
 
 Error hopeless(const FeasibilityViolation& v, double margin) {
-  char line[160];
+  char line[kLineSize];
   describe(v, margin, line, static_cast<int>(sizeof line));
   return make_error(Status::kInvalidArgument, "no slowing makes the motion feasible (%s)", line);
 }
@@ -90,13 +91,14 @@ void describe(const FeasibilityViolation& v, double torque_margin, char* out, in
   if (size <= 0) return;
   const auto n = static_cast<std::size_t>(size);
   if (v.segment == 0) {
-    std::snprintf(out, n, "feasible");
+    (void)std::snprintf(out, n, "feasible");
   } else if (v.torque) {
-    std::snprintf(out, n, "segment %d, drive %d: %.1f N m needed at t = %.3f s, above %.1f N m (%.2f x %.0f N m)",
-                  v.segment, v.arm, v.needed, v.t_s, v.limit, torque_margin, v.limit / torque_margin);
+    (void)std::snprintf(out, n, "segment %d, drive %d: %.1f N m needed at t = %.3f s, above %.1f N m (%.2f x %.0f N m)",
+                        v.segment, v.arm, v.needed, v.t_s, v.limit, torque_margin, v.limit / torque_margin);
   } else {
-    std::snprintf(out, n, "segment %d, drive %d: %.2f rad/s needed at t = %.3f s, above the velocity limit %.2f rad/s",
-                  v.segment, v.arm, v.needed, v.t_s, v.limit);
+    (void)std::snprintf(out, n,
+                        "segment %d, drive %d: %.2f rad/s needed at t = %.3f s, above the velocity limit %.2f rad/s",
+                        v.segment, v.arm, v.needed, v.t_s, v.limit);
   }
 }
 

@@ -23,8 +23,6 @@ struct CartesianSample {
 
 class MotionPath {
  public:
-  virtual ~MotionPath() = default;
-
   virtual double duration_s() const = 0;
   /// Waypoint-to-waypoint segments (what a user numbers, 1-based, in reports).
   virtual int segment_count() const = 0;
@@ -50,6 +48,10 @@ class MotionPath {
   MotionPath() = default;
   MotionPath(const MotionPath&) = default;
   MotionPath& operator=(const MotionPath&) = default;
+  // Not virtual: a path is never owned through this interface, and so a Motion
+  // stays trivially destructible (a static one registers no destructor: on the
+  // microcontroller, atexit would bring in the heap).
+  ~MotionPath() = default;
 };
 
 }  // namespace robotenis

@@ -46,13 +46,13 @@ PreflightItem probe_one(can::CanBus& bus, std::uint8_t node, const std::function
   if (s == canopen::SdoState::kDone) {
     const std::uint32_t type = client.value();
     it.pass = (type & kProfileMask) == kCia402Profile;
-    std::snprintf(text, sizeof text, "device type 0x%08X (profile %u)", static_cast<unsigned>(type),
-                  static_cast<unsigned>(type & kProfileMask));
+    (void)std::snprintf(text, sizeof text, "device type 0x%08X (profile %u)", static_cast<unsigned>(type),
+                        static_cast<unsigned>(type & kProfileMask));
     it.detail = text;
     if (!it.pass) it.fix = "this node is not a CiA 402 drive: check the node ids in the robot file ([can] node_ids)";
   } else if (s == canopen::SdoState::kAborted) {
-    std::snprintf(text, sizeof text, "SDO read of 0x1000 aborted (abort code 0x%08X)",
-                  static_cast<unsigned>(client.abort_code()));
+    (void)std::snprintf(text, sizeof text, "SDO read of 0x1000 aborted (abort code 0x%08X)",
+                        static_cast<unsigned>(client.abort_code()));
     it.detail = text;
     it.fix = "the node answers but refuses 0x1000: check that it is a CiA 402 drive";
   } else {

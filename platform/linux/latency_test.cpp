@@ -59,18 +59,19 @@ LatencyReport judge(const LatencyHistogram& h, std::uint64_t overruns, const Lat
   char line[160];
   if (r.samples == 0) {
     r.pass = false;
-    std::snprintf(line, sizeof line, "FAIL: no wake-up was measured");
+    (void)std::snprintf(line, sizeof line, "FAIL: no wake-up was measured");
   } else if (r.max_us > budget.max_us) {
     r.pass = false;
-    std::snprintf(line, sizeof line, "FAIL: worst wake-up %.1f us late, above the budget of %.1f us", r.max_us,
-                  budget.max_us);
+    (void)std::snprintf(line, sizeof line, "FAIL: worst wake-up %.1f us late, above the budget of %.1f us", r.max_us,
+                        budget.max_us);
   } else if (r.p999_us > budget.p999_us) {
     r.pass = false;
-    std::snprintf(line, sizeof line, "FAIL: p99.9 %.1f us, above the budget of %.1f us", r.p999_us, budget.p999_us);
+    (void)std::snprintf(line, sizeof line, "FAIL: p99.9 %.1f us, above the budget of %.1f us", r.p999_us,
+                        budget.p999_us);
   } else {
     r.pass = true;
-    std::snprintf(line, sizeof line, "PASS: worst %.1f us <= %.1f us, p99.9 %.1f us <= %.1f us", r.max_us,
-                  budget.max_us, r.p999_us, budget.p999_us);
+    (void)std::snprintf(line, sizeof line, "PASS: worst %.1f us <= %.1f us, p99.9 %.1f us <= %.1f us", r.max_us,
+                        budget.max_us, r.p999_us, budget.p999_us);
   }
   r.verdict = line;
   return r;
@@ -97,13 +98,13 @@ Result<LatencyReport> run_latency_test(const LatencyTestOptions& o, std::vector<
 
 std::string format_report(const LatencyReport& r) {
   char text[512];
-  std::snprintf(text, sizeof text,
-                "wake-up lateness over %llu periods [us]:\n"
-                "  min %8.1f   p50 %8.1f   p99 %8.1f   p99.9 %8.1f   max %8.1f\n"
-                "  overruns (more than one period late): %llu\n"
-                "  %s\n",
-                static_cast<unsigned long long>(r.samples), r.min_us, r.p50_us, r.p99_us, r.p999_us, r.max_us,
-                static_cast<unsigned long long>(r.overruns), r.verdict.c_str());
+  (void)std::snprintf(text, sizeof text,
+                      "wake-up lateness over %llu periods [us]:\n"
+                      "  min %8.1f   p50 %8.1f   p99 %8.1f   p99.9 %8.1f   max %8.1f\n"
+                      "  overruns (more than one period late): %llu\n"
+                      "  %s\n",
+                      static_cast<unsigned long long>(r.samples), r.min_us, r.p50_us, r.p99_us, r.p999_us, r.max_us,
+                      static_cast<unsigned long long>(r.overruns), r.verdict.c_str());
   return text;
 }
 
