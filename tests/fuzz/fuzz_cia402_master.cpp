@@ -57,7 +57,8 @@ int axis_of(const World& w, std::uint8_t node) {
 /// A frame the input forges: well formed for one of the drives, or anything.
 Frame forge(FuzzInput& in, const World& w) {
   const std::uint8_t kind = in.u8() % 8;
-  const std::uint8_t node = (in.u8() % 4 == 0) ? in.u8() : w.params.can.node_ids[in.u8() % kArms];
+  const std::uint8_t node =
+      (in.u8() % 4 == 0) ? in.u8() : w.params.can.node_ids[static_cast<std::size_t>(in.u8() % kArms)];
   switch (kind) {
     case 0: return co::encode_tpdo1(node, co::Tpdo1{in.u16(), static_cast<std::int32_t>(in.u32())});
     case 1: return co::encode_heartbeat(node, static_cast<co::NmtState>(in.u8() % 2 ? 0x05 : 0x00));
@@ -100,7 +101,7 @@ void to_master(FuzzInput& in, World& w) {
     }
     bus.clear_sent();
   }
-  const std::uint8_t extra = in.u8() % 16 < 12 ? 0 : in.u8() % 8;
+  const auto extra = static_cast<std::uint8_t>(in.u8() % 16 < 12 ? 0 : in.u8() % 8);
   for (std::uint8_t k = 0; k < extra; ++k) (void)w.master_bus.queue(forge(in, w));
 }
 
