@@ -24,6 +24,11 @@ sleep 0.3
 robotenis-fw --can vcan0 --motion /work/motion-short.csv --vmax 2 --amax 39.24 --max-missed-tpdo 20 \
   --approach-speed 0.2 --udp-port "$PORT" --repeat-for "$DURATION" --json /work/fw.json 2>/work/fw.log &
 FW=$!
+# The operator starts once the firmware answers on its UDP port (its start-up can take seconds here).
+i=0
+while alive $FW && [ $i -lt 60 ] && ! robotenis-fwcmd --port "$PORT" STATUS >/dev/null 2>&1; do
+  sleep 0.5; i=$((i + 1))
+done
 t0=$(date +%s)
 next_sample=0
 signals=0

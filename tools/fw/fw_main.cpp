@@ -578,6 +578,10 @@ Result<int> run(const FwOptions& o) {
 namespace {
 
 int program(int argc, char** argv) {
+  // The signals before anything else: a SIGUSR1 (RESET) or SIGTERM that comes while the program
+  // starts (seconds on a slow board) is taken, not the default action that ends the process.
+  platform::install_stop_signals();
+  tools::install_reset_signal();
   CLI::App app{"robotenis-fw: the RoboTenis controller as a real-time Linux process on a SocketCAN bus"};
   FwOptions o;
   app.set_config("--config", "",
