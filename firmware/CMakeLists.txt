@@ -25,6 +25,7 @@ add_library(robotenis_firmware STATIC
   planning/pass_through_motion.cpp
   planning/time_scale.cpp
   planning/feasibility.cpp
+  planning/target.cpp
   scheduler/scheduler.cpp
 )
 target_include_directories(robotenis_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

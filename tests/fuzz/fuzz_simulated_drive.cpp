@@ -35,7 +35,7 @@ Frame next_frame(FuzzInput& in) {
   static constexpr std::uint32_t kIds[] = {co::kCobNmt, co::kCobSync, co::kCobRpdo1Base + kNode,
                                            co::kCobSdoRequestBase + kNode};
   f.id = kind < 4 ? kIds[kind] : (in.u16() & 0x7FFU);
-  f.dlc = kind == 0 ? 2 : (kind == 1 ? 0 : (kind == 3 ? 8 : static_cast<std::uint8_t>(in.u8() % 9)));
+  f.dlc = static_cast<std::uint8_t>(kind == 0 ? 2U : (kind == 1 ? 0U : (kind == 3 ? 8U : in.u8() % 9U)));
   if (in.u8() == 0xFF) f.dlc = static_cast<std::uint8_t>(in.u8() % 9);
   for (std::size_t i = 0; i < f.dlc; ++i) f.data[i] = in.u8();
   if (kind == 0 && (f.data[1] & 1U) != 0) f.data[1] = kNode;
