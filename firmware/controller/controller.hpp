@@ -31,6 +31,7 @@
 #include "dynamics/inverse_dynamics.hpp"
 #include "kinematics/kinematics.hpp"
 #include "params/robot_params.hpp"
+#include "planning/target.hpp"
 #include "scheduler/scheduler.hpp"
 #include "supervision/supervisor.hpp"
 #include "telemetry/telemetry_ring.hpp"
@@ -123,6 +124,10 @@ class Controller {
   const MotionPath* motion() const { return motion_; }
   /// The records of the telemetry task, oldest first; drain with pop().
   TelemetryBuffer& telemetry_buffer() { return telemetry_buffer_; }
+  /// Run-time targets in (one producer: the receiver) and the decisions on them
+  /// out (one consumer: whoever answers the sender); the tick is the other side of both.
+  TargetInbox& target_inbox() { return target_inbox_; }
+  TargetEventQueue& target_events() { return target_events_; }
 
  private:
   RobotParams params_{};
@@ -138,6 +143,8 @@ class Controller {
   Sequencer sequencer_{};
   TelemetryRecord snapshot_{};
   TelemetryBuffer telemetry_buffer_{};
+  TargetInbox target_inbox_{};
+  TargetEventQueue target_events_{};
 };
 
 }  // namespace robotenis
