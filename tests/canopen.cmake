@@ -16,3 +16,9 @@ robotenis_add_test(test_canopen_alloc
   SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_canopen_alloc.cpp
   LIBS robotenis_canopen robotenis_sim_canopen robotenis_alloc_counter robotenis_warnings
   LABELS unit)
+
+# The drives' set-up as data: one write's checks and the file that holds them.
+robotenis_add_test(test_drive_setup
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/test_drive_setup.cpp
+  LIBS robotenis_config robotenis_canopen robotenis_warnings
+  LABELS unit)

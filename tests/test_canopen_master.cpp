@@ -893,3 +893,56 @@ TEST(CanopenPlantLoop, SameDelayAsTheDrivePortContract) {
   CHECK(std::fabs(plant_a->truth().alpha_dot_rad_s[0]) > 0.01 || std::fabs(plant_a->truth().alpha_dot_rad_s[1]) > 0.01);
   LONGS_EQUAL(0, drives.input_refused());
 }
+
+// The drives' own set-up writes (MasterOptions::setup): after the master's
+// set-up, each a download and, when asked, an upload compared with it.
+TEST_GROUP(CanopenDriveSetup){};
+
+TEST(CanopenDriveSetup, WritesEachDriveAndReadsBack) {
+  MasterOptions options;
+  options.setup.writes[0] = {0x6085, 0, SdoType::kU32, 250000, true};  // quick stop deceleration
+  options.setup.writes[1] = {0x6072, 0, SdoType::kU16, 800, true};     // max torque, per mille
+  options.setup.writes[2] = {0x607F, 0, SdoType::kU32, 4000000, false};
+  options.setup.count = 3;
+  Rig r(options);
+  // 19 of the master's own, then 2 + 2 + 1 transfers: the bring-up is 5 cycles longer.
+  const std::uint64_t enabled_at = r.bring_up();
+  LONGS_EQUAL(kEnabledAtTick + 5, enabled_at);
+  LONGS_EQUAL(3 * (kSdoTransfersPerNode + 5), r.master.stats().sdo_transfers);
+  for (std::size_t i = 0; i < kNumArms; ++i) {
+    LONGS_EQUAL(250000, r.drives[i]->objects().quick_stop_deceleration);
+    LONGS_EQUAL(800, r.drives[i]->objects().max_torque_permille);
+    LONGS_EQUAL(4000000, r.drives[i]->objects().max_profile_velocity);
+    LONGS_EQUAL(kSdoTransfersPerNode + 5, r.master.node(static_cast<int>(i)).config_steps);
+  }
+}
+
+TEST(CanopenDriveSetup, AnObjectTheDriveDoesNotHaveFailsItsConfigurationWithTheAbortCode) {
+  MasterOptions options;
+  options.setup.writes[0] = {0x2100, 3, SdoType::kI16, -5, true};  // not in the simulated drive's dictionary
+  options.setup.count = 1;
+  Rig r(options);
+  LONGS_EQUAL(0, r.bring_up(100));  // never enabled
+  for (std::size_t i = 0; i < kNumArms; ++i) {
+    const NodeStatus& n = r.master.node(static_cast<int>(i));
+    CHECK(n.phase == NodePhase::kFailed);
+    FAULT_EQUAL(DriveFault::kConfiguration, n.fault);
+    LONGS_EQUAL(0x06020000, n.last_abort_code);  // CiA 301: object does not exist
+    LONGS_EQUAL(18, n.config_step);              // the master's 18 writes went through, then this one
+    CHECK_FALSE(r.drives[i]->power_state() == SimPowerState::kOperationEnabled);
+  }
+}
+
+TEST(CanopenDriveSetup, AWriteToAnObjectTheMasterOwnsIsRefusedAtConfiguration) {
+  MemoryBus bus(8);
+  Cia402Master master(bus.attach());
+  MasterOptions options;
+  options.setup.writes[0] = {0x6085, 0, SdoType::kU32, 1, true};
+  options.setup.writes[1] = {0x1600, 1, SdoType::kU32, 0x60FF0020, true};  // the RPDO mapping
+  options.setup.count = 2;
+  const Result<void> r = master.configure(RobotParams{}, options);
+  STATUS_EQUAL(Status::kInvalidArgument, r.status());
+  LONGS_EQUAL(2, r.error().index);
+  STRCMP_CONTAINS("drive set-up write 2", r.error().context.data());
+  STRCMP_CONTAINS("RPDO's mapping", r.error().context.data());
+}

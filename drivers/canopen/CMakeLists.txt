@@ -7,6 +7,7 @@ add_library(robotenis_canopen STATIC
   units.cpp
   bus_load.cpp
   sdo_client.cpp
+  drive_setup.cpp
   cia402_master.cpp
 )
 target_include_directories(robotenis_canopen PUBLIC ${CMAKE_SOURCE_DIR})

@@ -123,6 +123,8 @@ Result<std::uint64_t> Cia402Master::check_options(const MasterOptions& options) 
   if (options.max_frames_per_read == 0) {
     return Error{Status::kInvalidArgument, 0, "max frames per read must be >= 1"};
   }
+  Result<void> setup = check_setup(options.setup);
+  if (!setup.ok()) return with_context(setup.error(), "drive set-up write %d", static_cast<int>(setup.error().index));
   return hb_timeout;
 }
 
@@ -156,15 +158,21 @@ void Cia402Master::build_steps(Node& n) {
       {false, kObjTpdo1Mapping, kCount, kEntries, kSizeU8},
       {false, kObjTpdo1Communication, kCob, tpdo_cob, kSizeU32},
       {false, kObjProducerHeartbeatTime, 0, options_.heartbeat_producer_ms, kSizeU16},
-      // Read back: the drive really is in CSV.
-      {true, kObjModesOfOperationDisplay, 0, u8(kModeCyclicSyncVelocity), kSizeU8},
   };
+  static_assert(sizeof(steps) / sizeof(steps[0]) + 1 == kOwnSteps, "kOwnSteps counts the master's own set-up");
   std::size_t count = 0;
-  for (const ConfigStep& s : steps) {
-    if (count < n.steps.size()) {
-      n.steps[count++] = s;
-    }
+  auto add = [&](const ConfigStep& s) {
+    if (count < n.steps.size()) n.steps[count++] = s;
+  };
+  for (const ConfigStep& s : steps) add(s);
+  for (std::size_t i = 0; i < options_.setup.count; ++i) {
+    const SetupWrite& w = options_.setup.writes[i];
+    const std::uint32_t v = wire_value(w);
+    add({false, w.index, w.subindex, v, size_of(w.type)});
+    if (w.readback) add({true, w.index, w.subindex, v, size_of(w.type)});
   }
+  // Read back last: the drive really is in CSV.
+  add({true, kObjModesOfOperationDisplay, 0, u8(kModeCyclicSyncVelocity), kSizeU8});
   n.status.config_steps = static_cast<std::uint8_t>(count);
 }
 

@@ -20,7 +20,9 @@
 //   19 expedited SDO transfers, one per cycle: 0x6060 = 9 (CSV), 0x60C2 =
 //   (1, -3) (1 ms), RPDO1 0x1400/0x1600 and TPDO1 0x1800/0x1A00 remapped by the
 //   standard sequence (invalidate the COB-ID, type 1, count 0, entries, count,
-//   valid COB-ID), 0x1017 = heartbeat producer time, then read back 0x6061 ->
+//   valid COB-ID), 0x1017 = heartbeat producer time, then the drive-specific
+//   writes of MasterOptions::setup (each with its read-back when asked; none
+//   by default), then read back 0x6061 ->
 //   NMT start -> the first TPDO1 -> operational. With the simulated drives, in
 //   lock step, every drive reports Operation enabled at the read of tick 24 when
 //   enable is asked from tick 0 (1 boot + 19 SDO + 1 start + 3 power steps).
@@ -53,6 +55,7 @@
 #include "drive/drive_port.hpp"
 #include "drivers/can/can_bus.hpp"
 #include "drivers/canopen/codec.hpp"
+#include "drivers/canopen/drive_setup.hpp"
 #include "drivers/canopen/sdo_client.hpp"
 #include "drivers/canopen/units.hpp"
 #include "params/robot_params.hpp"
@@ -86,6 +89,9 @@ struct MasterOptions {
   std::uint64_t start_timeout_us = kDefaultStartTimeout_us;
   /// Frames read() takes from the bus at most in one call (bounds its time).
   std::uint32_t max_frames_per_read = 64;
+  /// The drive-specific SDO writes (drive_setup.hpp), after the master's own
+  /// set-up; each one read back and compared when it asks for it.
+  DriveSetup setup{};
 };
 
 /// Where a node is in its life cycle, as the master drives it.
@@ -205,7 +211,8 @@ class Cia402Master final : public DrivePort {
     std::uint32_t value = 0;  // download: written; upload: expected
     std::uint8_t size = 1;
   };
-  static constexpr std::size_t kMaxSteps = 24;
+  static constexpr std::size_t kOwnSteps = 19;  // the master's own set-up, its read-back included
+  static constexpr std::size_t kMaxSteps = kOwnSteps + 2 * kMaxSetupWrites;
 
   struct Node {
     NodeStatus status;

@@ -533,6 +533,11 @@ std::uint32_t SimulatedCia402Drive::read_object(std::uint16_t index, std::uint8_
     case 0x6061: return one(static_cast<std::uint8_t>(od_.mode), 1);
     case 0x6064: return one(static_cast<std::uint32_t>(position_actual()), 4);
     case 0x60FF: return one(static_cast<std::uint32_t>(od_.target_velocity), 4);
+    case 0x6072: return one(od_.max_torque_permille, 2);
+    case 0x607F: return one(od_.max_profile_velocity, 4);
+    case 0x6083: return one(od_.profile_acceleration, 4);
+    case 0x6084: return one(od_.profile_deceleration, 4);
+    case 0x6085: return one(od_.quick_stop_deceleration, 4);
     case 0x60C2:
       switch (sub) {
         case 0:
@@ -598,6 +603,16 @@ std::uint32_t SimulatedCia402Drive::write_pdo(SimPdo& pdo, bool receive, std::ui
   return 0;
 }
 
+namespace {
+/// A plain UNSIGNED32 parameter at sub-index 0.
+std::uint32_t write_u32(std::uint32_t& target, std::uint8_t sub, std::uint32_t value, bool size_ok) {
+  if (sub != 0) return kAbortNoSub;
+  if (!size_ok) return kAbortLength;
+  target = value;
+  return 0;
+}
+}  // namespace
+
 std::uint32_t SimulatedCia402Drive::write_object(std::uint16_t index, std::uint8_t sub, std::uint32_t value,
                                                  std::uint8_t size, bool size_indicated, std::uint64_t now_us) {
   auto size_ok = [&](std::uint8_t n) { return !size_indicated || size == n; };
@@ -652,6 +667,16 @@ std::uint32_t SimulatedCia402Drive::write_object(std::uint16_t index, std::uint8
       if (!size_ok(4)) return kAbortLength;
       od_.target_velocity = as_i32(value);
       return 0;
+    case 0x6072:
+      if (sub != 0) return kAbortNoSub;
+      if (!size_ok(2)) return kAbortLength;
+      if (value > 0xFFFFU) return kAbortRange;
+      od_.max_torque_permille = static_cast<std::uint16_t>(value);
+      return 0;
+    case 0x607F: return write_u32(od_.max_profile_velocity, sub, value, size_ok(4));
+    case 0x6083: return write_u32(od_.profile_acceleration, sub, value, size_ok(4));
+    case 0x6084: return write_u32(od_.profile_deceleration, sub, value, size_ok(4));
+    case 0x6085: return write_u32(od_.quick_stop_deceleration, sub, value, size_ok(4));
     default: return kAbortNoObject;
   }
 }

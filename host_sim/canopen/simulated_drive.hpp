@@ -10,7 +10,8 @@
 //            in Operation enabled makes a quick stop.
 //   SDO      an expedited server for 0x1000, 0x1001, 0x1017, 0x1400 / 0x1600 /
 //            0x1800 / 0x1A00 and subs, 0x6040, 0x6041, 0x6060, 0x6061, 0x6064,
-//            0x60C2, 0x60FF. Unknown object -> abort 0x06020000, unknown sub
+//            0x60C2, 0x60FF, and the parameters 0x6072 (u16), 0x607F, 0x6083,
+//            0x6084, 0x6085 (u32; stored, not acted on). Unknown object -> abort 0x06020000, unknown sub
 //            -> 0x06090011, read-only -> 0x06010002, wrong size -> 0x06070010,
 //            bad value -> 0x06090030, remapping a valid PDO -> 0x08000022,
 //            unmappable entry -> 0x06040041. Segmented transfers -> 0x05040001.
@@ -93,6 +94,12 @@ struct SimObjects {
   std::int8_t interp_index = 0;      // 0x60C2 sub 2
   std::int32_t target_velocity = 0;  // 0x60FF, counts/s
   std::uint8_t error_register = 0;   // 0x1001
+  // Parameters a drive-specific set-up writes (stored and read back, not acted on):
+  std::uint16_t max_torque_permille = 1000;   // 0x6072, of the rated torque
+  std::uint32_t max_profile_velocity = 0;     // 0x607F
+  std::uint32_t profile_acceleration = 0;     // 0x6083
+  std::uint32_t profile_deceleration = 0;     // 0x6084
+  std::uint32_t quick_stop_deceleration = 0;  // 0x6085
 };
 
 struct SimDriveStats {

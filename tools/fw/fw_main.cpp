@@ -2,7 +2,7 @@
 // stack as the simulation (system/controller_stack.hpp); the tick comes from an
 // absolute-deadline timer, the drives are CiA 402 nodes on a SocketCAN interface.
 //
-//   robotenis-fw --can IFACE [--motion FILE] [--vmax V] [--amax A] [--robot FILE.toml]
+//   robotenis-fw --can IFACE [--motion FILE] [--vmax V] [--amax A] [--robot FILE.toml] [--drive-setup FILE.toml]
 //                [--control ffpd|ffpd-vel|pd] [--model full|lumped|massless]
 //                [--priority N] [--cpu N] [--json FILE] [--fail-above-mm E] [--max-missed-tpdo N]
 //                [--udp-port P] [--udp-address A] [--repeat-for S] [--approach-speed V] [--exit-on-fault]
@@ -37,6 +37,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "config/drive_setup_file.hpp"
 #include "config/motion_file.hpp"
 #include "config/motion_request.hpp"
 #include "config/parse.hpp"
@@ -67,6 +68,7 @@ constexpr std::size_t kFaultKinds = static_cast<std::size_t>(DriveFault::kConfig
 
 struct FwOptions {
   std::string iface, robot, control = "ffpd-vel", model = "full", json;
+  std::string drive_setup;       // --drive-setup: the drives' own SDO writes ("" = none)
   config::MotionRequest motion;  // --motion, --vmax, --amax, --pass-through, --torque-margin, --time-scale
   int priority = 80;
   int cpu = -1;
@@ -84,6 +86,7 @@ struct FwSetup {
   RobotParams params;
   ControllerConfig controller;
   platform::RealtimeRequest realtime;
+  canopen::MasterOptions master;  // the drive set-up file's writes in it
   double repeat_for_s = 0.0;
 };
 
@@ -102,11 +105,15 @@ Result<ControllerConfig> controller_config(const FwOptions& o) {
   return cfg;
 }
 
-/// The master's options. The master keeps its own feedback-loss threshold in
-/// step with the supervisor's (--max-missed-tpdo).
-canopen::MasterOptions master_options() {
-  // Feedback loss has one owner, the Supervisor (ControllerConfig::supervision).
-  return canopen::MasterOptions{};
+/// The master's options: its defaults (feedback loss has one owner, the
+/// Supervisor: ControllerConfig::supervision, --max-missed-tpdo), and the
+/// drives' own set-up writes from --drive-setup.
+Result<canopen::MasterOptions> master_options(const FwOptions& o) {
+  canopen::MasterOptions m;
+  if (!o.drive_setup.empty()) {
+    ROBOTENIS_ASSIGN_OR_RETURN(m.setup, config::load_drive_setup_file(o.drive_setup));
+  }
+  return m;
 }
 
 /// The drive bus on `iface`, reading only the frames the master reads (TPDO1, EMCY, SDO responses, heartbeats).
@@ -125,6 +132,7 @@ Result<void> check_operator_options(const FwOptions& o, FwSetup& s) {
 Result<FwSetup> setup(const FwOptions& o, config::MotionStore& motion) {
   FwSetup s;
   ROBOTENIS_ASSIGN_OR_RETURN(s.params, config::load_robot(o.robot));
+  ROBOTENIS_ASSIGN_OR_RETURN(s.master, master_options(o));
   ROBOTENIS_TRY(config::build_motion(o.motion, s.params, motion));
   const std::string scaled = config::describe_scaling(motion);
   if (!scaled.empty()) std::fprintf(stderr, "%s: %s\n", kProg, scaled.c_str());
@@ -531,7 +539,7 @@ Result<int> run(const FwOptions& o) {
     return tools::kExitFailure;
   }
   auto master = std::make_unique<canopen::Cia402Master>(**bus);
-  const Result<void> configured = master->configure(s.params, master_options());
+  const Result<void> configured = master->configure(s.params, s.master);
   if (!configured.ok()) return with_context(configured.error(), "drive bus");
   static const platform::MonotonicClock clock;
   auto stack = std::make_unique<ControllerStack>();
@@ -600,6 +608,9 @@ int program(int argc, char** argv) {
   app.add_option("--time-scale", o.motion.time_scale,
                  "off (default: refuse a motion the drives cannot fly) or auto (slow what needs it)");
   app.add_option("--robot", o.robot, "robot file (reference-robot.toml format)");
+  app.add_option("--drive-setup", o.drive_setup,
+                 "drive set-up file: the SDO writes each drive gets at bring-up beyond the master's own, each read "
+                 "back (e.g. /etc/robotenis/drives.toml; default: none)");
   app.add_option("--control", o.control, "control law: ffpd, ffpd-vel (default), pd-vel, pd");
   app.add_option("--model", o.model, "feed-forward model: full (default), lumped, massless");
   app.add_option("--priority", o.priority, "SCHED_FIFO priority, 0 for none (default 80)");

@@ -38,6 +38,7 @@ done
 install -m 0755 "$here/can-up" "$root/usr/lib/robotenis/can-up"
 install -m 0644 "$src/tools/data/reference-robot.toml" "$root/etc/robotenis/robot.toml"
 install -m 0644 "$here/robotenis.toml" "$root/etc/robotenis/robotenis.toml"
+install -m 0644 "$here/drives.toml" "$root/etc/robotenis/drives.toml"
 install -m 0644 "$here/robotenis-can.default" "$root/etc/default/robotenis-can"
 for m in "$src"/tools/data/motion-*.csv; do install -m 0644 "$m" "$root/usr/share/robotenis/"; done
 install -m 0644 "$src/tools/plot_run.py" "$root/usr/share/robotenis/plot_run.py"
@@ -95,7 +96,7 @@ Description: real-time controller of the RoboTenis parallel robot
  simulated robot on a CAN bus (robotenis-plant) and the command line
  (robotenis) with the software plant, the kinematics and the dynamics.
 CONTROL
-printf '/etc/robotenis/robot.toml\n/etc/robotenis/robotenis.toml\n/etc/default/robotenis-can\n' >"$root/DEBIAN/conffiles"
+printf '/etc/robotenis/robot.toml\n/etc/robotenis/robotenis.toml\n/etc/robotenis/drives.toml\n/etc/default/robotenis-can\n' >"$root/DEBIAN/conffiles"
 (cd "$root" && find . -path ./DEBIAN -prune -o -type f -printf '%P\0' | sort -z | xargs -0 md5sum) >"$root/DEBIAN/md5sums"
 
 mkdir -p "$out"

@@ -27,7 +27,7 @@ for deb in "$@"; do
   run=()
   [ "$arch" = arm64 ] && run=(qemu-aarch64-static -L /usr/aarch64-linux-gnu)
   echo "check_package: $deb ($arch)"
-  for f in etc/robotenis/robot.toml etc/robotenis/robotenis.toml etc/default/robotenis-can \
+  for f in etc/robotenis/robot.toml etc/robotenis/robotenis.toml etc/robotenis/drives.toml etc/default/robotenis-can \
     lib/systemd/system/robotenis-fw@.service lib/systemd/system/robotenis-can@.service \
     usr/share/robotenis/motion-tabletennis.csv usr/share/man/man1/robotenis-fw.1.gz; do
     check "installs /$f" test -s "$root/$f"
