@@ -14,7 +14,11 @@ shift || true
 seconds=${FUZZ_SECONDS:-60}
 harnesses=("$@")
 if [ ${#harnesses[@]} -eq 0 ]; then
-  harnesses=(motion_file robot_toml can_frame cia402_master sdo_client simulated_drive)
+  # Every harness of tests/fuzz/ (fuzz_<name>.cpp), so that a new one is fuzzed without a list to keep.
+  for src in tests/fuzz/fuzz_*.cpp; do
+    name=${src##*/fuzz_}
+    harnesses+=("${name%.cpp}")
+  done
 fi
 mkdir -p "$build/crashes" "$build/logs"
 failed=()
