@@ -13,7 +13,8 @@
 #   make target  cross-build for a 64-bit Arm Linux board into build/target/ (static binaries),
 #                then a smoke test of them under qemu-aarch64
 #   make package the Debian packages for amd64 and arm64 into build/package/, checked with lintian,
-#                their systemd units with systemd-analyze verify
+#                their systemd units with systemd-analyze verify; the amd64 one installed in the
+#                SocketCAN VM flies a motion with its installed configuration
 #   make mcu     the Cortex-M7 images into build/mcu/, then their tests under QEMU (CTest label mcu)
 #   make fuzz    the libFuzzer harnesses (tests/fuzz/, clang) under ASan + UBSan in build/fuzz/,
 #                each for FUZZ_SECONDS (default 60) from its committed corpus; tools/fuzz.sh
@@ -103,6 +104,7 @@ package: build
 	@tools/package/build_deb.sh build/package/arm64/bin arm64 build/package $(BUILD_DIR)/bin
 	@tools/package/verify_units.sh build/package/robotenis_*_amd64.deb
 	@tools/package/check_package.sh $(BUILD_DIR)/bin build/package/robotenis_*_amd64.deb build/package/robotenis_*_arm64.deb
+	@tools/package/check_package_vm.sh build/package/robotenis_*_amd64.deb $(BUILD_DIR)/vm-cache
 
 clean:
 	rm -rf build
