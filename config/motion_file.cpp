@@ -102,12 +102,4 @@ Result<void> build_valid_motion(const std::vector<Vec3>& waypoints, double v_max
   return {};
 }
 
-Result<void> load_valid_motion(const std::string& path, const std::string& vmax_text, const std::string& amax_text,
-                               const DeltaKinematics& kin, Motion& motion) {
-  ROBOTENIS_ASSIGN_OR_RETURN(const std::vector<Vec3> waypoints, load_waypoints(path));
-  ROBOTENIS_ASSIGN_OR_RETURN(const double vmax, parse_positive(vmax_text, "--vmax"));
-  ROBOTENIS_ASSIGN_OR_RETURN(const double amax, parse_positive(amax_text, "--amax"));
-  return build_valid_motion(waypoints, vmax, amax, kin, motion);
-}
-
 }  // namespace robotenis::config

@@ -30,13 +30,9 @@ Result<std::vector<Vec3>> load_waypoints(const std::string& path);
 
 /// Builds `motion` through `waypoints` and validates it against the robot
 /// (validate_motion); "motion rejected: <reason>" with the segment otherwise.
+/// The programs build their motions with config::build_motion (motion_request.hpp),
+/// which adds pass-through planning, the torque margin and time scaling.
 Result<void> build_valid_motion(const std::vector<Vec3>& waypoints, double v_max, double a_max,
                                 const DeltaKinematics& kin, Motion& motion);
-
-/// The motion of the options the programs share: the waypoints of `path` (the
-/// built-in motion when empty) under the limits `--vmax` and `--amax` as typed,
-/// built and validated into `motion`.
-Result<void> load_valid_motion(const std::string& path, const std::string& vmax_text, const std::string& amax_text,
-                               const DeltaKinematics& kin, Motion& motion);
 
 }  // namespace robotenis::config

@@ -6,10 +6,12 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "config/motion_file.hpp"
+#include "config/motion_request.hpp"
 #include "config/parse.hpp"
 #include "config/robot_file.hpp"
 #include "drivers/can/can_frame.hpp"
@@ -68,8 +70,11 @@ TEST(MotionValidation, ASegmentShorterThanATickIsCheckedInside) {
   torque_only.check_joint_velocity = false;
   CHECK_TEXT(contains(message_of(validate_motion(m, kin, torque_only)), "torque"), "torque");
   // The same through the programs' loader: the built-in motion under --vmax 1e6 --amax 1e9.
-  static Motion motion;
-  const Result<void> r = config::load_valid_motion("", "1e6", "1e9", kin, motion);
+  config::MotionRequest request;
+  request.vmax = "1e6";
+  request.amax = "1e9";
+  auto store = std::make_unique<config::MotionStore>();
+  const Result<void> r = config::build_motion(request, RobotParams{}, *store);
   CHECK(!r.ok());
   CHECK_TEXT(contains(message_of(r.error()), "motion rejected"), message_of(r.error()).c_str());
 }
