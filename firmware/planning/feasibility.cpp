@@ -90,6 +90,24 @@ void FeasibilityAccumulator::check(int k, double t_mid_s, double tau, double rat
 }  // namespace robotenis::detail
 
 namespace robotenis {
+namespace {
+
+/// The sample of `path` at t (on piece `hint`, of `segment`) into `acc`; an
+/// error (no inverse kinematics, a singular pose) names the 1-based segment.
+Result<void> add_sample(detail::FeasibilityAccumulator& acc, const MotionPath& path, double t_s, int hint, int segment,
+                        const DeltaKinematics& kin, const InverseDynamics& dyn) {
+  const CartesianSample c = path.eval(t_s, hint);
+  const Result<detail::JointSample> js = detail::joint_sample(kin, dyn, c.p_m, c.v_m_s, c.a_m_s2);
+  if (!js.ok()) {
+    Error e = js.error();
+    e.index = segment + 1;
+    return e;
+  }
+  acc.add(segment, t_s, c.v_m_s, c.a_m_s2, *js);
+  return {};
+}
+
+}  // namespace
 
 Result<FeasibilityViolation> check_feasibility(const MotionPath& path, const DeltaKinematics& kin,
                                                const InverseDynamics& dyn, const FeasibilityOptions& opt,
@@ -106,14 +124,7 @@ Result<FeasibilityViolation> check_feasibility(const MotionPath& path, const Del
     const double t = i * h;
     hint = path.piece_at(t, hint);
     const int segment = path.segment_of_piece(hint);
-    const CartesianSample c = path.eval(t, hint);
-    const Result<detail::JointSample> js = detail::joint_sample(kin, dyn, c.p_m, c.v_m_s, c.a_m_s2);
-    if (!js.ok()) {
-      Error e = js.error();
-      e.index = segment + 1;
-      return e;
-    }
-    acc.add(segment, t, c.v_m_s, c.a_m_s2, *js);
+    ROBOTENIS_TRY(add_sample(acc, path, t, hint, segment, kin, dyn));
   }
   acc.finish();
   for (int s = 0; s < path.segment_count() && s < capacity && per_segment != nullptr; ++s) {
@@ -134,14 +145,7 @@ Result<FeasibilityViolation> check_piece_feasibility(const MotionPath& path, int
   const int segment = path.segment_of_piece(piece);
   for (int i = 0; i <= intervals; ++i) {
     const double t = t0 + i * h;
-    const CartesianSample c = path.eval(t, piece);
-    const Result<detail::JointSample> js = detail::joint_sample(kin, dyn, c.p_m, c.v_m_s, c.a_m_s2);
-    if (!js.ok()) {
-      Error e = js.error();
-      e.index = segment + 1;
-      return e;
-    }
-    acc.add(segment, t, c.v_m_s, c.a_m_s2, *js);
+    ROBOTENIS_TRY(add_sample(acc, path, t, piece, segment, kin, dyn));
   }
   acc.finish();
   return acc.first();
