@@ -28,6 +28,12 @@ robotenis_add_test(test_mcu_slcan
   LIBS robotenis_can robotenis_warnings LABELS "unit;mcu")
 target_include_directories(test_mcu_slcan PRIVATE ${CMAKE_SOURCE_DIR}/platform/mcu ${CMAKE_SOURCE_DIR})
 
+# The FDCAN backend's message-RAM encoding and bit timing (nucleo-h743zi) against RM0433's layout.
+robotenis_add_test(test_fdcan
+  SOURCES test_fdcan.cpp ${CMAKE_SOURCE_DIR}/platform/mcu/can/fdcan_layout.cpp
+  LIBS robotenis_can robotenis_warnings LABELS "unit;mcu")
+target_include_directories(test_fdcan PRIVATE ${CMAKE_SOURCE_DIR}/platform/mcu ${CMAKE_SOURCE_DIR})
+
 # The firmware's purity rules over the MCU's own code (no toolchain needed).
 add_test(NAME mcu_purity COMMAND ${CMAKE_SOURCE_DIR}/tools/mcu/check_purity.sh)
 set_tests_properties(mcu_purity PROPERTIES LABELS "mcu;unit" TIMEOUT 60)
