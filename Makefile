@@ -16,6 +16,8 @@
 #                their systemd units with systemd-analyze verify; the amd64 one installed in the
 #                SocketCAN VM flies a motion with its installed configuration
 #   make mcu     the Cortex-M7 images into build/mcu/, then their tests under QEMU (CTest label mcu)
+#   make flash   BOARD=nucleo-h743zi [IMAGE=build/mcu/nucleo-h743zi/robotenis-fw.elf]: program the
+#                board with openocd (tools/mcu/flash.sh; default image robotenis-can.elf)
 #   make fuzz    the libFuzzer harnesses (tests/fuzz/, clang) under ASan + UBSan in build/fuzz/,
 #                each for FUZZ_SECONDS (default 60) from its committed corpus; tools/fuzz.sh
 #   make soak    robotenis-fw and robotenis-plant back to back in the SocketCAN VM for DURATION
@@ -37,7 +39,7 @@ SOAK_SEED ?= 1
 # What `make tsan` builds: the suites labelled tsan (threads, signals, the real-time loop's pieces).
 TSAN_TARGETS ?= test_operator_link test_socketcan
 
-.PHONY: all deps build run test bench asan lint format target package mcu fuzz soak tsan clean
+.PHONY: all deps build run test bench asan lint format target package mcu flash fuzz soak tsan clean
 
 all: build
 
@@ -77,6 +79,12 @@ fuzz: deps
 mcu: build
 	@tools/mcu/build.sh $(BUILD_DIR) build/mcu
 	@ctest --test-dir $(BUILD_DIR) -L mcu --output-on-failure
+
+BOARD ?= nucleo-h743zi
+IMAGE ?=
+flash:
+	@tools/install-deps.sh --flash
+	@tools/mcu/flash.sh $(BOARD) $(IMAGE)
 
 target:
 	@tools/install-deps.sh --target

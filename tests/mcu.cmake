@@ -1,7 +1,7 @@
 # The firmware on a Cortex-M7 (platform/mcu/, tools/mcu/): the host side of
 # the golden vectors, host tests of the MCU's own code, and the CTest tests
 # (label `mcu`) that cross-build the images and run them under QEMU's
-# mps2-an500. Without the Arm toolchain or QEMU those fail, naming the
+# mps2-an500, and check the NUCLEO-H743ZI's images (which need the board to run). Without the Arm toolchain or QEMU those fail, naming the
 # packages to install (tools/install-deps.sh).
 
 # make_golden: the host build's results for the golden vectors.
@@ -65,4 +65,17 @@ if(NOT ROBOTENIS_SANITIZE)
   add_test(NAME mcu_pil_short COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tools/mcu/pil_run.py
            ${CMAKE_BINARY_DIR} ${ROBOTENIS_MCU_BUILD_DIR} short)
   set_tests_properties(mcu_no_heap mcu_golden mcu_budget mcu_slcan_link mcu_pil mcu_pil_short PROPERTIES FIXTURES_REQUIRED mcu_images LABELS mcu TIMEOUT 400)
+
+  # The NUCLEO-H743ZI's images (built by mcu_build too): they cannot run here (QEMU 7.2 has no
+  # STM32H7 machine), so they are checked as images: no heap, the vector table, the footprint.
+  set(_nucleo_images ${ROBOTENIS_MCU_BUILD_DIR}/nucleo-h743zi)
+  set(_nucleo_elfs ${_nucleo_images}/robotenis-fw.elf ${_nucleo_images}/robotenis-can.elf
+                   ${_nucleo_images}/robotenis-golden.elf)
+  add_test(NAME mcu_nucleo_no_heap COMMAND ${CMAKE_SOURCE_DIR}/tools/mcu/check_image.sh ${_nucleo_elfs})
+  add_test(NAME mcu_nucleo_vectors COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tools/mcu/check_vectors.py
+           ${_nucleo_elfs})
+  add_test(NAME mcu_nucleo_sizes COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tools/mcu/image_sizes.py
+           ${_nucleo_images}/sizes.json ${_nucleo_elfs})
+  set_tests_properties(mcu_nucleo_no_heap mcu_nucleo_vectors mcu_nucleo_sizes PROPERTIES
+                       FIXTURES_REQUIRED mcu_images LABELS mcu TIMEOUT 60)
 endif()

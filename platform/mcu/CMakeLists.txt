@@ -6,6 +6,7 @@
 #         -DROBOTENIS_GOLDEN_SOURCE=build/mcu/generated/golden_data.cpp \
 #         -DROBOTENIS_MOTION_SOURCE=build/mcu/generated/motion_data.cpp
 #
+# Boards: mps2-an500 (QEMU; the default) and nucleo-h743zi (-DROBOTENIS_BOARD=nucleo-h743zi).
 # Images: build/mcu/<board>/robotenis-fw.elf (the controller flying the
 # table-tennis motion in the tick interrupt, with its budgets) and
 # build/mcu/<board>/robotenis-golden.elf (the golden vectors).
@@ -24,7 +25,14 @@ set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
 set(CMAKE_C_FLAGS_RELEASE "-O2 -DNDEBUG")
 
 option(ROBOTENIS_WERROR "Treat warnings as errors" OFF)
-set(ROBOTENIS_BOARD "mps2-an500" CACHE STRING "The board to build for")
+set(ROBOTENIS_BOARD "mps2-an500" CACHE STRING "The board to build for: mps2-an500 (QEMU) or nucleo-h743zi")
+set_property(CACHE ROBOTENIS_BOARD PROPERTY STRINGS mps2-an500 nucleo-h743zi)
+if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/board/${ROBOTENIS_BOARD}/CMakeLists.txt)
+  message(FATAL_ERROR "ROBOTENIS_BOARD=${ROBOTENIS_BOARD}: no such board under platform/mcu/board/")
+endif()
+# Where a board's images go; tools/mcu/build.sh builds each board in a tree of its
+# own and puts every board's images beside each other, build/mcu/<board>/.
+set(ROBOTENIS_IMAGE_DIR ${CMAKE_BINARY_DIR}/${ROBOTENIS_BOARD} CACHE PATH "Where the board's images are written")
 set(ROBOTENIS_GOLDEN_SOURCE "" CACHE FILEPATH "golden_data.cpp written by the host's make_golden")
 set(ROBOTENIS_MOTION_SOURCE "" CACHE FILEPATH "motion_data.cpp written by the host's make_golden")
 set(ROBOTENIS_SHORT_MOTION_SOURCE "" CACHE FILEPATH "motion_short.cpp written by the host's make_golden")

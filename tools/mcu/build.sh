@@ -1,14 +1,22 @@
 #!/usr/bin/env bash
 # Cross-builds the MCU images: the golden vectors from the host build first
 # (HOST_BUILD/bin/make_golden), then platform/mcu for the Cortex-M7 into
-# MCU_BUILD/<board>/ (robotenis-fw.elf, robotenis-golden.elf, their maps and sizes).
-#   tools/mcu/build.sh [HOST_BUILD [MCU_BUILD [BOARD]]]   defaults: build/host build/mcu mps2-an500
+# MCU_BUILD/<board>/ (robotenis-fw.elf, robotenis-golden.elf, their maps and sizes)
+# for each board: mps2-an500 (QEMU) in MCU_BUILD itself, nucleo-h743zi in
+# MCU_BUILD/tree-nucleo-h743zi with its images in MCU_BUILD/nucleo-h743zi.
+#   tools/mcu/build.sh [HOST_BUILD [MCU_BUILD [BOARD]]]   defaults: build/host build/mcu all
+# BOARD: all, mps2-an500 or nucleo-h743zi.
 # Exits 1, naming the packages to install, when the toolchain is missing.
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/../.." && pwd)
 HOST_BUILD=$(realpath -m "${1:-$ROOT/build/host}")
 MCU_BUILD=$(realpath -m "${2:-$ROOT/build/mcu}")
-BOARD=${3:-mps2-an500}
+BOARD=${3:-all}
+case "$BOARD" in
+  all) BOARDS="mps2-an500 nucleo-h743zi" ;;
+  mps2-an500 | nucleo-h743zi) BOARDS=$BOARD ;;
+  *) echo "mcu build: unknown board '$BOARD' (all, mps2-an500, nucleo-h743zi)" >&2; exit 2 ;;
+esac
 JOBS=${JOBS:-2}
 
 "$ROOT/tools/install-deps.sh" --check || exit 1
@@ -29,9 +37,13 @@ for f in golden_data.cpp motion_data.cpp motion_short.cpp; do
   if cmp -s "$GEN/$f.new" "$GEN/$f"; then rm "$GEN/$f.new"; else mv "$GEN/$f.new" "$GEN/$f"; fi
 done
 
-cmake -S "$ROOT/platform/mcu" -B "$MCU_BUILD" \
-  -DCMAKE_TOOLCHAIN_FILE="$ROOT/cmake/toolchain-arm-none-eabi.cmake" -DCMAKE_BUILD_TYPE=Release \
-  -DROBOTENIS_BOARD="$BOARD" -DROBOTENIS_WERROR="${ROBOTENIS_WERROR:-ON}" \
-  -DROBOTENIS_GOLDEN_SOURCE="$GEN/golden_data.cpp" -DROBOTENIS_MOTION_SOURCE="$GEN/motion_data.cpp" \
-  -DROBOTENIS_SHORT_MOTION_SOURCE="$GEN/motion_short.cpp" >/dev/null
-cmake --build "$MCU_BUILD" -j"$JOBS"
+for board in $BOARDS; do
+  # The QEMU board keeps the tree it always had; the others have one each.
+  if [ "$board" = mps2-an500 ]; then tree="$MCU_BUILD"; else tree="$MCU_BUILD/tree-$board"; fi
+  cmake -S "$ROOT/platform/mcu" -B "$tree" \
+    -DCMAKE_TOOLCHAIN_FILE="$ROOT/cmake/toolchain-arm-none-eabi.cmake" -DCMAKE_BUILD_TYPE=Release \
+    -DROBOTENIS_BOARD="$board" -DROBOTENIS_IMAGE_DIR="$MCU_BUILD/$board" -DROBOTENIS_WERROR="${ROBOTENIS_WERROR:-ON}" \
+    -DROBOTENIS_GOLDEN_SOURCE="$GEN/golden_data.cpp" -DROBOTENIS_MOTION_SOURCE="$GEN/motion_data.cpp" \
+    -DROBOTENIS_SHORT_MOTION_SOURCE="$GEN/motion_short.cpp" >/dev/null
+  cmake --build "$tree" -j"$JOBS"
+done
