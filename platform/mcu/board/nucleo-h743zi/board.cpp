@@ -184,6 +184,9 @@ void init_console() {
   (void)read32(h7::kRccApb1lenr);
   pin_alternate(h7::kGpiod, 8, h7::kAfUsart3, false);
   pin_alternate(h7::kGpiod, 9, h7::kAfUsart3, true);
+  // The button's pin to input: the STM32H7's GPIO pins reset to analog mode, where IDR reads 0.
+  write32(h7::kGpioc + h7::kGpioModer,
+          (read32(h7::kGpioc + h7::kGpioModer) & ~(3U << (kButtonPin * 2))) | (h7::kModeInput << (kButtonPin * 2)));
   write32(h7::kUsart3 + h7::kUsartCr1, 0);
   write32(h7::kUsart3 + h7::kUsartBrr, (g_clocks.pclk1_hz + kConsoleBaud / 2) / kConsoleBaud);  // oversampling 16
   write32(h7::kUsart3 + h7::kUsartCr1, h7::kCr1Ue | h7::kCr1Te | h7::kCr1Re);
