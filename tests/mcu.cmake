@@ -34,6 +34,13 @@ robotenis_add_test(test_fdcan
   LIBS robotenis_can robotenis_warnings LABELS "unit;mcu")
 target_include_directories(test_fdcan PRIVATE ${CMAKE_SOURCE_DIR}/platform/mcu ${CMAKE_SOURCE_DIR})
 
+# The FDCAN backend's register side against memory standing in for FDCAN1 and its message RAM.
+robotenis_add_test(test_fdcan_bus
+  SOURCES test_fdcan_bus.cpp ${CMAKE_SOURCE_DIR}/platform/mcu/can/fdcan_bus.cpp
+          ${CMAKE_SOURCE_DIR}/platform/mcu/can/fdcan_layout.cpp
+  LIBS robotenis_can robotenis_warnings LABELS "unit;mcu")
+target_include_directories(test_fdcan_bus PRIVATE ${CMAKE_SOURCE_DIR}/platform/mcu ${CMAKE_SOURCE_DIR})
+
 # The firmware's purity rules over the MCU's own code (no toolchain needed).
 add_test(NAME mcu_purity COMMAND ${CMAKE_SOURCE_DIR}/tools/mcu/check_purity.sh)
 set_tests_properties(mcu_purity PROPERTIES LABELS "mcu;unit" TIMEOUT 60)

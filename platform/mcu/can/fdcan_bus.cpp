@@ -10,12 +10,20 @@ constexpr std::uint32_t kInitPolls = 100'000;
 constexpr std::uint32_t kBytesPerWord = 4;
 constexpr std::uint32_t kAllInterruptFlags = 0x3FFFFFFF;
 
+/// The element is in the message RAM before it is requested (a no-op where
+/// the host's tests build this file against memory of their own).
+inline void element_written() {
+#if defined(__arm__)
+  data_sync_barrier();
+#endif
+}
+
 }  // namespace
 
 std::uint32_t FdcanBus::reg(std::uintptr_t offset) const { return read32(base_ + offset); }
 void FdcanBus::set_reg(std::uintptr_t offset, std::uint32_t value) const { write32(base_ + offset, value); }
 std::uintptr_t FdcanBus::ram_word_address(std::uint32_t word) const {
-  return fdcan::kMessageRamBase + std::uintptr_t{word} * kBytesPerWord;
+  return ram_base_ + std::uintptr_t{word} * kBytesPerWord;
 }
 
 // INIT is set or cleared in the CAN clock domain: wait until it reads back.
@@ -130,7 +138,7 @@ Status FdcanBus::DoSend(const can::Frame& frame) {
   for (std::uint32_t i = 0; i < fdcan::kElementWords; ++i) {
     write32(ram_word_address(first + i), element.value()[i]);
   }
-  data_sync_barrier();  // the element is in the RAM before it is requested
+  element_written();
   set_reg(fdcan::kTxbar, 1U << put);
   ++counters_.frames_sent;
   return Status::kOk;

@@ -17,6 +17,7 @@
 #include <cstdint>
 
 #include "can/fdcan_layout.hpp"
+#include "can/fdcan_regs.hpp"
 #include "core/status.hpp"
 #include "drivers/can/can_bus.hpp"
 
@@ -38,9 +39,11 @@ class FdcanBus final : public can::CanBus {
   };
 
   /// `base`: the instance's registers; `ram_start_word`: its share of the
-  /// message RAM (FDCAN1 from word 0).
-  FdcanBus(std::uintptr_t base, std::uint32_t ram_start_word, MicrosFn micros)
-      : base_(base), ram_start_word_(ram_start_word), micros_(micros), recovery_(0) {}
+  /// message RAM (FDCAN1 from word 0); `ram_base`: the message RAM (a
+  /// host test gives memory of its own for both).
+  FdcanBus(std::uintptr_t base, std::uint32_t ram_start_word, MicrosFn micros,
+           std::uintptr_t ram_base = fdcan::kMessageRamBase)
+      : base_(base), ram_base_(ram_base), ram_start_word_(ram_start_word), micros_(micros), recovery_(0) {}
 
   /// Configures the instance (its bus clock and pins on already) and joins the bus.
   /// @retval kUnavailable      the instance does not answer, or INIT does not follow
@@ -67,6 +70,7 @@ class FdcanBus final : public can::CanBus {
   void service();
 
   std::uintptr_t base_;
+  std::uintptr_t ram_base_;
   std::uint32_t ram_start_word_;
   MicrosFn micros_;
   fdcan::BitTiming timing_{};
