@@ -1,7 +1,7 @@
 # The firmware on a Cortex-M7 (platform/mcu/, tools/mcu/): the host side of
 # the golden vectors, host tests of the MCU's own code, and the CTest tests
 # (label `mcu`) that cross-build the images and run them under QEMU's
-# mps2-an500. Without the Arm toolchain or QEMU those fail, naming the
+# mps2-an500, and check the NUCLEO-H743ZI's images (which need the board to run). Without the Arm toolchain or QEMU those fail, naming the
 # packages to install (tools/install-deps.sh).
 
 # make_golden: the host build's results for the golden vectors.
@@ -27,6 +27,19 @@ robotenis_add_test(test_mcu_slcan
   SOURCES mcu/test_slcan.cpp ${CMAKE_SOURCE_DIR}/platform/mcu/can/slcan.cpp
   LIBS robotenis_can robotenis_warnings LABELS "unit;mcu")
 target_include_directories(test_mcu_slcan PRIVATE ${CMAKE_SOURCE_DIR}/platform/mcu ${CMAKE_SOURCE_DIR})
+
+# The FDCAN backend's message-RAM encoding and bit timing (nucleo-h743zi) against RM0433's layout.
+robotenis_add_test(test_fdcan
+  SOURCES test_fdcan.cpp ${CMAKE_SOURCE_DIR}/platform/mcu/can/fdcan_layout.cpp
+  LIBS robotenis_can robotenis_warnings LABELS "unit;mcu")
+target_include_directories(test_fdcan PRIVATE ${CMAKE_SOURCE_DIR}/platform/mcu ${CMAKE_SOURCE_DIR})
+
+# The FDCAN backend's register side against memory standing in for FDCAN1 and its message RAM.
+robotenis_add_test(test_fdcan_bus
+  SOURCES test_fdcan_bus.cpp ${CMAKE_SOURCE_DIR}/platform/mcu/can/fdcan_bus.cpp
+          ${CMAKE_SOURCE_DIR}/platform/mcu/can/fdcan_layout.cpp
+  LIBS robotenis_can robotenis_warnings LABELS "unit;mcu")
+target_include_directories(test_fdcan_bus PRIVATE ${CMAKE_SOURCE_DIR}/platform/mcu ${CMAKE_SOURCE_DIR})
 
 # The firmware's purity rules over the MCU's own code (no toolchain needed).
 add_test(NAME mcu_purity COMMAND ${CMAKE_SOURCE_DIR}/tools/mcu/check_purity.sh)
@@ -59,4 +72,17 @@ if(NOT ROBOTENIS_SANITIZE)
   add_test(NAME mcu_pil_short COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tools/mcu/pil_run.py
            ${CMAKE_BINARY_DIR} ${ROBOTENIS_MCU_BUILD_DIR} short)
   set_tests_properties(mcu_no_heap mcu_golden mcu_budget mcu_slcan_link mcu_pil mcu_pil_short PROPERTIES FIXTURES_REQUIRED mcu_images LABELS mcu TIMEOUT 400)
+
+  # The NUCLEO-H743ZI's images (built by mcu_build too): they cannot run here (QEMU 7.2 has no
+  # STM32H7 machine), so they are checked as images: no heap, the vector table, the footprint.
+  set(_nucleo_images ${ROBOTENIS_MCU_BUILD_DIR}/nucleo-h743zi)
+  set(_nucleo_elfs ${_nucleo_images}/robotenis-fw.elf ${_nucleo_images}/robotenis-can.elf
+                   ${_nucleo_images}/robotenis-golden.elf)
+  add_test(NAME mcu_nucleo_no_heap COMMAND ${CMAKE_SOURCE_DIR}/tools/mcu/check_image.sh ${_nucleo_elfs})
+  add_test(NAME mcu_nucleo_vectors COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tools/mcu/check_vectors.py
+           ${_nucleo_elfs})
+  add_test(NAME mcu_nucleo_sizes COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tools/mcu/image_sizes.py
+           ${_nucleo_images}/sizes.json ${_nucleo_elfs})
+  set_tests_properties(mcu_nucleo_no_heap mcu_nucleo_vectors mcu_nucleo_sizes PROPERTIES
+                       FIXTURES_REQUIRED mcu_images LABELS mcu TIMEOUT 60)
 endif()
