@@ -2,6 +2,7 @@
 # on the board and in the host simulation.
 add_library(robotenis_firmware STATIC
   core/status.cpp
+  comm/target_protocol.cpp
   params/robot_params.cpp
   drive/drive_port.cpp
   kinematics/kinematics.cpp
