@@ -14,7 +14,7 @@ shift || true
 seconds=${FUZZ_SECONDS:-60}
 harnesses=("$@")
 if [ ${#harnesses[@]} -eq 0 ]; then
-  harnesses=(motion_file robot_toml can_frame cia402_master sdo_client simulated_drive)
+  harnesses=(motion_file robot_toml can_frame cia402_master sdo_client simulated_drive target_protocol)
 fi
 mkdir -p "$build/crashes" "$build/logs"
 failed=()
