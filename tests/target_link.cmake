@@ -1,3 +1,8 @@
 # The target protocol (firmware/comm/target_protocol.*): framing, CRC, field checks, sequence rule.
 robotenis_add_test(test_target_protocol SOURCES test_target_protocol.cpp LIBS robotenis_firmware robotenis_warnings
                    LABELS core)
+
+# The target link over the loopback interface against a consumer thread on the tick side.
+# Label tsan: also run by `make tsan`.
+robotenis_add_test(test_target_link SOURCES test_target_link.cpp LIBS robotenis_target_link robotenis_warnings
+                   LABELS tsan)

@@ -195,6 +195,16 @@ TEST(TargetProtocol, EveryNumberIsChecked) {
     p.t_arrive_s = bad;
     CHECK(decode_with(p) == DecodeError::kInvalid);
   }
+  TargetPacket nan_x = example_packet();
+  nan_x.p_m.x() = nan;
+  std::uint8_t b[kTargetPacketBytes];
+  encode_target(nan_x, b);
+  TargetPacket out;
+  PacketId id;
+  CHECK(decode_target(b, sizeof b, out, &id) == DecodeError::kInvalid);
+  UNSIGNED_LONGS_EQUAL(1000, id.seq);  // the refusal can be answered
+  CHECK(id.timestamp_us == 1234567890U);
+  UNSIGNED_LONGS_EQUAL(0, out.seq);  // and nothing of it is taken
   TargetPacket zero = example_packet();
   zero.t_arrive_s = 0.0;  // not in the future, but the planner says so (kNotInFuture), not the protocol
   CHECK(decode_with(zero) == DecodeError::kNone);

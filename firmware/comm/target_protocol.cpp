@@ -137,7 +137,7 @@ bool check_fields(const TargetPacket& p) {
   return within(p.t_arrive_s, 0.0, kMaxTArrive_s);
 }
 
-DecodeError decode_target(const std::uint8_t* data, std::size_t size, TargetPacket& out) {
+DecodeError decode_target(const std::uint8_t* data, std::size_t size, TargetPacket& out, PacketId* id) {
   const DecodeError e = check_frame(data, size, kTargetMagic, kTargetPacketBytes);
   if (e != DecodeError::kNone) return e;
   TargetPacket p;
@@ -149,7 +149,10 @@ DecodeError decode_target(const std::uint8_t* data, std::size_t size, TargetPack
     p.v_m_s[k] = get_f64(data + kOffVel + off);
   }
   p.t_arrive_s = get_f64(data + kOffTArrive);
-  if (!check_fields(p)) return DecodeError::kInvalid;
+  if (!check_fields(p)) {
+    if (id != nullptr) *id = PacketId{p.seq, p.timestamp_us};
+    return DecodeError::kInvalid;
+  }
   out = p;
   return DecodeError::kNone;
 }

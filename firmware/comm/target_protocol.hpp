@@ -63,9 +63,16 @@ const char* to_string(DecodeError e);
 /// refuses it), so that a test or a fuzz harness can send one.
 void encode_target(const TargetPacket& p, std::uint8_t (&out)[kTargetPacketBytes]);
 
+/// The sequence number and timestamp of a packet, for the answer to one whose fields are refused.
+struct PacketId {
+  std::uint32_t seq = 0;
+  std::uint64_t timestamp_us = 0;
+};
+
 /// Decodes one datagram. kNone: `out` holds the packet and every field passed check_fields().
-/// Never reads past data[size - 1].
-DecodeError decode_target(const std::uint8_t* data, std::size_t size, TargetPacket& out);
+/// kInvalid: the framing and the CRC were right, `out` is untouched and `id` (if given) holds the
+/// packet's number and timestamp, so that the refusal can be answered. Never reads past data[size - 1].
+DecodeError decode_target(const std::uint8_t* data, std::size_t size, TargetPacket& out, PacketId* id = nullptr);
 
 /// The numbers of a packet: finite and within the protocol's bounds.
 bool check_fields(const TargetPacket& p);
