@@ -22,5 +22,6 @@ void add_kinematics_commands(CLI::App& app, Commands& commands);  // ik, fk
 void add_dynamics_commands(CLI::App& app, Commands& commands);    // dynamics, models
 void add_sim_command(CLI::App& app, Commands& commands);          // sim
 void add_check_command(CLI::App& app, Commands& commands);        // check
+void add_send_target_command(CLI::App& app, Commands& commands);  // send-target
 
 }  // namespace robotenis::tools
