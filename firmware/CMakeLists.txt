@@ -26,6 +26,7 @@ add_library(robotenis_firmware STATIC
   planning/time_scale.cpp
   planning/feasibility.cpp
   planning/target.cpp
+  planning/target_planner.cpp
   scheduler/scheduler.cpp
 )
 target_include_directories(robotenis_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

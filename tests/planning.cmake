@@ -10,3 +10,7 @@ target_compile_definitions(test_pass_through_motion PRIVATE ROBOTENIS_SOURCE_DIR
 robotenis_add_test(test_time_scale SOURCES test_time_scale.cpp
   LIBS robotenis_firmware robotenis_config robotenis_warnings LABELS core)
 target_compile_definitions(test_time_scale PRIVATE ROBOTENIS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
+# Run-time targets: the planner (through the target, back to rest at the ready point, validated).
+robotenis_add_test(test_target_planner SOURCES test_target_planner.cpp LIBS robotenis_firmware robotenis_warnings
+  LABELS core)
