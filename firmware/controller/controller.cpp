@@ -4,6 +4,8 @@ namespace robotenis {
 namespace {
 
 constexpr std::uint64_t kNsPerUs = 1000U;
+// An arrival time within this of a tick's motion time is reached at that tick.
+constexpr double kArrivalEpsilon_s = 1e-9;
 
 std::uint64_t tick_time_us(const TickContext& tick) { return tick.tick * (tick.period_ns / kNsPerUs); }
 
@@ -49,6 +51,8 @@ Result<void> Controller::configure(const RobotParams& params, const ControllerCo
   trajectory_ = ReferenceGenerator(period, config.feedforward_lead_periods * period, config.stop_decel_m_s2);
   dynamics_ = JointReference(params, config.model);
   sequencer_ = Sequencer(params, config);
+  planner_ = TargetPlanner(params, config.targets);
+  pending_ = Pending{};
   drives_ = &drives;
   motion_ = nullptr;
   pins_ = TickSignals{};
@@ -72,6 +76,25 @@ Result<void> Controller::load_motion(const MotionPath& motion) {
 
 Status Controller::start() { return configured_ ? sequencer_.request_start() : Status::kNotReady; }
 
+Result<void> Controller::start_targets(const Vec3& ready_m) {
+  if (!configured_) return Error{Status::kNotReady, 0, "controller is not configured"};
+  if (state() != ControllerState::kIdle) return Error{Status::kNotReady, 0, "targets can only be started while idle"};
+  const Result<Vec3> alpha = DeltaKinematics(params_).inverse_checked(ready_m);
+  if (!alpha.ok()) return with_context(alpha.error(), "ready point");
+  motion_ = nullptr;
+  trajectory_.set_motion(nullptr);
+  sequencer_.set_motion(nullptr);
+  ready_ = ready_m;
+  finishing_targets_ = false;
+  pending_ = Pending{};
+  return sequencer_.request_start_targets(ready_m);
+}
+
+void Controller::finish_targets() {
+  finishing_targets_ = true;
+  sequencer_.finish_targets();
+}
+
 void Controller::request_stop(StopReason reason) { sequencer_.request_stop(reason, 0, pins_); }
 
 Result<void> Controller::reset() {
@@ -92,6 +115,7 @@ Status Controller::add_tasks(Scheduler& s) {
       {"control", [](void* c, const TickContext& t) { return static_cast<Controller*>(c)->task_control(t); }},
       {"write", [](void* c, const TickContext& t) { return static_cast<Controller*>(c)->task_write(t); }},
       {"supervision", [](void* c, const TickContext& t) { return static_cast<Controller*>(c)->task_supervision(t); }},
+      {"targets", [](void* c, const TickContext& t) { return static_cast<Controller*>(c)->task_targets(t); }},
       {"telemetry", [](void* c, const TickContext& t) { return static_cast<Controller*>(c)->task_telemetry(t); }},
   };
   for (const Entry& e : kTasks) {
@@ -150,6 +174,61 @@ Status Controller::task_write(const TickContext& tick) {
 
 Status Controller::task_supervision(const TickContext&) {
   sequencer_.update(pins_);
+  return Status::kOk;
+}
+
+void Controller::decide(std::uint32_t id, TargetVerdict verdict, TargetRejection reason) {
+  TargetEvent e;
+  e.id = id;
+  e.verdict = verdict;
+  e.reason = reason;
+  e.tick = pins_.tick;
+  e.motion_time_s = planner_.motion_time_s(pins_.tick);
+  (void)target_events_.push(e);  // a full queue counts the refusal (target_events().refused())
+}
+
+void Controller::take_target(const TargetRequest& target) {
+  const bool flying = pins_.mode == SequencerMode::kMotion && pins_.plan.kind == ReferenceKind::kTargets &&
+                      pins_.plan.path != nullptr && !pins_.plan.stop;
+  if (!flying || finishing_targets_) {
+    decide(target.id, TargetVerdict::kRejected, TargetRejection::kNotReady);
+    return;
+  }
+  const TargetRejection r = planner_.plan(target, pins_.tick);
+  if (r != TargetRejection::kNone) {
+    decide(target.id, TargetVerdict::kRejected, r);  // the plan in force goes on
+    return;
+  }
+  if (pending_.active) decide(pending_.id, TargetVerdict::kSuperseded, TargetRejection::kNone);
+  pending_ = Pending{true, target.id, target.t_arrive_s};
+  sequencer_.set_target_path(&planner_.in_force(), planner_.in_force_start_tick(), pins_);
+  decide(target.id, TargetVerdict::kAccepted, TargetRejection::kNone);
+}
+
+Status Controller::task_targets(const TickContext&) {
+  const bool targets = pins_.mode == SequencerMode::kMotion && pins_.plan.kind == ReferenceKind::kTargets;
+  if (targets && pins_.plan.path == nullptr) {
+    // The first tick ready: the plan in force rests at the ready point, the motion clock starts.
+    planner_.begin(ready_, pins_.plan.origin_tick);
+    pending_ = Pending{};
+    sequencer_.set_target_path(&planner_.in_force(), planner_.in_force_start_tick(), pins_);
+  }
+  if (!targets) pending_.active = false;  // stopped, or done: it will not arrive as planned
+  if (pending_.active && planner_.motion_time_s(pins_.tick) >= pending_.t_arrive_s - kArrivalEpsilon_s) {
+    decide(pending_.id, TargetVerdict::kMet, TargetRejection::kNone);
+    pending_.active = false;
+  }
+  // Newest wins: of the targets waiting, only the last one is planned (one plan a
+  // tick, bounded); those before it are superseded without being planned.
+  TargetRequest newest;
+  TargetRequest next;
+  bool have = false;
+  while (target_inbox_.pop(next)) {
+    if (have) decide(newest.id, TargetVerdict::kSuperseded, TargetRejection::kNone);
+    newest = next;
+    have = true;
+  }
+  if (have) take_target(newest);
   return Status::kOk;
 }
 

@@ -8,6 +8,8 @@
 //   control     ControlLaw          the control law -> velocity references
 //   write       (the DrivePort)     velocity references and enable -> the drives
 //   supervision Sequencer           the modes, feedback health, limits, the stop
+//   targets     (TargetPlanner)     the target mode: the inbox popped, the newest target
+//                                   planned from the desired state, the decisions pushed
 //   telemetry   (a snapshot)        the tick's record (telemetry and counters) into a ring
 //
 // The Controller itself only owns the units and the signals and registers the
@@ -32,6 +34,7 @@
 #include "kinematics/kinematics.hpp"
 #include "params/robot_params.hpp"
 #include "planning/target.hpp"
+#include "planning/target_planner.hpp"
 #include "scheduler/scheduler.hpp"
 #include "supervision/supervisor.hpp"
 #include "telemetry/telemetry_ring.hpp"
@@ -90,6 +93,18 @@ class Controller {
   /// Enables the drives and flies the loaded motion once they are enabled.
   /// @retval kNotReady  not configured, no motion, or not idle
   Status start();
+  /// The target mode: enables the drives, approaches `ready_m`, holds there,
+  /// then takes targets from target_inbox() every tick (the motion clock,
+  /// motion_time_s(), is 0 at the first tick of holding there ready). Each
+  /// target is planned from the desired state of the next tick and validated
+  /// (TargetPlanner); its decision goes to target_events(); an accepted one
+  /// shapes the command of the next tick. It ends with request_stop() as any
+  /// run does, or with finish_targets().
+  /// @retval kNotReady  not configured, or not idle
+  /// @retval the ready point's error (outside the workspace, no kinematics, past a joint limit)
+  Result<void> start_targets(const Vec3& ready_m);
+  /// The target mode: take no more targets, and be done once the plan in force has come to rest.
+  void finish_targets();
   /// Brings the robot to a controlled stop (from any active state).
   void request_stop(StopReason reason);
   /// After a stop: resets the drives' faults, enables them again holding where
@@ -109,6 +124,7 @@ class Controller {
   Status task_control(const TickContext& tick);
   Status task_write(const TickContext& tick);
   Status task_supervision(const TickContext& tick);
+  Status task_targets(const TickContext& tick);
   Status task_telemetry(const TickContext& tick);
 
   /// The sequencer's state (not the telemetry's).
@@ -122,6 +138,10 @@ class Controller {
   /// The tick's signals as the last task left them (for tests and tools).
   const TickSignals& signals() const { return pins_; }
   const MotionPath* motion() const { return motion_; }
+  /// The motion clock of the last tick [s] (in the target mode: from the first tick ready).
+  double motion_time_s() const { return pins_.motion_time_s; }
+  /// The target mode's planner (its plan in force).
+  const TargetPlanner& target_planner() const { return planner_; }
   /// The records of the telemetry task, oldest first; drain with pop().
   TelemetryBuffer& telemetry_buffer() { return telemetry_buffer_; }
   /// Run-time targets in (one producer: the receiver) and the decisions on them
@@ -145,6 +165,19 @@ class Controller {
   TelemetryBuffer telemetry_buffer_{};
   TargetInbox target_inbox_{};
   TargetEventQueue target_events_{};
+
+  // The target mode.
+  struct Pending {
+    bool active = false;  // accepted, not yet arrived
+    std::uint32_t id = 0;
+    double t_arrive_s = 0.0;
+  };
+  void decide(std::uint32_t id, TargetVerdict verdict, TargetRejection reason);
+  void take_target(const TargetRequest& target);
+  TargetPlanner planner_{};
+  Vec3 ready_ = Vec3::Zero();
+  bool finishing_targets_ = false;
+  Pending pending_{};
 };
 
 }  // namespace robotenis

@@ -61,7 +61,7 @@ Result<void> validate(const ControllerConfig& c) {
     return bad("start tolerances must satisfy 0 < start <= approach [m]", c.start_tolerance_m, c.approach_tolerance_m);
   }
   if (!std::isfinite(c.settle_s) || c.settle_s < 0.0) return bad("settle time must be >= 0 [s]", c.settle_s, 0.0);
-  return {};
+  return validate(c.targets);
 }
 
 }  // namespace robotenis

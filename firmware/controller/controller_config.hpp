@@ -6,6 +6,7 @@
 #include "control/loop_stability.hpp"
 #include "core/status.hpp"
 #include "dynamics/inverse_dynamics.hpp"
+#include "planning/target_planner.hpp"
 #include "supervision/supervisor.hpp"
 
 namespace robotenis {
@@ -75,6 +76,9 @@ struct ControllerConfig {
   /// After the enable settle time it must stand within this to start.
   double start_tolerance_m = kDefaultStartTolerance_m;
   SupervisorLimits supervision{};
+  /// The target mode (Controller::start_targets): the limits a target plan
+  /// keeps, the minimum lead and the horizon of a target.
+  TargetPlannerConfig targets{};
 };
 
 /// @retval kInvalidArgument  a field out of its domain (`what` says which)

@@ -2,7 +2,10 @@
 // feed-forward lead instant, from the reference the sequencer plans (a hold, the
 // approach segment, the motion) and, when the plan says stop, slowed along that
 // path to rest (PathStop); or the stop ramp re-anchored at the measured state
-// (StopRamp), which is its own path.
+// (StopRamp), which is its own path. In the target mode the path is the
+// target planner's plan in force (ReferencePlan::path), which a replan swaps
+// for a new one starting where the old one stands at that tick; the motion
+// clock then counts the ticks from the plan's origin_tick.
 //
 // Reads:  tick, plan.   Writes: reference_valid, desired, lead, path_time_s,
 //         motion_time_s, segment, path_speed_m_s, path_at_rest.
@@ -27,6 +30,8 @@ class ReferenceGenerator {
   void update(TickSignals& pins);
 
  private:
+  /// The path a plan flies: the target plan, or the loaded motion.
+  const MotionPath* path_of(const ReferencePlan& plan) const;
   CartesianSample path_at(const ReferencePlan& plan, double tau_s) const;
   void fly(TickSignals& pins);
   void ramp(TickSignals& pins) const;
@@ -38,6 +43,7 @@ class ReferenceGenerator {
   int hint_ = 0;  // the motion piece of the last sample (constant-time lookup)
   ReferenceKind kind_ = ReferenceKind::kNone;
   std::uint64_t start_tick_ = 0;
+  const MotionPath* path_ = nullptr;
   bool stopping_ = false;
   double last_tau_ = 0.0;    // path time of the last tick's sample
   double last_speed_ = 0.0;  // its speed

@@ -35,9 +35,28 @@ ControllerState Sequencer::state() const {
 
 Status Sequencer::request_start() {
   if (motion_ == nullptr || mode_ != SequencerMode::kIdle) return Status::kNotReady;
+  targets_ = false;
   start_requested_ = true;
   return Status::kOk;
 }
+
+Status Sequencer::request_start_targets(const Vec3& ready_m) {
+  if (mode_ != SequencerMode::kIdle) return Status::kNotReady;
+  targets_ = true;
+  finish_targets_ = false;
+  ready_ = ready_m;
+  start_requested_ = true;
+  return Status::kOk;
+}
+
+void Sequencer::set_target_path(const MotionPath* path, std::uint64_t start_tick, TickSignals& pins) {
+  if (mode_ != SequencerMode::kMotion || plan_.kind != ReferenceKind::kTargets || plan_.stop) return;
+  plan_.path = path;
+  plan_.start_tick = start_tick;
+  publish(pins);
+}
+
+Vec3 Sequencer::start_point() const { return targets_ ? ready_ : motion_->start_point(); }
 
 bool Sequencer::active() const {
   return mode_ == SequencerMode::kEnabling || mode_ == SequencerMode::kApproach || mode_ == SequencerMode::kHolding ||
@@ -181,7 +200,7 @@ void Sequencer::on_idle(TickSignals& pins, const SupervisorVerdict& feedback) {
   }
   // The robot must stand near the motion's start before anything is enabled.
   const Result<Vec3> p = kin_.forward(pins.alpha_rad);
-  if (!p.ok() || (*p - motion_->start_point()).norm() > config_.approach_tolerance_m) {
+  if (!p.ok() || (*p - start_point()).norm() > config_.approach_tolerance_m) {
     request_stop(StopReason::kStartMismatch, 0, pins);  // from idle: stopped, never enabled
     return;
   }
@@ -201,7 +220,7 @@ void Sequencer::on_enabling(TickSignals& pins) {
     return;
   }
   // Every drive holds: move to the motion's start along a straight segment.
-  const Vec3 start = motion_->start_point();
+  const Vec3 start = start_point();
   const Result<Segment> seg =
       Segment::make(plan_.hold_p_m, start, config_.approach_speed_m_s, config_.approach_accel_m_s2);
   if (!seg.ok()) {
@@ -229,18 +248,28 @@ void Sequencer::on_holding(TickSignals& pins) {
   if (check(supervisor_.check_tracking(pins.alpha_d_rad, pins.alpha_rad), pins)) return;
   if (elapsed_s() < config_.enable_settle_s) return;
   const Result<Vec3> p = kin_.forward(pins.alpha_rad);
-  if (!p.ok() || (*p - motion_->start_point()).norm() > config_.start_tolerance_m) {
+  if (!p.ok() || (*p - start_point()).norm() > config_.start_tolerance_m) {
     request_stop(StopReason::kStartMismatch, 0, pins);
     return;
   }
   plan_ = ReferencePlan{};
-  plan_.kind = ReferenceKind::kMotion;
+  plan_.kind = targets_ ? ReferenceKind::kTargets : ReferenceKind::kMotion;
+  plan_.hold_p_m = ready_;
   plan_.start_tick = pins.tick + 1;
+  plan_.origin_tick = pins.tick + 1;  // the target clock's 0 (the controller sets the plan's path now)
   enter(SequencerMode::kMotion);
 }
 
 void Sequencer::on_motion(TickSignals& pins) {
   if (check(supervisor_.check_tracking(pins.alpha_d_rad, pins.alpha_rad), pins)) return;
+  if (targets_) {
+    // Taking targets until told to finish; then done once the plan in force has come to rest.
+    if (finish_targets_ && plan_.path != nullptr && pins.path_time_s >= plan_.path->duration_s()) {
+      hold_at(ready_);
+      enter(SequencerMode::kDone);
+    }
+    return;
+  }
   if (pins.motion_time_s >= motion_->duration_s() + config_.settle_s) {
     hold_at(motion_->end_point());
     enter(SequencerMode::kDone);
@@ -318,7 +347,7 @@ const char* to_string(ResetState s) {
 }
 
 Result<void> Sequencer::check_approach(const Vec3& from_m) const {
-  const Vec3 to = motion_->start_point();
+  const Vec3 to = start_point();
   // Where the robot stands may lie in the stop's margin outside the workspace
   // box: the line back must be reachable with every joint within its limits.
   for (int k = 0; k <= kApproachCheckPoints; ++k) {
@@ -337,7 +366,7 @@ Result<void> Sequencer::check_approach(const Vec3& from_m) const {
 }
 
 Result<void> Sequencer::request_reset(const TickSignals& pins) {
-  if (motion_ == nullptr) return make_error(Status::kNotReady, "reset refused: no motion loaded");
+  if (motion_ == nullptr && !targets_) return make_error(Status::kNotReady, "reset refused: no motion loaded");
   if (mode_ != SequencerMode::kStopped) {
     return make_error(Status::kNotReady, "reset refused: the robot is not stopped (mode %s)", to_string(mode_));
   }

@@ -77,6 +77,15 @@ class Sequencer {
   void set_motion(const MotionPath* motion) { motion_ = motion; }
   /// @retval kNotReady  no motion, or not idle
   Status request_start();
+  /// The target mode: enable, approach `ready_m`, hold, then fly the target
+  /// plans the controller hands over (set_target_path) until finish_targets().
+  /// @retval kNotReady  not idle
+  Status request_start_targets(const Vec3& ready_m);
+  /// Target mode, flying: the plan `path` from `start_tick` on (ignored in any other mode, or stopping).
+  void set_target_path(const MotionPath* path, std::uint64_t start_tick, TickSignals& pins);
+  /// Target mode: done once the plan in force has come to rest.
+  void finish_targets() { finish_targets_ = true; }
+  bool targets() const { return targets_; }
   /// Brings the robot to a controlled stop from any active mode; the first reason stands.
   void request_stop(StopReason reason, std::int16_t arm, TickSignals& pins);
 
@@ -124,6 +133,8 @@ class Sequencer {
   void supervise_excursion(TickSignals& pins);
   void publish(TickSignals& pins) const;
   double elapsed_s() const { return static_cast<double>(mode_ticks_) * period_; }
+  /// Where the robot is brought before it flies: the motion's start, or the ready point.
+  Vec3 start_point() const;
 
   ControllerConfig config_{};
   DeltaKinematics kin_{RobotParams{}};
@@ -138,6 +149,9 @@ class Sequencer {
   StopReason reason_ = StopReason::kNone;
   std::int16_t arm_ = 0;
   bool start_requested_ = false;
+  bool targets_ = false;               // the target mode (request_start_targets)
+  bool finish_targets_ = false;        // ... told to finish
+  Vec3 ready_ = Vec3::Zero();          // ... its ready point
   std::uint32_t mode_ticks_ = 0;       // ticks in the current mode (or stop phase)
   std::uint32_t idle_wait_ticks_ = 0;  // ticks since start() without usable feedback
   std::uint32_t enabling_ticks_ = 0;   // ticks spent bringing the drives up

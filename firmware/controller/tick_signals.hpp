@@ -72,6 +72,7 @@ enum class ReferenceKind : std::uint8_t {
   kApproach,  // the segment `approach`, path time 0 at start_tick
   kMotion,    // the loaded motion, path time 0 at start_tick
   kRamp,      // the stop `ramp` from the measured state, time 0 at start_tick
+  kTargets,   // the target plan `path`, its time 0 at start_tick, the motion clock's at origin_tick
 };
 
 /// What the control task is to send.
@@ -88,6 +89,9 @@ struct ReferencePlan {
   Segment approach{};
   StopRamp ramp{};
   std::uint64_t start_tick = 0;
+  /// kTargets: the plan in force (the target planner's) and the tick of motion time 0.
+  const MotionPath* path = nullptr;
+  std::uint64_t origin_tick = 0;
   /// Decelerate along the path to rest (a hold is at rest already).
   bool stop = false;
 };

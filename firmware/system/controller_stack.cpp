@@ -37,6 +37,15 @@ Result<void> ControllerStack::start() {
   return {};
 }
 
+Result<void> ControllerStack::start_targets(const Vec3& ready_m) {
+  if (!scheduler_.has_value()) return make_error(Status::kNotReady, "the controller stack is not assembled");
+  const Result<void> s = scheduler_->start();
+  if (!s.ok()) return with_context(s.error(), "the scheduler did not start");
+  const Result<void> c = controller_.start_targets(ready_m);
+  if (!c.ok()) return with_context(c.error(), "the controller did not start the target mode");
+  return {};
+}
+
 Status ControllerStack::tick() {
   if (!scheduler_.has_value()) return Status::kNotReady;
   return scheduler_->tick();

@@ -46,6 +46,9 @@ class ControllerStack {
   /// Freezes the task table and starts the controller (the drives are enabled on the next ticks).
   /// @retval kNotReady  not assembled, no motion, or already started
   Result<void> start();
+  /// The same for the target mode (Controller::start_targets): approach `ready_m`, hold, take targets.
+  /// @retval kNotReady  not assembled, or already started; the ready point's error
+  Result<void> start_targets(const Vec3& ready_m);
 
   /// One control period: every task once, in order.
   Status tick();
