@@ -34,7 +34,7 @@ MOTION ?= paper
 DURATION ?= 120
 SOAK_SEED ?= 1
 # What `make tsan` builds: the suites labelled tsan (threads, signals, the real-time loop's pieces).
-TSAN_TARGETS ?= test_operator_link test_socketcan
+TSAN_TARGETS ?= test_operator_link test_socketcan test_spsc_queue
 
 .PHONY: all deps build run test bench asan lint format target package mcu fuzz soak tsan clean
 

@@ -11,6 +11,7 @@ add_library(robotenis_config STATIC
   toml_guard.cpp
   motion_file.cpp
   motion_request.cpp
+  targets_file.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/builtin_motion.cpp)
 target_include_directories(robotenis_config PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(robotenis_config PUBLIC robotenis_firmware PRIVATE robotenis_canopen robotenis_tomlplusplus robotenis_warnings)

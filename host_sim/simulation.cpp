@@ -189,23 +189,163 @@ LogRow log_row(std::uint64_t tick, double period, bool flying, const ControllerT
   return r;
 }
 
+/// The replay of a target stream: each target into the inbox at its t_send on
+/// the motion clock, the controller's decisions read back, each met target's
+/// arrival measured on the plant (its truth interpolated to t_arrive between
+/// the two ticks around it, cubic Hermite in position and velocity).
+class TargetReplay {
+ public:
+  TargetReplay(const std::vector<SimTarget>& targets, double period)
+      : targets_(targets), outcomes_(targets.size()), period_(period) {
+    for (TargetOutcome& o : outcomes_) o.status = "pending";
+  }
+
+  /// The tick whose telemetry first shows the target mode flying: the motion clock starts at the next.
+  void note(std::uint64_t tick, const ControllerTelemetry& tm) {
+    if (!started_ && tm.mode == SequencerMode::kMotion) {
+      started_ = true;
+      origin_tick_ = tick + 1;
+    }
+  }
+
+  double motion_time_s(std::uint64_t tick) const {
+    return started_ && tick > origin_tick_ ? static_cast<double>(tick - origin_tick_) * period_ : 0.0;
+  }
+
+  /// Before tick `tick`: what is due by its motion time into the inbox.
+  void feed(std::uint64_t tick, TargetInbox& inbox) {
+    if (!started_ || tick < origin_tick_) return;
+    const double now = motion_time_s(tick);
+    while (next_ < targets_.size() && targets_[next_].t_send_s <= now + kTimeEpsilon_s) {
+      if (!inbox.push(targets_[next_].request)) {
+        decide(next_, "rejected", to_string(TargetRejection::kQueueFull), now);
+      }
+      ++next_;
+    }
+  }
+
+  /// After tick `tick`: the decisions taken, into the outcomes and the log row.
+  void drain(TargetEventQueue& events, const PlantTruth& truth, LogRow* row) {
+    TargetEvent e;
+    while (events.pop(e)) {
+      if (e.id < 1 || e.id > outcomes_.size()) continue;
+      const std::size_t i = e.id - 1;
+      if (row != nullptr && (row->target_verdict == 0 || e.verdict != TargetVerdict::kSuperseded)) {
+        row->target_id = e.id;
+        row->target_verdict = static_cast<std::uint8_t>(1 + static_cast<int>(e.verdict));
+        row->target_reason = static_cast<std::uint8_t>(e.reason);
+      }
+      switch (e.verdict) {
+        case TargetVerdict::kAccepted: decide(i, "accepted", "", e.motion_time_s); break;
+        case TargetVerdict::kRejected: decide(i, "rejected", to_string(e.reason), e.motion_time_s); break;
+        case TargetVerdict::kSuperseded:
+          outcomes_[i].status = "superseded";
+          last_s_ = std::max(last_s_, e.motion_time_s);
+          break;
+        case TargetVerdict::kMet: arrived(i, truth); break;
+      }
+    }
+    prev_p_ = truth.p_m;
+    prev_v_ = truth.v_mps;
+  }
+
+  /// Every target sent and settled, and 1 s past the last arrival or rejection.
+  bool over(std::uint64_t tick) const {
+    if (next_ < targets_.size()) return false;
+    for (const TargetOutcome& o : outcomes_) {
+      if (o.status == "pending" || o.status == "accepted") return false;
+    }
+    return motion_time_s(tick) >= last_s_ + kAfterLast_s - kTimeEpsilon_s;
+  }
+
+  /// The latest motion time the stream needs.
+  double horizon_s() const {
+    double t = 0.0;
+    for (const SimTarget& x : targets_) t = std::max({t, x.t_send_s, x.request.t_arrive_s});
+    return t + kAfterLast_s;
+  }
+
+  void report(SimSummary& s) {
+    for (TargetOutcome& o : outcomes_) {
+      if (o.status == "pending") {
+        o.status = "rejected";  // never sent, or never decided: the run had stopped taking targets
+        o.reason = to_string(TargetRejection::kNotReady);
+      }
+      s.targets_met += o.status == "met" ? 1U : 0U;
+      s.targets_rejected += o.status == "rejected" ? 1U : 0U;
+      s.targets_superseded += o.status == "superseded" ? 1U : 0U;
+    }
+    s.targets = outcomes_;
+  }
+
+  static constexpr double kAfterLast_s = 1.0;
+
+ private:
+  static constexpr double kTimeEpsilon_s = 1e-9;
+
+  void decide(std::size_t i, const char* status, const char* reason, double at_s) {
+    outcomes_[i].status = status;
+    outcomes_[i].reason = reason;
+    outcomes_[i].decided_at_s = at_s;
+    last_s_ = std::max(last_s_, at_s);
+  }
+
+  void arrived(std::size_t i, const PlantTruth& truth) {
+    const TargetRequest& r = targets_[i].request;
+    // The met tick's motion time t1 is the first at or after t_arrive; the tick before is at t1 - period.
+    const double t1 = std::ceil(r.t_arrive_s / period_ - kTimeEpsilon_s) * period_;
+    const double u = std::clamp(1.0 - (t1 - r.t_arrive_s) / period_, 0.0, 1.0);
+    const double h = period_;
+    const double u2 = u * u;
+    const double u3 = u2 * u;
+    const Vec3 p = (2 * u3 - 3 * u2 + 1) * prev_p_ + (u3 - 2 * u2 + u) * h * prev_v_ + (-2 * u3 + 3 * u2) * truth.p_m +
+                   (u3 - u2) * h * truth.v_mps;
+    const Vec3 v = (6 * u2 - 6 * u) / h * prev_p_ + (3 * u2 - 4 * u + 1) * prev_v_ + (-6 * u2 + 6 * u) / h * truth.p_m +
+                   (3 * u2 - 2 * u) * truth.v_mps;
+    TargetOutcome& o = outcomes_[i];
+    o.status = "met";
+    o.arrival_position_error_mm = 1000.0 * (p - r.p_m).norm();
+    o.arrival_velocity_error_mps = (v - r.v_m_s).norm();
+    last_s_ = std::max(last_s_, r.t_arrive_s);
+  }
+
+  const std::vector<SimTarget>& targets_;
+  std::vector<TargetOutcome> outcomes_;
+  double period_;
+  bool started_ = false;
+  std::uint64_t origin_tick_ = 0;
+  std::size_t next_ = 0;
+  double last_s_ = 0.0;
+  Vec3 prev_p_ = Vec3::Zero();
+  Vec3 prev_v_ = Vec3::Zero();
+};
+
 /// One run: the simulated robot, the controller stack on it, and the loop.
+/// A motion (`motion`), or a target stream (`replay`, from `ready_m`).
 class Run {
  public:
   Run(const RobotParams& params, const MotionPath& motion, const SimOptions& options)
       : params_(params),
-        motion_(motion),
+        motion_(&motion),
         options_(options),
         clock_(options.wall_clock),
         tracking_(motion.segment_count()) {}
+  Run(const RobotParams& params, const Vec3& ready_m, const std::vector<SimTarget>& targets, const SimOptions& options)
+      : params_(params),
+        ready_(ready_m),
+        options_(options),
+        clock_(options.wall_clock),
+        tracking_(kTargetPlanPieces),
+        replay_(std::make_unique<TargetReplay>(targets, params.control_period_s)) {}
 
   /// Builds and starts everything; a rejected motion never enables the drives.
   Result<void> build() {
-    ROBOTENIS_ASSIGN_OR_RETURN(robot_,
-                               SimulatedRobot::make(params_, options_.plant, motion_.start_point(), options_.bus));
+    const Vec3 start = motion_ != nullptr ? motion_->start_point() : ready_;
+    ROBOTENIS_ASSIGN_OR_RETURN(robot_, SimulatedRobot::make(params_, options_.plant, start, options_.bus));
     stack_ = std::make_unique<ControllerStack>();
     ROBOTENIS_TRY(stack_->assemble(params_, options_.controller, robot_->port(), clock_));
-    ROBOTENIS_TRY(stack_->load_motion(motion_));
+    if (motion_ == nullptr) return stack_->start_targets(ready_);
+    ROBOTENIS_TRY(stack_->load_motion(*motion_));
     return stack_->start();
   }
 
@@ -218,12 +358,15 @@ class Run {
                      const SimSummary& summary);
 
   const RobotParams& params_;
-  const MotionPath& motion_;
+  const MotionPath* motion_ = nullptr;
+  Vec3 ready_ = Vec3::Zero();
   const SimOptions& options_;
   LockstepClock clock_;
   Tracking tracking_;
   std::unique_ptr<SimulatedRobot> robot_;
   std::unique_ptr<ControllerStack> stack_;
+  std::unique_ptr<TargetReplay> replay_;
+  bool finishing_ = false;
   StopTracker stop_;
   RunInstants instants_{};
   double peak_motion_torque_ = 0.0;
@@ -234,8 +377,11 @@ class Run {
 
 void Run::fly(SimSummary& summary, std::vector<LogRow>* log) {
   const double period = params_.control_period_s;
+  // The target mode: the stream's last time, plus the time to get ready.
+  constexpr double kReadyAllowance_s = 2.0;
+  const double length_s = motion_ != nullptr ? motion_->duration_s() : replay_->horizon_s() + kReadyAllowance_s;
   const auto max_ticks = static_cast<std::uint64_t>(
-      std::ceil((motion_.duration_s() + options_.controller.settle_s + options_.timeout_margin_s) / period));
+      std::ceil((length_s + options_.controller.settle_s + options_.timeout_margin_s) / period));
   const std::uint64_t period_ns = stack_->period_ns();
   const std::uint64_t period_us = period_ns / 1000U;
   const bool faulty = options_.fault.kind != BusFault::Kind::kNone && robot_->over_can();
@@ -266,6 +412,13 @@ void Run::fly(SimSummary& summary, std::vector<LogRow>* log) {
       stop_.injected(tick);
     }
     if (operator_stop && tick == stop_tick) stack_->controller().request_stop(StopReason::kOperatorStop);
+    if (replay_ != nullptr) {
+      replay_->feed(tick, stack_->controller().target_inbox());
+      if (!finishing_ && replay_->over(tick)) {
+        stack_->controller().finish_targets();
+        finishing_ = true;
+      }
+    }
     // A late tick: the controller does not run for kOverrunPeriods periods, the plant and the drives do.
     const bool late = overrun && tick >= fault_tick && tick < fault_tick + kOverrunPeriods;
     // Task failures are counted in the scheduler's statistics; the tick itself cannot fail once started.
@@ -303,8 +456,12 @@ void Run::observe(std::uint64_t tick, SimSummary& summary, std::vector<LogRow>* 
   }
   note_instants(tick, tm, truth, summary);
   stop_.observe(tick, params_.control_period_s, params_.limits, tm, truth, robot_->all_disabled());
-  if (log != nullptr)
-    log->push_back(log_row(tick, params_.control_period_s, flying, tm, truth));  // reserved: no allocation
+  LogRow row = log_row(tick, params_.control_period_s, flying, tm, truth);
+  if (replay_ != nullptr) {
+    replay_->note(tick, tm);
+    replay_->drain(controller.target_events(), truth, &row);
+  }
+  if (log != nullptr) log->push_back(row);  // reserved: no allocation
 }
 
 void Run::note_instants(std::uint64_t tick, const ControllerTelemetry& tm, const PlantTruth& truth,
@@ -361,6 +518,15 @@ void Run::report(SimSummary& summary) {
     if (tm.stop_arm != 0) summary.stop_reason += " (arm " + std::to_string(tm.stop_arm) + ")";
   }
   summary.instants = instants_;
+  if (replay_ != nullptr) {
+    replay_->report(summary);
+    summary.motion_duration_s = tm.motion_time_s;
+    for (std::size_t i = 0; i < scheduler.task_count(); ++i) {
+      if (std::string(scheduler.task_name(i)) == "targets") {
+        summary.replan_us_max = static_cast<double>(scheduler.task_stats(i)->exec.max_ns) / 1000.0;
+      }
+    }
+  }
   summary.stop = stop_.report(params_.control_period_s, summary.completed, summary.drives_disabled_at_end);
   summary.stop.drive_states = robot_->drive_states();
 }
@@ -383,13 +549,28 @@ Result<void> run_simulation(const RobotParams& params, const MotionPath& motion,
   return {};
 }
 
+Result<void> run_target_simulation(const RobotParams& params, const Vec3& ready_m,
+                                   const std::vector<SimTarget>& targets, const SimOptions& options,
+                                   SimSummary& summary, std::vector<LogRow>* log) {
+  summary = SimSummary{};
+  summary.control = to_string(options.controller.gains.form);
+  summary.model = to_string(options.controller.model);
+  summary.period_s = params.control_period_s;
+  if (targets.empty()) return make_error(Status::kInvalidArgument, "the target stream is empty");
+  auto run = std::make_unique<Run>(params, ready_m, targets, options);
+  ROBOTENIS_TRY(run->build());
+  run->fly(summary, log);
+  run->report(summary);
+  return {};
+}
+
 bool replaceable_file(const std::string& path) {
   struct stat st {};
   if (::lstat(path.c_str(), &st) != 0) return errno == ENOENT;
   return S_ISREG(st.st_mode);  // not a symbolic link (/dev/stdout), a device or a pipe
 }
 
-Result<void> write_log_csv(const std::string& path, const std::vector<LogRow>& log) {
+Result<void> write_log_csv(const std::string& path, const std::vector<LogRow>& log, bool targets) {
   // A regular file is written to a temporary file renamed over it: a reader never sees half a log.
   const std::string tmp = replaceable_file(path) ? path + ".tmp" : path;
   FILE* f = std::fopen(tmp.c_str(), "w");
@@ -397,8 +578,9 @@ Result<void> write_log_csv(const std::string& path, const std::vector<LogRow>& l
   std::fputs(
       "t,motion_t,state,segment,xd,yd,zd,x,y,z,vx,vy,vz,ax,ay,az,alpha_d1,alpha_d2,alpha_d3,alpha1,alpha2,alpha3,"
       "alpha_dot1,alpha_dot2,alpha_dot3,alpha_dot_d1,alpha_dot_d2,alpha_dot_d3,alpha_dot_true1,alpha_dot_true2,"
-      "alpha_dot_true3,tau_d1,tau_d2,tau_d3,vel_ref1,vel_ref2,vel_ref3,torque1,torque2,torque3\n",
+      "alpha_dot_true3,tau_d1,tau_d2,tau_d3,vel_ref1,vel_ref2,vel_ref3,torque1,torque2,torque3",
       f);
+  std::fputs(targets ? ",target_id,target_verdict,target_reason\n" : "\n", f);
   for (const LogRow& r : log) {
     std::fprintf(f, "%.6f,%.6f,%u,%u", r.t_s, r.motion_time_s, r.state, r.segment);
     for (const auto* v :
@@ -406,6 +588,7 @@ Result<void> write_log_csv(const std::string& path, const std::vector<LogRow>& l
           &r.alpha_dot_true_rad_s, &r.tau_d_Nm, &r.velocity_ref_rad_s, &r.drive_torque_Nm}) {
       std::fprintf(f, ",%.9g,%.9g,%.9g", (*v)[0], (*v)[1], (*v)[2]);
     }
+    if (targets) std::fprintf(f, ",%u,%u,%u", r.target_id, r.target_verdict, r.target_reason);
     std::fputc('\n', f);
   }
   const bool ok = std::ferror(f) == 0;

@@ -18,6 +18,7 @@
 #include "controller/controller.hpp"
 #include "host_sim/drive_side.hpp"
 #include "host_sim/plant.hpp"
+#include "planning/target.hpp"
 #include "scheduler/clock.hpp"
 
 namespace robotenis::host_sim {
@@ -60,6 +61,27 @@ struct LogRow {
   std::array<double, 3> alpha_dot_d_rad_s;       // desired rate (at the feed-forward instant)
   std::array<double, 3> alpha_dot_true_rad_s;    // the plant's true rate
   std::array<double, 3> tau_d_Nm, velocity_ref_rad_s, drive_torque_Nm;
+  // The target mode only: the decision taken on this tick (0: none), the
+  // target it concerns (its number in the stream) and the rejection's code.
+  std::uint32_t target_id;
+  std::uint8_t target_verdict;  // 1 + TargetVerdict (1 accepted, 2 rejected, 3 superseded, 4 met)
+  std::uint8_t target_reason;   // TargetRejection
+};
+
+/// A target of a replayed stream: sent to the controller's inbox at t_send on the motion clock.
+struct SimTarget {
+  double t_send_s = 0.0;
+  TargetRequest request{};
+};
+
+/// What became of a target, measured on the simulated robot (plant truth).
+struct TargetOutcome {
+  std::string status;         // "met", "superseded", "rejected" (or "pending": never decided)
+  std::string reason;         // the rejection's, "" otherwise
+  double decided_at_s = 0.0;  // motion clock of its decision (acceptance or rejection)
+  /// met: |p(t_arrive) - p_target| and |v(t_arrive) - v_target| of the platform.
+  double arrival_position_error_mm = 0.0;
+  double arrival_velocity_error_mps = 0.0;
 };
 
 struct SegmentError {
@@ -148,6 +170,10 @@ struct SimSummary {
   StopReport stop{};
   RunInstants
       instants{};  // mean and busiest cycle's load, frames sent and received, malformed, missed TPDOs, SDO transfers
+  // The target mode (run_target_simulation): one outcome a target, in the stream's order.
+  std::vector<TargetOutcome> targets;
+  std::uint32_t targets_met = 0, targets_rejected = 0, targets_superseded = 0;
+  double replan_us_max = 0.0;  // the targets task's longest tick (the planning and validation of one target)
 };
 
 /// Flies `motion` (validated first: a rejected motion never enables the drives)
@@ -156,12 +182,22 @@ struct SimSummary {
 Result<void> run_simulation(const RobotParams& params, const MotionPath& motion, const SimOptions& options,
                             SimSummary& summary, std::vector<LogRow>* log);
 
+/// The target mode: the robot made ready at `ready_m` (standing there), the
+/// stream replayed into the controller's inbox, each target at its t_send on
+/// the motion clock; the run ends (finish_targets) 1 s after the last target's
+/// arrival or rejection. Fills summary.targets and the counts.
+/// @retval the configuration error, or the ready point's; kOk otherwise
+Result<void> run_target_simulation(const RobotParams& params, const Vec3& ready_m,
+                                   const std::vector<SimTarget>& targets, const SimOptions& options,
+                                   SimSummary& summary, std::vector<LogRow>* log);
+
 /// True if `path` is a regular file or does not exist: an output that may be
 /// replaced by renaming a temporary file over it (never a symbolic link, a
 /// device or a pipe, which are written directly).
 bool replaceable_file(const std::string& path);
 
 /// Writes the log as CSV (one header line, one row a tick); the error names the file.
-Result<void> write_log_csv(const std::string& path, const std::vector<LogRow>& log);
+/// With `targets`, three columns more at the end: target_id, target_verdict, target_reason.
+Result<void> write_log_csv(const std::string& path, const std::vector<LogRow>& log, bool targets = false);
 
 }  // namespace robotenis::host_sim

@@ -3,6 +3,8 @@
 
     plot_run.py LOG.csv OUTDIR              figures of one run (the log of `robotenis sim --log`)
     plot_run.py --compare SUMMARY.json OUTDIR  the controller comparison (`robotenis sim --compare --json`)
+    plot_run.py --targets LOG.csv TARGETS.csv SUMMARY.json OUTDIR
+                                            a target stream (`robotenis sim --targets --plots`)
 
 Run it with Debian's /usr/bin/python3 (python3-matplotlib, python3-numpy).
 """
@@ -116,7 +118,63 @@ def plot_compare(json_path, outdir):
     save(fig, outdir, "comparison.png")
 
 
+def load_targets(path):
+    rows = []
+    try:
+        with open(path) as f:
+            lines = [ln.strip() for ln in f if ln.strip() and not ln.strip().startswith("#")]
+    except OSError as e:
+        fail(f"cannot read targets '{path}': {e}")
+    for ln in lines[1:]:  # after the header t_send,x,y,z,t_arrive,vx,vy,vz
+        rows.append([float(x) for x in ln.split(",")])
+    return np.array(rows).reshape(-1, 8)
+
+
+def plot_targets(log_path, targets_path, json_path, outdir):
+    d = load_log(log_path)
+    tg = load_targets(targets_path)
+    try:
+        with open(json_path) as f:
+            outcomes = json.load(f)["targets"]
+    except (OSError, ValueError, KeyError) as e:
+        fail(f"cannot read the targets of '{json_path}': {e}")
+    live = (d["state"] == RUNNING) & (d["motion_t"] > 0)
+    if not live.any():
+        fail("the log holds no tick of the target mode")
+    t = d["motion_t"][live]
+    colours = {"met": "tab:green", "superseded": "tab:gray", "rejected": "tab:red"}
+    fig, axes = plt.subplots(3, 1, figsize=(9, 7.5), sharex=True)
+    for k, (ax, name) in enumerate(zip(axes, "xyz")):
+        ax.plot(t, 1000 * d[f"{name}d"][live], "--", lw=1, label="desired")
+        ax.plot(t, 1000 * d[name][live], lw=0.8, label="actual (plant)")
+        for row, o in zip(tg, outcomes):
+            ax.plot(row[4], 1000 * row[1 + k], "o", ms=5, mfc="none" if o["status"] != "met" else colours["met"],
+                    mec=colours.get(o["status"], "k"))
+        ax.set(ylabel=f"{name} [mm]")
+        ax.grid(alpha=0.3)
+    axes[0].set_title("Target stream: desired and actual path, targets at their arrival times "
+                      "(filled: met; grey: superseded; red: rejected)", fontsize=9)
+    axes[0].legend(ncol=2, fontsize=8)
+    axes[-1].set(xlabel="motion clock [s]")
+    save(fig, outdir, "targets.png")
+
+    met = [(i + 1, o) for i, o in enumerate(outcomes) if o["status"] == "met"]
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(9, 3.8))
+    ax1.bar([str(i) for i, _ in met], [o["arrival_position_error_mm"] for _, o in met], color="tab:green")
+    ax1.set(xlabel="target (line of the stream)", ylabel="arrival position error [mm]")
+    ax1.grid(alpha=0.3, axis="y")
+    ax2.bar([str(i) for i, _ in met], [1000 * o["arrival_velocity_error_mps"] for _, o in met], color="tab:blue")
+    ax2.set(xlabel="target (line of the stream)", ylabel="arrival velocity error [mm/s]")
+    ax2.grid(alpha=0.3, axis="y")
+    fig.suptitle("Met targets: the simulated robot at t_arrive against the target", fontsize=10)
+    save(fig, outdir, "targets_error.png")
+
+
 def main(argv):
+    if len(argv) == 6 and argv[1] == "--targets":
+        os.makedirs(argv[5], exist_ok=True)
+        plot_targets(argv[2], argv[3], argv[4], argv[5])
+        return
     if len(argv) == 4 and argv[1] == "--compare":
         os.makedirs(argv[3], exist_ok=True)
         plot_compare(argv[2], argv[3])
@@ -124,7 +182,8 @@ def main(argv):
         os.makedirs(argv[2], exist_ok=True)
         plot_run(argv[1], argv[2])
     else:
-        fail("usage: plot_run.py LOG.csv OUTDIR | plot_run.py --compare SUMMARY.json OUTDIR")
+        fail("usage: plot_run.py LOG.csv OUTDIR | plot_run.py --compare SUMMARY.json OUTDIR | "
+             "plot_run.py --targets LOG.csv TARGETS.csv SUMMARY.json OUTDIR")
 
 
 if __name__ == "__main__":

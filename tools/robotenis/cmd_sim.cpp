@@ -19,6 +19,7 @@
 #include "config/motion_request.hpp"
 #include "config/parse.hpp"
 #include "config/robot_file.hpp"
+#include "config/targets_file.hpp"
 #include "host_sim/fault_matrix.hpp"
 #include "host_sim/simulation.hpp"
 #include "platform/linux/monotonic_clock.hpp"
@@ -39,6 +40,7 @@ struct SimCliOptions {
   std::string fault, fault_axis = "1", fault_at = "1.0";
   bool compare = false;
   bool fault_matrix = false;
+  std::string targets, ready;  // the target mode: a stream to replay, the ready point
 };
 
 constexpr double kMaxLeadPeriods = 10.0;
@@ -219,7 +221,7 @@ std::vector<std::string> output_files(const SimCliOptions& o) {
   if (!o.log.empty()) files.push_back(o.log);
   if (!o.plots.empty()) {
     for (const char* f : {"run.csv", "compare.json", "position.png", "position_error.png", "speed.png", "torques.png",
-                          "comparison.png"}) {
+                          "comparison.png", "summary.json", "targets.png", "targets_error.png"}) {
       files.push_back(o.plots + "/" + f);
     }
   }
@@ -472,7 +474,120 @@ Result<int> run_matrix(const SimCliOptions& o, const SimSetup& setup, const Moti
   return uncontrolled > 0 ? kExitUncontrolled : 0;
 }
 
+/// The target mode's options, checked before anything runs.
+struct TargetSetup {
+  SimSetup sim;
+  Vec3 ready = Vec3(0.0, 0.0, 0.75);
+  std::vector<host_sim::SimTarget> targets;
+};
+
+Result<TargetSetup> setup_targets(const SimCliOptions& o) {
+  if (!o.motion.file.empty() || o.motion.pass_through || o.motion.time_scale != "off" || o.compare || o.fault_matrix ||
+      !o.fault.empty()) {
+    return make_error(Status::kInvalidArgument,
+                      "--targets replaces the motion: no --motion, --pass-through, --time-scale, --compare, "
+                      "--fault-matrix or --fault with it");
+  }
+  TargetSetup t;
+  ROBOTENIS_ASSIGN_OR_RETURN(t.sim.params, config::load_robot(o.robot));
+  ROBOTENIS_ASSIGN_OR_RETURN(const std::vector<config::TargetLine> lines, config::load_targets_file(o.targets));
+  for (const config::TargetLine& l : lines) t.targets.push_back({l.t_send_s, l.request});
+  if (!o.ready.empty()) {
+    ROBOTENIS_ASSIGN_OR_RETURN(t.ready, config::parse_point(o.ready, "--ready"));
+  }
+  const Result<Vec3> alpha = DeltaKinematics(t.sim.params).inverse_checked(t.ready);
+  if (!alpha.ok()) return with_context(alpha.error(), "--ready");
+  ROBOTENIS_ASSIGN_OR_RETURN(t.sim.options.controller, controller_config(o, t.sim.params));
+  TargetPlannerConfig& planner = t.sim.options.controller.targets;
+  ROBOTENIS_ASSIGN_OR_RETURN(planner.v_max_m_s, config::parse_positive(o.motion.vmax, "--vmax"));
+  ROBOTENIS_ASSIGN_OR_RETURN(planner.a_max_m_s2, config::parse_positive(o.motion.amax, "--amax"));
+  ROBOTENIS_ASSIGN_OR_RETURN(planner.torque_margin,
+                             config::parse_in_range(o.motion.torque_margin, "--torque-margin", 0.0, 1.0));
+  if (planner.torque_margin == 0.0) {
+    return make_error(Status::kInvalidArgument, "--torque-margin: must be > 0 with --targets (every plan is checked)");
+  }
+  if (o.bus == "can") {
+    t.sim.options.bus = host_sim::SimBus::kCan;
+  } else if (o.bus != "direct") {
+    return make_error(Status::kInvalidArgument, "--bus: '%s' is not one of direct, can", o.bus.c_str());
+  }
+  ROBOTENIS_ASSIGN_OR_RETURN(t.sim.options.plant, parse_plant_options(o.plant));
+  ROBOTENIS_TRY(check_output_file(o.log, "--log"));
+  ROBOTENIS_TRY(check_output_file(o.json, "--json"));
+  ROBOTENIS_TRY(check_plot_dir(o.plots));
+  return t;
+}
+
+Json targets_json(const host_sim::SimSummary& s) {
+  Json list = Json::array();
+  for (const host_sim::TargetOutcome& t : s.targets) {
+    const bool met = t.status == "met";
+    list.push_back({{"status", t.status},
+                    {"reason", t.reason},
+                    {"arrival_position_error_mm", met ? Json(t.arrival_position_error_mm) : Json(nullptr)},
+                    {"arrival_velocity_error_mps", met ? Json(t.arrival_velocity_error_mps) : Json(nullptr)}});
+  }
+  return list;
+}
+
+void print_targets(const host_sim::SimSummary& s, const std::vector<host_sim::SimTarget>& targets) {
+  std::printf("  targets: %u met, %u superseded, %u rejected; planning and validation at most %.1f us a tick\n",
+              s.targets_met, s.targets_superseded, s.targets_rejected, s.replan_us_max);
+  std::printf("  target  t_send  t_arrive  status      arrival error [mm]  [m/s]   reason\n");
+  for (std::size_t i = 0; i < s.targets.size(); ++i) {
+    const host_sim::TargetOutcome& t = s.targets[i];
+    if (t.status == "met") {
+      std::printf("  %6zu  %6.3f  %8.3f  %-10s  %18.3f  %6.4f\n", i + 1, targets[i].t_send_s,
+                  targets[i].request.t_arrive_s, t.status.c_str(), t.arrival_position_error_mm,
+                  t.arrival_velocity_error_mps);
+    } else {
+      std::printf("  %6zu  %6.3f  %8.3f  %-10s  %18s  %6s   %s\n", i + 1, targets[i].t_send_s,
+                  targets[i].request.t_arrive_s, t.status.c_str(), "-", "-", t.reason.c_str());
+    }
+  }
+}
+
+Result<int> run_targets(const SimCliOptions& o) {
+  ROBOTENIS_ASSIGN_OR_RETURN(TargetSetup t, setup_targets(o));
+  static const platform::MonotonicClock wall_clock;  // task timings, the planning time, the real-time factor
+  t.sim.options.wall_clock = &wall_clock;
+  std::vector<host_sim::LogRow> log;
+  const bool want_log = !o.log.empty() || !o.plots.empty();
+  host_sim::SimSummary s;
+  const Result<void> r =
+      host_sim::run_target_simulation(t.sim.params, t.ready, t.targets, t.sim.options, s, want_log ? &log : nullptr);
+  if (!r.ok()) return with_context(r.error(), "simulation refused");
+  print_summary(s);
+  print_targets(s, t.targets);
+  Json j = summary_json(s);
+  j["targets"] = targets_json(s);
+  j["targets_met"] = s.targets_met;
+  j["targets_rejected"] = s.targets_rejected;
+  j["targets_superseded"] = s.targets_superseded;
+  j["replan_us_max"] = s.replan_us_max;
+  const std::string json_path = !o.json.empty() ? o.json : (o.plots.empty() ? "" : o.plots + "/summary.json");
+  if (!json_path.empty()) {
+    const Result<void> w = write_json(json_path, j);
+    if (!w.ok()) return run_time_failure(w.error());
+  }
+  std::string log_path = o.log;
+  if (!o.plots.empty() && log_path.empty()) log_path = o.plots + "/run.csv";
+  if (!log_path.empty()) {
+    const Result<void> w = host_sim::write_log_csv(log_path, log, true);
+    if (!w.ok()) return run_time_failure(w.error());
+  }
+  if (!o.log.empty()) std::printf("log: %s\n", o.log.c_str());
+  if (!o.plots.empty()) {
+    const Result<void> p = run_plotter({"--targets", log_path, o.targets, json_path, o.plots});
+    if (!p.ok()) return run_time_failure(p.error());
+    std::printf("plots: %s/targets.png, targets_error.png\n", o.plots.c_str());
+  }
+  if (!s.completed) std::fprintf(stderr, "robotenis: the target run was not completed: %s\n", s.stop_reason.c_str());
+  return exit_status(s.stop);
+}
+
 Result<int> run_sim_checked(const SimCliOptions& o) {
+  if (!o.targets.empty()) return run_targets(o);
   auto store = std::make_unique<config::MotionStore>();  // large fixed-capacity object: off the stack
   ROBOTENIS_ASSIGN_OR_RETURN(SimSetup s, setup(o, *store));
   const MotionPath& motion = *store->path;
@@ -529,6 +644,10 @@ void add_sim_command(CLI::App& app, Commands& commands) {
   sim->add_option("--fault-axis", o->fault_axis, "the drive (1..3) the fault concerns (default 1)");
   sim->add_option("--fault-at", o->fault_at, "when the fault is injected [s] (default 1.0)");
   add_plant_options(sim, o->plant);
+  sim->add_option("--targets", o->targets,
+                  "replay a target stream instead of a motion (CSV: t_send,x,y,z,t_arrive,vx,vy,vz on the motion "
+                  "clock, '#' comments): the robot waits at the ready point and flies each target as it comes");
+  sim->add_option("--ready", o->ready, "with --targets: the ready point X,Y,Z [m] (default 0,0,0.75)");
   sim->add_option("--robot", o->robot, "robot file (reference-robot.toml format)");
   sim->add_option("--log", o->log, "write every tick to this CSV file");
   sim->add_option("--plots", o->plots, "draw PNG figures into this folder");
