@@ -6,6 +6,12 @@
 //                [--control ffpd|ffpd-vel|pd] [--model full|lumped|massless]
 //                [--priority N] [--cpu N] [--json FILE] [--fail-above-mm E] [--max-missed-tpdo N]
 //                [--udp-port P] [--udp-address A] [--repeat-for S] [--approach-speed V] [--exit-on-fault]
+//                [--targets-udp ADDR:PORT [--ready X,Y,Z]]
+//
+// With --targets-udp the robot flies no motion file: it approaches the ready
+// point (default 0,0,0.75), holds there and takes targets over UDP
+// (tools/fw/target_link.hpp, docs/target-protocol.md) until it is stopped
+// (signal, STOP).
 //
 // The motion is flown once; the process then ends (status 0). With
 // --repeat-for S it is flown again and again, back to back, for S seconds.
@@ -52,6 +58,7 @@
 #include "tools/cli/cli_main.hpp"
 #include "tools/fw/board_checks.hpp"
 #include "tools/fw/operator_link.hpp"
+#include "tools/fw/target_link.hpp"
 
 using namespace robotenis;
 
@@ -77,6 +84,8 @@ struct FwOptions {
   std::string repeat_for = "0";
   std::string approach_speed = "0.05";
   bool exit_on_fault = false;
+  std::string targets_udp;  // empty: fly the motion
+  std::string ready = "0,0,0.75";
 };
 
 /// Everything a run needs, checked before the bus is opened.
@@ -85,7 +94,28 @@ struct FwSetup {
   ControllerConfig controller;
   platform::RealtimeRequest realtime;
   double repeat_for_s = 0.0;
+  bool targets = false;  // --targets-udp: the target mode
+  tools::UdpEndpoint targets_at;
+  Vec3 ready_m = Vec3::Zero();
 };
+
+/// --targets-udp ADDR:PORT and --ready X,Y,Z.
+Result<void> check_target_options(const FwOptions& o, FwSetup& s) {
+  if (o.targets_udp.empty()) return {};
+  s.targets = true;
+  ROBOTENIS_ASSIGN_OR_RETURN(s.targets_at, tools::parse_udp_endpoint(o.targets_udp, "--targets-udp"));
+  std::string rest = o.ready;
+  static const char* const names[3] = {"--ready X", "--ready Y", "--ready Z"};
+  for (int k = 0; k < 3; ++k) {
+    const std::size_t comma = rest.find(',');
+    if ((k < 2) == (comma == std::string::npos)) {
+      return make_error(Status::kInvalidArgument, "--ready: '%s' is not X,Y,Z (three numbers in m)", o.ready.c_str());
+    }
+    ROBOTENIS_ASSIGN_OR_RETURN(s.ready_m[k], config::parse_number(rest.substr(0, comma), names[k]));
+    rest = comma == std::string::npos ? "" : rest.substr(comma + 1);
+  }
+  return {};
+}
 
 /// The controller's configuration: law, model and the feedback-loss threshold.
 Result<ControllerConfig> controller_config(const FwOptions& o) {
@@ -141,6 +171,7 @@ Result<FwSetup> setup(const FwOptions& o, config::MotionStore& motion) {
     return make_error(Status::kInvalidArgument, "--fail-above-mm: must be a finite number >= 0 (0: no bound)");
   }
   ROBOTENIS_TRY(check_operator_options(o, s));
+  ROBOTENIS_TRY(check_target_options(o, s));
   ROBOTENIS_TRY(tools::check_output_file(o.json, "--json"));
   s.realtime.fifo_priority = o.priority;
   s.realtime.cpu = o.cpu;
@@ -331,6 +362,7 @@ struct Loop {
   std::uint64_t single_flight_ticks;  // without --repeat-for: give up after this many ticks
   std::uint64_t repeat_until_ns;      // with --repeat-for: fly again until this time (monotonic), 0: once
   bool exit_on_fault;
+  tools::TargetLink* targets;  // the target mode's receiver, or none
 };
 
 /// After this tick: end the run, fly again, or go on.
@@ -383,6 +415,7 @@ FwReport fly(Loop& L) {
     // Task failures are counted in the scheduler's statistics and reported below.
     (void)L.stack.tick();
     ++r.ticks;
+    if (L.targets != nullptr) L.targets->publish_clock(c.telemetry().tick, c.telemetry().motion_time_s);
     if (L.master.operational()) {
       r.load_sum += L.master.stats().last_cycle_load;
       ++r.load_n;
@@ -394,6 +427,21 @@ FwReport fly(Loop& L) {
   }
   wait_disabled(L, r);
   return r;
+}
+
+void print_targets(const tools::TargetLink& link) {
+  const tools::TargetLinkCounters n = link.counters();
+  std::printf(
+      "  targets over UDP: %llu datagrams, %llu passed to the controller, %llu acks sent; dropped %llu bad magic, "
+      "%llu truncated, %llu bad length, %llu bad flags, %llu bad CRC, %llu bad version, %llu invalid, %llu stale, "
+      "%llu duplicate, %llu reordered, %llu queue full\n",
+      static_cast<unsigned long long>(n.datagrams), static_cast<unsigned long long>(n.forwarded),
+      static_cast<unsigned long long>(n.acks_sent), static_cast<unsigned long long>(n.bad_magic),
+      static_cast<unsigned long long>(n.truncated), static_cast<unsigned long long>(n.bad_length),
+      static_cast<unsigned long long>(n.bad_flags), static_cast<unsigned long long>(n.bad_crc),
+      static_cast<unsigned long long>(n.bad_version), static_cast<unsigned long long>(n.invalid),
+      static_cast<unsigned long long>(n.stale), static_cast<unsigned long long>(n.duplicate),
+      static_cast<unsigned long long>(n.reordered), static_cast<unsigned long long>(n.queue_full));
 }
 
 double ms(std::uint64_t ticks, double period_s) { return static_cast<double>(ticks) * period_s * 1000.0; }
@@ -439,7 +487,7 @@ nlohmann::ordered_json span_json(const Span& s, double period_s) {
 
 Result<void> write_json(const std::string& path, const FwReport& r, const ControllerStack& stack,
                         const canopen::Cia402Master& master, const platform::PeriodicTimer& timer,
-                        const tools::OperatorLink* link, double period_s) {
+                        const tools::OperatorLink* link, const tools::TargetLink* targets, double period_s) {
   if (path.empty()) return {};
   const canopen::MasterStats& ms_ = master.stats();
   nlohmann::ordered_json stops = nlohmann::ordered_json::object();
@@ -449,6 +497,27 @@ Result<void> write_json(const std::string& path, const FwReport& r, const Contro
   nlohmann::ordered_json kinds = nlohmann::ordered_json::object();
   for (std::size_t i = 1; i < kFaultKinds; ++i) kinds[to_string(static_cast<DriveFault>(i))] = r.axis_faults[i];
   const tools::OperatorLinkCounters u = link != nullptr ? link->counters() : tools::OperatorLinkCounters{};
+  nlohmann::ordered_json t = nullptr;
+  if (targets != nullptr) {
+    const tools::TargetLinkCounters n = targets->counters();
+    t = {{"datagrams", n.datagrams},
+         {"forwarded", n.forwarded},
+         {"acks_sent", n.acks_sent},
+         {"bad_magic", n.bad_magic},
+         {"truncated", n.truncated},
+         {"bad_length", n.bad_length},
+         {"bad_flags", n.bad_flags},
+         {"bad_crc", n.bad_crc},
+         {"bad_version", n.bad_version},
+         {"invalid", n.invalid},
+         {"stale", n.stale},
+         {"duplicate", n.duplicate},
+         {"reordered", n.reordered},
+         {"queue_full", n.queue_full},
+         {"events", n.events},
+         {"unmatched", n.unmatched},
+         {"sequence_resets", n.sequence_resets}};
+  }
   const nlohmann::ordered_json j{
       {"completed", r.completed},
       {"stop_reason", to_string(stack.controller().telemetry().stop_reason)},
@@ -481,7 +550,8 @@ Result<void> write_json(const std::string& path, const FwReport& r, const Contro
       {"fault_to_stopped", span_json(r.fault_to_stopped, period_s)},
       {"reset_to_ready", span_json(r.reset_to_ready, period_s)},
       {"fault_to_ready", span_json(r.fault_to_ready, period_s)},
-      {"udp", {{"datagrams", u.datagrams}, {"bad", u.bad}, {"commands", u.commands}, {"busy", u.busy}}}};
+      {"udp", {{"datagrams", u.datagrams}, {"bad", u.bad}, {"commands", u.commands}, {"busy", u.busy}}},
+      {"targets_udp", t}};
   std::ofstream f(path);
   f << j.dump(2) << "\n";
   if (!f) return make_error(Status::kIoError, "cannot write '%s'", path.c_str());
@@ -512,6 +582,26 @@ Result<std::unique_ptr<tools::OperatorLink>> open_link(const FwOptions& o) {
   return link;
 }
 
+Result<std::unique_ptr<tools::TargetLink>> open_targets(const FwSetup& s, ControllerStack& stack) {
+  if (!s.targets) return std::unique_ptr<tools::TargetLink>();
+  Controller& c = stack.controller();
+  Result<std::unique_ptr<tools::TargetLink>> link =
+      tools::TargetLink::open(s.targets_at.address, s.targets_at.port, c.target_inbox(), c.target_events());
+  if (link.ok()) {
+    std::fprintf(stderr, "%s: targets on UDP %s:%d, ready point (%.4f, %.4f, %.4f) m\n", kProg,
+                 s.targets_at.address.c_str(), (*link)->port(), s.ready_m.x(), s.ready_m.y(), s.ready_m.z());
+  }
+  return link;
+}
+
+/// The motion, or the target mode (approach the ready point, hold, take targets).
+Result<void> start_stack(const FwSetup& s, ControllerStack& stack, const MotionPath& motion) {
+  if (s.targets) return stack.start_targets(s.ready_m);
+  const Result<void> loaded = stack.load_motion(motion);
+  if (!loaded.ok()) return with_context(loaded.error(), "motion rejected");
+  return stack.start();
+}
+
 Result<int> run(const FwOptions& o) {
   // The signals first: a SIGUSR1 or SIGTERM that comes while the motion is checked (seconds on a
   // slow board) is taken, not the default action that ends the process.
@@ -537,18 +627,27 @@ Result<int> run(const FwOptions& o) {
   auto stack = std::make_unique<ControllerStack>();
   const Result<void> assembled = stack->assemble(s.params, s.controller, *master, clock);
   if (!assembled.ok()) return with_context(assembled.error(), "controller");
-  const Result<void> loaded = stack->load_motion(motion);
-  if (!loaded.ok()) return with_context(loaded.error(), "motion rejected");
-  const Result<void> started = stack->start();
+  // Declared after the stack, so destroyed (its thread joined) before the queues it uses.
+  Result<std::unique_ptr<tools::TargetLink>> targets = open_targets(s, *stack);
+  if (!targets.ok()) {
+    tools::print_error(kProg, targets.error());
+    return tools::kExitFailure;
+  }
+  const Result<void> started = start_stack(s, *stack, motion);
   if (!started.ok()) {
+    if (started.error().code != Status::kNotReady) return started.error();  // the motion or the ready point
     tools::print_error(kProg, started.error());
     return tools::kExitFailure;
   }
 
   for (const std::string& w : platform::apply_realtime(s.realtime))
     std::fprintf(stderr, "%s: warning: %s\n", kProg, w.c_str());
-  std::fprintf(stderr, "%s: on %s, %d segments, %.3f s; enabling the drives\n", kProg, o.iface.c_str(),
-               motion.segment_count(), motion.duration_s());
+  if (s.targets) {
+    std::fprintf(stderr, "%s: on %s, target mode; enabling the drives\n", kProg, o.iface.c_str());
+  } else {
+    std::fprintf(stderr, "%s: on %s, %d segments, %.3f s; enabling the drives\n", kProg, o.iface.c_str(),
+                 motion.segment_count(), motion.duration_s());
+  }
   platform::PeriodicTimer timer(stack->period_ns());
   const double period = s.params.control_period_s;
   Loop loop{*stack,
@@ -556,15 +655,17 @@ Result<int> run(const FwOptions& o) {
             timer,
             link->get(),
             DeltaKinematics(s.params),
-            static_cast<std::uint64_t>((motion.duration_s() + kRunMarginS) / period),
+            s.targets ? UINT64_MAX : static_cast<std::uint64_t>((motion.duration_s() + kRunMarginS) / period),
             s.repeat_for_s > 0.0 ? platform::monotonic_now_ns() + static_cast<std::uint64_t>(s.repeat_for_s * 1e9) : 0,
-            o.exit_on_fault};
+            o.exit_on_fault,
+            targets->get()};
   const FwReport r = fly(loop);
   // The drives are disabled by the controlled stop already; a refused NMT stop changes nothing for the robot.
   (void)master->shutdown(clock.now_ns() / 1000U);
 
   print_report(r, *stack, *master, timer, period);
-  ROBOTENIS_TRY(write_json(o.json, r, *stack, *master, timer, link->get(), period));
+  if (s.targets) print_targets(**targets);
+  ROBOTENIS_TRY(write_json(o.json, r, *stack, *master, timer, link->get(), targets->get(), period));
   if (o.fail_above_mm > 0.0 && r.max_error_mm > o.fail_above_mm) {
     std::fprintf(stderr, "%s: error: tracking error %.3f mm above the bound of %.3f mm\n", kProg, r.max_error_mm,
                  o.fail_above_mm);
@@ -614,6 +715,9 @@ int program(int argc, char** argv) {
   app.add_option("--approach-speed", o.approach_speed,
                  "speed of the approach to the motion's start, after a reset too [m/s] (0.01..0.5, default 0.05)");
   app.add_flag("--exit-on-fault", o.exit_on_fault, "end at a fault stop (exit 3) instead of waiting for RESET");
+  app.add_option("--targets-udp", o.targets_udp,
+                 "take run-time targets on this UDP ADDR:PORT instead of flying a motion (docs/target-protocol.md)");
+  app.add_option("--ready", o.ready, "with --targets-udp: the ready point X,Y,Z [m] (default 0,0,0.75)");
   std::string latency;
   bool preflight = false;
   bool advisory = false;
