@@ -2,7 +2,8 @@
 robotenis_add_test(test_target_protocol SOURCES test_target_protocol.cpp LIBS robotenis_firmware robotenis_warnings
                    LABELS core)
 
-# The target link over the loopback interface against a consumer thread on the tick side.
+# The target link over the loopback interface against a consumer thread on the tick side: a stand-in,
+# then the controller stack in the target mode on the in-memory CAN bus with simulated drives.
 # Label tsan: also run by `make tsan`.
-robotenis_add_test(test_target_link SOURCES test_target_link.cpp LIBS robotenis_target_link robotenis_warnings
+robotenis_add_test(test_target_link SOURCES test_target_link.cpp LIBS robotenis_target_link robotenis_simulation robotenis_warnings
                    LABELS tsan)

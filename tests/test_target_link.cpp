@@ -11,17 +11,23 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <limits>
 #include <map>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "comm/target_protocol.hpp"
+#include "controller/controller.hpp"
+#include "host_sim/drive_side.hpp"
+#include "system/controller_stack.hpp"
 #include "tools/fw/target_link.hpp"
 
 #include <CppUTest/TestHarness.h>
@@ -65,6 +71,7 @@ class Client {
       TargetAck a;
       if (comm::decode_ack(b, static_cast<std::size_t>(n), a) == DecodeError::kNone) {
         acks.push_back(a);
+        arrival.push_back(std::chrono::steady_clock::now());
         if (a.verdict == TargetVerdict::kAccepted ||
             a.reason == static_cast<std::uint8_t>(TargetRejection::kOutsideWorkspace)) {
           ++decided;
@@ -75,6 +82,7 @@ class Client {
     }
   }
   std::vector<TargetAck> acks;
+  std::vector<std::chrono::steady_clock::time_point> arrival;  // of each ack
   int decided = 0;  // acks with the consumer's decision (accepted, or its one rejection)
   int undecodable = 0;
 
@@ -423,4 +431,252 @@ TEST(TargetLink, BadOpenArguments) {
   CHECK(tools::TargetLink::open("127.0.0.1", 70000, inbox, events).error().code == Status::kInvalidArgument);
   CHECK(tools::TargetLink::open("nowhere", 0, inbox, events).error().code == Status::kInvalidArgument);
   CHECK(tools::TargetLink::open("192.0.2.1", 0, inbox, events).error().code == Status::kIoError);  // not ours
+}
+
+// ---------------------------------------------------------------------------
+// The real controller: ControllerStack in the target mode, CiA 402 master on
+// the in-memory CAN bus with three simulated drives and the plant, ticked in a
+// thread of the test at 1 kHz of wall time (as robotenis-fw's loop does); the
+// link on its inbox and event queue; targets streamed by the test at 500 Hz,
+// their t_arrive timed from the motion clock the acks carry.
+
+namespace {
+
+const Vec3 kReady(0.0, 0.0, 0.75);
+
+class TickClock final : public Clock {
+ public:
+  void set(std::uint64_t ns) { ns_.store(ns); }
+
+ private:
+  std::uint64_t DoNowNs() const override { return ns_.load(); }
+  std::atomic<std::uint64_t> ns_{0};
+};
+
+/// The firmware's loop on the simulated robot: tick, tell the link the clock, sleep to the next millisecond.
+class ControllerRig {
+ public:
+  ControllerRig() {
+    auto r = host_sim::SimulatedRobot::make(params_, host_sim::PlantOptions{}, kReady, host_sim::SimBus::kCan);
+    CHECK_TEXT(r.ok(), r.ok() ? "" : r.error().context.data());
+    robot_ = std::move(*r);
+    CHECK(stack_->assemble(params_, ControllerConfig{}, robot_->port(), clock_).ok());
+    CHECK(stack_->start_targets(kReady).ok());
+    Controller& c = stack_->controller();
+    Result<std::unique_ptr<tools::TargetLink>> l =
+        tools::TargetLink::open("127.0.0.1", 0, c.target_inbox(), c.target_events());
+    CHECK(l.ok());
+    link_ = std::move(*l);
+    thread_ = std::thread([this] { loop(); });
+  }
+  ~ControllerRig() { stop(); }
+  void stop() {
+    quit_.store(true);
+    if (thread_.joinable()) thread_.join();
+  }
+  bool wait_ready() {
+    for (int i = 0; i < 5000 && !ready_.load(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    return ready_.load();
+  }
+  tools::TargetLink& link() { return *link_; }
+  /// After stop(): the controller, for its plan in force.
+  const Controller& controller() const { return stack_->controller(); }
+
+ private:
+  void loop() {
+    Controller& c = stack_->controller();
+    auto next = std::chrono::steady_clock::now();
+    for (std::uint64_t tick = 0; !quit_.load(); ++tick) {
+      clock_.set(tick * stack_->period_ns());
+      robot_->begin_tick(tick * 1000U);
+      (void)stack_->tick();
+      robot_->advance(tick * 1000U);
+      link_->publish_clock(c.telemetry().tick, c.motion_time_s());
+      if (c.mode() == SequencerMode::kMotion && c.signals().plan.path != nullptr) ready_.store(true);
+      next += std::chrono::milliseconds(1);
+      std::this_thread::sleep_until(next);
+    }
+  }
+
+  RobotParams params_{};
+  std::unique_ptr<host_sim::SimulatedRobot> robot_;
+  TickClock clock_;
+  std::unique_ptr<ControllerStack> stack_ = std::make_unique<ControllerStack>();
+  std::unique_ptr<tools::TargetLink> link_;
+  std::atomic<bool> quit_{false}, ready_{false};
+  std::thread thread_;
+};
+
+/// The motion clock now, from the last ack: its clock plus the wall time since it came.
+struct MotionClock {
+  double at_ack_s = 0.0;
+  std::chrono::steady_clock::time_point ack_time;
+  double now_s() const {
+    return at_ack_s + std::chrono::duration<double>(std::chrono::steady_clock::now() - ack_time).count();
+  }
+};
+
+}  // namespace
+
+TEST_GROUP(TargetLinkOnTheController){};
+
+TEST(TargetLinkOnTheController, AStreamAt500HzWithBadPacketsMixedIn) {
+  ControllerRig rig;
+  CHECK_TEXT(rig.wait_ready(), "the controller never held at the ready point");
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));  // the motion clock runs from the first tick ready
+  Client client(rig.link().port());
+  // Ask the motion clock: a target at t = 0 is refused (not in the future), with the clock.
+  TargetPacket ask = good(1, 1, 0.0);
+  ask.t_arrive_s = 0.0;
+  client.send(ask);
+  client.collect(200);
+  CHECK_EQUAL(1U, client.acks.size());
+  UNSIGNED_LONGS_EQUAL(static_cast<unsigned>(TargetRejection::kNotInFuture), client.acks[0].reason);
+  MotionClock mc{client.acks[0].motion_time_s, client.arrival[0]};
+  CHECK_TEXT(mc.at_ack_s > 0.0,
+             ("tick " + std::to_string(client.acks[0].tick) + " clock " + std::to_string(mc.at_ack_s)).c_str());
+
+  constexpr int kGood = 1000;
+  std::map<std::uint32_t, Vec3> sent;  // the good ones: where they asked the robot to be
+  std::map<std::uint32_t, bool> outside;
+  int garbage = 0, bad_crc = 0, bad_version = 0, truncated = 0, stale = 0, reordered = 0;
+  const auto start = std::chrono::steady_clock::now();
+  auto next = start;
+  double stroke_arrive_s = 0.0;
+  // A sender that watches its acks: at most kWindow targets without an answer, so that the inbox (16)
+  // never fills when this machine's load stalls the tick thread (which runs without real-time priority here).
+  constexpr std::size_t kWindow = 8;
+  std::set<std::uint32_t> unanswered;
+  std::size_t seen = 0;
+  const auto take_answers = [&] {
+    for (; seen < client.acks.size(); ++seen) unanswered.erase(client.acks[seen].seq);
+  };
+  std::map<std::uint32_t, std::chrono::steady_clock::time_point> sent_at;
+  for (int i = 0; i < kGood; ++i) {
+    const auto seq = static_cast<std::uint32_t>(10 + 2 * i);
+    const std::uint64_t stamp = 100U + 10U * static_cast<std::uint64_t>(i);
+    for (take_answers(); unanswered.size() >= kWindow; take_answers()) client.collect(1);
+    // As a vision computer refines its estimate of where the ball will be: strokes of 100 packets
+    // (0.2 s) aiming at one point 10 cm from the ready point and one arrival time, 0.35 s after the
+    // stroke began, the point jittering by a millimetre; every tenth packet far below the workspace.
+    const int stroke = i / 100;
+    if (i % 100 == 0) stroke_arrive_s = mc.now_s() + 0.35;
+    TargetPacket p = good(seq, stamp, 0.1 * std::cos(stroke) + 0.001 * std::sin(7.0 * i));
+    p.p_m.y() = 0.1 * std::sin(stroke);
+    p.p_m.z() = i % 10 == 5 ? 3.0 : 0.75 + 0.001 * std::cos(5.0 * i);
+    p.v_m_s = Vec3::Zero();
+    p.t_arrive_s = stroke_arrive_s;
+    sent_at[seq] = std::chrono::steady_clock::now();
+    unanswered.insert(seq);
+    client.send(p);
+    sent[seq] = p.p_m;
+    outside[seq] = i % 10 == 5;
+    std::uint8_t b[comm::kTargetPacketBytes];
+    comm::encode_target(good(seq + 1, stamp + 5, 0.0), b);
+    switch (i % 6) {
+      case 0: {
+        const std::uint8_t junk[] = {'R', 'T', 'T', 'X', 0, 0};
+        client.send_bytes(junk, sizeof junk);
+        ++garbage;
+        break;
+      }
+      case 1:
+        b[50] ^= 0x01U;
+        client.send_bytes(b, sizeof b);
+        ++bad_crc;
+        break;
+      case 2:
+        b[4] = 0;
+        client.send_bytes(b, sizeof b);
+        ++bad_version;
+        break;
+      case 3:
+        client.send_bytes(b, 79);
+        ++truncated;
+        break;
+      case 4:
+        client.send(good(seq + 1, stamp, 0.0));
+        ++stale;
+        break;
+      default:
+        client.send(good(seq - 1, stamp + 1, 0.0));
+        ++reordered;
+        break;
+    }
+    client.drain();
+    if (!client.acks.empty()) {
+      const TargetAck& a = client.acks.back();
+      mc = MotionClock{a.motion_time_s, client.arrival.back()};  // decided a tick or two before it came
+    }
+    next += std::chrono::microseconds(2000);
+    std::this_thread::sleep_until(next);
+  }
+  const double stream_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  client.collect(500);
+  rig.stop();
+
+  // Every good one: the controller's decision, in one of the shapes it can take: accepted (later perhaps
+  // superseded by a newer one, or met), rejected with the planner's reason, or superseded unplanned (a newer
+  // target came in the same tick: newest wins).
+  std::uint32_t last_accepted = 0;
+  int accepted = 0, rejected = 0, unplanned = 0, refused_feasible = 0;
+  for (const auto& [seq, p] : sent) {
+    const std::vector<TargetAck> a = acks_of(client.acks, seq);
+    CHECK_TEXT(!a.empty() && a.size() <= 2, (std::to_string(seq) + ": " + std::to_string(a.size()) + " acks").c_str());
+    if (a[0].verdict == TargetVerdict::kAccepted) {
+      ++accepted;
+      last_accepted = seq;
+      CHECK_TEXT(!outside[seq], std::to_string(seq).c_str());
+      CHECK(a.size() == 1 || a[1].verdict == TargetVerdict::kSuperseded || a[1].verdict == TargetVerdict::kMet);
+    } else if (a[0].verdict == TargetVerdict::kRejected) {
+      ++rejected;
+      CHECK_EQUAL(1U, a.size());
+      if (!outside[seq] && refused_feasible++ < 5) {
+        std::printf("\n  seq %u rejected: %s (motion clock %.4f)", seq, comm::reason_name(a[0].reason),
+                    a[0].motion_time_s);
+      }
+      if (outside[seq]) {
+        UNSIGNED_LONGS_EQUAL(static_cast<unsigned>(TargetRejection::kOutsideWorkspace), a[0].reason);
+      }
+    } else {
+      ++unplanned;
+      CHECK_TEXT(a[0].verdict == TargetVerdict::kSuperseded && a.size() == 1, std::to_string(seq).c_str());
+    }
+  }
+  CHECK_EQUAL(0, refused_feasible);
+  CHECK(accepted > kGood / 2);
+  CHECK(rejected > 0);
+  // The ack is the controller's: the plan in force goes through the last accepted target.
+  const Vec3 through = rig.controller().target_planner().in_force().piece(0).end();
+  CHECK_TEXT((through - sent[last_accepted]).norm() < 1e-9, "the plan in force is not the last accepted target");
+
+  const tools::TargetLinkCounters n = rig.link().counters();
+  CHECK_EQUAL(static_cast<std::uint64_t>(kGood + 1), n.forwarded);  // and the clock probe
+  CHECK_EQUAL(static_cast<std::uint64_t>(garbage), n.bad_magic);
+  CHECK_EQUAL(static_cast<std::uint64_t>(bad_crc), n.bad_crc);
+  CHECK_EQUAL(static_cast<std::uint64_t>(bad_version), n.bad_version);
+  CHECK_EQUAL(static_cast<std::uint64_t>(truncated), n.truncated);
+  CHECK_EQUAL(static_cast<std::uint64_t>(stale), n.stale);
+  CHECK_EQUAL(static_cast<std::uint64_t>(reordered), n.reordered);
+  CHECK_EQUAL(0U, n.queue_full + n.invalid + n.duplicate + n.bad_length + n.bad_flags + n.unmatched);
+  CHECK_EQUAL(static_cast<std::uint64_t>(2 * kGood + 1), n.datagrams);
+  CHECK_EQUAL(n.acks_sent, client.acks.size());
+  // The time from a target's sending to its decision's ack (printed, not asserted: a figure for the README).
+  std::vector<double> latency_ms;
+  for (std::size_t k = 0; k < client.acks.size(); ++k) {
+    const auto it = sent_at.find(client.acks[k].seq);
+    if (it == sent_at.end() || client.acks[k].verdict == TargetVerdict::kMet) continue;
+    if (acks_of(client.acks, client.acks[k].seq)[0].verdict != client.acks[k].verdict) continue;  // the first only
+    latency_ms.push_back(1e3 * std::chrono::duration<double>(client.arrival[k] - it->second).count());
+  }
+  std::sort(latency_ms.begin(), latency_ms.end());
+  if (!latency_ms.empty()) {
+    std::printf("\n  send to decision ack [ms]: median %.3f, p99 %.3f, max %.3f (%zu acks)",
+                latency_ms[latency_ms.size() / 2], latency_ms[latency_ms.size() * 99 / 100], latency_ms.back(),
+                latency_ms.size());
+  }
+  std::printf(
+      "\n  controller: %d targets (+%d bad) in %.3f s: %.0f targets/s; %d accepted, %d rejected, %d superseded "
+      "unplanned\n",
+      kGood, kGood, stream_s, kGood / stream_s, accepted, rejected, unplanned);
 }
