@@ -7,3 +7,6 @@ robotenis_add_test(test_target_protocol SOURCES test_target_protocol.cpp LIBS ro
 # Label tsan: also run by `make tsan`.
 robotenis_add_test(test_target_link SOURCES test_target_link.cpp LIBS robotenis_target_link robotenis_simulation robotenis_warnings
                    LABELS tsan)
+# robotenis send-target against the link: its exit statuses and its stream.
+add_dependencies(test_target_link robotenis)
+target_compile_definitions(test_target_link PRIVATE ROBOTENIS_CLI_PATH="$<TARGET_FILE:robotenis>")

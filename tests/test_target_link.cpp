@@ -9,6 +9,7 @@
 #include <netinet/in.h>
 #include <poll.h>
 #include <sys/socket.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -16,6 +17,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <map>
@@ -679,4 +681,70 @@ TEST(TargetLinkOnTheController, AStreamAt500HzWithBadPacketsMixedIn) {
       "\n  controller: %d targets (+%d bad) in %.3f s: %.0f targets/s; %d accepted, %d rejected, %d superseded "
       "unplanned\n",
       kGood, kGood, stream_s, kGood / stream_s, accepted, rejected, unplanned);
+}
+
+// ---------------------------------------------------------------------------
+// robotenis send-target, the reference client, against the link and the stand-in consumer.
+
+namespace {
+
+struct Run {
+  int status = -1;
+  std::string out;
+};
+
+Run run_cli(const std::string& args) {
+  Run r;
+  const std::string cmd = std::string(ROBOTENIS_CLI_PATH) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  if (p == nullptr) return r;
+  char buf[512];
+  while (std::fgets(buf, sizeof buf, p) != nullptr) r.out += buf;
+  const int st = pclose(p);
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
+}
+
+}  // namespace
+
+TEST_GROUP(SendTarget){};
+
+TEST(SendTarget, ExitStatusesAndTheStream) {
+  Rig rig;
+  FakeConsumer consumer(rig.inbox, rig.events, *rig.link);
+  const std::string at = "127.0.0.1:" + std::to_string(rig.link->port());
+  Run r = run_cli("send-target " + at + " 0.05 0 0.8 1.5 0 0 0 --seq 100");
+  CHECK_EQUAL_TEXT(0, r.status, r.out.c_str());
+  STRCMP_CONTAINS("seq 100 accepted", r.out.c_str());
+  r = run_cli("send-target " + at + " -0.05 0 0.8 1.5 0 0 0 --seq 101");  // the consumer refuses x < 0
+  CHECK_EQUAL_TEXT(3, r.status, r.out.c_str());
+  STRCMP_CONTAINS("rejected: outside the workspace (code 5)", r.out.c_str());
+  r = run_cli("send-target " + at + " 0.05 0 0.8 1.5 0 0 0 --seq 101");  // the same number again: refused
+  CHECK_EQUAL_TEXT(3, r.status, r.out.c_str());
+  STRCMP_CONTAINS("duplicate (code 32)", r.out.c_str());
+  r = run_cli("send-target " + at + " 0.05 0 0.8 1.5 0 0 0 --seq 200 --repeat 1000 --rate 1000");
+  // Every one answered; accepted, or (when this machine's load stalls the consumer thread for more than
+  // 16 packets) refused as the inbox was full: the only rejection the stand-in makes of x >= 0.
+  STRCMP_CONTAINS("1000 sent", r.out.c_str());
+  STRCMP_CONTAINS(" rejected, 0 unanswered", r.out.c_str());
+  const std::size_t reasons = r.out.find("\n  rejected ");
+  const bool only_queue_full = reasons != std::string::npos &&
+                               r.out.find("\n  rejected ", reasons + 1) == std::string::npos &&
+                               r.out.find("target queue full (code 11)") != std::string::npos;
+  CHECK_TEXT((r.status == 0 && reasons == std::string::npos) || (r.status == 3 && only_queue_full), r.out.c_str());
+  std::printf("\n  %s", r.out.c_str());
+  r = run_cli("send-target " + at + " 0.05 0 nan 1.5 0 0 0");
+  CHECK_EQUAL_TEXT(2, r.status, r.out.c_str());
+  STRCMP_CONTAINS("Z", r.out.c_str());
+  r = run_cli("send-target 127.0.0.1 0.05 0 0.8 1.5 0 0 0");
+  CHECK_EQUAL_TEXT(2, r.status, r.out.c_str());
+  consumer.stop();
+  // 100, 101 and the stream (less any refused for a full inbox); not the duplicate, not the bad input.
+  CHECK_EQUAL(1002U - rig.link->counters().queue_full, consumer.received().size());
+  // Nobody listening: no answer, exit 1.
+  const int port = rig.link->port();
+  rig.link.reset();
+  r = run_cli("send-target 127.0.0.1:" + std::to_string(port) + " 0.05 0 0.8 1.5 0 0 0 --timeout-ms 100");
+  CHECK_EQUAL_TEXT(1, r.status, r.out.c_str());
+  STRCMP_CONTAINS("no acknowledgement", r.out.c_str());
 }
