@@ -655,7 +655,7 @@ Result<int> run(const FwOptions& o) {
             timer,
             link->get(),
             DeltaKinematics(s.params),
-            s.targets ? UINT64_MAX : static_cast<std::uint64_t>((motion.duration_s() + kRunMarginS) / period),
+            static_cast<std::uint64_t>((s.targets ? kMaxRepeatS : motion.duration_s() + kRunMarginS) / period),
             s.repeat_for_s > 0.0 ? platform::monotonic_now_ns() + static_cast<std::uint64_t>(s.repeat_for_s * 1e9) : 0,
             o.exit_on_fault,
             targets->get()};
