@@ -22,6 +22,8 @@ static_assert(kOffCounts + 4 * kCounts == kOffAckCrc, "the ack's layout");
 static_assert(kOffTargetCrc + 4 == kTargetPacketBytes && kOffAckCrc + 4 == kTargetAckBytes, "the CRC closes both");
 
 constexpr std::uint32_t kCrcPolynomial = 0xEDB88320U;  // 0x04C11DB7 bit-reversed
+constexpr std::uint32_t kCrcInit = 0xFFFFFFFFU;        // also the final xor
+constexpr unsigned kByteMask = 0xFFU;
 
 constexpr std::array<std::uint32_t, 256> make_crc_table() {
   std::array<std::uint32_t, 256> t{};
@@ -35,14 +37,14 @@ constexpr std::array<std::uint32_t, 256> make_crc_table() {
 constexpr std::array<std::uint32_t, 256> kCrcTable = make_crc_table();
 
 void put_u16(std::uint8_t* p, std::uint16_t v) {
-  p[0] = static_cast<std::uint8_t>(v & 0xFFU);
+  p[0] = static_cast<std::uint8_t>(v & kByteMask);
   p[1] = static_cast<std::uint8_t>(v >> 8U);
 }
 void put_u32(std::uint8_t* p, std::uint32_t v) {
-  for (std::size_t i = 0; i < 4; ++i) p[i] = static_cast<std::uint8_t>((v >> (8U * i)) & 0xFFU);
+  for (std::size_t i = 0; i < 4; ++i) p[i] = static_cast<std::uint8_t>((v >> (8U * i)) & kByteMask);
 }
 void put_u64(std::uint8_t* p, std::uint64_t v) {
-  for (std::size_t i = 0; i < 8; ++i) p[i] = static_cast<std::uint8_t>((v >> (8U * i)) & 0xFFU);
+  for (std::size_t i = 0; i < 8; ++i) p[i] = static_cast<std::uint8_t>((v >> (8U * i)) & kByteMask);
 }
 void put_f64(std::uint8_t* p, double v) {
   std::uint64_t bits = 0;
@@ -97,9 +99,9 @@ bool known_verdict(std::uint8_t v) { return v <= static_cast<std::uint8_t>(Targe
 }  // namespace
 
 std::uint32_t crc32(const std::uint8_t* data, std::size_t size) {
-  std::uint32_t c = 0xFFFFFFFFU;
-  for (std::size_t i = 0; i < size; ++i) c = kCrcTable[(c ^ data[i]) & 0xFFU] ^ (c >> 8U);
-  return c ^ 0xFFFFFFFFU;
+  std::uint32_t c = kCrcInit;
+  for (std::size_t i = 0; i < size; ++i) c = kCrcTable[(c ^ data[i]) & kByteMask] ^ (c >> 8U);
+  return c ^ kCrcInit;
 }
 
 const char* to_string(DecodeError e) {
