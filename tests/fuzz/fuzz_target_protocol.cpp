@@ -45,7 +45,12 @@ void check_decoders(const std::uint8_t* data, std::size_t size) {
   }
 }
 
-bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+std::uint64_t bits_of(double v) {
+  std::uint64_t b = 0;
+  std::memcpy(&b, &v, sizeof b);
+  return b;
+}
+bool same_bits(double a, double b) { return bits_of(a) == bits_of(b); }
 
 void check_fields_round_trip(robotenis::fuzz::FuzzInput& in) {
   comm::TargetPacket p;
