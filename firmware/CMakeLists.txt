@@ -2,6 +2,7 @@
 # on the board and in the host simulation.
 add_library(robotenis_firmware STATIC
   core/status.cpp
+  comm/target_protocol.cpp
   params/robot_params.cpp
   drive/drive_port.cpp
   kinematics/kinematics.cpp
@@ -26,6 +27,7 @@ add_library(robotenis_firmware STATIC
   planning/time_scale.cpp
   planning/feasibility.cpp
   planning/target.cpp
+  planning/target_planner.cpp
   scheduler/scheduler.cpp
 )
 target_include_directories(robotenis_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -40,3 +40,4 @@ robotenis_add_fuzz_harness(cia402_master LIBS robotenis_canopen robotenis_sim_ca
 robotenis_add_fuzz_harness(sdo_client LIBS robotenis_canopen)
 robotenis_add_fuzz_harness(simulated_drive LIBS robotenis_sim_canopen robotenis_canopen)
 robotenis_add_fuzz_harness(drive_setup LIBS robotenis_config robotenis_canopen)
+robotenis_add_fuzz_harness(target_protocol LIBS robotenis_firmware)
