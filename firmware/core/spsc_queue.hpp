@@ -13,10 +13,13 @@
 
 namespace robotenis {
 
+/// The largest capacity: the 32-bit free-running indices must tell full from empty.
+inline constexpr std::size_t kSpscMaxCapacity = std::size_t{1} << 30U;
+
 template <typename T, std::size_t N>
 class SpscQueue {
   static_assert(N >= 2 && (N & (N - 1)) == 0, "capacity must be a power of two");
-  static_assert(N <= (std::size_t{1} << 30), "capacity must fit the 32-bit indices");
+  static_assert(N <= kSpscMaxCapacity, "capacity must fit the 32-bit indices");
 
  public:
   SpscQueue() = default;
