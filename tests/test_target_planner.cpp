@@ -5,6 +5,7 @@
 // the velocity, and the plan in force compared byte by byte.
 #include <cmath>
 #include <cstring>
+#include <random>
 #include <vector>
 
 #include "dynamics/inverse_dynamics.hpp"
@@ -222,6 +223,44 @@ TEST(TargetPlanner, ATargetNeedingMoreTorqueThanAllowedIsRefusedAsADriveLimit) {
   CHECK(f.planner.plan(target(0.35, kHit, kHitV), tick_at(0.05)) == TargetRejection::kDriveLimit);
   CHECK(robotenis::Status::kDriveLimit == f.planner.last_error().code);
   CHECK(f.planner.last_error().value > 0.3 * f.params.drive.torque_limit_Nm);
+}
+
+TEST(TargetPlanner, EveryAcceptedPlanOfARandomStreamKeepsEveryLimitSampledDensely) {
+  // Random targets over the workspace box, with random velocities, each decided
+  // 90 ms after the one before (from rest, in flight, on the way back): whatever
+  // the planner accepts keeps the limits at every 0.05 ms, and the torque, the
+  // full model evaluated directly, within the allowed share of the drives'.
+  Fixture f;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> ux(-0.28, 0.28), uz(0.62, 0.88), uv(-2.5, 2.5), ut(0.12, 0.5);
+  std::uint64_t tick = kOrigin;
+  int accepted = 0;
+  int rejected = 0;
+  Dense worst;
+  for (int i = 0; i < 120; ++i) {
+    const Vec3 p(ux(rng), ux(rng), uz(rng));
+    const Vec3 v(uv(rng), uv(rng), 0.5 * uv(rng));
+    const double t = f.planner.motion_time_s(tick) + ut(rng);
+    if (f.planner.plan(target(t, p, v, static_cast<std::uint32_t>(i)), tick) == TargetRejection::kNone) {
+      ++accepted;
+      const Dense d = dense(f.planner.in_force(), f.params);
+      worst.speed = std::fmax(worst.speed, d.speed);
+      worst.accel = std::fmax(worst.accel, d.accel);
+      worst.torque = std::fmax(worst.torque, d.torque);
+      worst.outside_m = std::fmax(worst.outside_m, d.outside_m);
+    } else {
+      ++rejected;
+    }
+    tick += 90;
+  }
+  printf("\nrandom stream: %d accepted, %d rejected; worst %.3f m/s, %.2f m/s^2, %.2f N m, %.4f mm outside\n", accepted,
+         rejected, worst.speed, worst.accel, worst.torque, 1000 * worst.outside_m);
+  CHECK(accepted >= 20);  // enough to say something ...
+  CHECK(rejected >= 20);  // ... and the limits bind
+  CHECK(worst.speed <= f.config.v_max_m_s);
+  CHECK(worst.accel <= f.config.a_max_m_s2);
+  CHECK(worst.torque <= f.config.torque_margin * f.params.drive.torque_limit_Nm);
+  DOUBLES_EQUAL(0.0, worst.outside_m, 0.0);
 }
 
 TEST(TargetPlanner, ConfigurationIsChecked) {

@@ -56,6 +56,10 @@ Result<void> validate(const TargetPlannerConfig& c) {
   if (!(c.check_spacing_s > 0.0) || !std::isfinite(c.check_spacing_s)) {
     return make_error(Status::kInvalidArgument, "target check spacing must be > 0 (got %g s)", c.check_spacing_s);
   }
+  if (!(c.validation_spacing_s > 0.0) || !std::isfinite(c.validation_spacing_s)) {
+    return make_error(Status::kInvalidArgument, "target validation spacing must be > 0 (got %g s)",
+                      c.validation_spacing_s);
+  }
   return {};
 }
 
@@ -67,12 +71,22 @@ void TargetPlan::set_hold(const Vec3& p_m, double duration_s) {
   pieces_[1] = PolySegment{};
   rest_ = p_m;
   count_ = 1;
+  ends_at_rest_ = true;
+}
+
+void TargetPlan::set_piece(const PolySegment& piece) {
+  pieces_[0] = piece;
+  pieces_[1] = PolySegment{};
+  rest_ = piece.end();
+  count_ = 1;
+  ends_at_rest_ = false;
 }
 
 void TargetPlan::set(const PolySegment& to_target, const PolySegment& back, const Vec3& rest_m) {
   pieces_[0] = to_target;
   pieces_[1] = back;
   rest_ = rest_m;
+  ends_at_rest_ = true;
   count_ = kTargetPlanPieces;
 }
 
@@ -95,7 +109,7 @@ int TargetPlan::piece_at(double t_s, int /*hint*/) const {
 
 CartesianSample TargetPlan::eval(double t_s, int hint) const {
   if (count_ < 1) return CartesianSample{};
-  if (t_s >= duration_s()) {
+  if (t_s >= duration_s() && ends_at_rest_) {
     CartesianSample rest;
     rest.p_m = end_point();
     return rest;
@@ -195,13 +209,17 @@ Result<PolySegment> TargetPlanner::way_back(const BoundaryState& from, double st
   return PolySegment::make(from, to, hi * stretch);
 }
 
-TargetRejection TargetPlanner::validate_candidate(const TargetPlan& plan) {
+TargetRejection TargetPlanner::validate_piece(const PolySegment& piece, int segment) {
+  // In the candidate's buffer: the plan in force is never written.
+  TargetPlan& scratch = plans_[static_cast<std::size_t>(1 - in_force_)];
+  scratch.set_piece(piece);
   MotionCheckOptions o;
-  o.sample_period_s = config_.check_spacing_s;
+  o.sample_period_s = config_.validation_spacing_s;
   o.torque_margin = config_.torque_margin;
-  const Result<void> v = validate_path(plan, kin_, o);
+  const Result<void> v = validate_path(scratch, kin_, o);
   if (v.ok()) return TargetRejection::kNone;
   last_error_ = v.error();
+  last_error_.index = segment;
   return rejection_of(last_error_);
 }
 
@@ -223,21 +241,21 @@ TargetRejection TargetPlanner::plan(const TargetRequest& target, std::uint64_t t
   const Result<PolySegment> there = PolySegment::make(from, at, target.t_arrive_s - motion_time_s(tick + 1));
   if (!there.ok()) return reject(TargetRejection::kInvalid, there.error().what, 0.0, 0.0, 1);
   TargetRejection r = check_peaks(*there, 1);
+  if (r == TargetRejection::kNone) r = validate_piece(*there, 1);
   if (r != TargetRejection::kNone) return r;
-  TargetPlan& candidate = plans_[static_cast<std::size_t>(1 - in_force_)];
+  // The way back, validated on its own (each piece is checked from end to end,
+  // so the two checks are the whole plan's); slowed if the drives need it.
+  Result<PolySegment> back = Error{Status::kInvalidArgument, 0, "no way back"};
   double stretch = 1.0;
   for (int round = 0;; ++round, stretch *= kStretchFactor) {
-    const Result<PolySegment> back = way_back(at, stretch);
+    back = way_back(at, stretch);
     if (!back.ok()) return reject(TargetRejection::kAccelLimit, back.error().what, 0.0, 0.0, 2);
     r = check_peaks(*back, 2);
-    if (r != TargetRejection::kNone) return r;
-    candidate.set(*there, *back, ready_);
-    r = validate_candidate(candidate);
-    // Only the way back may be slowed: the way there is fixed by the target.
-    const bool back_too_strong = r == TargetRejection::kDriveLimit && last_error_.index == 2;
-    if (!back_too_strong || round + 1 >= kStretchRounds) break;
+    if (r == TargetRejection::kNone) r = validate_piece(*back, 2);
+    if (r != TargetRejection::kDriveLimit || round + 1 >= kStretchRounds) break;
   }
   if (r != TargetRejection::kNone) return r;
+  plans_[static_cast<std::size_t>(1 - in_force_)].set(*there, *back, ready_);
   in_force_ = 1 - in_force_;
   start_tick_[static_cast<std::size_t>(in_force_)] = tick + 1;
   return TargetRejection::kNone;

@@ -39,8 +39,14 @@ struct TargetPlannerConfig {
   double horizon_s = kDefaultTargetHorizon_s;
   /// The torque the plan may need, as a share of the drives' limit (validate_path).
   double torque_margin = kDefaultTorqueMargin;
-  /// Spacing of the samples at which the speed and acceleration are checked [s].
+  /// Spacing of the samples at which the speed and acceleration are checked [s]
+  /// (PolySegment::peaks, with its bound between samples) ...
   double check_spacing_s = 1e-3;
+  /// ... and of validate_path's samples (workspace, joints, joint rates, torque,
+  /// each with its bound between samples; at least 64 a piece) [s]: every 2 ms
+  /// halves the planning time of 1 ms, and the dense check of the tests finds
+  /// every accepted plan within its limits.
+  double validation_spacing_s = 2e-3;
 };
 
 /// @retval kInvalidArgument  a field out of its domain (`what` says which)
@@ -58,6 +64,8 @@ class TargetPlan final : public MotionPath {
   void set_hold(const Vec3& p_m, double duration_s);
   /// Through the target, then back to rest at `rest_m` (where `back` ends).
   void set(const PolySegment& to_target, const PolySegment& back, const Vec3& rest_m);
+  /// One piece alone, as it is (for validating a piece on its own).
+  void set_piece(const PolySegment& piece);
 
   double duration_s() const override;
   int segment_count() const override { return kTargetPlanPieces; }
@@ -65,7 +73,7 @@ class TargetPlan final : public MotionPath {
   double piece_start_s(int i) const override;
   int segment_of_piece(int i) const override { return count_ == 1 ? 1 : i; }
   int piece_at(double t_s, int hint) const override;
-  /// After the end: at rest at the end point, exactly.
+  /// After the end of a plan that ends at rest (a hold, a target plan): at rest at its end point, exactly.
   CartesianSample eval(double t_s, int hint) const override;
   Vec3 start_point() const override { return pieces_[0].start(); }
   Vec3 end_point() const override { return rest_; }
@@ -77,6 +85,7 @@ class TargetPlan final : public MotionPath {
   std::array<PolySegment, kTargetPlanPieces> pieces_{};
   Vec3 rest_ = Vec3::Zero();  // where it comes to rest, exactly
   int count_ = 0;
+  bool ends_at_rest_ = true;
 };
 
 class TargetPlanner {
@@ -112,7 +121,8 @@ class TargetPlanner {
   /// The shortest way back to rest at the ready point from `from` within the limits.
   Result<PolySegment> way_back(const BoundaryState& from, double stretch) const;
   bool within_limits(const PolySegment& piece, double spacing_s) const;
-  TargetRejection validate_candidate(const TargetPlan& plan);
+  /// validate_path() of one piece, in the candidate's buffer; `segment` names it in last_error().
+  TargetRejection validate_piece(const PolySegment& piece, int segment);
   TargetRejection reject(TargetRejection reason, const char* what, double value, double limit, int segment);
 
   DeltaKinematics kin_{RobotParams{}};
