@@ -23,6 +23,7 @@
 #include "dynamics/inverse_dynamics.hpp"
 #include "host_sim/simulation.hpp"
 #include "kinematics/kinematics.hpp"
+#include "planning/target_planner.hpp"
 #include "platform/linux/monotonic_clock.hpp"
 #include "scheduler/clock.hpp"
 #include "system/controller_stack.hpp"
@@ -209,6 +210,43 @@ Result<void> controller_tick_figure(const RobotParams& params, long iterations, 
   return {};
 }
 
+/// Planning and validating one run-time target (TargetPlanner::plan: the way
+/// there from the desired state, the search for the shortest way back, the
+/// limits along the curve, validate_path with the torque check). Targets of
+/// the table-tennis scene, each decided 120 ms after the one before, so that
+/// the plan starts from rest, mid-flight or on the way back in turn.
+Result<void> target_figure(const RobotParams& params, double overhead, std::vector<Figure>& figures) {
+  constexpr long kTargetCalls = 5000;
+  constexpr std::uint64_t kTicksBetween = 120;
+  struct Hit {
+    Vec3 p, v;
+  };
+  const Hit hits[] = {{{0.12, -0.08, 0.71}, {1.5, 0.0, -0.3}}, {{-0.15, 0.15, 0.80}, {1.8, 0.2, -0.4}},
+                      {{0.22, 0.06, 0.68}, {2.0, -0.3, -0.5}}, {{-0.20, -0.20, 0.65}, {1.2, 0.3, -0.2}},
+                      {{0.05, 0.20, 0.76}, {1.0, 0.0, 0.0}},   {{0.0, 0.0, 0.75}, {2.5, 0.0, -0.5}}};
+  constexpr long kHits = static_cast<long>(sizeof hits / sizeof hits[0]);
+  TargetPlanner planner(params, TargetPlannerConfig{});
+  planner.begin(Vec3(0.0, 0.0, 0.75), 0);
+  std::uint64_t tick = 0;
+  long accepted = 0;
+  long calls = 0;
+  figures.push_back(time_it("target_plan", kTargetCalls, overhead, [&](long i) {
+    const Hit& h = hits[i % kHits];
+    TargetRequest r;
+    r.id = static_cast<std::uint32_t>(i);
+    r.p_m = h.p;
+    r.v_m_s = h.v;
+    r.t_arrive_s = planner.motion_time_s(tick) + 0.25 + 0.05 * static_cast<double>(i % 3);
+    accepted += planner.plan(r, tick) == TargetRejection::kNone ? 1 : 0;
+    ++calls;
+    tick += kTicksBetween;
+  }));
+  std::printf("target_plan: %ld of %ld targets accepted (the rest rejected by the limits along the way)\n", accepted,
+              calls);
+  if (accepted * 2 < calls) return make_error(Status::kNotReady, "most bench targets were rejected");
+  return {};
+}
+
 /// The whole host-in-the-loop run of the table-tennis motion, several times:
 /// controller, scheduler and plant (10 RK4 substeps a tick) in lock step.
 /// Returns the real-time factors of the runs, sorted.
@@ -266,6 +304,7 @@ Result<int> run(const BenchArgs& args) {
   constexpr int kSimRuns = 15;
   ROBOTENIS_TRY(core_figures(params, args.iterations, overhead, figures));
   ROBOTENIS_TRY(controller_tick_figure(params, args.iterations, overhead, figures));
+  ROBOTENIS_TRY(target_figure(params, overhead, figures));
   std::vector<double> factor;
   ROBOTENIS_ASSIGN_OR_RETURN(factor, sim_figures(params, kSimRuns, figures));
   std::printf("%-24s %12s %12s %12s\n", "operation", "median [ns]", "p99 [ns]", "max [ns]");
