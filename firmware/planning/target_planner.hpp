@@ -29,6 +29,7 @@ namespace robotenis {
 
 inline constexpr int kDefaultTargetMinLeadTicks = 2;
 inline constexpr double kDefaultTargetHorizon_s = 2.0;
+inline constexpr double kDefaultTargetValidationSpacing_s = 2e-3;
 
 struct TargetPlannerConfig {
   double v_max_m_s = kDefaultSpeedLimit_m_s;
@@ -46,7 +47,7 @@ struct TargetPlannerConfig {
   /// each with its bound between samples; at least 64 a piece) [s]: every 2 ms
   /// halves the planning time of 1 ms, and the dense check of the tests finds
   /// every accepted plan within its limits.
-  double validation_spacing_s = 2e-3;
+  double validation_spacing_s = kDefaultTargetValidationSpacing_s;
 };
 
 /// @retval kInvalidArgument  a field out of its domain (`what` says which)
