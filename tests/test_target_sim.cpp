@@ -226,6 +226,31 @@ TEST(TargetSim, AnOperatorStopEndsTheTargetModeAndLaterTargetsAreRefused) {
   for (const TargetEvent& e : ev) CHECK(e.verdict != TargetVerdict::kMet);  // stopped before its arrival
 }
 
+TEST(TargetSim, ADriveThatFallsSilentInFlightStopsTheTargetModeUnderControl) {
+  auto lines = config::load_targets_file(std::string(ROBOTENIS_SOURCE_DIR) + "/tools/data/targets-example.csv");
+  CHECK(lines.ok());
+  std::vector<host_sim::SimTarget> targets;
+  for (const config::TargetLine& l : *lines) targets.push_back({l.t_send_s, l.request});
+  host_sim::SimOptions o;
+  o.bus = host_sim::SimBus::kCan;
+  o.fault.kind = host_sim::BusFault::Kind::kHeartbeatStop;
+  o.fault.axis = 2;
+  o.fault.at_s = 1.5;  // on the way to ball 2 (motion clock 1.55 s, a little after the run's 1.5 s)
+  host_sim::SimSummary s;
+  CHECK(host_sim::run_target_simulation(RobotParams{}, kReady, targets, o, s, nullptr).ok());
+  CHECK(!s.completed);
+  CHECK(s.stop.detected);
+  STRCMP_EQUAL("controlled_stop", s.stop.outcome.c_str());
+  CHECK(!s.stop.limit_touched);
+  CHECK(s.stop.speed_at_detection_mps > 0.5);        // it was flying to ball 2 then
+  STRCMP_EQUAL("met", s.targets[1].status.c_str());  // ball 1, before the fault
+  // Every target after the stop is refused: the controller takes none while stopped.
+  for (std::size_t i = 3; i < s.targets.size(); ++i) {
+    STRCMP_EQUAL("rejected", s.targets[i].status.c_str());
+  }
+  STRCMP_EQUAL(to_string(TargetRejection::kNotReady), s.targets.back().reason.c_str());
+}
+
 TEST(TargetSim, AReadyPointOutsideTheWorkspaceIsRefusedBeforeAnythingMoves) {
   RobotParams params;
   auto robot = host_sim::SimulatedRobot::make(params, host_sim::PlantOptions{}, kReady, host_sim::SimBus::kDirect);
