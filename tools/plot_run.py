@@ -161,10 +161,10 @@ def plot_targets(log_path, targets_path, json_path, outdir):
     met = [(i + 1, o) for i, o in enumerate(outcomes) if o["status"] == "met"]
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(9, 3.8))
     ax1.bar([str(i) for i, _ in met], [o["arrival_position_error_mm"] for _, o in met], color="tab:green")
-    ax1.set(xlabel="target (line of the stream)", ylabel="arrival position error [mm]")
+    ax1.set(xlabel="target (its number in the stream)", ylabel="arrival position error [mm]")
     ax1.grid(alpha=0.3, axis="y")
     ax2.bar([str(i) for i, _ in met], [1000 * o["arrival_velocity_error_mps"] for _, o in met], color="tab:blue")
-    ax2.set(xlabel="target (line of the stream)", ylabel="arrival velocity error [mm/s]")
+    ax2.set(xlabel="target (its number in the stream)", ylabel="arrival velocity error [mm/s]")
     ax2.grid(alpha=0.3, axis="y")
     fig.suptitle("Met targets: the simulated robot at t_arrive against the target", fontsize=10)
     save(fig, outdir, "targets_error.png")
