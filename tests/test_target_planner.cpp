@@ -129,6 +129,19 @@ TEST(TargetPlanner, LimitsHoldAlongTheWholePlanSampledDensely) {
   CHECK(d.torque <= f.config.torque_margin * f.params.drive.torque_limit_Nm);
 }
 
+TEST(TargetPlanner, SmallMovesAreAcceptedAndKeepTheLimits) {
+  // A few millimetres from the ready point: the way back is short (tens of ms),
+  // and must pass the same speed and acceleration check the search found it within.
+  for (const double dx : {0.001, 0.005, 0.02, 0.05}) {
+    Fixture f;
+    const TargetRejection r = f.planner.plan(target(0.5, kReady + Vec3(dx, 0.0, 0.0), Vec3::Zero()), tick_at(0.1));
+    CHECK_TEXT(r == TargetRejection::kNone, robotenis::to_string(r));
+    const Dense d = dense(f.planner.in_force(), f.params);
+    CHECK(d.speed <= f.config.v_max_m_s);
+    CHECK(d.accel <= f.config.a_max_m_s2);
+  }
+}
+
 TEST(TargetPlanner, TheWayBackIsAsShortAsTheLimitsAllow) {
   Fixture f;
   CHECK(f.planner.plan(target(0.4, kHit, kHitV), tick_at(0.1)) == TargetRejection::kNone);

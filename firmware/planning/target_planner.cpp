@@ -165,8 +165,14 @@ bool TargetPlanner::within_limits(const PolySegment& piece, double spacing_s) co
   return pk.speed_bound_m_s <= config_.v_max_m_s && pk.accel_bound_m_s2 <= config_.a_max_m_s2;
 }
 
+double TargetPlanner::check_spacing(double duration_s) const {
+  return std::fmin(config_.check_spacing_s, duration_s / kSearchSamples);
+}
+
 TargetRejection TargetPlanner::check_peaks(const PolySegment& piece, int segment) {
-  const SegmentPeaks pk = piece.peaks(config_.check_spacing_s);
+  // At the spacing the search for the way back used: a short piece that the
+  // search found within the limits must not fail a coarser check's looser bound.
+  const SegmentPeaks pk = piece.peaks(check_spacing(piece.duration_s()));
   if (pk.speed_bound_m_s > config_.v_max_m_s) {
     return reject(TargetRejection::kSpeedLimit, "speed along the plan above the limit [m/s]", pk.speed_bound_m_s,
                   config_.v_max_m_s, segment);
@@ -186,7 +192,7 @@ Result<PolySegment> TargetPlanner::way_back(const BoundaryState& from, double st
   guess = std::fmax(std::fmax(guess, kBrakeFactor * from.v_m_s.norm() / config_.a_max_m_s2), kShortestBack_s);
   const auto fits = [&](double T) {
     const Result<PolySegment> s = PolySegment::make(from, to, T);
-    return s.ok() && within_limits(*s, T / kSearchSamples);
+    return s.ok() && within_limits(*s, check_spacing(T));
   };
   // Bracket [lo, hi]: hi within the limits, lo not (or the shortest tried).
   double hi = guess;

@@ -122,6 +122,9 @@ class TargetPlanner {
   /// The shortest way back to rest at the ready point from `from` within the limits.
   Result<PolySegment> way_back(const BoundaryState& from, double stretch) const;
   bool within_limits(const PolySegment& piece, double spacing_s) const;
+  /// The spacing of the speed and acceleration checks of a piece of `duration_s`:
+  /// config().check_spacing_s, finer for a short piece (64 samples at least).
+  double check_spacing(double duration_s) const;
   /// validate_path() of one piece, in the candidate's buffer; `segment` names it in last_error().
   TargetRejection validate_piece(const PolySegment& piece, int segment);
   TargetRejection reject(TargetRejection reason, const char* what, double value, double limit, int segment);
