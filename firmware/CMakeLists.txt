@@ -13,6 +13,7 @@ add_library(robotenis_firmware STATIC
   control/loop_stability.cpp
   supervision/supervisor.cpp
   supervision/excursion_monitor.cpp
+  supervision/feedback_plausibility.cpp
   controller/controller_config.cpp
   controller/feedback_estimator.cpp
   controller/reference_generator.cpp

@@ -45,7 +45,7 @@ Result<void> Controller::configure(const RobotParams& params, const ControllerCo
   }
   const double period = params.control_period_s;
   params_ = params;
-  estimator_ = FeedbackEstimator(period);
+  estimator_ = FeedbackEstimator(period, params.drive, config.supervision);
   trajectory_ = ReferenceGenerator(period, config.feedforward_lead_periods * period, config.stop_decel_m_s2);
   dynamics_ = JointReference(params, config.model);
   sequencer_ = Sequencer(params, config);
@@ -103,6 +103,7 @@ Status Controller::add_tasks(Scheduler& s) {
 
 Status Controller::task_read(const TickContext& tick) {
   pins_.tick = tick.tick;
+  pins_.tick_time_us = tick.time_ns / kNsPerUs;
   if (drives_ == nullptr) return Status::kNotReady;
   const Status st = drives_->read(tick_time_us(tick), pins_.feedback);
   estimator_.update(pins_);

@@ -96,8 +96,12 @@ void Sequencer::request_stop(StopReason reason, std::int16_t arm, TickSignals& p
   } else {
     phase_ = StopPhase::kPath;  // decelerate along the path being flown (a hold is at rest)
     plan_.stop = true;
-    // With the bus off no command reaches a drive: the drives' own reaction decides.
-    if (reason == StopReason::kBusOff) pins.counters.stop_may_leave_workspace = true;
+    // With the bus off no command reaches a drive: the drives' own reaction decides; a drive
+    // that does not follow its reference leaves its arm to the others. An implausible encoder's
+    // arm is carried on at the desired rate (FeedbackEstimator): the path is the stop's reference.
+    if (reason == StopReason::kBusOff || reason == StopReason::kDriveNotFollowing) {
+      pins.counters.stop_may_leave_workspace = true;
+    }
   }
   publish(pins);
 }
@@ -143,6 +147,7 @@ void Sequencer::update(TickSignals& pins) {
   const SupervisorVerdict fb = supervisor_.check_feedback(pins.feedback, expect_enabled);
   ++mode_ticks_;
   if (active() && check(fb, pins)) return;
+  if (active() && check(pins.feedback_verdict, pins)) return;  // an implausible encoder, a drive not following
   if (active() && !pins.kinematics_ok) {
     request_stop(StopReason::kKinematics, pins.kinematics_arm, pins);
     return;
@@ -265,7 +270,8 @@ void Sequencer::on_stopping(TickSignals& pins) {
         // Disabled once still; after stop_settle_s once nearly still; never
         // while moving (a robot that lags its stop), but after brake_timeout_s at the latest.
         const double rate = pins.alpha_dot_rad_s.cwiseAbs().maxCoeff();
-        const bool still = rate <= config_.stop_settle_rate_rad_s;
+        // An arm without a trusted encoder (carried on at the desired rate) is not seen to be still.
+        const bool still = pins.all_measured && rate <= config_.stop_settle_rate_rad_s;
         const bool nearly = rate <= kNearlyStillFactor * config_.stop_settle_rate_rad_s;
         if (still || (nearly && elapsed_s() >= config_.stop_settle_s) || elapsed_s() >= config_.brake_timeout_s) {
           next(StopPhase::kDisable);

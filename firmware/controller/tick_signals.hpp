@@ -4,7 +4,7 @@
 // reader sees every task's inputs and outputs, and a task could run at another
 // divisor. Who writes what, in the order the tasks run:
 //
-//   read        feedback, alpha_rad, alpha_dot_rad_s, all_measured, have_feedback
+//   read        feedback, alpha_rad, alpha_dot_rad_s, all_measured, have_feedback, feedback_verdict
 //   trajectory  reference_valid, desired, lead, path_time_s, motion_time_s, segment,
 //               path_speed_m_s, path_at_rest
 //   dynamics    alpha_d_rad, alpha_dot_d_rad_s, alpha_dot_d_at_estimate_rad_s,
@@ -117,6 +117,7 @@ struct ControllerCounters {
 
 struct TickSignals {
   std::uint64_t tick = 0;
+  std::uint64_t tick_time_us = 0;  // the clock at the tick's start (a late tick shows in it, not in `tick`)
 
   // read: the drives' feedback and the joint state estimated from it.
   DriveFeedback feedback{};
@@ -124,6 +125,7 @@ struct TickSignals {
   Vec3 alpha_dot_rad_s = Vec3::Zero();  // estimated: mean rate over the last tick
   bool all_measured = false;            // every axis sampled fresh this tick
   bool have_feedback = false;           // every axis sampled at least once
+  SupervisorVerdict feedback_verdict{};  // an implausible encoder, a drive not following (FeedbackPlausibility)
 
   // trajectory: the desired Cartesian motion.
   bool reference_valid = false;  // false: no reference (kNone)

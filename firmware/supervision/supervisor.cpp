@@ -20,6 +20,8 @@ const char* to_string(StopReason r) {
     case StopReason::kStartMismatch: return "robot not at the motion's start";
     case StopReason::kFinished: return "motion finished";
     case StopReason::kKinematics: return "unreachable desired pose";
+    case StopReason::kEncoderImplausible: return "implausible encoder";
+    case StopReason::kDriveNotFollowing: return "drive not following its reference";
   }
   return "unknown";
 }

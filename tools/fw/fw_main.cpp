@@ -62,7 +62,7 @@ constexpr int kMaxFifoPriority = 99;
 constexpr int kMaxMissedTpdo = 1000;
 constexpr double kRunMarginS = 30.0;  // a single flight gives up this long after the motion's end
 constexpr double kMaxRepeatS = 7.0 * 24.0 * 3600.0;
-constexpr std::size_t kStopReasons = static_cast<std::size_t>(StopReason::kKinematics) + 1;
+constexpr std::size_t kStopReasons = kStopReasonCount;
 constexpr std::size_t kFaultKinds = static_cast<std::size_t>(DriveFault::kConfiguration) + 1;
 
 struct FwOptions {
