@@ -45,7 +45,7 @@ void DirectDrives::advance_one_tick() {
   // Finite by construction (DoWrite checks), so the plant accepts it.
   const Status s = plant_.set_drive_input(in);
   (void)s;
-  if (!brakes_ || due_.enable) plant_.tick();
+  if (!brakes_ || due_.enable || !plant_.braked_still(kBrakeHeldRate_rad_s)) plant_.tick();
   due_ = latest_;
   ++stats_.ticks;
 }

@@ -78,7 +78,9 @@ Result<std::unique_ptr<SimulatedRobot>> SimulatedRobot::make(const RobotParams& 
                                                              const PlantOptions& plant_options, const Vec3& start_m,
                                                              SimBus bus) {
   std::unique_ptr<SimulatedRobot> robot(new SimulatedRobot());
-  ROBOTENIS_ASSIGN_OR_RETURN(robot->plant_, make_plant(params, plant_options, start_m));
+  PlantOptions with_brakes = plant_options;
+  with_brakes.brakes = true;  // a robot's arms have holding brakes
+  ROBOTENIS_ASSIGN_OR_RETURN(robot->plant_, make_plant(params, with_brakes, start_m));
   if (bus == SimBus::kDirect) {
     robot->direct_ = std::make_unique<DirectDrives>(*robot->plant_);
     robot->direct_->set_brakes(true);  // the arms are held while the drives are disabled, as over CAN
@@ -239,7 +241,7 @@ std::uint64_t PlantPeer::service(std::uint64_t now_us) {
   const std::uint64_t syncs = drives_->syncs();
   if (syncs == syncs_seen_) return 0;
   const std::uint64_t n = syncs - syncs_seen_;
-  bool held = brakes_;
+  bool held = brakes_ && plant_->braked_still(kBrakeHeldRate_rad_s);
   for (int i = 0; i < kNumArms; ++i) held = held && !drives_->node(i).enabled();
   for (; syncs_seen_ < syncs; ++syncs_seen_) {
     if (!held) plant_->tick();

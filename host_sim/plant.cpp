@@ -107,6 +107,15 @@ Result<void> Plant::configure(const RobotParams& params, const PlantOptions& opt
   if (!std::isfinite(o.coulomb_smoothing_rad_s) || o.coulomb_smoothing_rad_s <= 0.0) {
     return bad("plant.coulomb_smoothing_rad_s must be > 0", o.coulomb_smoothing_rad_s);
   }
+  if (!std::isfinite(o.brake_torque_Nm) || o.brake_torque_Nm < 0.0) {
+    return bad("plant.brake_torque_Nm must be >= 0", o.brake_torque_Nm);
+  }
+  if (!std::isfinite(o.brake_delay_s) || o.brake_delay_s < 0.0) {
+    return bad("plant.brake_delay_s must be >= 0", o.brake_delay_s);
+  }
+  if (!std::isfinite(o.brake_smoothing_rad_s) || o.brake_smoothing_rad_s <= 0.0) {
+    return bad("plant.brake_smoothing_rad_s must be > 0", o.brake_smoothing_rad_s);
+  }
   if (!std::isfinite(o.encoder_noise_counts) || o.encoder_noise_counts < 0.0) {
     return bad("plant.encoder_noise_counts must be >= 0", o.encoder_noise_counts);
   }
@@ -220,6 +229,18 @@ Status Plant::set_drive_input(const DriveInput& in) {
     vel_ref_clamped_[idx(i)] = std::clamp(in.velocity_ref_rad_s[idx(i)], -lim, lim);
   }
   return Status::kOk;
+}
+
+bool Plant::brake_engaged(int i) const {
+  return opt_.brakes && !input_.enabled[idx(i)] && disabled_s_[idx(i)] >= opt_.brake_delay_s;
+}
+
+bool Plant::braked_still(double rate_rad_s) const {
+  if (!opt_.brakes) return true;
+  for (int i = 0; i < kNumArms; ++i) {
+    if (!brake_engaged(i) || std::fabs(y_(6 + 3 + i)) > rate_rad_s) return false;
+  }
+  return true;
 }
 
 Status Plant::set_external_torque_Nm(const std::array<double, kNumArms>& tau) {
@@ -358,6 +379,7 @@ Plant::State Plant::derivative(const State& y, const Trig& trig, Eval& ev) const
     double tau_f = opt_.friction_viscous_Nms_per_rad * ad;
     if (opt_.friction_coulomb_Nm > 0.0)
       tau_f += opt_.friction_coulomb_Nm * std::tanh(ad / opt_.coulomb_smoothing_rad_s);
+    if (brake_engaged(i)) tau_f += opt_.brake_torque_Nm * std::tanh(ad / opt_.brake_smoothing_rad_s);
     const double tau_x = external_torque_[idx(i)];
     rhs(3 + i) += tau + tau_x - tau_f;
     p_drive += tau * ad;
@@ -465,6 +487,9 @@ void Plant::tick() {
     if (input_.enabled[idx(i)] && std::fabs(input_.velocity_ref_rad_s[idx(i)]) > lim) {
       ++stats_.velocity_ref_clamped_ticks[idx(i)];
     }
+  }
+  for (int i = 0; i < kNumArms; ++i) {
+    disabled_s_[idx(i)] = input_.enabled[idx(i)] ? 0.0 : disabled_s_[idx(i)] + params_.control_period_s;
   }
   ++stats_.ticks;
   ++tick_count_;

@@ -73,7 +73,25 @@ struct PlantOptions {
   /// does the real work; this only damps drift inside the RK4 stages.
   double baumgarte_omega_rad_s = 50.0;
   double baumgarte_zeta = 1.0;
+  /// Holding brakes in the dynamics (off for a bare plant; the simulated
+  /// robot, SimulatedRobot, turns them on). Each arm's brake is applied while
+  /// its drive is not enabled, `brake_delay_s` after the drive let go (a
+  /// spring-applied brake's engagement time), with the torque
+  /// −T_b·tanh(α̇/ε_b), T_b = `brake_torque_Nm` (joint side); below ε_b it acts
+  /// as a viscous term of slope T_b/ε_b (stable for RK4 at 10 kHz down to a
+  /// joint inertia of 0.04 kg m²). Plant::braked_still() tells when every arm is
+  /// held: the drive sides then stop integrating, as a brake that has bitten
+  /// holds. The defaults are assumed for the reference robot (docs/fault-matrix.md):
+  /// 10 N m at the motor (a holding brake of the motor's class) x the gear 10,
+  /// engaging 15 ms after the drive lets go.
+  bool brakes = false;
+  double brake_torque_Nm = 100.0;
+  double brake_delay_s = 0.015;
+  double brake_smoothing_rad_s = 0.1;
 };
+
+/// An arm braked and slower than this is held by its brake (static friction). [rad/s]
+inline constexpr double kBrakeHeldRate_rad_s = 0.02;
 
 /// What the three drives are told to do (joint side), held constant over a
 /// tick. A disabled drive produces no torque: its arm is free.
@@ -163,6 +181,9 @@ class Plant {
   const PlantOptions& options() const { return opt_; }
   const RobotParams& params() const { return params_; }
   const DriveInput& drive_input() const { return input_; }
+  /// Every drive disabled, every brake engaged and every arm slower than
+  /// `rate_rad_s`; always true without brakes in the dynamics.
+  bool braked_still(double rate_rad_s) const;
 
   /// The encoder sample taken at the end of the last tick (or at reset):
   /// quantised motor counts, and the joint angle they stand for,
@@ -219,6 +240,7 @@ class Plant {
   State derivative(const State& y, const Trig& trig, Eval& ev) const;
   // Returns false when an evaluation met a singular augmented system.
   bool rk4_step(double h, std::array<bool, kNumArms>& saturated);
+  bool brake_engaged(int i) const;
   void project();
   void sample_encoders();
   void publish_truth(const Eval& ev);
@@ -243,6 +265,9 @@ class Plant {
   std::array<double, kNumArms> vel_ref_clamped_{};  // the input after clamping
   std::array<double, kNumArms> external_torque_{};
   std::array<double, kNumArms> torque_scale_{1.0, 1.0, 1.0};
+  // Time since each drive let go (0 while enabled); the robot starts with its brakes on.
+  std::array<double, kNumArms> disabled_s_{kBrakesOn_s, kBrakesOn_s, kBrakesOn_s};
+  static constexpr double kBrakesOn_s = 1e9;
   std::uint64_t rng_state_ = 0;
 
   PlantTruth truth_{};

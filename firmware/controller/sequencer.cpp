@@ -84,14 +84,14 @@ void Sequencer::request_stop(StopReason reason, std::int16_t arm, TickSignals& p
       plan_ = ReferencePlan{};
     }
   } else if (reason == StopReason::kDriveFault || reason == StopReason::kDriveDisabled) {
-    // A drive that faulted (or left Operation Enabled) has let its arm go: no reference can be followed
-    // any more (the platform has a free degree of freedom), and the longer the
-    // others hold, the farther the free arm swings (measured: up to 500 mm out
-    // of the box in 0.5 s). Every drive is disabled at once, the holding brakes
-    // stop the arms; where the robot comes to rest is the brakes', not the
-    // controller's, and the run says so.
-    phase_ = StopPhase::kDisable;
-    plan_ = ReferencePlan{};
+    // A drive that faulted (or left Operation Enabled) has let its arm go, and its
+    // holding brake takes that arm. The other drives decelerate along the path
+    // being flown (measured with the brakes in the simulated dynamics, 4 m/s:
+    // standstill after 160-187 mm inside the box, where disabling every drive at
+    // once left the platform to the brakes at 4 m/s). The stop is flagged: one
+    // arm is the brake's, not the controller's.
+    phase_ = StopPhase::kPath;
+    plan_.stop = true;
     pins.counters.stop_may_leave_workspace = true;
   } else {
     phase_ = StopPhase::kPath;  // decelerate along the path being flown (a hold is at rest)

@@ -16,8 +16,10 @@
 // the workspace box is near: StopPlanner); without a usable measurement, and
 // on a measured joint-limit breach during a stop, it brakes (every reference
 // zero) until the arms are still. A drive fault, or a drive that leaves
-// Operation Enabled, disables every drive at once (its arm is free: the others
-// holding on would swing the platform about it). At rest, once the arms are
+// Operation Enabled, leaves its arm to its holding brake while the other
+// drives decelerate along the path; an implausible encoder (FeedbackEstimator
+// carries its arm at the desired rate) and a drive that does not follow its
+// reference stop along the path too. At rest, once the arms are
 // still, the drives are disabled. While the drives come up (not every one
 // enabled yet) a stop disables them at once: none may come up then. Every
 // tick from start() on, the measured angles are checked against the box and

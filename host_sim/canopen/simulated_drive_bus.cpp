@@ -61,7 +61,7 @@ void SimulatedDriveBus::advance_one_tick(std::uint64_t now_us) {
   process_frames(now_us);
   bool any_enabled = false;
   for (const auto& n : nodes_) any_enabled = any_enabled || n->enabled();
-  if (!brakes_ || any_enabled) plant_.tick();
+  if (!brakes_ || any_enabled || !plant_.braked_still(kBrakeHeldRate_rad_s)) plant_.tick();
   publish_feedback();
 }
 
