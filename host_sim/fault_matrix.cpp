@@ -3,6 +3,29 @@
 #include <algorithm>
 
 namespace robotenis::host_sim {
+
+std::string uncontrolled_reason(BusFault::Kind injected, const StopReport& report) {
+  if (report.outcome != "uncontrolled") return "";
+  using K = BusFault::Kind;
+  switch (injected) {
+    case K::kTorqueLost:
+    case K::kTorqueSaturated:
+    case K::kEmcy:
+    case K::kDriveFault:
+    case K::kBusOff: return report.fault_injected ? kReasonDriveNotObeying : kReasonStopFailed;
+    default: return kReasonStopFailed;
+  }
+}
+
+const char* reason_text(const std::string& reason) {
+  if (reason == kReasonDriveNotObeying) {
+    return "a drive no longer obeys (torque lost or limited, in Fault, or the bus off): physics, not the stop, "
+           "decides where the platform goes";
+  }
+  if (reason == kReasonStopFailed) return "the stop did not keep the robot inside its limits and at rest";
+  return "";
+}
+
 namespace {
 
 struct Phase {
@@ -36,6 +59,7 @@ Result<MatrixCell> run_cell(const RobotParams& params, const MotionPath& motion,
   c.peak_torque_Nm = std::max({s.peak_torque_Nm[0], s.peak_torque_Nm[1], s.peak_torque_Nm[2]});
   c.max_position_error_mm = s.max_position_error_mm;
   c.outcome = s.stop.outcome;
+  c.reason = s.stop.reason;
   return c;
 }
 

@@ -23,6 +23,19 @@
 
 namespace robotenis::host_sim {
 
+/// Why a run was uncontrolled (StopReport::reason): a drive that no longer
+/// obeys its commands (its torque lost or limited, in Fault, or no command
+/// reaching it with the bus off), where physics forbids the controller to keep
+/// the platform inside the workspace + margin; or any other stop that was not
+/// controlled, which is the controller's failing.
+inline constexpr const char* kReasonDriveNotObeying = "drive_not_obeying";
+inline constexpr const char* kReasonStopFailed = "stop_failed";
+
+/// The reason for `report` (uncontrolled) after `injected`; "" for a run that was not uncontrolled.
+std::string uncontrolled_reason(BusFault::Kind injected, const StopReport& report);
+/// The reason in words, for the summary.
+const char* reason_text(const std::string& reason);
+
 /// How long after the operator stop the during-stop fault comes. [ticks]
 inline constexpr std::uint64_t kDuringStopDelayTicks = 20;
 
@@ -37,6 +50,7 @@ struct MatrixCell {
   double peak_torque_Nm = 0.0;         // largest drive torque over the run
   double max_position_error_mm = 0.0;  // over the motion flown, plant truth vs desired
   std::string outcome;                 // controlled_stop, continued, uncontrolled, not_applicable
+  std::string reason;                  // uncontrolled: kReasonDriveNotObeying or kReasonStopFailed
 };
 
 struct FaultMatrix {

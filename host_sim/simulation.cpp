@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <memory>
 
+#include "host_sim/fault_matrix.hpp"
 #include "system/controller_stack.hpp"
 
 namespace robotenis::host_sim {
@@ -363,6 +364,7 @@ void Run::report(SimSummary& summary) {
   summary.instants = instants_;
   summary.stop = stop_.report(params_.control_period_s, summary.completed, summary.drives_disabled_at_end);
   summary.stop.drive_states = robot_->drive_states();
+  summary.stop.reason = uncontrolled_reason(options_.fault.kind, summary.stop);
 }
 
 }  // namespace

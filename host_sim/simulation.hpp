@@ -81,6 +81,9 @@ struct StopReport {
   /// at speed, or the robot was still moving when the run ended (`why` says which).
   std::string outcome;
   std::string why;
+  /// Uncontrolled: "drive_not_obeying" (a drive no longer obeys: physics forbids keeping the
+  /// platform inside) or "stop_failed" (host_sim/fault_matrix.hpp); "" otherwise.
+  std::string reason;
   bool fault_injected = false;
   std::uint64_t injection_tick = 0;  // the tick the fault was injected on
   bool detected = false;             // the controller began a stop

@@ -1,12 +1,10 @@
-# The fault matrix (host_sim/fault_matrix.hpp), run once per binary (~15 s).
+# The fault matrix (host_sim/fault_matrix.hpp), run once per binary (~10 s).
 # test_fault_matrix checks its shape, the detection of each fault and the
 # physics of the continues; fault_matrix_property checks that every cell ends
-# in a controlled stop or a reasoned continue with no limit touched. The
-# property waits for the stops that keep every cell inside the workspace: until
-# then it is registered but disabled (ctest lists it "Not Run (Disabled)");
-# -DROBOTENIS_FAULT_MATRIX_PROPERTY=ON runs it, as does
-# build/host/tests/test_fault_matrix -sg FaultMatrixProperty.
-option(ROBOTENIS_FAULT_MATRIX_PROPERTY "Run the fault matrix's property test (every cell controlled)" OFF)
+# in a controlled stop or a reasoned continue with no limit touched, except the
+# listed cells where a drive no longer obeys (reported uncontrolled with their
+# reason). On by default; -DROBOTENIS_FAULT_MATRIX_PROPERTY=OFF disables it.
+option(ROBOTENIS_FAULT_MATRIX_PROPERTY "Run the fault matrix's property test (every cell controlled)" ON)
 add_executable(test_fault_matrix ${CMAKE_CURRENT_LIST_DIR}/test_fault_matrix.cpp)
 target_link_libraries(test_fault_matrix PRIVATE robotenis_test_main robotenis_simulation robotenis_config
                       robotenis_warnings)

@@ -350,7 +350,8 @@ StopFigures check_path_stop(Rig& rig, double t_stop, void (*fault)(Rig&), StopRe
   f.distance = (rig.ctl.signals().desired.p_m - switch_p).norm();
   CHECK(f.distance <= f.v0 * f.v0 / (2.0 * decel));
   CHECK(static_cast<double>(f.ticks_to_rest) <= f.v0 / (decel * dt) + 1.0);
-  rig.run_until_state(ControllerState::kStopped, 200);
+  // An arm without fresh feedback is held by its drive until the brake timeout before the disable.
+  rig.run_until_state(ControllerState::kStopped, 700);
   CHECK(rig.ctl.state() == ControllerState::kStopped);
   rig.tick(3);
   CHECK(!rig.drives.written.back().enable);
@@ -388,10 +389,10 @@ TEST(Controller, StopAlongThePathFrom4mps) {
 
 namespace {
 
-/// The faulted drive lets its arm go: the others holding on would swing the
-/// platform about the free arm; all are disabled (the holding brakes stop the
-/// arms) and the run says the stop was not the controller's.
-void check_disables_at_once(void (*cause)(Rig&), StopReason expected, std::int16_t arm) {
+/// The faulted drive lets its arm go to its holding brake; the others
+/// decelerate along the path (still enabled, closed loop) and the run says
+/// the stop was not the controller's alone.
+void check_leaves_its_arm_to_the_brake(void (*cause)(Rig&), StopReason expected, std::int16_t arm) {
   Rig rig;
   CHECK(rig.ctl.load_motion(rig.motion).status() == Status::kOk);
   CHECK(rig.ctl.start() == Status::kOk);
@@ -402,21 +403,23 @@ void check_disables_at_once(void (*cause)(Rig&), StopReason expected, std::int16
   rig.tick(1);  // seen by this tick's supervision, after its write
   CHECK(rig.ctl.telemetry().stop_reason == expected);
   LONGS_EQUAL(arm, rig.ctl.telemetry().stop_arm);
+  CHECK(rig.ctl.telemetry().stop_phase == StopPhase::kPath);
   const std::size_t at_fault = rig.drives.written.size();
   rig.tick(3);
-  for (std::size_t k = at_fault; k < rig.drives.written.size(); ++k) CHECK(!rig.drives.written[k].enable);
+  for (std::size_t k = at_fault; k < rig.drives.written.size(); ++k) CHECK(rig.drives.written[k].enable);
+  rig.run_until_state(ControllerState::kStopped, 1000);
   CHECK(rig.ctl.state() == ControllerState::kStopped);
   CHECK(rig.ctl.counters().stop_may_leave_workspace);
 }
 
 }  // namespace
 
-TEST(Controller, ADriveFaultDisablesEveryDriveAtOnce) {
-  check_disables_at_once([](Rig& r) { r.drives.fault_axis3 = DriveFault::kDriveFault; }, StopReason::kDriveFault, 3);
+TEST(Controller, ADriveFaultLeavesItsArmToTheBrakeAndTheOthersStopAlongThePath) {
+  check_leaves_its_arm_to_the_brake([](Rig& r) { r.drives.fault_axis3 = DriveFault::kDriveFault; }, StopReason::kDriveFault, 3);
 }
 
-TEST(Controller, ADriveThatLeavesOperationEnabledDisablesEveryDriveAtOnce) {
-  check_disables_at_once([](Rig& r) { r.drives.axis1_drops_out = true; }, StopReason::kDriveDisabled, 1);
+TEST(Controller, ADriveThatLeavesOperationEnabledLeavesItsArmToTheBrake) {
+  check_leaves_its_arm_to_the_brake([](Rig& r) { r.drives.axis1_drops_out = true; }, StopReason::kDriveDisabled, 1);
 }
 
 TEST(Controller, HeartbeatLossStopsTheRobot) {
@@ -463,8 +466,18 @@ int check_brakes_until_still(Rig& rig, StopReason expected) {
 
 }  // namespace
 
+namespace {
+/// The brake behind the plausibility checks: ideal drives whose angle is set
+/// by hand teleport, which the checks would (rightly) take for a bad encoder.
+ControllerConfig unchecked_config() {
+  ControllerConfig c = Rig::pd_config();
+  c.supervision.check_plausibility = false;
+  return c;
+}
+}  // namespace
+
 TEST(Controller, AJointLimitBreachDuringAStopBrakesUntilStill) {
-  Rig rig;
+  Rig rig(Vec3(0.0, 0.0, 0.75), unchecked_config());
   CHECK(rig.ctl.load_motion(rig.motion).status() == Status::kOk);
   CHECK(rig.ctl.start() == Status::kOk);
   rig.run_until_state(ControllerState::kRunning, 200);
@@ -483,7 +496,7 @@ TEST(Controller, AJointLimitBreachDuringAStopBrakesUntilStill) {
 TEST(Controller, AFollowingErrorFromAJumpBrakes) {
   // The arm is measured 0.2 rad away in one tick: a rate no drive makes, so
   // there is no state to stop from; the drives' loops brake it to rest.
-  Rig rig;
+  Rig rig(Vec3(0.0, 0.0, 0.75), unchecked_config());
   CHECK(rig.ctl.load_motion(rig.motion).status() == Status::kOk);
   CHECK(rig.ctl.start() == Status::kOk);
   rig.run_until_state(ControllerState::kRunning, 200);
@@ -493,10 +506,31 @@ TEST(Controller, AFollowingErrorFromAJumpBrakes) {
   LONGS_EQUAL(1, rig.ctl.telemetry().stop_arm);
 }
 
+TEST(Controller, AnEncoderJumpIsCaughtOnItsTickAndTheStopIgnoresTheBadEncoder) {
+  // 0.2 rad in one tick, where the drive can move at most 15 rad/s x 1 ms: the
+  // sample is refused on the tick it arrives, the arm carried on at the desired
+  // rate, and the stop runs along the path (no brake, no re-anchoring on it).
+  Rig rig;
+  CHECK(rig.ctl.load_motion(rig.motion).status() == Status::kOk);
+  CHECK(rig.ctl.start() == Status::kOk);
+  rig.run_until_state(ControllerState::kRunning, 200);
+  rig.tick(60);
+  const double before = rig.ctl.signals().alpha_rad[0];
+  rig.drives.alpha_[0] += 0.2;
+  rig.tick(1);
+  CHECK(rig.ctl.telemetry().stop_reason == StopReason::kEncoderImplausible);
+  LONGS_EQUAL(1, rig.ctl.telemetry().stop_arm);
+  CHECK(rig.ctl.telemetry().stop_phase == StopPhase::kPath);
+  // The estimate moved by what the arm can move in a tick, not by the jump.
+  CHECK(std::fabs(rig.ctl.signals().alpha_rad[0] - before) <= 15.0 * rig.params.control_period_s);
+  rig.run_until_state(ControllerState::kStopped, 1000);
+  CHECK(rig.ctl.state() == ControllerState::kStopped);
+}
+
 TEST(Controller, TheBrakeNeverDisablesMovingArms) {
   // Arm 2 keeps moving at 0.5 rad/s whatever it is told: the brake holds the
   // drives enabled for the brake timeout, then disables them.
-  Rig rig;
+  Rig rig(Vec3(0.0, 0.0, 0.75), unchecked_config());
   CHECK(rig.ctl.load_motion(rig.motion).status() == Status::kOk);
   CHECK(rig.ctl.start() == Status::kOk);
   rig.run_until_state(ControllerState::kRunning, 200);

@@ -5,8 +5,10 @@
 //                        the continues against the physics of a late frame
 //                        and a late tick, and the stop from peak speed
 //   FaultMatrixProperty  every cell ends in a controlled stop or a reasoned
-//                        continue, and no cell touches a workspace or joint
-//                        limit (a CTest of its own: fault_matrix_property)
+//                        continue, except the listed cells where a drive no
+//                        longer obeys (reported uncontrolled, reason
+//                        drive_not_obeying), and no cell touches a workspace
+//                        or joint limit (a CTest of its own: fault_matrix_property)
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -222,10 +224,57 @@ TEST(FaultMatrix, AnOperatorStopAtPeakSpeedComesToAStandstill) {
   CHECK(r.speed_at_disable_mps < host_sim::kDisableSpeedMps);
 }
 
+namespace {
+
+struct CellId {
+  const char* fault;
+  int drive;  // 0: the whole bus
+  const char* phase;
+};
+
+/// The cells where a drive no longer obeys at speed and physics, not the stop,
+/// decides (docs/fault-matrix.md argues each class with its measured figures):
+/// the bus off at speed (no command reaches any drive: the drives let go and
+/// the brakes take the platform), a drive whose torque is lost or limited to
+/// 10 % (it cannot be disabled alone; every drive is disabled and the brakes
+/// take the platform, inside the workspace, at up to 4 m/s; the other drives
+/// decelerating with the arm free took it up to 800 mm out). Each must be
+/// reported uncontrolled with the reason "drive_not_obeying" and no limit
+/// touched, so that an improvement (the cell becomes controlled) or a
+/// regression (another reason, a limit) changes this test.
+const CellId kPhysicsForbids[] = {
+    {"bus-off", 0, "peak-speed"},           {"bus-off", 0, "peak-torque"},
+    {"bus-off", 0, "during-stop"},          {"torque-lost", 1, "bring-up"},
+    {"torque-lost", 1, "approach"},         {"torque-lost", 1, "peak-speed"},
+    {"torque-lost", 1, "peak-torque"},      {"torque-lost", 1, "during-stop"},
+    {"torque-lost", 2, "bring-up"},         {"torque-lost", 2, "approach"},
+    {"torque-lost", 2, "peak-speed"},       {"torque-lost", 2, "peak-torque"},
+    {"torque-lost", 2, "during-stop"},      {"torque-lost", 3, "bring-up"},
+    {"torque-lost", 3, "approach"},         {"torque-lost", 3, "peak-speed"},
+    {"torque-lost", 3, "peak-torque"},      {"torque-lost", 3, "during-stop"},
+    {"torque-saturated", 1, "bring-up"},    {"torque-saturated", 1, "approach"},
+    {"torque-saturated", 1, "peak-speed"},  {"torque-saturated", 1, "peak-torque"},
+    {"torque-saturated", 2, "bring-up"},    {"torque-saturated", 2, "approach"},
+    {"torque-saturated", 2, "peak-speed"},  {"torque-saturated", 2, "peak-torque"},
+    {"torque-saturated", 2, "during-stop"}, {"torque-saturated", 3, "bring-up"},
+    {"torque-saturated", 3, "approach"},    {"torque-saturated", 3, "peak-speed"},
+    {"torque-saturated", 3, "peak-torque"},
+};
+
+bool physics_forbids(const MatrixCell& c) {
+  for (const CellId& id : kPhysicsForbids) {
+    if (c.fault == id.fault && c.drive == id.drive && c.phase == id.phase) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
 TEST_GROUP(FaultMatrixProperty){};
 
 TEST(FaultMatrixProperty, EveryCellEndsInAControlledStopOrAReasonedContinue) {
   check_cells("controlled stop or reasoned continue", [](const MatrixCell& c) -> std::string {
+    if (physics_forbids(c)) return "";  // checked below
     if (c.outcome == "controlled_stop") return "";
     if (c.outcome == "not_applicable") return c.fault == "target-stream-stop" ? "" : "not applicable";
     if (c.outcome == "continued") {
@@ -234,7 +283,25 @@ TEST(FaultMatrixProperty, EveryCellEndsInAControlledStopOrAReasonedContinue) {
                  : "continued (" + std::to_string(c.max_position_error_mm).substr(0, 5) +
                        " mm off the path) after a fault that must stop it";
     }
-    return c.outcome + ": " + c.stop.why;
+    return c.outcome + " (" + c.reason + "): " + c.stop.why;
+  });
+}
+
+TEST(FaultMatrixProperty, TheCellsPhysicsForbidsAreReportedUncontrolledWithTheirReason) {
+  for (const CellId& id : kPhysicsForbids) {
+    const MatrixCell* c = find(id.fault, id.drive, id.phase);
+    const std::string what = std::string(id.fault) + "/" + std::to_string(id.drive) + "/" + id.phase;
+    CHECK_TEXT(c != nullptr, what.c_str());
+    STRCMP_EQUAL_TEXT("uncontrolled", c->outcome.c_str(), what.c_str());
+    STRCMP_EQUAL_TEXT(host_sim::kReasonDriveNotObeying, c->reason.c_str(), what.c_str());
+    // The drives let go at speed (the brakes took the platform), and the summary says so.
+    CHECK_TEXT(c->stop.speed_at_disable_mps > host_sim::kDisableSpeedMps, what.c_str());
+    CHECK_TEXT(c->stop.why.find("disabled with the platform at") != std::string::npos, what.c_str());
+  }
+  // Every other uncontrolled cell would be the controller's failing: none is.
+  check_cells("uncontrolled only where physics forbids", [](const MatrixCell& c) -> std::string {
+    if (c.outcome != "uncontrolled" || physics_forbids(c)) return "";
+    return "uncontrolled (" + c.reason + "): " + c.stop.why;
   });
 }
 

@@ -43,6 +43,12 @@ constexpr std::uint16_t kOverCurrent = 0x2310;
 // last point (the controller holds it; tracking at rest is a few encoder counts).
 constexpr double kEndToleranceM = 0.001;
 
+host_sim::PlantPeerOptions peer_options() {
+  host_sim::PlantPeerOptions o;
+  o.brakes = true;  // the arms are held while no drive is enabled
+  return o;
+}
+
 /// The firmware's stack and robotenis-plant's peer on one in-memory bus.
 class Bench {
  public:
@@ -56,10 +62,12 @@ class Bench {
     master_ = std::make_unique<canopen::Cia402Master>(*master_ep_);
     CHECK(master_->configure(params_).ok());
     const Vec3 start = kTableTennis.motion.segment(0).start();
-    Result<std::unique_ptr<host_sim::Plant>> plant = host_sim::make_plant(params_, host_sim::PlantOptions{}, start);
+    host_sim::PlantOptions plant_options;
+    plant_options.brakes = true;  // the robot's holding brakes, as in every simulated robot
+    Result<std::unique_ptr<host_sim::Plant>> plant = host_sim::make_plant(params_, plant_options, start);
     CHECK(plant.ok());
     Result<std::unique_ptr<host_sim::PlantPeer>> peer =
-        host_sim::PlantPeer::make(params_, std::move(*plant), drive_buses, host_sim::PlantPeerOptions{});
+        host_sim::PlantPeer::make(params_, std::move(*plant), drive_buses, peer_options());
     CHECK(peer.ok());
     peer_ = std::move(*peer);
     stack_ = std::make_unique<ControllerStack>();

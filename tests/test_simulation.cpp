@@ -185,8 +185,10 @@ TEST_GROUP(SimulationFaults){};
 namespace {
 
 /// A run over CAN with `kind` injected on `axis` at `at_s`, with its log.
-SimSummary fly_fault(host_sim::BusFault::Kind kind, int axis, double at_s, std::vector<host_sim::LogRow>& log) {
+SimSummary fly_fault(host_sim::BusFault::Kind kind, int axis, double at_s, std::vector<host_sim::LogRow>& log,
+                     bool plausibility_checks = true) {
   SimOptions o;
+  o.controller.supervision.check_plausibility = plausibility_checks;
   o.bus = host_sim::SimBus::kCan;
   o.fault.kind = kind;
   o.fault.axis = axis;
@@ -262,13 +264,14 @@ TEST(SimulationFaults, TheDriveAndEncoderFaultsDoWhatTheySay) {
   for (std::size_t k = at + 1; k < log.size(); ++k) peak = std::max(peak, std::fabs(log[k].drive_torque_Nm[0]));
   DOUBLES_EQUAL(host_sim::kSaturatedTorqueScale * RobotParams{}.drive.torque_limit_Nm, peak, 1e-9);
   // Arm 3's encoder frozen: the controller reads the same angle every tick while the platform moves.
-  (void)fly_fault(host_sim::BusFault::Kind::kEncoderFrozen, 3, 1.0, log);
+  // (The supervision's plausibility checks off: they would refuse the samples, as test_fault_matrix shows.)
+  (void)fly_fault(host_sim::BusFault::Kind::kEncoderFrozen, 3, 1.0, log, false);
   CHECK(log.size() > at + 5);
   for (std::size_t k = at + 3; k < log.size(); ++k) DOUBLES_EQUAL(log[at + 2].alpha_rad[2], log[k].alpha_rad[2], 0.0);
   CHECK(log.back().p_m != log[at + 2].p_m);
   // Arm 1's encoder jumps by 0.05 rad: one step of the measured angle departs from its trend by that much
   // (the trend is the step before, at most a few mrad at these rates).
-  (void)fly_fault(host_sim::BusFault::Kind::kEncoderJump, 1, 1.0, log);
+  (void)fly_fault(host_sim::BusFault::Kind::kEncoderJump, 1, 1.0, log, false);
   double largest = 0.0;
   for (std::size_t k = at; k < at + 4; ++k) {
     const double step = log[k + 1].alpha_rad[0] - log[k].alpha_rad[0];

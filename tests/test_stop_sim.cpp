@@ -384,15 +384,19 @@ TEST(StopsInSim, ARunAwayTooNearTheFaceIsReportedByTheFirmware) {
 
 // Every stop case of the probe, flown: inside the box + margin and the joint
 // limits, at rest when the drives are disabled, or (a drive fault, the bus
-// off: no drive obeys any more) reported by the firmware as a stop it could
-// not keep inside.
+// off, drives beyond their rating: a drive that does not obey) reported by the
+// firmware as a stop it could not keep inside.
 TEST(StopsInSim, EveryStopKeepsTheRobotInsideOrSaysItCannot) {
   const double margin_mm = 1e3 * ControllerConfig{}.workspace_margin_m;
   for (const StopCase& c : stop_cases()) {
     const StopOutcome o = fly_stop(c);
     print(c, o);
     CHECK_TEXT(o.stopped, c.name);
-    const bool uncontrollable = c.fault.kind == BusFault::Kind::kEmcy || c.fault.kind == BusFault::Kind::kBusOff;
+    // A plant 1.8 x heavier than modelled needs more than the drives' torque: they miss their
+    // references beyond their rating (measured from 0.20 s), which the supervision cannot tell
+    // from a torque lost without a torque feedback: every drive to its brake, flagged.
+    const bool uncontrollable =
+        c.fault.kind == BusFault::Kind::kEmcy || c.fault.kind == BusFault::Kind::kBusOff || c.mass_scale > 1.0;
     CHECK_TEXT(o.counters.stop_may_leave_workspace == uncontrollable, c.name);
     if (uncontrollable) continue;
     CHECK_TEXT(o.box_excursion_mm <= margin_mm, c.name);

@@ -33,7 +33,7 @@ class FeedbackEstimator {
   FeedbackEstimator() = default;
   explicit FeedbackEstimator(double period_s) : period_(period_s) {}
   FeedbackEstimator(double period_s, const DriveParams& drive, const SupervisorLimits& limits)
-      : period_(period_s), plausibility_(period_s, drive, limits), checked_(true) {}
+      : period_(period_s), plausibility_(period_s, drive, limits), checked_(limits.check_plausibility) {}
 
   void update(TickSignals& pins);
   const FeedbackPlausibility& plausibility() const { return plausibility_; }

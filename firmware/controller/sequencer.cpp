@@ -83,6 +83,16 @@ void Sequencer::request_stop(StopReason reason, std::int16_t arm, TickSignals& p
       phase_ = StopPhase::kBrake;
       plan_ = ReferencePlan{};
     }
+  } else if (reason == StopReason::kDriveNotFollowing) {
+    // A drive in Operation Enabled that does not deliver its torque cannot be
+    // made to let go of its arm alone (the enable is the robot's): every drive
+    // is disabled and the holding brakes take every arm. Measured in the
+    // simulated dynamics: the other drives decelerating along the path with the
+    // arm free carried the platform up to 800 mm out of the box; the brakes
+    // alone stop it inside. At speed that is the brakes' stop, and flagged.
+    phase_ = StopPhase::kDisable;
+    plan_ = ReferencePlan{};
+    pins.counters.stop_may_leave_workspace = true;
   } else if (reason == StopReason::kDriveFault || reason == StopReason::kDriveDisabled) {
     // A drive that faulted (or left Operation Enabled) has let its arm go, and its
     // holding brake takes that arm. The other drives decelerate along the path
@@ -99,9 +109,7 @@ void Sequencer::request_stop(StopReason reason, std::int16_t arm, TickSignals& p
     // With the bus off no command reaches a drive: the drives' own reaction decides; a drive
     // that does not follow its reference leaves its arm to the others. An implausible encoder's
     // arm is carried on at the desired rate (FeedbackEstimator): the path is the stop's reference.
-    if (reason == StopReason::kBusOff || reason == StopReason::kDriveNotFollowing) {
-      pins.counters.stop_may_leave_workspace = true;
-    }
+    if (reason == StopReason::kBusOff) pins.counters.stop_may_leave_workspace = true;
   }
   publish(pins);
 }
@@ -264,15 +272,21 @@ void Sequencer::on_stopping(TickSignals& pins) {
       // A measured angle (not one carried on over a missing sample) past the joint limits: brake at once.
       if (pins.all_measured && supervisor_.check_joint_limits(pins.alpha_rad).reason != StopReason::kNone) {
         next(StopPhase::kBrake);
+      } else if (pins.feedback_verdict.reason == StopReason::kDriveNotFollowing) {
+        next(StopPhase::kDisable);  // a drive stopped obeying during the stop: to the brakes, as in request_stop
+        pins.counters.stop_may_leave_workspace = true;
       } else if (phase_ == StopPhase::kPath) {
         if (pins.path_at_rest) next(StopPhase::kSettle);
       } else {
         // Disabled once still; after stop_settle_s once nearly still; never
         // while moving (a robot that lags its stop), but after brake_timeout_s at the latest.
         const double rate = pins.alpha_dot_rad_s.cwiseAbs().maxCoeff();
-        // An arm without a trusted encoder (carried on at the desired rate) is not seen to be still.
-        const bool still = pins.all_measured && rate <= config_.stop_settle_rate_rad_s;
-        const bool nearly = rate <= kNearlyStillFactor * config_.stop_settle_rate_rad_s;
+        // An arm without a trusted encoder (carried on at the desired rate) is not seen to be
+        // still: its drive's own loop holds it at rest until brake_timeout_s (with the bus off
+        // no command reaches the drives: nothing to wait for).
+        const bool seen = pins.all_measured || reason_ == StopReason::kBusOff;
+        const bool still = seen && rate <= config_.stop_settle_rate_rad_s;
+        const bool nearly = seen && rate <= kNearlyStillFactor * config_.stop_settle_rate_rad_s;
         if (still || (nearly && elapsed_s() >= config_.stop_settle_s) || elapsed_s() >= config_.brake_timeout_s) {
           next(StopPhase::kDisable);
         }

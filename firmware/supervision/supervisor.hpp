@@ -52,6 +52,7 @@ struct SupervisorLimits {
   std::uint32_t enable_timeout_ticks = kDefaultEnableTimeoutTicks;
   std::uint32_t frozen_ticks = kDefaultFrozenTicks;  // a still encoder of an arm that must move (FeedbackPlausibility)
   std::uint32_t not_following_ticks = kDefaultNotFollowingTicks;  // a drive beyond its rating (FeedbackPlausibility)
+  bool check_plausibility = true;  // FeedbackPlausibility on (off: every fresh sample is taken as it is)
 };
 
 struct SupervisorVerdict {

@@ -50,6 +50,7 @@ constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 Json stop_json(const host_sim::StopReport& r, const std::string& stop_reason) {
   Json j{{"outcome", r.outcome},
          {"why", r.why},
+         {"reason", r.reason.empty() ? Json(nullptr) : Json(r.reason)},
          {"stop_reason", stop_reason},
          {"fault_injected", r.fault_injected},
          {"injection_tick", r.fault_injected ? Json(r.injection_tick) : Json(nullptr)},
@@ -118,6 +119,7 @@ std::string shell_quote(const std::string& s) {
 void print_stop(const host_sim::SimSummary& s) {
   const host_sim::StopReport& r = s.stop;
   std::printf("  outcome: %s%s%s\n", r.outcome.c_str(), r.why.empty() ? "" : ": ", r.why.c_str());
+  if (!r.reason.empty()) std::printf("  reason: %s: %s\n", r.reason.c_str(), host_sim::reason_text(r.reason));
   if (r.fault_injected)
     std::printf("  fault injected at tick %llu\n", static_cast<unsigned long long>(r.injection_tick));
   if (r.detected) {
@@ -416,6 +418,7 @@ Json cell_json(const host_sim::MatrixCell& c) {
          {"limit_touched", r.limit_touched},
          {"drive_states", r.drive_states},
          {"outcome", c.outcome},
+         {"reason", c.reason.empty() ? Json(nullptr) : Json(c.reason)},
          {"why", na ? c.not_applicable : r.why}};
   return j;
 }
@@ -437,7 +440,7 @@ void print_cell(const host_sim::MatrixCell& c) {
       static_cast<unsigned long long>(c.injection_tick), detected, c.stop_reason.empty() ? "-" : c.stop_reason.c_str(),
       r.stop_time_s, r.stop_distance_mm, r.speed_at_disable_mps, c.peak_torque_Nm, c.max_position_error_mm,
       r.workspace_excursion_mm, r.joint_excursion_rad * kRadToDeg, c.outcome.c_str(),
-      r.why.empty() ? r.drive_states.c_str() : r.why.c_str());
+      r.why.empty() ? r.drive_states.c_str() : (c.reason + ": " + r.why).c_str());
   (void)std::fflush(stdout);
 }
 
@@ -452,11 +455,15 @@ Result<int> run_matrix(const SimCliOptions& o, const SimSetup& setup, const Moti
   ROBOTENIS_ASSIGN_OR_RETURN(const host_sim::FaultMatrix m,
                              host_sim::run_fault_matrix(setup.params, motion, setup.options, print_cell));
   Json cells = Json::array();
-  std::size_t uncontrolled = 0;
+  std::size_t uncontrolled = 0, not_obeying = 0;
   for (const host_sim::MatrixCell& c : m.cells) {
     cells.push_back(cell_json(c));
     uncontrolled += c.outcome == "uncontrolled" ? 1U : 0U;
+    not_obeying += c.reason == host_sim::kReasonDriveNotObeying ? 1U : 0U;
   }
+  std::printf("uncontrolled: %zu with reason %s (%s), %zu with reason %s\n", not_obeying,
+              host_sim::kReasonDriveNotObeying, host_sim::reason_text(host_sim::kReasonDriveNotObeying),
+              uncontrolled - not_obeying, host_sim::kReasonStopFailed);
   std::printf(
       "%zu cells, %zu uncontrolled; phases from the nominal run: enabling tick %llu, approach %llu, motion %llu,"
       " peak speed %.3f m/s at tick %llu, peak torque at tick %llu\n",
