@@ -415,7 +415,8 @@ void check_leaves_its_arm_to_the_brake(void (*cause)(Rig&), StopReason expected,
 }  // namespace
 
 TEST(Controller, ADriveFaultLeavesItsArmToTheBrakeAndTheOthersStopAlongThePath) {
-  check_leaves_its_arm_to_the_brake([](Rig& r) { r.drives.fault_axis3 = DriveFault::kDriveFault; }, StopReason::kDriveFault, 3);
+  check_leaves_its_arm_to_the_brake([](Rig& r) { r.drives.fault_axis3 = DriveFault::kDriveFault; },
+                                    StopReason::kDriveFault, 3);
 }
 
 TEST(Controller, ADriveThatLeavesOperationEnabledLeavesItsArmToTheBrake) {

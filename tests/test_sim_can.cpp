@@ -148,8 +148,9 @@ void check_fault_stops(BusFault::Kind kind, const char* reason, int arm) {
   if (arm != 0) want += " (arm " + std::to_string(arm) + ")";
   STRCMP_EQUAL(want.c_str(), s.stop_reason.c_str());
   CHECK(s.drives_disabled_at_end);
-  // The stop came soon after the fault: the run ended well before the motion's end.
-  CHECK(s.simulated_s < 1.5 + 0.5);
+  // The stop came soon after the fault: the run ended well before the motion's end (an arm
+  // without feedback is held by its drive for the brake timeout before the disable).
+  CHECK(s.simulated_s < 1.5 + 0.5 + (kind == BusFault::Kind::kTpdoStop ? ControllerConfig{}.brake_timeout_s : 0.0));
   CHECK(s.simulated_s > 1.5);
 }
 

@@ -125,7 +125,8 @@ struct TickSignals {
   Vec3 alpha_dot_rad_s = Vec3::Zero();  // estimated: mean rate over the last tick
   bool all_measured = false;            // every axis sampled fresh this tick
   bool have_feedback = false;           // every axis sampled at least once
-  SupervisorVerdict feedback_verdict{};  // an implausible encoder, a drive not following (FeedbackPlausibility)
+  // An implausible encoder, a drive not following its reference (FeedbackPlausibility).
+  SupervisorVerdict feedback_verdict{};
 
   // trajectory: the desired Cartesian motion.
   bool reference_valid = false;  // false: no reference (kNone)
