@@ -79,7 +79,9 @@ void FeedbackEstimator::update(TickSignals& pins) {
     bool closed_loop = all_fresh && pins.following_path && pins.drive_output == DriveOutput::kClosedLoop;
     for (const AxisFeedback& a : pins.feedback.axis) closed_loop = closed_loop && a.enabled;
     closed_loop = closed_loop && catch_up_loop_ticks_ == 0U;  // a late tick: the drives catch up at their limit
-    const SupervisorVerdict v = plausibility_.check_following(alpha_, pins.velocity_ref_rad_s, closed_loop);
+    // This tick's desired angle: the last one carried over the tick at the rate asked for.
+    const Vec3 error = pins.alpha_d_rad + pins.rate_over_next_tick_rad_s * period_ - alpha_;
+    const SupervisorVerdict v = plausibility_.check_following(alpha_, pins.velocity_ref_rad_s, error, closed_loop);
     if (pins.feedback_verdict.reason == StopReason::kNone) pins.feedback_verdict = v;
   }
   pins.alpha_rad = alpha_;

@@ -10,6 +10,7 @@ FeedbackPlausibility::FeedbackPlausibility(double period_s, const DriveParams& d
       not_following_rad_s_(drive.velocity_gain_Nms_per_rad > 0.0
                                ? drive.torque_limit_Nm / drive.velocity_gain_Nms_per_rad
                                : drive.velocity_limit_rad_s),
+      not_following_error_rad_(kNotFollowingErrorShare * limits.following_error_rad),
       frozen_ticks_(limits.frozen_ticks),
       not_following_ticks_(limits.not_following_ticks) {}
 
@@ -42,7 +43,7 @@ SupervisorVerdict FeedbackPlausibility::check_sample(int axis, const Sample& s) 
 }
 
 SupervisorVerdict FeedbackPlausibility::check_following(const Vec3& alpha_rad, const Vec3& velocity_ref_rad_s,
-                                                        bool closed_loop) {
+                                                        const Vec3& error_rad, bool closed_loop) {
   if (!closed_loop) {
     window_filled_ = 0;
     off_ref_ = {};
@@ -63,7 +64,8 @@ SupervisorVerdict FeedbackPlausibility::check_following(const Vec3& alpha_rad, c
   for (int i = 0; i < kNumArms; ++i) {
     const auto k = static_cast<std::size_t>(i);
     const double miss = std::fabs(mean_ref[i] - (alpha_rad[i] - oldest[i]) / span_s);
-    off_ref_[k] = !distrusted_[k] && still_[k] == 0U && miss > not_following_rad_s_ ? off_ref_[k] + 1U : 0U;
+    const bool off = miss > not_following_rad_s_ && std::fabs(error_rad[i]) > not_following_error_rad_;
+    off_ref_[k] = !distrusted_[k] && still_[k] == 0U && off ? off_ref_[k] + 1U : 0U;
     if (off_ref_[k] >= not_following_ticks_ && v.reason == StopReason::kNone) {
       v = {StopReason::kDriveNotFollowing, static_cast<std::int16_t>(i + 1), miss};
     }

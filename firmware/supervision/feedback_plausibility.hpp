@@ -20,8 +20,10 @@
 //               the reference it was sent by more than its torque rating allows
 //               a velocity loop (torque_limit / K_V: the drive is at its limit,
 //               or delivers nothing), for `not_following_ticks` ticks in a row.
-//               Model-free: a heavier plant than modelled is no drive fault as
-//               long as the drive's torque suffices.
+//               Model-free, and counted only while the arm is also off its
+//               desired angle by kNotFollowingErrorShare of the following-error
+//               limit (0.01 rad): a drive at its limit that still tracks is no
+//               drive fault.
 //
 // An encoder found implausible stays distrusted until the next fault reset:
 // the estimator carries that arm on at the desired rate instead (the drive's
@@ -43,6 +45,8 @@ namespace robotenis {
 inline constexpr double kJumpRateFactor = 1.5;
 /// Commanded and desired rates above this [rad/s] must move the encoder.
 inline constexpr double kFrozenMinRate_rad_s = 0.02;
+/// The share of the following-error limit a drive's position error must exceed for the following check.
+inline constexpr double kNotFollowingErrorShare = 0.2;
 /// The window of the drive-following check. [ticks]
 inline constexpr std::size_t kFollowWindowTicks = 4;
 
@@ -70,7 +74,12 @@ class FeedbackPlausibility {
   /// reference are both means over the last kFollowWindowTicks ticks (a delayed or
   /// reordered sample moves the positions between, not the window's ends).
   /// `velocity_ref_rad_s` is the one sent last tick, `alpha_rad` this tick's samples.
-  SupervisorVerdict check_following(const Vec3& alpha_rad, const Vec3& velocity_ref_rad_s, bool closed_loop);
+  /// `error_rad` is this tick's desired - measured angle: the check counts only
+  /// while it exceeds kNotFollowingErrorShare of the following-error limit (a
+  /// drive at its torque limit for a few ticks that still tracks, e.g. a plant
+  /// 1.2 x heavier than modelled, 1.1 mm off its path, is not stopped for).
+  SupervisorVerdict check_following(const Vec3& alpha_rad, const Vec3& velocity_ref_rad_s, const Vec3& error_rad,
+                                    bool closed_loop);
 
   bool distrusted(int axis) const { return distrusted_[static_cast<std::size_t>(axis)]; }
   /// A fault reset: every encoder is trusted again, every count restarts.
@@ -83,6 +92,7 @@ class FeedbackPlausibility {
   double period_s_ = 0.0;
   double rate_limit_rad_s_ = 0.0;
   double not_following_rad_s_ = 0.0;
+  double not_following_error_rad_ = 0.0;
   std::uint32_t frozen_ticks_ = kDefaultFrozenTicks;
   std::uint32_t not_following_ticks_ = kDefaultNotFollowingTicks;
   std::array<bool, kNumArms> distrusted_{};
