@@ -180,6 +180,36 @@ TEST(FaultMatrix, EachFaultIsReportedForWhatItIsOnItsDrive) {
   }
 }
 
+TEST(FaultMatrix, ImplausibleEncodersAndDrivesThatDoNotFollowAreCaughtForWhatTheyAre) {
+  for (int d = 1; d <= 3; ++d) {
+    const std::string arm = " (arm " + std::to_string(d) + ")";
+    for (const char* p : {"bring-up", "approach", "peak-speed", "peak-torque"}) {
+      // A 0.05 rad jump is more than 1.5 x 15 rad/s x 1 ms: refused in the next sample, one tick later.
+      const MatrixCell* j = find("encoder-jump", d, p);
+      CHECK(j != nullptr);
+      STRCMP_EQUAL_TEXT(("implausible encoder" + arm).c_str(), j->stop_reason.c_str(), name(*j).c_str());
+      LONGS_EQUAL_TEXT(1, j->stop.detected_tick - j->injection_tick, name(*j).c_str());
+      STRCMP_EQUAL_TEXT("controlled_stop", j->outcome.c_str(), name(*j).c_str());
+      const MatrixCell* f = find("encoder-frozen", d, p);
+      CHECK(f != nullptr);
+      STRCMP_EQUAL_TEXT(("implausible encoder" + arm).c_str(), f->stop_reason.c_str(), name(*f).c_str());
+      STRCMP_EQUAL_TEXT("controlled_stop", f->outcome.c_str(), name(*f).c_str());
+    }
+    for (const char* p : {"peak-speed", "peak-torque"}) {
+      // The arm moves there: the frozen encoder is caught after kDefaultFrozenTicks unchanged samples.
+      const MatrixCell* f = find("encoder-frozen", d, p);
+      LONGS_EQUAL_TEXT(kDefaultFrozenTicks, f->stop.detected_tick - f->injection_tick, name(*f).c_str());
+      for (const char* kind : {"torque-lost", "torque-saturated"}) {
+        const MatrixCell* t = find(kind, d, p);
+        CHECK(t != nullptr);
+        STRCMP_EQUAL_TEXT(("drive not following its reference" + arm).c_str(), t->stop_reason.c_str(),
+                          name(*t).c_str());
+        CHECK_TEXT(t->stop.detected_tick >= t->injection_tick + kDefaultNotFollowingTicks, name(*t).c_str());
+      }
+    }
+  }
+}
+
 TEST(FaultMatrix, ATransientContinueStaysOnThePathByWhatOneLatePeriodExplains) {
   // A late, lost or reordered feedback frame (or a late SYNC) leaves the controller one period behind on one
   // arm for a tick or a few: the platform cannot be off its path by more than it travels in one period at the
