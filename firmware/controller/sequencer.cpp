@@ -102,20 +102,32 @@ void Sequencer::request_stop(StopReason reason, std::int16_t arm, TickSignals& p
       phase_ = StopPhase::kBrake;
       plan_ = ReferencePlan{};
     }
-  } else if (reason == StopReason::kDriveFault || reason == StopReason::kDriveDisabled) {
-    // A drive that faulted (or left Operation Enabled) has let its arm go: no reference can be followed
-    // any more (the platform has a free degree of freedom), and the longer the
-    // others hold, the farther the free arm swings (measured: up to 500 mm out
-    // of the box in 0.5 s). Every drive is disabled at once, the holding brakes
-    // stop the arms; where the robot comes to rest is the brakes', not the
-    // controller's, and the run says so.
+  } else if (reason == StopReason::kDriveNotFollowing) {
+    // A drive in Operation Enabled that does not deliver its torque cannot be
+    // made to let go of its arm alone (the enable is the robot's): every drive
+    // is disabled and the holding brakes take every arm. Measured in the
+    // simulated dynamics: the other drives decelerating along the path with the
+    // arm free carried the platform up to 800 mm out of the box; the brakes
+    // alone stop it inside. At speed that is the brakes' stop, and flagged.
     phase_ = StopPhase::kDisable;
     plan_ = ReferencePlan{};
+    pins.counters.stop_may_leave_workspace = true;
+  } else if (reason == StopReason::kDriveFault || reason == StopReason::kDriveDisabled) {
+    // A drive that faulted (or left Operation Enabled) has let its arm go, and its
+    // holding brake takes that arm. The other drives decelerate along the path
+    // being flown (measured with the brakes in the simulated dynamics, 4 m/s:
+    // standstill after 160-187 mm inside the box, where disabling every drive at
+    // once left the platform to the brakes at 4 m/s). The stop is flagged: one
+    // arm is the brake's, not the controller's.
+    phase_ = StopPhase::kPath;
+    plan_.stop = true;
     pins.counters.stop_may_leave_workspace = true;
   } else {
     phase_ = StopPhase::kPath;  // decelerate along the path being flown (a hold is at rest)
     plan_.stop = true;
-    // With the bus off no command reaches a drive: the drives' own reaction decides.
+    // With the bus off no command reaches a drive: the drives' own reaction decides; a drive
+    // that does not follow its reference leaves its arm to the others. An implausible encoder's
+    // arm is carried on at the desired rate (FeedbackEstimator): the path is the stop's reference.
     if (reason == StopReason::kBusOff) pins.counters.stop_may_leave_workspace = true;
   }
   publish(pins);
@@ -162,6 +174,7 @@ void Sequencer::update(TickSignals& pins) {
   const SupervisorVerdict fb = supervisor_.check_feedback(pins.feedback, expect_enabled);
   ++mode_ticks_;
   if (active() && check(fb, pins)) return;
+  if (active() && check(pins.feedback_verdict, pins)) return;  // an implausible encoder, a drive not following
   if (active() && !pins.kinematics_ok) {
     request_stop(StopReason::kKinematics, pins.kinematics_arm, pins);
     return;
@@ -288,14 +301,21 @@ void Sequencer::on_stopping(TickSignals& pins) {
       // A measured angle (not one carried on over a missing sample) past the joint limits: brake at once.
       if (pins.all_measured && supervisor_.check_joint_limits(pins.alpha_rad).reason != StopReason::kNone) {
         next(StopPhase::kBrake);
+      } else if (pins.feedback_verdict.reason == StopReason::kDriveNotFollowing) {
+        next(StopPhase::kDisable);  // a drive stopped obeying during the stop: to the brakes, as in request_stop
+        pins.counters.stop_may_leave_workspace = true;
       } else if (phase_ == StopPhase::kPath) {
         if (pins.path_at_rest) next(StopPhase::kSettle);
       } else {
         // Disabled once still; after stop_settle_s once nearly still; never
         // while moving (a robot that lags its stop), but after brake_timeout_s at the latest.
         const double rate = pins.alpha_dot_rad_s.cwiseAbs().maxCoeff();
-        const bool still = rate <= config_.stop_settle_rate_rad_s;
-        const bool nearly = rate <= kNearlyStillFactor * config_.stop_settle_rate_rad_s;
+        // An arm without a trusted encoder (carried on at the desired rate) is not seen to be
+        // still: its drive's own loop holds it at rest until brake_timeout_s (with the bus off
+        // no command reaches the drives: nothing to wait for).
+        const bool seen = pins.all_measured || reason_ == StopReason::kBusOff;
+        const bool still = seen && rate <= config_.stop_settle_rate_rad_s;
+        const bool nearly = seen && rate <= kNearlyStillFactor * config_.stop_settle_rate_rad_s;
         if (still || (nearly && elapsed_s() >= config_.stop_settle_s) || elapsed_s() >= config_.brake_timeout_s) {
           next(StopPhase::kDisable);
         }
