@@ -78,7 +78,9 @@ class PilPlant {
   PilPlant() : bus_(kBusQueue, kBusQueue), bridge_(bus_.attach()) {}
 
   bool setup() {
-    if (!plant_.configure(params_, host_sim::PlantOptions{}).ok()) return false;
+    host_sim::PlantOptions options;
+    options.brakes = true;  // the robot's holding brakes in the dynamics, as the host simulation's robot has them
+    if (!plant_.configure(params_, options).ok()) return false;
     if (!plant_.reset(Vec3(0.0, 0.0, 0.75)).ok()) return false;  // the table-tennis motion's first point
     drives_ = std::make_unique<host_sim::SimulatedDriveBus>(bus_, plant_, params_);
     drives_->set_brakes(true);  // as robotenis sim --bus can: the arms held while the drives come up
