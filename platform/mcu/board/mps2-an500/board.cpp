@@ -15,6 +15,7 @@
 #include "common/mmio.hpp"
 #include "common/runtime.hpp"
 #include "common/semihosting.hpp"
+#include "common/vector_table.hpp"
 
 extern "C" {
 extern std::uint32_t _stack_top[];
@@ -132,46 +133,16 @@ extern "C" void Timer0_Handler() {
   }
 }
 
-// The vector table (ARMv7-M ARM B1.5.3): the initial main stack pointer, then
-// one handler per exception number from 1 (reset) on: the 15 system
-// exceptions, then the board's external interrupts from 16.
+// The vector table (common/vector_table.hpp), with this board's interrupts.
 namespace {
-using Vector = void (*)();
-constexpr std::size_t kResetException = 1;
-constexpr std::size_t kNmiException = 2;
-constexpr std::size_t kHardFaultException = 3;
-constexpr std::size_t kMemManageException = 4;
-constexpr std::size_t kBusFaultException = 5;
-constexpr std::size_t kUsageFaultException = 6;
-constexpr std::size_t kPendSvException = 14;
-constexpr std::size_t kFirstIrqException = 16;
-constexpr std::size_t kExceptionCount = kFirstIrqException + robotenis::mcu::mps2_an500::kIrqCount;
-
-struct VectorTable {
-  std::uint32_t* initial_sp;
-  Vector handler[kExceptionCount - 1];  // handler[n - 1] serves exception n
-};
-
-constexpr void set_handler(VectorTable& t, std::size_t exception, Vector handler) {
-  t.handler[exception - 1] = handler;
-}
-
-constexpr VectorTable make_vector_table() {
-  VectorTable t{_stack_top, {}};
-  for (Vector& v : t.handler) {
-    v = &Unexpected_Handler;
-  }
-  set_handler(t, kResetException, &Reset_Handler);
-  for (std::size_t fault :
-       {kNmiException, kHardFaultException, kMemManageException, kBusFaultException, kUsageFaultException}) {
-    set_handler(t, fault, &Fault_Handler);
-  }
-  set_handler(t, kPendSvException, &PendSV_Handler);
-  set_handler(t, kFirstIrqException + robotenis::mcu::mps2_an500::kIrqTimer0, &Timer0_Handler);
-  set_handler(t, kFirstIrqException + robotenis::mcu::mps2_an500::kIrqUart1Rx, &Uart1Rx_Handler);
-  set_handler(t, kFirstIrqException + robotenis::mcu::mps2_an500::kIrqUart1Tx, &Uart1Tx_Handler);
+constexpr auto make_board_vector_table() {
+  auto t = robotenis::mcu::make_vector_table<robotenis::mcu::mps2_an500::kIrqCount>(
+      _stack_top, &Reset_Handler, &Fault_Handler, &PendSV_Handler, &Unexpected_Handler);
+  robotenis::mcu::set_irq(t, robotenis::mcu::mps2_an500::kIrqTimer0, &Timer0_Handler);
+  robotenis::mcu::set_irq(t, robotenis::mcu::mps2_an500::kIrqUart1Rx, &Uart1Rx_Handler);
+  robotenis::mcu::set_irq(t, robotenis::mcu::mps2_an500::kIrqUart1Tx, &Uart1Tx_Handler);
   return t;
 }
 }  // namespace
 
-__attribute__((section(".isr_vector"), used)) const VectorTable g_vector_table = make_vector_table();
+__attribute__((section(".isr_vector"), used)) const auto g_vector_table = make_board_vector_table();
