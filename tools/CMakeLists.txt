@@ -25,13 +25,17 @@ target_compile_definitions(robotenis PRIVATE ROBOTENIS_SOURCE_DIR="${CMAKE_SOURC
 # The firmware as a Linux real-time process on a SocketCAN bus, with its
 # operator link (UDP commands and SIGUSR1; a receiver thread).
 find_package(Threads REQUIRED)
+add_library(robotenis_udp STATIC fw/udp_socket.cpp)
+target_include_directories(robotenis_udp PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(robotenis_udp PUBLIC robotenis_firmware PRIVATE robotenis_warnings)
+
 add_library(robotenis_operator_link STATIC fw/operator_link.cpp)
 target_include_directories(robotenis_operator_link PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(robotenis_operator_link PUBLIC robotenis_firmware Threads::Threads PRIVATE robotenis_warnings)
+target_link_libraries(robotenis_operator_link PUBLIC robotenis_firmware robotenis_udp Threads::Threads PRIVATE robotenis_warnings)
 # Run-time targets over UDP (firmware/comm/target_protocol.*; a receiver thread).
 add_library(robotenis_target_link STATIC fw/target_link.cpp)
 target_include_directories(robotenis_target_link PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(robotenis_target_link PUBLIC robotenis_firmware Threads::Threads PRIVATE robotenis_warnings)
+target_link_libraries(robotenis_target_link PUBLIC robotenis_firmware robotenis_udp Threads::Threads PRIVATE robotenis_warnings)
 # The board's self-checks (--latency-test, --preflight).
 add_library(robotenis_board_checks STATIC fw/board_checks.cpp fw/ip_link.cpp)
 target_include_directories(robotenis_board_checks PUBLIC ${CMAKE_SOURCE_DIR})

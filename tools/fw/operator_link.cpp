@@ -12,12 +12,13 @@
 #include <cstdio>
 #include <cstring>
 
+#include "tools/fw/udp_socket.hpp"
+
 namespace robotenis::tools {
 namespace {
 
-constexpr int kPollMs = 100;        // the receiver looks at quit_ this often
-constexpr int kAnswerWaitMs = 500;  // the loop answers within a tick; this is a dead loop
-constexpr int kMaxPort = 65535;
+constexpr int kPollMs = 100;              // the receiver looks at quit_ this often
+constexpr int kAnswerWaitMs = 500;        // the loop answers within a tick; this is a dead loop
 constexpr std::size_t kQuotedBytes = 16;  // of a bad datagram, quoted in the reply
 
 std::atomic<bool> g_reset_signal{false};
@@ -71,25 +72,8 @@ Result<OperatorCommand> parse_operator_command(const char* data, std::size_t siz
 }
 
 Result<std::unique_ptr<OperatorLink>> OperatorLink::open(const std::string& address, int port) {
-  if (port < 0 || port > kMaxPort) {
-    return make_error(Status::kInvalidArgument, "--udp-port: %d is not a UDP port (0..65535)", port);
-  }
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_port = htons(static_cast<std::uint16_t>(port));
-  if (inet_pton(AF_INET, address.c_str(), &a.sin_addr) != 1) {
-    return make_error(Status::kInvalidArgument, "--udp-address: '%s' is not an IPv4 address", address.c_str());
-  }
-  const int fd = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-  if (fd < 0) return make_error(Status::kIoError, "UDP socket: %s", std::strerror(errno));
-  if (bind(fd, reinterpret_cast<const sockaddr*>(&a), sizeof a) != 0) {
-    const int e = errno;
-    close(fd);
-    return make_error(Status::kIoError, "UDP %s:%d: cannot bind (%s)", address.c_str(), port, std::strerror(e));
-  }
-  socklen_t len = sizeof a;
-  (void)getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
-  std::unique_ptr<OperatorLink> link(new OperatorLink(fd, ntohs(a.sin_port)));
+  ROBOTENIS_ASSIGN_OR_RETURN(const BoundUdp udp, bind_udp(address, port, "--udp-port", "--udp-address"));
+  std::unique_ptr<OperatorLink> link(new OperatorLink(udp.fd, udp.port));
   link->thread_ = std::thread([l = link.get()] { l->receive_loop(); });
   return link;
 }

@@ -11,6 +11,8 @@
 #include <cstdlib>
 #include <cstring>
 
+#include "tools/fw/udp_socket.hpp"
+
 namespace robotenis::tools {
 namespace {
 
@@ -56,31 +58,14 @@ Result<UdpEndpoint> parse_udp_endpoint(const std::string& text, const char* opti
 
 Result<std::unique_ptr<TargetLink>> TargetLink::open(const std::string& address, int port, TargetInbox& inbox,
                                                      TargetEventQueue& events, const TargetLinkOptions& options) {
-  if (port < 0 || port > kMaxPort) {
-    return make_error(Status::kInvalidArgument, "--targets-udp: %d is not a UDP port (0..65535)", port);
-  }
   if (options.idle_reset_ms < 1 || options.poll_ms < 1) {
     return make_error(Status::kInvalidArgument, "target link: idle reset and poll period must be >= 1 ms");
   }
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_port = htons(static_cast<std::uint16_t>(port));
-  if (inet_pton(AF_INET, address.c_str(), &a.sin_addr) != 1) {
-    return make_error(Status::kInvalidArgument, "--targets-udp: '%s' is not an IPv4 address", address.c_str());
-  }
-  const int fd = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-  if (fd < 0) return make_error(Status::kIoError, "UDP socket: %s", std::strerror(errno));
   // Room for a burst: a second of a 1 kHz stream while the receiver is not scheduled (the kernel may cap it).
   constexpr int kReceiveBuffer = 1 << 20;
-  (void)setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &kReceiveBuffer, sizeof kReceiveBuffer);
-  if (bind(fd, reinterpret_cast<const sockaddr*>(&a), sizeof a) != 0) {
-    const int e = errno;
-    close(fd);
-    return make_error(Status::kIoError, "UDP %s:%d: cannot bind (%s)", address.c_str(), port, std::strerror(e));
-  }
-  socklen_t len = sizeof a;
-  (void)getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
-  std::unique_ptr<TargetLink> link(new TargetLink(fd, ntohs(a.sin_port), inbox, events, options));
+  ROBOTENIS_ASSIGN_OR_RETURN(const BoundUdp udp,
+                             bind_udp(address, port, "--targets-udp", "--targets-udp", kReceiveBuffer));
+  std::unique_ptr<TargetLink> link(new TargetLink(udp.fd, udp.port, inbox, events, options));
   link->thread_ = std::thread([l = link.get()] { l->receive_loop(); });
   return link;
 }
