@@ -22,7 +22,7 @@
 
 namespace robotenis::config {
 
-inline constexpr std::size_t kMaxDriveSetupFileBytes = 64 * 1024;
+inline constexpr std::size_t kMaxDriveSetupFileBytes = std::size_t{64} * 1024U;
 
 /// The set-up in the file at `path` (a regular file of at most kMaxDriveSetupFileBytes).
 Result<canopen::DriveSetup> load_drive_setup_file(const std::string& path);

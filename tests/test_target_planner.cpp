@@ -4,7 +4,6 @@
 // directly against the drives' limit, finite differences of the position for
 // the velocity, and the plan in force compared byte by byte.
 #include <cmath>
-#include <cstring>
 #include <random>
 #include <vector>
 
@@ -73,6 +72,19 @@ Dense dense(const TargetPlan& plan, const RobotParams& params) {
     d.torque = std::fmax(d.torque, r->tau_Nm.cwiseAbs().maxCoeff());
   }
   return d;
+}
+
+// The plan sampled every 0.1 ms from its start to 0.1 s past its end.
+std::vector<CartesianSample> samples_of(const TargetPlan& plan) {
+  std::vector<CartesianSample> out;
+  const int n = static_cast<int>(std::ceil((plan.duration_s() + 0.1) / 1e-4));
+  for (int i = 0; i <= n; ++i) out.push_back(plan.eval(i * 1e-4, 0));
+  return out;
+}
+
+// Equal coefficient by coefficient (exact comparison of the doubles).
+bool same_bits(const CartesianSample& a, const CartesianSample& b) {
+  return a.p_m == b.p_m && a.v_m_s == b.v_m_s && a.a_m_s2 == b.a_m_s2 && a.j_m_s3 == b.j_m_s3;
 }
 
 struct Fixture {
@@ -192,8 +204,8 @@ TEST(TargetPlanner, AReplanStartsFromTheDesiredStateOfTheNextTickWithoutAJump) {
 TEST(TargetPlanner, ARejectedTargetLeavesThePlanInForceBitForBit) {
   Fixture f;
   CHECK(f.planner.plan(target(0.4, kHit, kHitV), tick_at(0.1)) == TargetRejection::kNone);
-  alignas(TargetPlan) unsigned char before[sizeof(TargetPlan)];
-  std::memcpy(before, &f.planner.in_force(), sizeof before);
+  const std::vector<CartesianSample> before = samples_of(f.planner.in_force());
+  const double duration = f.planner.in_force().duration_s();
   const std::uint64_t start = f.planner.in_force_start_tick();
   const TargetPlan* address = &f.planner.in_force();
   // Rejected late in the planning (the way there computed, its limits broken), and early.
@@ -202,7 +214,11 @@ TEST(TargetPlanner, ARejectedTargetLeavesThePlanInForceBitForBit) {
   CHECK(f.planner.plan(target(0.2, kHit, kHitV, 3), tick_at(0.3)) == TargetRejection::kNotInFuture);
   CHECK(address == &f.planner.in_force());
   CHECK_EQUAL(start, f.planner.in_force_start_tick());
-  CHECK(std::memcmp(before, &f.planner.in_force(), sizeof before) == 0);
+  // Every sample of the plan in force the same to the last bit, and its length.
+  const std::vector<CartesianSample> after = samples_of(f.planner.in_force());
+  CHECK_EQUAL(before.size(), after.size());
+  for (std::size_t i = 0; i < before.size(); ++i) CHECK_TEXT(same_bits(before[i], after[i]), "a sample changed");
+  CHECK(duration == f.planner.in_force().duration_s());
 }
 
 TEST(TargetPlanner, EachRejectionHasItsReason) {

@@ -168,7 +168,7 @@ TEST(TargetSim, AnAcceptedTargetShapesTheNextTicksCommandWithoutAJumpInTheDesire
   double residual_a[5] = {};
   for (int i = 0; i < 5; ++i) {
     const CartesianSample& a = d[static_cast<std::size_t>(i)];
-    const CartesianSample& b = d[static_cast<std::size_t>(i + 1)];
+    const CartesianSample& b = d[static_cast<std::size_t>(i) + 1];
     residual_v[i] = (b.v_m_s - (a.v_m_s + a.a_m_s2 * h + a.j_m_s3 * (h * h / 2))).norm();
     residual_a[i] = (b.a_m_s2 - (a.a_m_s2 + a.j_m_s3 * h)).norm();
   }
