@@ -6,7 +6,8 @@
 #   make test    build, then every test suite (CTest)
 #   make bench   build, then the timing benchmarks (writes build/host/bench.json)
 #   make build   the host build only, into build/host/
-#   make asan    the tests again with AddressSanitizer + UBSan, in build/asan/
+#   make asan    the tests again with AddressSanitizer + UBSan, in build/asan/ (all but the VM,
+#                MCU and fault-matrix suites: the matrix is 182 simulated runs, too slow there)
 #   make lint    cppcheck, the layout check (tools/format.sh --check) and clang-tidy
 #                (.clang-tidy) over the host build's sources; all in tools/lint.sh
 #   make format  lay out every C++ file as .clang-format says
@@ -62,7 +63,7 @@ bench: build
 asan: deps
 	@cmake -S . -B build/asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DROBOTENIS_SANITIZE=ON $(CMAKE_FLAGS) >/dev/null
 	@cmake --build build/asan -j$(JOBS)
-	@ctest --test-dir build/asan --output-on-failure -j$(JOBS) -LE "vm|mcu"
+	@ctest --test-dir build/asan --output-on-failure -j$(JOBS) -LE "vm|mcu|matrix"
 
 lint: deps
 	@BUILD_DIR=$(BUILD_DIR) JOBS=$(JOBS) CMAKE_FLAGS="$(CMAKE_FLAGS)" tools/lint.sh
