@@ -100,7 +100,7 @@ Result<canopen::DriveSetup> read_setup(const toml::table& root) {
 }  // namespace
 
 Result<canopen::DriveSetup> parse_drive_setup_text(const std::string& text, const std::string& name) {
-  ROBOTENIS_TRY(check_toml_bytes(text, name, kMaxDriveSetupFileBytes));
+  ROBOTENIS_TRY(check_toml_bytes(text, name, kMaxDriveSetupFileBytes, kKind));
   toml::table root;
   try {
     root = toml::parse(std::string_view(text), name);

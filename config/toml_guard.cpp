@@ -59,6 +59,12 @@ class Scanner {
         reason = "'{' or '}' outside a comment or a string (robot files use [section] tables, not inline ones)";
         return line;
       }
+      if (where_ == Where::kCode && digit_after_blank()) {
+        reason =
+            "a digit after a blank that follows a value (a date and time written with a space, "
+            "which these files do not use)";
+        return line;
+      }
       step(c);
       if (c == '\n') ++line;
     }
@@ -67,6 +73,22 @@ class Scanner {
 
  private:
   bool at(const char* s) const { return text_.compare(i_, std::char_traits<char>::length(s), s) == 0; }
+
+  /// At a blank after something that ends a value (not '=', '[', ',', '.' or
+  /// another blank), with a digit after the blanks: toml++ takes "1979-05-27 7"
+  /// for a date and time with a space, and a terminator right after the digit
+  /// breaks its scanner's assumption (parse_value: !is_value_terminator).
+  bool digit_after_blank() const {
+    const auto blank = [](char c) { return c == ' ' || c == '\t'; };
+    if (i_ == 0 || !blank(text_[i_]) || blank(text_[i_ - 1])) return false;
+    const char before = text_[i_ - 1];
+    if (before == '=' || before == '[' || before == ',' || before == '.' || before == '\n' || before == '\r') {
+      return false;
+    }
+    std::size_t k = i_;
+    while (k < text_.size() && blank(text_[k])) ++k;
+    return k < text_.size() && text_[k] >= '0' && text_[k] <= '9';
+  }
 
   void step(char c) {
     switch (where_) {
@@ -108,15 +130,16 @@ class Scanner {
 
 }  // namespace
 
-Result<void> check_toml_bytes(const std::string& text, const std::string& name, std::size_t max_bytes) {
+Result<void> check_toml_bytes(const std::string& text, const std::string& name, std::size_t max_bytes,
+                              const char* kind) {
   if (text.size() > max_bytes) {
-    return file_error(Status::kInvalidArgument, "robot file", name,
+    return file_error(Status::kInvalidArgument, kind, name,
                       ": larger than the limit of " + std::to_string(max_bytes) + " bytes");
   }
   const char* reason = "";
   const std::size_t line = Scanner(text).run(reason);
   if (line == 0) return {};
-  return file_error(Status::kMalformed, "robot file", name, " line " + std::to_string(line) + ": " + reason);
+  return file_error(Status::kMalformed, kind, name, " line " + std::to_string(line) + ": " + reason);
 }
 
 }  // namespace robotenis::config

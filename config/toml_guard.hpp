@@ -29,7 +29,8 @@
 
 namespace robotenis::config {
 
-/// kOk, or kMalformed / kInvalidArgument naming `name`, the line and the reason.
-Result<void> check_toml_bytes(const std::string& text, const std::string& name, std::size_t max_bytes);
+/// kOk, or kMalformed / kInvalidArgument naming the file (`kind` '`name`'), the line and the reason.
+Result<void> check_toml_bytes(const std::string& text, const std::string& name, std::size_t max_bytes,
+                              const char* kind = "robot file");
 
 }  // namespace robotenis::config

@@ -239,6 +239,9 @@ TEST(TomlGuard, TheClassesThatReachTomlAssertionsAreRefused) {
       {"a = [1,\n }\n", "line 2: '{' or '}'"},
       {"a = {b = [}}", "line 1: '{' or '}'"},
       {"x = 1\x01\n", "not printable ASCII"},
+      {"[drivm]\ne = 26%---9-'' 2#26", "line 2: a digit after a blank that follows a value"},
+      {"[drive]\ngear_ratio = 1979-05-27 7\n", "line 2: a digit after a blank"},
+      {"[drive]\ngear_ratio = 10\t 3\n", "line 2: a digit after a blank"},
   };
   for (const Case& c : cases) {
     const Result<RobotParams> r = robot(c.text);
@@ -250,6 +253,7 @@ TEST(TomlGuard, TheClassesThatReachTomlAssertionsAreRefused) {
   // What robot files use stays: comments with braces and brackets, quoted keys,
   // strings (refused later by the schema, with its own message).
   CHECK(robot("# {a} [=b]\n[geometry] # c }\nbase_radius_m = 0.2\n[\"drive\"]\n").ok());
+  CHECK(robot("[can]\nnode_ids = [ 1, 2,  3 ]  # 4 5\nbitrate_bps =  1000000\n").ok());
   const Result<RobotParams> s = robot("[drive]\ngear_ratio = \"{ten}\"\n");
   CHECK_TEXT(contains(message_of(s.error()), "drive.gear_ratio: expected a finite number"),
              message_of(s.error()).c_str());
