@@ -113,7 +113,10 @@ Result<FaultPlan> parse_fault_plan(const PlantCliOptions& o) {
 Result<PlantSetup> setup(const PlantCliOptions& o) {
   PlantSetup s;
   ROBOTENIS_ASSIGN_OR_RETURN(s.params, config::load_robot(o.robot));
-  ROBOTENIS_ASSIGN_OR_RETURN(const host_sim::PlantOptions plant_options, tools::parse_plant_options(o.plant));
+  ROBOTENIS_ASSIGN_OR_RETURN(host_sim::PlantOptions plant_options, tools::parse_plant_options(o.plant));
+  // --brakes: the robot's holding brakes in its dynamics too, each arm's applied while its own drive is
+  // disabled (as the simulated robot of robotenis sim has them), not only the standstill with every drive off.
+  plant_options.brakes = o.brakes;
   ROBOTENIS_TRY(tools::check_output_file(o.json, "--json"));
   ROBOTENIS_ASSIGN_OR_RETURN(s.duration_s, config::parse_number(o.duration, "--duration"));
   if (s.duration_s < 0.0) {
@@ -266,7 +269,9 @@ int program(int argc, char** argv) {
                  "a drive without SYNC this long in Operation enabled faults and powers off (default 10)");
   app.add_option("--fault-every", o.fault_every,
                  "inject a drive fault (EMCY, Fault) MIN..MAX s after the previous one, at random: MIN,MAX");
-  app.add_flag("--brakes", o.brakes, "holding brakes: the arms are held while no drive is enabled (default: free)");
+  app.add_flag("--brakes", o.brakes,
+               "holding brakes: each arm's brake is applied while its drive is disabled, and the arms are held "
+               "while no drive is enabled (default: free)");
   app.add_option("--fault-count", o.fault_count, "inject at most this many faults (default: no limit)");
   app.add_option("--fault-seed", o.fault_seed, "seed of the fault injection's random moments (default 1)");
   return tools::run_cli(app, argc, argv, kProg, [&] { return run(o); });
