@@ -29,6 +29,7 @@ add_library(robotenis_firmware STATIC
   planning/feasibility.cpp
   planning/target.cpp
   planning/target_planner.cpp
+  game/ball.cpp
   scheduler/scheduler.cpp
 )
 target_include_directories(robotenis_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

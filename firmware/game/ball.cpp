@@ -1,0 +1,79 @@
+#include "game/ball.hpp"
+
+#include <cmath>
+
+namespace robotenis::game {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+struct Derivative {
+  Vec3 dp, dv;
+};
+
+Derivative derivative(const BallParams& b, const Vec3& v, const Vec3& w) { return {v, ball_acceleration(b, v, w)}; }
+
+}  // namespace
+
+Vec3 ball_acceleration(const BallParams& b, const Vec3& v, const Vec3& w) {
+  const double area = kPi * b.radius_m * b.radius_m;
+  const double q = 0.5 * b.air_density_kg_m3 * area / b.mass_kg;  // per unit mass
+  const Vec3 drag = -q * b.drag_coefficient * v.norm() * v;
+  const Vec3 magnus = q * b.lift_coefficient * b.radius_m * w.cross(v);
+  return drag + magnus + Vec3(0.0, 0.0, -b.gravity_mps2);
+}
+
+BallState flight_step(const BallParams& b, const BallState& s, double dt) {
+  // The spin is constant in flight: the state that moves is (p, v).
+  const Derivative k1 = derivative(b, s.v, s.w);
+  const Derivative k2 = derivative(b, s.v + 0.5 * dt * k1.dv, s.w);
+  const Derivative k3 = derivative(b, s.v + 0.5 * dt * k2.dv, s.w);
+  const Derivative k4 = derivative(b, s.v + dt * k3.dv, s.w);
+  BallState out = s;
+  out.p = s.p + dt / 6.0 * (k1.dp + 2.0 * k2.dp + 2.0 * k3.dp + k4.dp);
+  out.v = s.v + dt / 6.0 * (k1.dv + 2.0 * k2.dv + 2.0 * k3.dv + k4.dv);
+  return out;
+}
+
+BallState fly(const BallParams& b, const BallState& s, double dt, double max_step_s) {
+  BallState x = s;
+  if (!(dt > 0.0) || !(max_step_s > 0.0)) return x;
+  const double n = std::ceil(dt / max_step_s);
+  const int steps = n < 1.0 ? 1 : static_cast<int>(n);
+  const double h = dt / static_cast<double>(steps);
+  for (int i = 0; i < steps; ++i) x = flight_step(b, x, h);
+  return x;
+}
+
+ContactOutcome contact(const BallParams& b, const BallState& in, const Vec3& n, const Vec3& surface_v,
+                       const ContactParams& c) {
+  ContactOutcome r;
+  r.out = in;
+  const Vec3 rel = in.v - surface_v;
+  const double vn = rel.dot(n);
+  if (vn >= 0.0) return r;
+  const double m = b.mass_kg;
+  const double radius = b.radius_m;
+  const double inertia = b.inertia_factor * m * radius * radius;
+  const double jn = -(1.0 + c.restitution) * m * vn;  // > 0, along n
+  // The contact point's velocity relative to the surface: centre velocity plus w x (-r n).
+  const Vec3 slip_full = rel + in.w.cross(-radius * n);
+  const Vec3 slip = slip_full - slip_full.dot(n) * n;
+  // A tangential impulse J changes the slip by J (1/m + r^2/I).
+  const double compliance = 1.0 / m + radius * radius / inertia;
+  Vec3 jt = -slip / compliance;  // what stops the slip
+  const double limit = c.friction * jn;
+  r.rolling = true;
+  if (jt.norm() > limit) {
+    const double s = slip.norm();
+    jt = s > 0.0 ? Vec3(-limit * slip / s) : Vec3(Vec3::Zero());
+    r.rolling = false;
+  }
+  r.out.v = in.v + (jn * n + jt) / m;
+  r.out.w = in.w + (-radius * n).cross(jt) / inertia;
+  r.normal_impulse_Ns = jn;
+  return r;
+}
+
+}  // namespace robotenis::game
