@@ -76,4 +76,28 @@ ContactOutcome contact(const BallParams& b, const BallState& in, const Vec3& n, 
   return r;
 }
 
+bool over_table(const TableParams& t, const Vec3& p) {
+  return std::fabs(p.x()) <= 0.5 * t.length_m && std::fabs(p.y()) <= 0.5 * t.width_m;
+}
+
+BallState fly_over_table(const GameScene& scene, const BallState& s, double dt, double max_step_s, int* bounces,
+                         double* bounced_at_s) {
+  BallState x = s;
+  const double r = scene.ball.radius_m;
+  const auto gap = [&scene, r](const BallState& b) {
+    return over_table(scene.table, b.p) ? b.p.z() - r : 1.0;  // the table's surface only where the table is
+  };
+  double flown = 0.0;
+  // A bounded number of contacts: a ball that keeps bouncing has come to rest on the table.
+  for (int contacts = 0; flown < dt && contacts < 64; ++contacts) {
+    bool hit = false;
+    flown += fly_until(scene.ball, x, dt - flown, max_step_s, gap, hit);
+    if (!hit) break;
+    x = contact(scene.ball, x, Vec3::UnitZ(), Vec3::Zero(), scene.table.contact).out;
+    if (bounces != nullptr) ++*bounces;
+    if (bounced_at_s != nullptr && contacts == 0) *bounced_at_s = flown;
+  }
+  return x;
+}
+
 }  // namespace robotenis::game

@@ -72,4 +72,15 @@ double fly_until(const BallParams& b, BallState& s, double dt, double max_step_s
   return flown;
 }
 
+/// Whether the ball's centre lies over the table's surface (|X| <= length/2, |Y| <= width/2).
+bool over_table(const TableParams& t, const Vec3& p);
+
+/// The flight over `dt` with the table's bounces (SPEC 10): where the ball
+/// reaches the surface (Z = radius) over the table, the contact with the table
+/// at rest. Steps of at most `max_step_s`. `bounces`, if given, counts the
+/// bounces; `bounced_at_s`, if given, receives the time of the first one
+/// from the start (unchanged if none).
+BallState fly_over_table(const GameScene& scene, const BallState& s, double dt, double max_step_s,
+                         int* bounces = nullptr, double* bounced_at_s = nullptr);
+
 }  // namespace robotenis::game
