@@ -194,41 +194,31 @@ LogRow log_row(std::uint64_t tick, double period, bool flying, const ControllerT
 /// the motion clock, the controller's decisions read back, each met target's
 /// arrival measured on the plant (its truth interpolated to t_arrive between
 /// the two ticks around it, cubic Hermite in position and velocity).
-class TargetReplay {
+class TargetReplay final : public TargetSource {
  public:
   TargetReplay(const std::vector<SimTarget>& targets, double period)
       : targets_(targets), outcomes_(targets.size()), period_(period) {
     for (TargetOutcome& o : outcomes_) o.status = "pending";
   }
 
-  /// The tick whose telemetry first shows the target mode flying: the motion clock starts at the next.
-  void note(std::uint64_t tick, const ControllerTelemetry& tm) {
-    if (!started_ && tm.mode == SequencerMode::kMotion) {
-      started_ = true;
-      origin_tick_ = tick + 1;
-    }
-  }
-
-  double motion_time_s(std::uint64_t tick) const {
-    return started_ && tick > origin_tick_ ? static_cast<double>(tick - origin_tick_) * period_ : 0.0;
-  }
-
-  /// Before tick `tick`: what is due by its motion time into the inbox.
-  void feed(std::uint64_t tick, TargetInbox& inbox) {
-    if (!started_ || tick < origin_tick_) return;
-    const double now = motion_time_s(tick);
-    while (next_ < targets_.size() && targets_[next_].t_send_s <= now + kTimeEpsilon_s) {
-      if (!inbox.push(targets_[next_].request)) {
-        decide(next_, "rejected", to_string(TargetRejection::kQueueFull), now);
+  /// Before the tick: what is due by its motion time into the inbox.
+  void before_tick(const TickView& view, Controller& controller) override {
+    now_s_ = view.motion_time_s;
+    if (!view.ready) return;
+    while (next_ < targets_.size() && targets_[next_].t_send_s <= now_s_ + kTimeEpsilon_s) {
+      if (!controller.target_inbox().push(targets_[next_].request)) {
+        decide(next_, "rejected", to_string(TargetRejection::kQueueFull), now_s_);
       }
       ++next_;
     }
   }
 
-  /// After tick `tick`: the decisions taken, into the outcomes and the log row.
-  void drain(TargetEventQueue& events, const PlantTruth& truth, LogRow* row) {
+  /// After the tick: the decisions taken, into the outcomes and the log row.
+  void after_tick(const TickView& view, const ControllerTelemetry& tm, Controller& controller, LogRow* row) override {
+    (void)tm;
+    const PlantTruth& truth = view.truth;
     TargetEvent e;
-    while (events.pop(e)) {
+    while (controller.target_events().pop(e)) {
       if (e.id < 1 || e.id > outcomes_.size()) continue;
       const std::size_t i = e.id - 1;
       if (row != nullptr && (row->target_verdict == 0 || e.verdict != TargetVerdict::kSuperseded)) {
@@ -251,22 +241,22 @@ class TargetReplay {
   }
 
   /// Every target sent and settled, and 1 s past the last arrival or rejection.
-  bool over(std::uint64_t tick) const {
+  bool over() const override {
     if (next_ < targets_.size()) return false;
     for (const TargetOutcome& o : outcomes_) {
       if (o.status == "pending" || o.status == "accepted") return false;
     }
-    return motion_time_s(tick) >= last_s_ + kAfterLast_s - kTimeEpsilon_s;
+    return now_s_ >= last_s_ + kAfterLast_s - kTimeEpsilon_s;
   }
 
   /// The latest motion time the stream needs.
-  double horizon_s() const {
+  double horizon_s() const override {
     double t = 0.0;
     for (const SimTarget& x : targets_) t = std::max({t, x.t_send_s, x.request.t_arrive_s});
     return t + kAfterLast_s;
   }
 
-  void report(SimSummary& s) {
+  void report(SimSummary& s) override {
     for (TargetOutcome& o : outcomes_) {
       if (o.status == "pending") {
         o.status = "rejected";  // never sent, or never decided: the run had stopped taking targets
@@ -313,8 +303,7 @@ class TargetReplay {
   const std::vector<SimTarget>& targets_;
   std::vector<TargetOutcome> outcomes_;
   double period_;
-  bool started_ = false;
-  std::uint64_t origin_tick_ = 0;
+  double now_s_ = 0.0;
   std::size_t next_ = 0;
   double last_s_ = 0.0;
   Vec3 prev_p_ = Vec3::Zero();
@@ -331,13 +320,13 @@ class Run {
         options_(options),
         clock_(options.wall_clock),
         tracking_(motion.segment_count()) {}
-  Run(const RobotParams& params, const Vec3& ready_m, const std::vector<SimTarget>& targets, const SimOptions& options)
+  Run(const RobotParams& params, const Vec3& ready_m, TargetSource& source, const SimOptions& options)
       : params_(params),
         ready_(ready_m),
         options_(options),
         clock_(options.wall_clock),
         tracking_(kTargetPlanPieces),
-        replay_(std::make_unique<TargetReplay>(targets, params.control_period_s)) {}
+        source_(&source) {}
 
   /// Builds and starts everything; a rejected motion never enables the drives.
   Result<void> build() {
@@ -345,7 +334,10 @@ class Run {
     ROBOTENIS_ASSIGN_OR_RETURN(robot_, SimulatedRobot::make(params_, options_.plant, start, options_.bus));
     stack_ = std::make_unique<ControllerStack>();
     ROBOTENIS_TRY(stack_->assemble(params_, options_.controller, robot_->port(), clock_));
-    if (motion_ == nullptr) return stack_->start_targets(ready_);
+    if (motion_ == nullptr) {
+      ROBOTENIS_TRY(source_->attach(*stack_));
+      return stack_->start_targets(ready_);
+    }
     ROBOTENIS_TRY(stack_->load_motion(*motion_));
     return stack_->start();
   }
@@ -355,6 +347,11 @@ class Run {
 
  private:
   void observe(std::uint64_t tick, SimSummary& summary, std::vector<LogRow>* log);
+  TickView view(std::uint64_t tick) const {
+    const bool ready = ready_seen_ && tick >= origin_tick_;
+    const double t = ready ? static_cast<double>(tick - origin_tick_) * params_.control_period_s : 0.0;
+    return TickView{tick, static_cast<double>(tick) * params_.control_period_s, ready, t, robot_->plant().truth()};
+  }
   void note_instants(std::uint64_t tick, const ControllerTelemetry& tm, const PlantTruth& truth,
                      const SimSummary& summary);
 
@@ -366,7 +363,10 @@ class Run {
   Tracking tracking_;
   std::unique_ptr<SimulatedRobot> robot_;
   std::unique_ptr<ControllerStack> stack_;
-  std::unique_ptr<TargetReplay> replay_;
+  TargetSource* source_ = nullptr;
+  // The target mode's motion clock: it starts at the tick after the one whose telemetry first shows the mode flying.
+  bool ready_seen_ = false;
+  std::uint64_t origin_tick_ = 0;
   bool finishing_ = false;
   StopTracker stop_;
   RunInstants instants_{};
@@ -380,7 +380,7 @@ void Run::fly(SimSummary& summary, std::vector<LogRow>* log) {
   const double period = params_.control_period_s;
   // The target mode: the stream's last time, plus the time to get ready.
   constexpr double kReadyAllowance_s = 2.0;
-  const double length_s = motion_ != nullptr ? motion_->duration_s() : replay_->horizon_s() + kReadyAllowance_s;
+  const double length_s = motion_ != nullptr ? motion_->duration_s() : source_->horizon_s() + kReadyAllowance_s;
   const auto max_ticks = static_cast<std::uint64_t>(
       std::ceil((length_s + options_.controller.settle_s + options_.timeout_margin_s) / period));
   const std::uint64_t period_ns = stack_->period_ns();
@@ -413,9 +413,9 @@ void Run::fly(SimSummary& summary, std::vector<LogRow>* log) {
       stop_.injected(tick);
     }
     if (operator_stop && tick == stop_tick) stack_->controller().request_stop(StopReason::kOperatorStop);
-    if (replay_ != nullptr) {
-      replay_->feed(tick, stack_->controller().target_inbox());
-      if (!finishing_ && replay_->over(tick)) {
+    if (source_ != nullptr) {
+      source_->before_tick(view(tick), stack_->controller());
+      if (!finishing_ && source_->over()) {
         stack_->controller().finish_targets();
         finishing_ = true;
       }
@@ -458,9 +458,12 @@ void Run::observe(std::uint64_t tick, SimSummary& summary, std::vector<LogRow>* 
   note_instants(tick, tm, truth, summary);
   stop_.observe(tick, params_.control_period_s, params_.limits, tm, truth, robot_->all_disabled());
   LogRow row = log_row(tick, params_.control_period_s, flying, tm, truth);
-  if (replay_ != nullptr) {
-    replay_->note(tick, tm);
-    replay_->drain(controller.target_events(), truth, &row);
+  if (source_ != nullptr) {
+    if (!ready_seen_ && tm.mode == SequencerMode::kMotion) {
+      ready_seen_ = true;
+      origin_tick_ = tick + 1;
+    }
+    source_->after_tick(view(tick), tm, controller, &row);
   }
   if (log != nullptr) log->push_back(row);  // reserved: no allocation
 }
@@ -519,8 +522,8 @@ void Run::report(SimSummary& summary) {
     if (tm.stop_arm != 0) summary.stop_reason += " (arm " + std::to_string(tm.stop_arm) + ")";
   }
   summary.instants = instants_;
-  if (replay_ != nullptr) {
-    replay_->report(summary);
+  if (source_ != nullptr) {
+    source_->report(summary);
     summary.motion_duration_s = tm.motion_time_s;
     for (std::size_t i = 0; i < scheduler.task_count(); ++i) {
       if (std::string(scheduler.task_name(i)) == "targets") {
@@ -551,19 +554,28 @@ Result<void> run_simulation(const RobotParams& params, const MotionPath& motion,
   return {};
 }
 
-Result<void> run_target_simulation(const RobotParams& params, const Vec3& ready_m,
-                                   const std::vector<SimTarget>& targets, const SimOptions& options,
-                                   SimSummary& summary, std::vector<LogRow>* log) {
+Result<void> run_target_simulation(const RobotParams& params, const Vec3& ready_m, TargetSource& source,
+                                   const SimOptions& options, SimSummary& summary, std::vector<LogRow>* log) {
   summary = SimSummary{};
   summary.control = to_string(options.controller.gains.form);
   summary.model = to_string(options.controller.model);
   summary.period_s = params.control_period_s;
-  if (targets.empty()) return make_error(Status::kInvalidArgument, "the target stream is empty");
-  auto run = std::make_unique<Run>(params, ready_m, targets, options);
+  auto run = std::make_unique<Run>(params, ready_m, source, options);
   ROBOTENIS_TRY(run->build());
   run->fly(summary, log);
   run->report(summary);
   return {};
+}
+
+Result<void> run_target_simulation(const RobotParams& params, const Vec3& ready_m,
+                                   const std::vector<SimTarget>& targets, const SimOptions& options,
+                                   SimSummary& summary, std::vector<LogRow>* log) {
+  if (targets.empty()) {
+    summary = SimSummary{};
+    return make_error(Status::kInvalidArgument, "the target stream is empty");
+  }
+  TargetReplay replay(targets, params.control_period_s);
+  return run_target_simulation(params, ready_m, replay, options, summary, log);
 }
 
 bool replaceable_file(const std::string& path) {

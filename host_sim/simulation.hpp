@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "controller/controller.hpp"
+#include "system/controller_stack.hpp"
 #include "host_sim/drive_side.hpp"
 #include "host_sim/plant.hpp"
 #include "planning/target.hpp"
@@ -179,6 +180,40 @@ struct SimSummary {
   double replan_us_max = 0.0;  // the targets task's longest tick (the planning and validation of one target)
 };
 
+/// What a tick of a target-mode run looks like to its source.
+struct TickView {
+  std::uint64_t tick = 0;
+  double sim_time_s = 0.0;     // the simulation's time (tick x period)
+  bool ready = false;          // the motion clock runs: the robot was made ready and takes targets
+  double motion_time_s = 0.0;  // this tick's time on the motion clock (0 until ready)
+  const PlantTruth& truth;     // the simulated robot at the tick's start
+};
+
+/// What feeds a target-mode run: the replay of a stream (run_target_simulation's
+/// list), or a world that decides targets as it goes (the game's ball, cameras
+/// and the firmware's player). Called around every tick, in lock step.
+class TargetSource {
+ public:
+  virtual ~TargetSource() = default;
+  /// Once, with the stack assembled and not yet started: e.g. to add tasks to its scheduler.
+  virtual Result<void> attach(ControllerStack& stack) {
+    (void)stack;
+    return {};
+  }
+  /// Before the controller's tick: feed its inboxes.
+  virtual void before_tick(const TickView& view, Controller& controller) = 0;
+  /// After the tick (the plant not yet advanced), with the tick's telemetry: read its
+  /// decisions (the controller's target events must be drained here); `row` is the tick's log row.
+  virtual void after_tick(const TickView& view, const ControllerTelemetry& tm, Controller& controller,
+                          LogRow* row) = 0;
+  /// True once the run may end: the controller then takes no more targets and comes to rest.
+  virtual bool over() const = 0;
+  /// The motion time the run needs at most [s] (the run gives up later than that).
+  virtual double horizon_s() const = 0;
+  /// At the end: its part of the summary.
+  virtual void report(SimSummary& summary) { (void)summary; }
+};
+
 /// Flies `motion` (validated first: a rejected motion never enables the drives)
 /// and fills `summary`, and `log` if asked for.
 /// @retval the validation or configuration error; kOk otherwise (check summary.completed)
@@ -197,6 +232,12 @@ Result<void> run_target_simulation(const RobotParams& params, const Vec3& ready_
 /// True if `path` is a regular file or does not exist: an output that may be
 /// replaced by renaming a temporary file over it (never a symbolic link, a
 /// device or a pipe, which are written directly).
+/// The target mode fed by `source`: the robot made ready at `ready_m`, then
+/// `source` around every tick until it says the run is over.
+/// @retval the configuration error, the ready point's, or the source's attach()
+Result<void> run_target_simulation(const RobotParams& params, const Vec3& ready_m, TargetSource& source,
+                                   const SimOptions& options, SimSummary& summary, std::vector<LogRow>* log);
+
 bool replaceable_file(const std::string& path);
 
 /// Writes the log as CSV (one header line, one row a tick); the error names the file.
