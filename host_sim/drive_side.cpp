@@ -34,8 +34,8 @@ const FaultKindInfo* fault_kinds(std::size_t& count) {
       {K::kReorderedFrames, "reordered-frames", false, nullptr, "one TPDO1 arrives after the next one"},
       {K::kSyncJitter, "sync-jitter", true, nullptr, "12 of 40 SYNCs, irregularly, half a period late"},
       {K::kTickOverrun, "tick-overrun", true, nullptr, "the controller's tick arrives 5 periods late"},
-      {K::kTargetStreamStop, "target-stream-stop", true,
-       "the controller takes no run-time targets yet: every motion is loaded whole before the start", ""},
+      {K::kTargetStreamStop, "target-stream-stop", true, nullptr,
+       "the target mode's stream stops (no target sent any more) while the robot flies to a target"},
   };
   count = sizeof kKinds / sizeof kKinds[0];
   return kKinds;

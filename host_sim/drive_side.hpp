@@ -56,7 +56,7 @@ struct BusFault {
     kReorderedFrames,   // one TPDO1 of the drive is held back behind the next one
     kSyncJitter,        // SYNCs late by half a period, irregularly, over kJitterWindow cycles (bus-wide)
     kTickOverrun,       // the controller's tick arrives kOverrunPeriods periods late (bus-wide)
-    kTargetStreamStop,  // not applicable: the controller takes no run-time targets yet
+    kTargetStreamStop,  // the target mode only: no target of the stream is sent from `at_s` (motion clock) on
   };
   Kind kind = Kind::kNone;
   int axis = 1;       // 1..3

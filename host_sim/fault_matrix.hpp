@@ -9,6 +9,10 @@
 //   peak-torque  the tick of the largest drive torque of the motion
 //   during-stop  an operator stop at the tick of peak speed, the fault
 //                kDuringStopDelayTicks later, while the robot decelerates
+// The target-stream-stop kind concerns the target mode: its cells fly a
+// stream of four targets from the ready point (over CAN) that stops at one of
+// stream_phases() (before the first target, while the robot flies to one, on
+// its way back); a continue must end at rest at the ready point.
 // Besides the cells, the matrix has one row "operator-stop" (no fault, an
 // operator stop at peak speed: the stopping distance from the motion's peak
 // speed) and one row per kind that is not applicable, with its reason.
@@ -42,7 +46,8 @@ inline constexpr std::uint64_t kDuringStopDelayTicks = 20;
 struct MatrixCell {
   std::string fault;  // the --fault name, or "operator-stop"
   int drive = 0;      // 1..3, 0 for the whole bus
-  std::string phase;  // bring-up, approach, peak-speed, peak-torque, during-stop ("-" if not applicable)
+  std::string phase;  // bring-up, approach, peak-speed, peak-torque, during-stop; a StreamPhase's name for
+                      // target-stream-stop; "-" if not applicable
   std::uint64_t injection_tick = 0;
   std::string not_applicable;  // why the kind cannot be injected (outcome "not_applicable")
   StopReport stop{};
@@ -58,6 +63,13 @@ struct FaultMatrix {
   double nominal_peak_speed_mps = 0.0;
   std::vector<MatrixCell> cells;
 };
+
+/// A phase of the target-stream-stop cells: the stream sends nothing from stop_s (motion clock) on.
+struct StreamPhase {
+  const char* name;
+  double stop_s;
+};
+const StreamPhase* stream_phases(std::size_t& count);
 
 /// Runs the matrix for `motion` with the options `base` (its bus and fault
 /// are replaced: every run is over CAN). `progress`, if set, is called after

@@ -6,6 +6,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <memory>
 
 #include "host_sim/fault_matrix.hpp"
@@ -196,8 +197,9 @@ LogRow log_row(std::uint64_t tick, double period, bool flying, const ControllerT
 /// the two ticks around it, cubic Hermite in position and velocity).
 class TargetReplay final : public TargetSource {
  public:
-  TargetReplay(const std::vector<SimTarget>& targets, double period)
-      : targets_(targets), outcomes_(targets.size()), period_(period) {
+  /// No target is sent from `stop_s` on (the motion clock): a stream that stops.
+  TargetReplay(const std::vector<SimTarget>& targets, double period, double stop_s)
+      : targets_(targets), outcomes_(targets.size()), period_(period), stop_s_(stop_s) {
     for (TargetOutcome& o : outcomes_) o.status = "pending";
   }
 
@@ -206,7 +208,10 @@ class TargetReplay final : public TargetSource {
     now_s_ = view.motion_time_s;
     if (!view.ready) return;
     while (next_ < targets_.size() && targets_[next_].t_send_s <= now_s_ + kTimeEpsilon_s) {
-      if (!controller.target_inbox().push(targets_[next_].request)) {
+      if (targets_[next_].t_send_s >= stop_s_) {
+        outcomes_[next_].status = "unsent";  // the stream stopped before it
+        outcomes_[next_].reason = "the stream stopped";
+      } else if (!controller.target_inbox().push(targets_[next_].request)) {
         decide(next_, "rejected", to_string(TargetRejection::kQueueFull), now_s_);
       }
       ++next_;
@@ -303,6 +308,7 @@ class TargetReplay final : public TargetSource {
   const std::vector<SimTarget>& targets_;
   std::vector<TargetOutcome> outcomes_;
   double period_;
+  double stop_s_;
   double now_s_ = 0.0;
   std::size_t next_ = 0;
   double last_s_ = 0.0;
@@ -533,6 +539,8 @@ void Run::report(SimSummary& summary) {
   }
   summary.stop = stop_.report(params_.control_period_s, summary.completed, summary.drives_disabled_at_end);
   summary.stop.drive_states = robot_->drive_states();
+  const Vec3& p_end = robot_->plant().truth().p_m;
+  summary.stop.final_p_m = {p_end.x(), p_end.y(), p_end.z()};
   summary.stop.reason = uncontrolled_reason(options_.fault.kind, summary.stop);
 }
 
@@ -574,7 +582,9 @@ Result<void> run_target_simulation(const RobotParams& params, const Vec3& ready_
     summary = SimSummary{};
     return make_error(Status::kInvalidArgument, "the target stream is empty");
   }
-  TargetReplay replay(targets, params.control_period_s);
+  const bool stream_stops = options.fault.kind == BusFault::Kind::kTargetStreamStop;
+  TargetReplay replay(targets, params.control_period_s,
+                      stream_stops ? options.fault.at_s : std::numeric_limits<double>::infinity());
   return run_target_simulation(params, ready_m, replay, options, summary, log);
 }
 

@@ -16,11 +16,11 @@
 #include <vector>
 
 #include "controller/controller.hpp"
-#include "system/controller_stack.hpp"
 #include "host_sim/drive_side.hpp"
 #include "host_sim/plant.hpp"
 #include "planning/target.hpp"
 #include "scheduler/clock.hpp"
+#include "system/controller_stack.hpp"
 
 namespace robotenis::host_sim {
 
@@ -77,7 +77,7 @@ struct SimTarget {
 
 /// What became of a target, measured on the simulated robot (plant truth).
 struct TargetOutcome {
-  std::string status;         // "met", "superseded", "rejected" (or "pending": never decided)
+  std::string status;         // "met", "superseded", "rejected", "unsent" (the stream stopped before it)
   std::string reason;         // the rejection's, "" otherwise
   double decided_at_s = 0.0;  // motion clock of its decision (acceptance or rejection)
   /// met: |p(t_arrive) - p_target| and |v(t_arrive) - v_target| of the platform.
@@ -123,7 +123,8 @@ struct StopReport {
   double workspace_excursion_mm = 0.0;
   double joint_excursion_rad = 0.0;
   bool limit_touched = false;
-  std::string drive_states;  // the drives' states when the run ended, drive 1 first
+  std::string drive_states;           // the drives' states when the run ended, drive 1 first
+  std::array<double, 3> final_p_m{};  // the platform's position when the run ended
 };
 
 /// The platform speed below which the robot counts as standing still. [m/s]
@@ -204,8 +205,7 @@ class TargetSource {
   virtual void before_tick(const TickView& view, Controller& controller) = 0;
   /// After the tick (the plant not yet advanced), with the tick's telemetry: read its
   /// decisions (the controller's target events must be drained here); `row` is the tick's log row.
-  virtual void after_tick(const TickView& view, const ControllerTelemetry& tm, Controller& controller,
-                          LogRow* row) = 0;
+  virtual void after_tick(const TickView& view, const ControllerTelemetry& tm, Controller& controller, LogRow* row) = 0;
   /// True once the run may end: the controller then takes no more targets and comes to rest.
   virtual bool over() const = 0;
   /// The motion time the run needs at most [s] (the run gives up later than that).

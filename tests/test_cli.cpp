@@ -336,7 +336,9 @@ TEST(CliSim, RejectedMotionAndBadOptions) {
 TEST(CliSim, TheNewFaultKindsAndTheMatrixOptionsAreChecked) {
   check_rejected("sim --bus can --fault warp", "--fault: 'warp' is not one of heartbeat, tpdo, emcy, bus-off");
   check_rejected("sim --bus can --fault target-stream-stop",
-                 "'target-stream-stop' is not applicable: the controller takes no run-time targets yet");
+                 "--fault: 'target-stream-stop' concerns the target mode: give the stream with --targets");
+  check_rejected("sim --targets " + std::string(ROBOTENIS_DATA_DIR) + "/targets-example.csv --fault emcy",
+                 "--fault: with --targets only 'target-stream-stop' (the bus faults fly a motion), got 'emcy'");
   check_rejected("sim --fault-matrix --fault emcy", "--fault-matrix injects every fault: no --fault");
   check_rejected("sim --fault-matrix --compare", "--fault-matrix and --compare are separate runs");
   check_rejected("sim --fault-matrix --log " + temp_dir() + "/m.csv", "--fault-matrix writes --json only");

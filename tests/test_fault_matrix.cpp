@@ -48,7 +48,11 @@ const Measured kMeasured = [] {
   static Motion motion;
   if (!motion.build(kWaypoints.data(), static_cast<int>(kWaypoints.size()), kVmax, kAmax).ok()) return r;
   Result<FaultMatrix> m = host_sim::run_fault_matrix(RobotParams{}, motion, host_sim::SimOptions{});
-  if (!m.ok()) return r;
+  if (!m.ok()) {
+    std::printf("the fault matrix failed: %s: %s (%s)\n", to_string(m.error().code), m.error().what,
+                m.error().context.data());
+    return r;
+  }
   r.m = *m;
   r.ok = true;
   return r;
@@ -105,6 +109,15 @@ TEST(FaultMatrix, EveryKindOnEveryDriveAtEveryPhaseIsACell) {
   const host_sim::FaultKindInfo* kinds = host_sim::fault_kinds(n);
   std::size_t expected = 1;  // the operator stop
   for (std::size_t k = 0; k < n; ++k) {
+    if (kinds[k].kind == host_sim::BusFault::Kind::kTargetStreamStop) {
+      std::size_t np = 0;
+      const host_sim::StreamPhase* sp = host_sim::stream_phases(np);
+      for (std::size_t i = 0; i < np; ++i) {
+        CHECK_TEXT(find(kinds[k].name, 0, sp[i].name) != nullptr, sp[i].name);
+        ++expected;
+      }
+      continue;
+    }
     if (kinds[k].not_applicable != nullptr) {
       const MatrixCell* c = find(kinds[k].name, 0, "-");
       CHECK_TEXT(c != nullptr, kinds[k].name);
@@ -124,8 +137,30 @@ TEST(FaultMatrix, EveryKindOnEveryDriveAtEveryPhaseIsACell) {
     }
   }
   LONGS_EQUAL(expected, matrix().cells.size());
-  // 11 kinds per drive, 3 bus-wide, 1 not applicable: 11 x 3 x 5 + 3 x 5 + 1 + the operator stop.
-  LONGS_EQUAL(182, matrix().cells.size());
+  // 11 kinds per drive, 3 bus-wide, the target stream's 3 phases: 11 x 3 x 5 + 3 x 5 + 3 + the operator stop.
+  LONGS_EQUAL(184, matrix().cells.size());
+}
+
+TEST(FaultMatrix, ATargetStreamThatStopsLeavesTheRobotAtRestAtItsReadyPoint) {
+  // The plan in force is flown to its end (through the last target accepted and back), then the robot holds:
+  // no stop, no limit touched, the platform within 1 mm of the ready point (a run ending elsewhere is judged
+  // uncontrolled by the matrix).
+  std::size_t np = 0;
+  const host_sim::StreamPhase* sp = host_sim::stream_phases(np);
+  LONGS_EQUAL(3, np);
+  for (std::size_t i = 0; i < np; ++i) {
+    const MatrixCell* c = find("target-stream-stop", 0, sp[i].name);
+    CHECK_TEXT(c != nullptr, sp[i].name);
+    STRCMP_EQUAL_TEXT("continued", c->outcome.c_str(), sp[i].name);
+    CHECK_TEXT(!c->stop.detected, sp[i].name);
+    CHECK_TEXT(!c->stop.limit_touched, sp[i].name);
+    const double d = std::hypot(c->stop.final_p_m[0], c->stop.final_p_m[1], c->stop.final_p_m[2] - 0.75);
+    CHECK_TEXT(d < 1e-3, sp[i].name);
+    CHECK_TEXT(c->stop_reason.empty(), sp[i].name);
+  }
+  // Before the first target the robot only held; mid-plan it flew to a target at 0.5 m/s and back.
+  CHECK(find("target-stream-stop", 0, "before-first")->peak_torque_Nm <
+        find("target-stream-stop", 0, "mid-plan")->peak_torque_Nm);
 }
 
 TEST(FaultMatrix, ThePhasesAreInstantsOfTheNominalRun) {
@@ -306,9 +341,9 @@ TEST(FaultMatrixProperty, EveryCellEndsInAControlledStopOrAReasonedContinue) {
   check_cells("controlled stop or reasoned continue", [](const MatrixCell& c) -> std::string {
     if (physics_forbids(c)) return "";  // checked below
     if (c.outcome == "controlled_stop") return "";
-    if (c.outcome == "not_applicable") return c.fault == "target-stream-stop" ? "" : "not applicable";
+    if (c.outcome == "not_applicable") return "not applicable";
     if (c.outcome == "continued") {
-      return kTransientKinds.count(c.fault) != 0
+      return kTransientKinds.count(c.fault) != 0 || c.fault == "target-stream-stop"
                  ? ""
                  : "continued (" + std::to_string(c.max_position_error_mm).substr(0, 5) +
                        " mm off the path) after a fault that must stop it";

@@ -115,6 +115,31 @@ TEST(TargetSim, TheExampleStreamMeetsItsBallsAndRefusesWhatItCannotFly) {
   DOUBLES_EQUAL(5.55, s.motion_duration_s, 0.0015);
 }
 
+TEST(TargetSim, AStreamThatStopsLeavesTheRobotToFlyThePlanInForceAndRestAtTheReadyPoint) {
+  // The example stream stops at 2.3 s: ball 3's first estimate (sent at 2.20) is in, its refinement (2.43) and
+  // everything after never come. The robot meets ball 3 as first planned and comes back to rest.
+  auto lines = config::load_targets_file(std::string(ROBOTENIS_SOURCE_DIR) + "/tools/data/targets-example.csv");
+  CHECK(lines.ok());
+  std::vector<host_sim::SimTarget> targets;
+  for (const config::TargetLine& l : *lines) targets.push_back({l.t_send_s, l.request});
+  host_sim::SimOptions o;
+  o.fault.kind = host_sim::BusFault::Kind::kTargetStreamStop;
+  o.fault.at_s = 2.3;
+  host_sim::SimSummary s;
+  CHECK(host_sim::run_target_simulation(RobotParams{}, kReady, targets, o, s, nullptr).ok());
+  CHECK(s.completed);
+  STRCMP_EQUAL("continued", s.stop.outcome.c_str());
+  const char* status[] = {"superseded", "met", "met", "met", "unsent", "unsent", "unsent", "unsent", "unsent"};
+  CHECK_EQUAL(9U, s.targets.size());
+  for (std::size_t i = 0; i < 9; ++i) STRCMP_EQUAL(status[i], s.targets[i].status.c_str());
+  CHECK_EQUAL(3U, s.targets_met);
+  CHECK_EQUAL(0U, s.targets_rejected);
+  CHECK(s.targets[3].arrival_position_error_mm < 0.005);
+  const Vec3 end(s.stop.final_p_m[0], s.stop.final_p_m[1], s.stop.final_p_m[2]);
+  CHECK((end - kReady).norm() < 1e-4);
+  CHECK(!s.stop.limit_touched);
+}
+
 TEST(TargetSim, WithHeavierArmsTheArrivalsStayWithinAQuarterMillimetre) {
   auto lines = config::load_targets_file(std::string(ROBOTENIS_SOURCE_DIR) + "/tools/data/targets-example.csv");
   CHECK(lines.ok());

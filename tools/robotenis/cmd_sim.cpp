@@ -253,6 +253,10 @@ Result<host_sim::BusFault> parse_fault(const SimCliOptions& o, host_sim::SimBus 
   if (bus != host_sim::SimBus::kCan) return make_error(Status::kInvalidArgument, "--fault needs --bus can");
   const Result<host_sim::BusFault::Kind> kind = host_sim::parse_bus_fault(o.fault);
   if (!kind.ok()) return with_context(kind.error(), "--fault");
+  if (*kind == host_sim::BusFault::Kind::kTargetStreamStop) {
+    return make_error(Status::kInvalidArgument,
+                      "--fault: 'target-stream-stop' concerns the target mode: give the stream with --targets");
+  }
   f.kind = *kind;
   ROBOTENIS_ASSIGN_OR_RETURN(const double axis, config::parse_number(o.fault_axis, "--fault-axis"));
   if (axis != 1.0 && axis != 2.0 && axis != 3.0) {
@@ -489,13 +493,22 @@ struct TargetSetup {
 };
 
 Result<TargetSetup> setup_targets(const SimCliOptions& o) {
-  if (!o.motion.file.empty() || o.motion.pass_through || o.motion.time_scale != "off" || o.compare || o.fault_matrix ||
-      !o.fault.empty()) {
+  if (!o.motion.file.empty() || o.motion.pass_through || o.motion.time_scale != "off" || o.compare || o.fault_matrix) {
     return make_error(Status::kInvalidArgument,
-                      "--targets replaces the motion: no --motion, --pass-through, --time-scale, --compare, "
-                      "--fault-matrix or --fault with it");
+                      "--targets replaces the motion: no --motion, --pass-through, --time-scale, --compare or "
+                      "--fault-matrix with it");
   }
   TargetSetup t;
+  if (!o.fault.empty()) {
+    // The one fault of the target mode: the stream stops at --fault-at (motion clock).
+    if (o.fault != "target-stream-stop") {
+      return make_error(Status::kInvalidArgument,
+                        "--fault: with --targets only 'target-stream-stop' (the bus faults fly a motion), got '%s'",
+                        o.fault.c_str());
+    }
+    t.sim.options.fault.kind = host_sim::BusFault::Kind::kTargetStreamStop;
+    ROBOTENIS_ASSIGN_OR_RETURN(t.sim.options.fault.at_s, config::parse_nonnegative(o.fault_at, "--fault-at"));
+  }
   ROBOTENIS_ASSIGN_OR_RETURN(t.sim.params, config::load_robot(o.robot));
   ROBOTENIS_ASSIGN_OR_RETURN(const std::vector<config::TargetLine> lines, config::load_targets_file(o.targets));
   for (const config::TargetLine& l : lines) t.targets.push_back({l.t_send_s, l.request});
