@@ -7,7 +7,7 @@
 #   make bench   build, then the timing benchmarks (writes build/host/bench.json)
 #   make build   the host build only, into build/host/
 #   make asan    the tests again with AddressSanitizer + UBSan, in build/asan/ (all but the VM,
-#                MCU and fault-matrix suites: the matrix is 182 simulated runs, too slow there)
+#                MCU and fault-matrix suites: the matrix is 184 simulated runs, too slow there)
 #   make lint    cppcheck, the layout check (tools/format.sh --check) and clang-tidy
 #                (.clang-tidy) over the host build's sources; all in tools/lint.sh
 #   make format  lay out every C++ file as .clang-format says

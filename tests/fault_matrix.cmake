@@ -11,7 +11,7 @@ target_link_libraries(test_fault_matrix PRIVATE robotenis_test_main robotenis_si
 set_target_properties(test_fault_matrix PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 add_test(NAME test_fault_matrix COMMAND test_fault_matrix -c -sg FaultMatrix)
 add_test(NAME fault_matrix_property COMMAND test_fault_matrix -c -sg FaultMatrixProperty)
-# Label matrix: `make asan` leaves them out (182 simulated runs each, more than
+# Label matrix: `make asan` leaves them out (184 simulated runs each, more than
 # its timeout under AddressSanitizer); the code they drive runs there in
 # test_stop_sim, test_sim_can and test_recovery.
 set_tests_properties(test_fault_matrix fault_matrix_property PROPERTIES TIMEOUT 240 LABELS "sim;matrix")
