@@ -9,6 +9,7 @@ add_library(robotenis_config STATIC
   parse.cpp
   robot_file.cpp
   toml_guard.cpp
+  toml_schema.cpp
   motion_file.cpp
   motion_request.cpp
   drive_setup_file.cpp

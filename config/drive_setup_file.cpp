@@ -5,7 +5,7 @@
 #include <toml++/toml.h>
 
 #include "config/parse.hpp"
-#include "config/toml_guard.hpp"
+#include "config/toml_schema.hpp"
 
 namespace robotenis::config {
 namespace {
@@ -100,14 +100,7 @@ Result<canopen::DriveSetup> read_setup(const toml::table& root) {
 }  // namespace
 
 Result<canopen::DriveSetup> parse_drive_setup_text(const std::string& text, const std::string& name) {
-  ROBOTENIS_TRY(check_toml_bytes(text, name, kMaxDriveSetupFileBytes, kKind));
-  toml::table root;
-  try {
-    root = toml::parse(std::string_view(text), name);
-  } catch (const toml::parse_error& e) {
-    return file_error(Status::kMalformed, kKind, name,
-                      " line " + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
-  }
+  ROBOTENIS_ASSIGN_OR_RETURN(const toml::table root, parse_toml_text(text, kKind, name, kMaxDriveSetupFileBytes));
   Result<canopen::DriveSetup> setup = read_setup(root);
   if (!setup.ok()) return in_file(setup.error(), kKind, name);
   return setup;

@@ -2,80 +2,18 @@
 
 #include <array>
 #include <cmath>
-#include <functional>
-#include <map>
-
-#include <toml++/toml.h>
 
 #include "config/parse.hpp"
-#include "config/toml_guard.hpp"
+#include "config/toml_schema.hpp"
 #include "drivers/can/can_frame.hpp"
 #include "drivers/canopen/codec.hpp"
 
 namespace robotenis::config {
 namespace {
 
-/// Sets one parameter from a TOML value; on a wrong value returns false with `why`.
-using Setter = std::function<bool(const toml::node&, std::string&)>;
-using Schema = std::map<std::string, std::map<std::string, Setter>>;
-
 constexpr double kMaxByte = 255.0;           // what a node id field holds
 constexpr double kMaxUint32 = 4294967295.0;  // what the bitrate field holds
 constexpr double kPercent = 100.0;
-
-bool read_number(const toml::node& n, double& out) {
-  if (auto v = n.value<double>()) {
-    out = *v;
-    return std::isfinite(out);
-  }
-  return false;
-}
-
-Setter number(double& target, double scale = 1.0) {
-  return [&target, scale](const toml::node& n, std::string& why) {
-    double v = 0.0;
-    if (!read_number(n, v)) {
-      why = "expected a finite number";
-      return false;
-    }
-    target = v * scale;
-    return true;
-  };
-}
-
-template <std::size_t N>
-Setter numbers(std::array<double, N>& target, double scale = 1.0) {
-  return [&target, scale](const toml::node& n, std::string& why) {
-    const toml::array* arr = n.as_array();
-    if (arr == nullptr || arr->size() != N) {
-      why = "expected an array of " + std::to_string(N) + " numbers";
-      return false;
-    }
-    for (std::size_t i = 0; i < N; ++i) {
-      double v = 0.0;
-      if (!read_number(*arr->get(i), v)) {
-        why = "element " + std::to_string(i + 1) + " is not a finite number";
-        return false;
-      }
-      target[i] = v * scale;
-    }
-    return true;
-  };
-}
-
-Setter range(double& lo, double& hi, double scale = 1.0) {
-  return [&lo, &hi, scale](const toml::node& n, std::string& why) {
-    std::array<double, 2> v{};
-    if (!numbers(v, scale)(n, why)) return false;
-    if (!(v[0] < v[1])) {
-      why = "expected [min, max] with min < max";
-      return false;
-    }
-    lo = v[0];
-    hi = v[1];
-    return true;
-  };
-}
 
 /// The keys of every section, each writing into `p` (and the CAN numbers, checked after).
 Schema make_schema(RobotParams& p, double& bitrate, std::array<double, kNumArms>& node_ids) {
@@ -106,29 +44,6 @@ Schema make_schema(RobotParams& p, double& bitrate, std::array<double, kNumArms>
       {"control", {{"period_s", number(p.control_period_s)}}},
       {"can", {{"bitrate_bps", number(bitrate)}, {"node_ids", numbers(node_ids)}}},
   };
-}
-
-/// Every key of `root` through the schema; "<section>.<key>: <why>" on the first bad one.
-Result<void> apply_schema(const toml::table& root, const Schema& schema) {
-  for (const auto& [section_name, section_node] : root) {
-    const std::string section(section_name.str());
-    const auto known = schema.find(section);
-    if (known == schema.end()) return make_error(Status::kInvalidArgument, "unknown section [%s]", section.c_str());
-    const toml::table* table = section_node.as_table();
-    if (table == nullptr) return make_error(Status::kInvalidArgument, "'%s' must be a table", section.c_str());
-    for (const auto& [key_name, value] : *table) {
-      const std::string key(key_name.str());
-      const auto setter = known->second.find(key);
-      if (setter == known->second.end()) {
-        return make_error(Status::kInvalidArgument, "unknown key %s.%s", section.c_str(), key.c_str());
-      }
-      std::string why;
-      if (!setter->second(value, why)) {
-        return make_error(Status::kInvalidArgument, "%s.%s: %s", section.c_str(), key.c_str(), why.c_str());
-      }
-    }
-  }
-  return {};
 }
 
 /// The CAN numbers into their integer fields. Their domain (node ids 1..127,
@@ -185,18 +100,7 @@ Result<void> check_bus_capacity(const RobotParams& p) {
 }
 
 Result<RobotParams> parse_robot_text(const std::string& text, const std::string& name) {
-  ROBOTENIS_TRY(check_toml_bytes(text, name, kMaxRobotFileBytes));
-  toml::table root;
-  try {
-    root = toml::parse(std::string_view(text), name);
-  } catch (const toml::parse_error& e) {
-    const std::string description(e.description());
-    if (e.source().begin.line != 0) {
-      return config::file_error(Status::kMalformed, "robot file", name,
-                                " line " + std::to_string(e.source().begin.line) + ": " + description);
-    }
-    return config::file_error(Status::kMalformed, "robot file", name, ": " + description);
-  }
+  ROBOTENIS_ASSIGN_OR_RETURN(const toml::table root, parse_toml_text(text, "robot file", name, kMaxRobotFileBytes));
   Result<RobotParams> p = read_robot(root);
   if (p.ok()) {
     const Result<void> bus = check_bus_capacity(*p);
