@@ -1,5 +1,6 @@
 #include "game/ball.hpp"
 
+#include <Eigen/Geometry>  // cross(), which Eigen/Core only declares
 #include <cmath>
 
 namespace robotenis::game {
