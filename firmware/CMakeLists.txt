@@ -29,6 +29,7 @@ add_library(robotenis_firmware STATIC
   planning/feasibility.cpp
   planning/target.cpp
   planning/target_planner.cpp
+  game/scene.cpp
   game/ball.cpp
   game/camera.cpp
   scheduler/scheduler.cpp

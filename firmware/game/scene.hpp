@@ -14,6 +14,7 @@
 #include <array>
 #include <cmath>
 
+#include "core/status.hpp"
 #include "kinematics/kinematics.hpp"
 
 namespace robotenis::game {
@@ -81,5 +82,10 @@ struct GameScene {
   /// Where returns are aimed: by default the centre of the opponent's half, on the table.
   Vec3 aim_T{0.685, 0.0, 0.0};
 };
+
+/// Every field in its domain: masses, lengths, the focal length and image sizes > 0; restitutions in [0, 1];
+/// frictions >= 0; the paddle's normal of unit length (within 1e-6); everything finite.
+/// @retval kInvalidArgument  the first field out of its domain (the message names it)
+Result<void> validate(const GameScene& scene);
 
 }  // namespace robotenis::game
