@@ -16,6 +16,7 @@ add_executable(robotenis
   robotenis/cmd_kinematics.cpp
   robotenis/cmd_dynamics.cpp
   robotenis/cmd_sim.cpp
+  robotenis/outputs.cpp
   robotenis/cmd_check.cpp
   robotenis/cmd_send_target.cpp)
 target_link_libraries(robotenis PRIVATE robotenis_target_link robotenis_cli robotenis_config robotenis_simulation robotenis_platform

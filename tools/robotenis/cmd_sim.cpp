@@ -22,6 +22,7 @@
 #include "config/targets_file.hpp"
 #include "host_sim/fault_matrix.hpp"
 #include "host_sim/simulation.hpp"
+#include "outputs.hpp"
 #include "platform/linux/monotonic_clock.hpp"
 #include "tools/cli/cli_common.hpp"
 #include "tools/cli/cli_main.hpp"
@@ -29,8 +30,6 @@
 
 namespace robotenis::tools {
 namespace {
-
-using Json = nlohmann::ordered_json;
 
 struct SimCliOptions {
   std::string robot, control = "ffpd-vel", model = "full", log, plots, json, bus = "direct";
@@ -111,12 +110,6 @@ Json summary_json(const host_sim::SimSummary& s) {
   return j;
 }
 
-std::string shell_quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
 /// How the run ended: the outcome, and for a stop what it did (plant truth).
 void print_stop(const host_sim::SimSummary& s) {
   const host_sim::StopReport& r = s.stop;
@@ -167,53 +160,6 @@ void print_summary(const host_sim::SimSummary& s) {
         static_cast<unsigned long long>(s.can.missed_tpdo), static_cast<unsigned long long>(s.can.sdo_transfers));
   }
   print_stop(s);
-}
-
-Result<void> check_plot_dir(const std::string& dir) {
-  if (dir.empty()) return {};
-  if (::mkdir(dir.c_str(), 0755) != 0 && errno != EEXIST) {
-    return make_error(Status::kIoError, "--plots: cannot create '%s': %s", dir.c_str(), std::strerror(errno));
-  }
-  struct stat st {};
-  if (::stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode) || ::access(dir.c_str(), W_OK) != 0) {
-    return make_error(Status::kIoError, "--plots: '%s' is not a writable folder", dir.c_str());
-  }
-  return {};
-}
-
-/// The plotting script: the source tree's, or the installed package's.
-std::string plot_script() {
-  const std::string in_tree = std::string(ROBOTENIS_SOURCE_DIR) + "/tools/plot_run.py";
-  return ::access(in_tree.c_str(), R_OK) == 0 ? in_tree : std::string("/usr/share/robotenis/plot_run.py");
-}
-
-Result<void> run_plotter(const std::vector<std::string>& args) {
-  std::string cmd = "/usr/bin/python3 " + shell_quote(plot_script());
-  for (const std::string& a : args) cmd += " " + shell_quote(a);
-  cmd += " >/dev/null";
-  if (std::system(cmd.c_str()) != 0) return make_error(Status::kIoError, "plotting failed (%s)", cmd.c_str());
-  return {};
-}
-
-/// Writes `j` to `path`: a regular file (or a new one) atomically, through a
-/// temporary file renamed over it, so that a reader never sees half a file;
-/// anything else (a terminal, a pipe, /dev/stdout) directly.
-Result<void> write_json(const std::string& path, const Json& j) {
-  const std::string tmp = host_sim::replaceable_file(path) ? path + ".tmp" : path;
-  {
-    std::ofstream f(tmp);
-    f << j.dump(2) << "\n";
-    f.flush();
-    if (!f) {
-      if (tmp != path) (void)std::remove(tmp.c_str());
-      return make_error(Status::kIoError, "cannot write '%s'", path.c_str());
-    }
-  }
-  if (tmp != path && std::rename(tmp.c_str(), path.c_str()) != 0) {
-    (void)std::remove(tmp.c_str());
-    return make_error(Status::kIoError, "cannot write '%s': %s", path.c_str(), std::strerror(errno));
-  }
-  return {};
 }
 
 /// The files a run writes, from the options: --json, --log, and in --plots the CSV, JSON and figures.
@@ -370,7 +316,7 @@ Result<int> run_compare(const SimCliOptions& o, const SimSetup& setup, const Mot
     if (!w.ok()) return run_time_failure(w.error());
   }
   if (!o.plots.empty()) {
-    const Result<void> p = run_plotter({"--compare", json_path, o.plots});
+    const Result<void> p = run_plotter("plot_run.py", {"--compare", json_path, o.plots});
     if (!p.ok()) return run_time_failure(p.error());
     std::printf("plots: %s/comparison.png\n", o.plots.c_str());
   }
@@ -396,7 +342,7 @@ Result<int> run_single(const SimCliOptions& o, const SimSetup& setup, const Moti
   }
   if (!o.log.empty()) std::printf("log: %s\n", o.log.c_str());
   if (!o.plots.empty()) {
-    const Result<void> p = run_plotter({log_path, o.plots});
+    const Result<void> p = run_plotter("plot_run.py", {log_path, o.plots});
     if (!p.ok()) return run_time_failure(p.error());
     std::printf("plots: %s/position.png, position_error.png, speed.png, torques.png\n", o.plots.c_str());
   }
@@ -598,7 +544,7 @@ Result<int> run_targets(const SimCliOptions& o) {
   }
   if (!o.log.empty()) std::printf("log: %s\n", o.log.c_str());
   if (!o.plots.empty()) {
-    const Result<void> p = run_plotter({"--targets", log_path, o.targets, json_path, o.plots});
+    const Result<void> p = run_plotter("plot_run.py", {"--targets", log_path, o.targets, json_path, o.plots});
     if (!p.ok()) return run_time_failure(p.error());
     std::printf("plots: %s/targets.png, targets_error.png\n", o.plots.c_str());
   }
