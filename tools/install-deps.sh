@@ -16,6 +16,7 @@ PACKAGES=(
   libcli11-dev                            # the robotenis command line
   nlohmann-json3-dev                      # the programs' JSON output
   python3-matplotlib python3-numpy        # plots (tools/plot_run.py)
+  python3-pil                             # the animation of a game (tools/plot_play.py --animate)
   qemu-system-x86 busybox-static cpio     # the SocketCAN test in a small VM
   can-utils iproute2                      # candump/cansend, ip link for vcan
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib  # the Cortex-M7 image (make mcu)
