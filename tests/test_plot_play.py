@@ -246,11 +246,14 @@ class PlotPlay(unittest.TestCase):
         self.assertEqual(r.returncode, 2, r.stderr)
         self.assertIn("bad.csv:1235: column 't': is empty", r.stderr)
 
-    def test_short_row_and_unknown_event(self):
+    def test_short_row_empty_row_unknown_event(self):
         lines = self.log_lines()
         r = self.bad_input(lines[:10] + [lines[10].rsplit(",", 2)[0]] + lines[11:])
         self.assertEqual(r.returncode, 2, r.stderr)
         self.assertIn("bad.csv:11: 16 fields, the header has 18", r.stderr)
+        r = self.bad_input(lines[:30] + [""] + lines[30:])
+        self.assertEqual(r.returncode, 2, r.stderr)
+        self.assertIn("bad.csv:31: an empty row", r.stderr)
         lines[20] = lines[20].rsplit(",", 1)[0] + ",smash"
         r = self.bad_input(lines)
         self.assertEqual(r.returncode, 2, r.stderr)

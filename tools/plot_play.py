@@ -70,8 +70,9 @@ def fail(msg):
 # ---------------------------------------------------------------- input
 
 
-def _first_bad(path, name, strs, allow_empty):
-    """Exits naming the first value of column `name` that is not a finite number."""
+def _first_bad(path, name, strs, allow_empty, first_line):
+    """Exits naming the first value of column `name` that is not a finite number; strs[0] is on
+    line first_line of the file."""
     for i, s in enumerate(strs):
         if s.strip() == "" and allow_empty:
             continue
@@ -81,48 +82,75 @@ def _first_bad(path, name, strs, allow_empty):
             v = None
         if v is None or (not math.isfinite(v) and not (allow_empty and math.isnan(v))):
             what = "is empty" if s.strip() == "" else f"'{s}' is not a number"
-            fail(f"{path}:{i + 2}: column '{name}': {what}")
+            fail(f"{path}:{first_line + i}: column '{name}': {what}")
     fail(f"{path}: column '{name}' does not hold numbers")
 
 
-def load_log(path):
-    """The log as a dict: a float array per number column (est_* NaN where empty), 'serve' as
-    int, 'event' as an array of str. Exits 2 naming the file, line and column of bad input."""
-    try:
-        with open(path, newline="") as f:
-            lines = f.read().splitlines()
-    except (OSError, UnicodeDecodeError) as e:
-        fail(f"cannot read log '{path}': {e}")
-    while lines and not lines[-1].strip():
-        lines.pop()
-    if not lines:
-        fail(f"'{path}' is empty (not a robotenis play log)")
-    header = [h.strip() for h in lines[0].split(",")]
-    missing = [c for c in COLUMNS if c not in header]
-    if missing:
-        fail(f"'{path}' is not a robotenis play log: no column {', '.join(repr(c) for c in missing)}")
-    body = lines[1:]
-    if not body:
-        fail(f"'{path}' holds no rows after its header")
+CHUNK_ROWS = 20000  # rows parsed at a time: the memory of a long log stays that of its arrays
+
+
+def _parse_rows(path, header, lines, first_line, parts):
+    """Appends the columns of `lines` (rows of the log from line first_line on) to `parts`."""
     n = len(header)
-    for i, ln in enumerate(body):
+    for i, ln in enumerate(lines):
         if ln.count(",") != n - 1:
-            fail(f"{path}:{i + 2}: {ln.count(',') + 1} fields, the header has {n}")
-    flat = ",".join(body).split(",")  # the fields row by row; a column is every n-th
-    cols = [flat[i::n] for i in range(n)]
-    d = {}
+            fail(f"{path}:{first_line + i}: {ln.count(',') + 1} fields, the header has {n}")
+    flat = ",".join(lines).split(",")  # the fields row by row; a column is every n-th
     for name in NUMBER_COLUMNS:
-        strs = cols[header.index(name)]
+        strs = flat[header.index(name)::n]
         optional = name in OPTIONAL_NUMBER_COLUMNS
         try:
             v = np.array([float(x) if x.strip() else math.nan for x in strs] if optional else
                          [float(x) for x in strs], dtype=np.float64)
         except ValueError:
-            _first_bad(path, name, strs, optional)
+            _first_bad(path, name, strs, optional, first_line)
         bad = np.isinf(v) if optional else ~np.isfinite(v)
         if bad.any():
-            _first_bad(path, name, strs, optional)
-        d[name] = v
+            _first_bad(path, name, strs, optional, first_line)
+        parts[name].append(v)
+    ev = [s.strip() for s in flat[header.index("event")::n]]
+    for i, s in enumerate(ev):
+        if s not in EVENTS:
+            fail(f"{path}:{first_line + i}: column 'event': unknown event '{s}' "
+                 f"(one of {', '.join(sorted(e for e in EVENTS if e))} or empty)")
+    parts["event"].append(np.array(ev, dtype="<U13"))
+
+
+def load_log(path):
+    """The log as a dict: a float array per number column (est_* NaN where empty), 'serve' as
+    int, 'event' as an array of str. Exits 2 naming the file, line and column of bad input."""
+    parts = {name: [] for name in COLUMNS}
+    try:
+        with open(path, newline="") as f:
+            first = f.readline()
+            if not first.strip():
+                fail(f"'{path}' is empty (not a robotenis play log)")
+            header = [h.strip() for h in first.rstrip("\r\n").split(",")]
+            missing = [c for c in COLUMNS if c not in header]
+            if missing:
+                fail(f"'{path}' is not a robotenis play log: no column {', '.join(repr(c) for c in missing)}")
+            chunk, chunk_line, line_no, blank_at = [], 2, 1, None
+            for ln in f:
+                line_no += 1
+                ln = ln.rstrip("\r\n")
+                if not ln.strip():
+                    blank_at = blank_at or line_no  # an error unless only blank lines follow
+                    continue
+                if blank_at:
+                    fail(f"{path}:{blank_at}: an empty row")
+                if not chunk:
+                    chunk_line = line_no
+                chunk.append(ln)
+                if len(chunk) == CHUNK_ROWS:
+                    _parse_rows(path, header, chunk, chunk_line, parts)
+                    chunk = []
+            if chunk:
+                _parse_rows(path, header, chunk, chunk_line, parts)
+    except (OSError, UnicodeDecodeError) as e:
+        fail(f"cannot read log '{path}': {e}")
+    if not parts["t"]:
+        fail(f"'{path}' holds no rows after its header")
+    d = {name: np.concatenate(parts[name]) for name in COLUMNS}
     serve = d["serve"]
     frac = np.nonzero(serve != np.round(serve))[0]
     if frac.size:
@@ -131,12 +159,6 @@ def load_log(path):
     back = np.nonzero(np.diff(d["t"]) < 0)[0]
     if back.size:
         fail(f"{path}:{back[0] + 3}: column 't': the time goes back ({d['t'][back[0] + 1]} after {d['t'][back[0]]})")
-    ev = np.array([s.strip() for s in cols[header.index("event")]])
-    unknown = [i for i, s in enumerate(ev) if s not in EVENTS]
-    if unknown:
-        fail(f"{path}:{unknown[0] + 2}: column 'event': unknown event '{ev[unknown[0]]}' "
-             f"(one of {', '.join(sorted(e for e in EVENTS if e))} or empty)")
-    d["event"] = ev
     return d
 
 
