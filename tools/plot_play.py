@@ -372,7 +372,7 @@ def plot_serve(d, s, k, a, b, path):
     ax3.set_zlim(lo[2], hi[2])
     ax3.set_box_aspect(span, zoom=1.2)
     ax3.view_init(elev=24, azim=-58)
-    ax3.set(xlabel="X [m]", ylabel="Y [m]", zlabel="Z [m]")
+    ax3.set(xlabel="X [m]", ylabel="Y [m]")  # no Z label: it would fall on the top view (the side view has Z)
     ax3.legend(loc="upper left", fontsize=8, framealpha=0.8)
 
     axt.set_xlim(lo[0], hi[0])
