@@ -16,3 +16,9 @@ add_subdirectory(canopen)
 add_library(robotenis_simulation STATIC drive_side.cpp simulation.cpp fault_matrix.cpp)
 target_link_libraries(robotenis_simulation PUBLIC robotenis_host_sim robotenis_sim_canopen robotenis_canopen robotenis_system
                       PRIVATE robotenis_warnings)
+
+# The simulated world of the table-tennis game: the serve launcher, the ball
+# with its table, net and paddle contacts and the game's events, the cameras.
+add_library(robotenis_world STATIC world/serve.cpp world/ball_world.cpp world/cameras.cpp)
+target_include_directories(robotenis_world PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(robotenis_world PUBLIC robotenis_firmware PRIVATE robotenis_warnings)
