@@ -524,6 +524,33 @@ TEST(Cameras, SteppedWithTheWorld) {
   DOUBLES_EQUAL(px->v, out[10].px[0].v, 1e-6);
 }
 
+// The firmware's pinhole projection against the closed form: a point on the
+// optical axis at the image centre; one offset along the image's right and down
+// axes at f x / z and f y / z from it; the point a camera looks at from SPEC 10
+// seen by both cameras.
+TEST(Cameras, ProjectionClosedForm) {
+  const GameScene scene;
+  auto cam = robotenis::game::Camera::make(scene.cameras[0]);
+  CHECK_TRUE(cam.ok());
+  const Vec3 c = cam->centre();
+  const Vec3 fwd = (scene.cameras[0].look_at_T - c).normalized();
+  const Vec3 right = fwd.cross(Vec3::UnitZ()).normalized();
+  const Vec3 down = fwd.cross(right);
+  DOUBLES_EQUAL(-1.0, down.dot(Vec3::UnitZ()) / std::sqrt(1.0 - fwd.z() * fwd.z()), 1e-12);  // up is +Z
+  auto on_axis = cam->project(c + 2.0 * fwd);
+  DOUBLES_EQUAL(640.0, on_axis->u, 1e-9);
+  DOUBLES_EQUAL(512.0, on_axis->v, 1e-9);
+  auto off = cam->project(c + 2.0 * fwd + 0.1 * right - 0.05 * down);
+  DOUBLES_EQUAL(640.0 + 1200.0 * 0.1 / 2.0, off->u, 1e-9);
+  DOUBLES_EQUAL(512.0 - 1200.0 * 0.05 / 2.0, off->v, 1e-9);
+  // Camera 1 at Y = +1 (the robot's left): a point further left appears further left in its image.
+  auto left = cam->project(Vec3(-1.0, 0.3, 0.3));
+  auto mid = cam->project(Vec3(-1.0, 0.0, 0.3));
+  CHECK_TRUE(left->u < mid->u);
+  auto behind = cam->project(c - fwd);
+  CHECK_TRUE(behind.status() == Status::kOutsideWorkspace);
+}
+
 TEST_GROUP(Reach){};
 
 // The box of paddle centres in T, and a serve at the centre of the distribution
@@ -612,4 +639,77 @@ TEST(Outcome, HitIntoTheNet) {
   CHECK_TRUE(has(w, WorldEvent::kNet));
   CHECK_FALSE(has(w, WorldEvent::kMiss));
   DOUBLES_EQUAL(0.0, w.ball().p.x(), 0.0);
+}
+
+// A hit too hard passes the opponent's end line without landing: out (decided at X = 1.37).
+TEST(Outcome, HitTooLongIsOut) {
+  GameScene scene;
+  BallWorld w = make_world(scene);
+  BallState s;
+  s.p = Vec3(-1.3, 0.0, 0.3);
+  s.v = Vec3(-4.0, 0.0, 0.0);
+  w.serve(s, 0.0);
+  const Vec3 c(-1.45, 0.0, 0.27);
+  const Vec3 vp(1.5, 0.0, 1.0);
+  ServeOutcome at_end = ServeOutcome::kInPlay;
+  for (int i = 1; i <= 2000 && w.alive(); ++i) {
+    CHECK_TRUE(w.step(1e-3 * i, c + 1e-3 * (i - 1) * vp, vp).ok());
+    if (w.ball().p.x() > 1.37 && at_end == ServeOutcome::kInPlay) at_end = w.outcome();
+  }
+  CHECK_TRUE(w.was_hit());
+  CHECK_TRUE(at_end == ServeOutcome::kOut);
+  CHECK_TRUE(w.outcome() == ServeOutcome::kOut);
+  CHECK_FALSE(has(w, WorldEvent::kLandOpponent) || has(w, WorldEvent::kLandOwn) || has(w, WorldEvent::kMiss));
+  CHECK_FALSE(w.alive());
+}
+
+// A hit driven down onto the robot's own half: land_own.
+TEST(Outcome, HitDownIsLandOwn) {
+  GameScene scene;
+  BallWorld w = make_world(scene);
+  BallState s;
+  s.p = Vec3(-1.0, 0.0, 0.15);
+  s.v = Vec3(-4.0, 0.0, 0.0);
+  w.serve(s, 0.0);
+  const Vec3 c(-1.15, 0.0, 0.24);  // level with the ball when they meet, 32 ms later
+  const Vec3 vp(1.0, 0.0, -3.0);
+  for (int i = 1; i <= 2000 && w.alive(); ++i) CHECK_TRUE(w.step(1e-3 * i, c + 1e-3 * (i - 1) * vp, vp).ok());
+  CHECK_TRUE(w.was_hit());
+  CHECK_TRUE(w.outcome() == ServeOutcome::kLandOwn);
+  CHECK_TRUE(has(w, WorldEvent::kLandOwn));
+}
+
+// A second bounce before any hit loses the serve: miss at that bounce.
+TEST(Outcome, SecondBounceIsAMiss) {
+  GameScene scene;
+  BallWorld w = make_world(scene);
+  BallState s;
+  s.p = Vec3(-0.3, 0.0, 0.2);
+  s.v = Vec3(-1.0, 0.0, 0.0);
+  w.serve(s, 0.0);
+  fly_world(w, 0.8);
+  const auto& ev = w.events();
+  CHECK_TRUE(ev.size() >= 4);
+  CHECK_TRUE(ev[1].kind == WorldEvent::kBounce && ev[2].kind == WorldEvent::kBounce && ev[3].kind == WorldEvent::kMiss);
+  DOUBLES_EQUAL(ev[2].t_s, ev[3].t_s, 0.0);
+  CHECK_TRUE(w.outcome() == ServeOutcome::kMiss);
+}
+
+// A ball leaving the scene's bounds is dead: a miss there, the ball stopped.
+TEST(Outcome, LeavingTheScene) {
+  GameScene scene;
+  BallWorld w = make_world(scene);
+  BallState s;
+  s.p = Vec3(-1.5, 0.0, 1.0);
+  s.v = Vec3(0.0, 12.0, 5.0);
+  w.serve(s, 0.0);
+  fly_world(w, 0.5);
+  CHECK_FALSE(w.alive());
+  CHECK_TRUE(w.outcome() == ServeOutcome::kMiss);
+  DOUBLES_EQUAL(3.0, w.events().back().p_T.y(), 1e-6);
+  DOUBLES_EQUAL(0.0, w.ball().v.norm(), 0.0);
+  // Time goes on for a dead ball.
+  CHECK_TRUE(w.step(0.6, kFarPaddle, Vec3::Zero()).ok());
+  DOUBLES_EQUAL(0.6, w.t(), 0.0);
+  CHECK_TRUE(w.step(0.5, kFarPaddle, Vec3::Zero()).status() == Status::kInvalidArgument);
 }

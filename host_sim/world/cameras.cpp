@@ -81,7 +81,7 @@ Result<int> step_with_cameras(BallWorld& world, CameraSim& cams, double t_end, c
       ROBOTENIS_ASSIGN_OR_RETURN(const int n, world.step(te, c, paddle_velocity_T));
       events += n;
     }
-    cams.expose(world.served(), world.ball().p);
+    cams.expose(world.alive(), world.ball().p);
   }
   ROBOTENIS_ASSIGN_OR_RETURN(
       const int n, world.step(t_end, paddle_centre_T + (world.t() - t0) * paddle_velocity_T, paddle_velocity_T));

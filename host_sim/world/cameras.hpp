@@ -70,7 +70,8 @@ class CameraSim {
 
 /// Steps `world` to `t_end` (the paddle as in BallWorld::step: its centre at
 /// world.t() moving at `paddle_velocity_T`), exposing `cams` at every frame time
-/// on the way with the ball's true state then (present while the ball is served).
+/// on the way with the ball's true state then (present while it is alive: a dead
+/// ball, at rest at the net, on the floor or gone, is not seen).
 /// Returns the number of world events added.
 /// @retval kInvalidArgument  as BallWorld::step
 Result<int> step_with_cameras(BallWorld& world, CameraSim& cams, double t_end, const Vec3& paddle_centre_T,
