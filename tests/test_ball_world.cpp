@@ -326,6 +326,15 @@ TEST(Launcher, ValidationNamesTheField) {
   p = ServeParams{};
   p.max_draws = 0;
   CHECK_FALSE(Launcher::make(GameScene{}, p, 1).ok());
+  // The scene is checked too, by every part of the world.
+  GameScene bad;
+  bad.ball.mass_kg = -1.0;
+  CHECK_TRUE(Launcher::make(bad, ServeParams{}, 1).status() == Status::kInvalidArgument);
+  CHECK_TRUE(BallWorld::make(bad).status() == Status::kInvalidArgument);
+  CHECK_TRUE(CameraSim::make(bad, CameraSimParams{}, 1).status() == Status::kInvalidArgument);
+  BallWorldParams wp;
+  wp.step_s = 0.0;
+  STRCMP_CONTAINS("world.step_s", BallWorld::make(GameScene{}, wp).error().what);
 }
 
 // Every drawn serve reaches its bounce point (to < 1 mm) at its drawn time in

@@ -66,7 +66,12 @@ Result<void> BallWorldParams::validate() const {
 }
 
 Result<BallWorld> BallWorld::make(const game::GameScene& scene, const BallWorldParams& params) {
+  ROBOTENIS_TRY(game::validate(scene));
   ROBOTENIS_TRY(params.validate());
+  if (!(params.scene_half_length_m > 0.5 * scene.table.length_m &&
+        params.scene_half_width_m > 0.5 * scene.table.width_m)) {
+    return make_error(Status::kInvalidArgument, "world: the scene's bounds must contain the scene's table");
+  }
   BallWorld w;
   w.scene_ = scene;
   w.params_ = params;

@@ -50,7 +50,7 @@ struct BallWorldParams {
 /// no more events and no paddle, until it is dead.
 class BallWorld {
  public:
-  /// @retval kInvalidArgument  params.validate() failed
+  /// @retval kInvalidArgument  game::validate(scene) or params.validate() failed (that error)
   static Result<BallWorld> make(const game::GameScene& scene, const BallWorldParams& params = {});
 
   /// Puts a served ball at `s` (e.g. Serve::initial) at time `t_s`: clears the

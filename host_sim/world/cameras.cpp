@@ -27,6 +27,7 @@ Result<void> CameraSimParams::validate() const {
 }
 
 Result<CameraSim> CameraSim::make(const game::GameScene& scene, const CameraSimParams& params, std::uint64_t seed) {
+  ROBOTENIS_TRY(game::validate(scene));
   ROBOTENIS_TRY(params.validate());
   CameraSim c;
   c.params_ = params;

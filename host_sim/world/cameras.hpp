@@ -43,7 +43,8 @@ class CameraSim {
   /// The cameras of `scene` (scene.cameras) at `params`' rate, noise, dropouts and
   /// latency (CameraSimParams::from_scene takes the scene's rate and sigma), the noise
   /// and dropouts drawn from an engine seeded by `seed`.
-  /// @retval kInvalidArgument  params.validate() failed, or a camera of the scene is invalid
+  /// @retval kInvalidArgument  game::validate(scene) or params.validate() failed (that
+  ///                           error), or a camera of the scene is invalid
   static Result<CameraSim> make(const game::GameScene& scene, const CameraSimParams& params, std::uint64_t seed);
 
   /// The next frame's exposure time.

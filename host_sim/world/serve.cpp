@@ -91,6 +91,7 @@ Result<Vec3> solve_launch_velocity(const game::BallParams& b, const Vec3& p0_T, 
 }
 
 Result<Launcher> Launcher::make(const game::GameScene& scene, const ServeParams& params, std::uint64_t seed) {
+  ROBOTENIS_TRY(game::validate(scene));
   ROBOTENIS_TRY(params.validate());
   Launcher l;
   l.scene_ = scene;

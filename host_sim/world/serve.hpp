@@ -54,7 +54,7 @@ struct Serve {
 class Launcher {
  public:
   /// A launcher for `scene` drawing from `params` with the engine seeded by `seed`.
-  /// @retval kInvalidArgument  params.validate() failed (its error is returned)
+  /// @retval kInvalidArgument  game::validate(scene) or params.validate() failed (that error)
   static Result<Launcher> make(const game::GameScene& scene, const ServeParams& params, std::uint64_t seed);
 
   /// Draws the next serve; one that would not clear the net (or would touch the
