@@ -129,6 +129,31 @@ TEST(BallFlight, DragAloneTheAnalyticSpeedDecay) {
   DOUBLES_EQUAL(0.0, (w.ball().p - (s.p + dist * s.v.normalized())).norm(), 1e-9);
 }
 
+// The Magnus force alone (no gravity, no drag, the spin across the velocity):
+// dv/dt = k w x v with k = rho C_L A r / (2 m) turns the velocity about w at the
+// rate k |w|, a circle at constant speed; backspin lifts a ball flying along -X.
+TEST(BallFlight, MagnusAloneACircle) {
+  GameScene scene;
+  scene.ball.gravity_mps2 = 0.0;
+  scene.ball.drag_coefficient = 0.0;
+  BallWorld w = make_world(scene);
+  BallState s;
+  s.p = Vec3(-1.6, 0.0, 3.0);
+  s.v = Vec3(-5.0, 0.0, 0.0);
+  s.w = Vec3(0.0, 100.0, 0.0);
+  w.serve(s, 0.0);
+  fly_world(w, 0.3);
+  const BallParams& b = scene.ball;
+  const double k =
+      b.air_density_kg_m3 * b.lift_coefficient * kPi * b.radius_m * b.radius_m * b.radius_m / (2.0 * b.mass_kg);
+  const double rate = k * 100.0;
+  const double th = rate * 0.3;
+  const double v = 5.0;
+  DOUBLES_EQUAL(0.0, (w.ball().v - Vec3(-v * std::cos(th), 0.0, v * std::sin(th))).norm(), 1e-9);
+  DOUBLES_EQUAL(0.0, (w.ball().p - (s.p + v / rate * Vec3(-std::sin(th), 0.0, 1.0 - std::cos(th)))).norm(), 1e-9);
+  CHECK_TRUE(w.ball().p.z() > s.p.z());
+}
+
 // Halving the world's step changes a 1 s flight (a serve with spin, its bounce) by < 0.1 mm.
 TEST(BallFlight, HalvingTheStepChangesLittle) {
   GameScene scene;
