@@ -54,7 +54,8 @@ Vec3 touchdown(const GameScene& scene, const BallState& s, double& t) {
   BallState x = s;
   bool hit = false;
   const double r = scene.ball.radius_m;
-  t = fly_until(scene.ball, x, 2.0, 5e-4, [r](const BallState& b) { return b.p.z() - r; }, hit);
+  t = fly_until(
+      scene.ball, x, 2.0, 5e-4, [r](const BallState& b) { return b.p.z() - r; }, hit);
   return x.p;
 }
 
@@ -101,10 +102,12 @@ Truth fly_truth(const GameScene& scene, const BallState& s, double t_s, const Hi
   const Vec3 n = FrameParams::vector_to_table(scene.paddle.normal_B);
   BallState x = contact(scene.ball, tr.at_hit, n, plan.paddle_velocity_T, scene.paddle.contact).out;
   bool hit = false;
-  (void)fly_until(scene.ball, x, 2.0, kFine, [](const BallState& b) { return -b.p.x(); }, hit);
+  (void)fly_until(
+      scene.ball, x, 2.0, kFine, [](const BallState& b) { return -b.p.x(); }, hit);
   if (hit) tr.clearance = x.p.z() - (scene.table.net_height_m + scene.ball.radius_m);
   const double r = scene.ball.radius_m;
-  (void)fly_until(scene.ball, x, 2.0, kFine, [r](const BallState& b) { return b.p.z() - r; }, hit);
+  (void)fly_until(
+      scene.ball, x, 2.0, kFine, [r](const BallState& b) { return b.p.z() - r; }, hit);
   tr.landing = x.p;
   return tr;
 }
@@ -113,7 +116,7 @@ double landing_error(const GameScene& scene, const Truth& tr) { return (tr.landi
 
 // Serves over the robot's half (SPEC 10's ranges), with top, back and side spin.
 const Serve kServes[] = {
-    {0.00, -0.70, 0.00, 0.45, 0.0, 0.0},    {0.10, -0.60, -0.10, 0.40, 10.0, 5.0},
+    {0.00, -0.70, 0.00, 0.45, 0.0, 0.0},     {0.10, -0.60, -0.10, 0.40, 10.0, 5.0},
     {-0.10, -0.80, 0.15, 0.50, -20.0, -5.0}, {0.15, -0.50, 0.20, 0.35, 10.0, 10.0},
     {-0.15, -0.90, -0.20, 0.55, -30.0, 0.0}, {0.05, -0.65, 0.05, 0.48, 30.0, -10.0},
     {0.00, -0.85, -0.15, 0.38, -10.0, 8.0},  {-0.05, -0.55, 0.10, 0.52, 5.0, 0.0},
@@ -133,9 +136,7 @@ bool in_box(const Vec3& p, const Vec3& lo, const Vec3& hi, double tol) {
 
 }  // namespace
 
-TEST_GROUP(HitPlanner) {
-  GameScene scene;
-};
+TEST_GROUP(HitPlanner) { GameScene scene; };
 
 TEST(HitPlanner, ConfigValidation) {
   CHECK_TRUE(HitPlannerConfig{}.validate().ok());
@@ -159,7 +160,7 @@ TEST(HitPlanner, ConfigValidation) {
   GameScene own_half = scene;
   own_half.aim_T = Vec3(-0.5, 0.0, 0.0);
   STATUS_EQUAL(Status::kInvalidArgument,
-              planner.configure(own_half, kWorkspaceMin, kWorkspaceMax, HitPlannerConfig{}).status());
+               planner.configure(own_half, kWorkspaceMin, kWorkspaceMax, HitPlannerConfig{}).status());
   c = HitPlannerConfig{};
   c.workspace_margin_m = 0.2;  // wider than half the box's 0.3 m height
   STATUS_EQUAL(Status::kInvalidArgument, planner.configure(scene, kWorkspaceMin, kWorkspaceMax, c).status());
@@ -202,7 +203,8 @@ TEST(HitPlanner, ServesAreReturnedOntoTheAimPoint) {
     const BallState s0 = launch(scene, sv);
     const auto r = planner.plan(s0, 0.0);
     if (!r.ok()) {
-      std::printf("serve refused: %s (%s %g %g)\n", to_string(planner.last_refusal()), r.error().what, r.error().value, r.error().limit);
+      std::printf("serve refused: %s (%s %g %g)\n", to_string(planner.last_refusal()), r.error().what, r.error().value,
+                  r.error().limit);
       continue;
     }
     CHECK_TRUE(r.ok());
@@ -220,8 +222,9 @@ TEST(HitPlanner, ServesAreReturnedOntoTheAimPoint) {
     const Vec3 paddle_again = scene.frames.point_to_table(p.platform_B + scene.paddle.offset_B);
     CHECK_TRUE((paddle_again - p.paddle_centre_T).norm() < 1e-12);
     CHECK_TRUE(in_box(p.platform_B, kWorkspaceMin + Vec3::Constant(0.02), kWorkspaceMax - Vec3::Constant(0.02), 1e-6));
-    CHECK_TRUE((p.platform_velocity_B - Vec3(p.paddle_velocity_T.x(), -p.paddle_velocity_T.y(),
-                                             -p.paddle_velocity_T.z())).norm() < 1e-12);
+    CHECK_TRUE(
+        (p.platform_velocity_B - Vec3(p.paddle_velocity_T.x(), -p.paddle_velocity_T.y(), -p.paddle_velocity_T.z()))
+            .norm() < 1e-12);
     // The return: onto the aim point, over the net.
     const double e = landing_error(scene, tr);
     worst_landing = std::fmax(worst_landing, e);
@@ -232,17 +235,19 @@ TEST(HitPlanner, ServesAreReturnedOntoTheAimPoint) {
     worst_iterations = std::max(worst_iterations, p.iterations);
     worst_steps = std::max(worst_steps, p.flight_steps);
     worst_speed = std::fmax(worst_speed, p.paddle_velocity_T.norm());
-    std::printf("serve: t_hit %.4f hit (%.3f %.3f %.3f) v_p (%.3f %.3f %.3f) |v_p| %.3f landing err %.2f um "
-                "clearance %.3f it %d steps %d\n",
-                p.t_hit_s, p.ball_at_hit.p.x(), p.ball_at_hit.p.y(), p.ball_at_hit.p.z(), p.paddle_velocity_T.x(),
-                p.paddle_velocity_T.y(), p.paddle_velocity_T.z(), p.paddle_velocity_T.norm(), e * 1e6,
-                tr.clearance, p.iterations, p.flight_steps);
+    std::printf(
+        "serve: t_hit %.4f hit (%.3f %.3f %.3f) v_p (%.3f %.3f %.3f) |v_p| %.3f landing err %.2f um "
+        "clearance %.3f it %d steps %d\n",
+        p.t_hit_s, p.ball_at_hit.p.x(), p.ball_at_hit.p.y(), p.ball_at_hit.p.z(), p.paddle_velocity_T.x(),
+        p.paddle_velocity_T.y(), p.paddle_velocity_T.z(), p.paddle_velocity_T.norm(), e * 1e6, tr.clearance,
+        p.iterations, p.flight_steps);
   }
-  std::printf("hit planner, cold, %zu serves: landing error max %.2f um (prediction vs fine flight %.2f um), ball at "
-              "hit vs fine flight %.3f um, iterations max %d, flight steps max %d, |v_p| max %.2f m/s, net clearance "
-              "min %.3f m\n",
-              sizeof(kServes) / sizeof(kServes[0]), worst_landing * 1e6, worst_prediction * 1e6,
-              worst_model_hit * 1e6, worst_iterations, worst_steps, worst_speed, least_clearance);
+  std::printf(
+      "hit planner, cold, %zu serves: landing error max %.2f um (prediction vs fine flight %.2f um), ball at "
+      "hit vs fine flight %.3f um, iterations max %d, flight steps max %d, |v_p| max %.2f m/s, net clearance "
+      "min %.3f m\n",
+      sizeof(kServes) / sizeof(kServes[0]), worst_landing * 1e6, worst_prediction * 1e6, worst_model_hit * 1e6,
+      worst_iterations, worst_steps, worst_speed, least_clearance);
   CHECK_TRUE(worst_landing < 1e-5);
 }
 
@@ -256,7 +261,8 @@ TEST(HitPlanner, AnotherAimPointMovesTheLandingToIt) {
     for (const int i : {0, 2, 4}) {
       const BallState s0 = launch(sc, kServes[i]);
       const auto r = planner.plan(s0, 0.0);
-      if (!r.ok()) std::printf("aim (%.2f %.2f) serve %d: %s %g\n", aim.x(), aim.y(), i, r.error().what, r.error().value);
+      if (!r.ok())
+        std::printf("aim (%.2f %.2f) serve %d: %s %g\n", aim.x(), aim.y(), i, r.error().what, r.error().value);
       CHECK_TRUE(r.ok());
       if (!r.ok()) continue;
       const Truth tr = fly_truth(sc, s0, 0.0, *r);
@@ -340,9 +346,9 @@ TEST(HitPlanner, ThePaddleVelocityIsTheSmallestThatLandsOnTheAim) {
     Eigen::Matrix<double, 2, 3> jac;
     for (int j = 0; j < 3; ++j) {
       const double d = 1e-3;
-      jac.col(j) = (land(r->paddle_velocity_T + d * Vec3::Unit(j)) - land(r->paddle_velocity_T - d * Vec3::Unit(j)))
-                       .head<2>() /
-                   (2.0 * d);
+      jac.col(j) =
+          (land(r->paddle_velocity_T + d * Vec3::Unit(j)) - land(r->paddle_velocity_T - d * Vec3::Unit(j))).head<2>() /
+          (2.0 * d);
     }
     const Vec3 tangent = Vec3(jac.row(0).transpose()).cross(Vec3(jac.row(1).transpose())).normalized();
     const double cosine = std::fabs(tangent.dot(r->paddle_velocity_T)) / r->paddle_velocity_T.norm();
@@ -351,4 +357,179 @@ TEST(HitPlanner, ThePaddleVelocityIsTheSmallestThatLandsOnTheAim) {
   }
   std::printf("smallest |v_p|: |cos(v_p, tangent)| max %.2e\n", worst);
   CHECK_TRUE(worst < 1e-2);
+}
+
+// A 1 mm change of the ball's position, or 1 mm/s of its velocity, moves the hit a little.
+TEST(HitPlanner, TheHitMovesLittleWithTheEstimate) {
+  HitPlanner planner;
+  configure(planner, scene);
+  double worst_p = 0.0;
+  double worst_v = 0.0;
+  for (const Serve& sv : kServes) {
+    const BallState s0 = launch(scene, sv);
+    const auto base = planner.plan(s0, 0.0);
+    CHECK_TRUE(base.ok());
+    if (!base.ok()) continue;
+    for (int axis = 0; axis < 3; ++axis) {
+      for (const double sign : {-1.0, 1.0}) {
+        BallState dp = s0;
+        dp.p[axis] += sign * 1e-3;
+        BallState dv = s0;
+        dv.v[axis] += sign * 1e-3;
+        const auto rp = planner.plan(dp, 0.0);
+        const auto rv = planner.plan(dv, 0.0);
+        CHECK_TRUE(rp.ok() && rv.ok());
+        if (!rp.ok() || !rv.ok()) continue;
+        worst_p = std::fmax(worst_p, (rp->paddle_centre_T - base->paddle_centre_T).norm());
+        worst_v = std::fmax(worst_v, (rv->paddle_centre_T - base->paddle_centre_T).norm());
+      }
+    }
+  }
+  std::printf("stability: hit moved by at most %.3f mm per mm of position, %.3f mm per mm/s of velocity\n",
+              worst_p * 1e3, worst_v * 1e3);
+  CHECK_TRUE(worst_p < 2e-3);
+  CHECK_TRUE(worst_v < 1e-3);
+}
+
+// Planned again and again as the ball flies (its exact state at each time, through
+// the bounce), the hit stays where it was, and the warm start saves iterations.
+TEST(HitPlanner, TheHitStaysPutAsTheBallFlies) {
+  HitPlanner planner;
+  configure(planner, scene);
+  const HitPlannerConfig config;
+  double worst = 0.0;
+  double worst_t = 0.0;
+  int warm_iterations = 0;
+  int warm_steps = 0;
+  int plans = 0;
+  for (const Serve& sv : kServes) {
+    planner.reset();
+    const BallState s0 = launch(scene, sv);
+    const auto first = planner.plan(s0, 0.0);
+    CHECK_TRUE(first.ok());
+    if (!first.ok()) continue;
+    bool past_bounce = false;
+    for (double t = 0.01; t < first->t_hit_s - config.lead_s - 1e-3; t += 0.01) {
+      const BallState s = fly_over_table(scene, s0, t, kFine);
+      past_bounce = past_bounce || t > first->t_bounce_s;
+      const auto r = planner.plan(s, t);
+      if (!r.ok()) {
+        std::printf("flying: t %.3f (bounce %.3f, hit %.3f): %s\n", t, first->t_bounce_s, first->t_hit_s,
+                    to_string(planner.last_refusal()));
+      }
+      CHECK_TRUE(r.ok());
+      if (!r.ok()) continue;
+      worst = std::fmax(worst, (r->paddle_centre_T - first->paddle_centre_T).norm());
+      worst_t = std::fmax(worst_t, std::fabs(r->t_hit_s - first->t_hit_s));
+      warm_iterations = std::max(warm_iterations, r->iterations);
+      warm_steps = std::max(warm_steps, r->flight_steps);
+      ++plans;
+    }
+    CHECK_TRUE(past_bounce);
+    // Estimated after the bounce by a planner that did not see it: told so, the same hit.
+    const double t = first->t_bounce_s + 0.01;
+    const BallState s = fly_over_table(scene, s0, t, kFine);
+    HitPlanner fresh;
+    configure(fresh, scene);
+    STATUS_EQUAL(Status::kOutsideWorkspace, fresh.plan(s, t).status());
+    CHECK_TRUE(HitRefusal::kNoBounce == fresh.last_refusal());
+    const auto told = fresh.plan(s, t, true, first->t_bounce_s);
+    CHECK_TRUE(told.ok());
+    if (told.ok()) CHECK_TRUE((told->paddle_centre_T - first->paddle_centre_T).norm() < 1e-5);
+  }
+  std::printf(
+      "as the ball flies (%d plans): hit moved by at most %.3f um, %.3f us; warm iterations max %d, flight "
+      "steps max %d\n",
+      plans, worst * 1e6, worst_t * 1e6, warm_iterations, warm_steps);
+  CHECK_TRUE(worst < 1e-5);
+  CHECK_TRUE(worst_t < 1e-5);
+  CHECK_TRUE(warm_iterations <= 1);
+}
+
+// Closer than lead_s to the preferred plane, the hit comes lead_s after now,
+// further along the path: never a point the ball has passed.
+TEST(HitPlanner, TheHitIsAtLeastTheLeadAhead) {
+  HitPlanner planner;
+  configure(planner, scene);
+  const HitPlannerConfig config;
+  const BallState s0 = launch(scene, kServes[0]);
+  const auto first = planner.plan(s0, 0.0);
+  CHECK_TRUE(first.ok());
+  const double t = first->t_hit_s - 0.5 * config.lead_s;
+  const BallState s = fly_over_table(scene, s0, t, kFine);
+  const auto late = planner.plan(s, t);
+  CHECK_TRUE(late.ok());
+  DOUBLES_EQUAL(t + config.lead_s, late->t_hit_s, 1e-9);
+  CHECK_TRUE(late->ball_at_hit.p.x() < first->ball_at_hit.p.x());
+  const Truth tr = fly_truth(scene, s, t, *late);
+  CHECK_TRUE(landing_error(scene, tr) < 1e-5);
+  // Past the whole reach: refused.
+  const double gone = first->t_hit_s + 0.25;
+  const auto r = planner.plan(fly_over_table(scene, s0, gone, kFine), gone);
+  STATUS_EQUAL(Status::kOutsideWorkspace, r.status());
+}
+
+TEST(HitPlanner, TheTargetIsThePlatformAtTheHit) {
+  HitPlanner planner;
+  configure(planner, scene);
+  const auto r = planner.plan(launch(scene, kServes[1]), 0.0);
+  CHECK_TRUE(r.ok());
+  const TargetRequest t = make_target(*r, 7, 12.5);
+  LONGS_EQUAL(7, t.id);
+  DOUBLES_EQUAL(12.5, t.t_arrive_s, 0.0);
+  CHECK_TRUE((t.p_m - r->platform_B).norm() == 0.0);
+  CHECK_TRUE((t.v_m_s - r->platform_velocity_B).norm() == 0.0);
+  // The platform centre (B) is the paddle centre (T) less the offset: T = (-1.45 + x, -y, 1.05 - z).
+  const Vec3 paddle_T(-1.45 + t.p_m.x() + 0.08, -t.p_m.y(), 1.05 - t.p_m.z() - 0.05);
+  CHECK_TRUE((paddle_T - r->paddle_centre_T).norm() < 1e-12);
+}
+
+TEST(HitPlanner, PlanningDoesNotAllocate) {
+  HitPlanner planner;
+  configure(planner, scene);
+  BallState serves[4];
+  for (int i = 0; i < 4; ++i) serves[i] = launch(scene, kServes[i]);
+  int ok = 0;
+  {
+    robotenis::test::AllocScope scope;
+    for (int i = 0; i < 4; ++i) {
+      const auto r = planner.plan(serves[i], 0.0);
+      ok += r.ok() ? 1 : 0;
+      ok += planner.plan(serves[i], 0.0).ok() ? 1 : 0;  // warm
+    }
+    BallState away;
+    away.v = Vec3(3.0, 0.0, 1.0);
+    ok += planner.plan(away, 0.0).ok() ? 1 : 0;  // refused
+    CHECK_EQUAL(0U, scope.count());
+  }
+  LONGS_EQUAL(8, ok);
+}
+
+// What the steps of the incoming path and of the return cost in landing error
+// (against the fine flight) and in flight steps.
+TEST(HitPlanner, StepSizesAgainstTheFineFlight) {
+  const double incoming[] = {0.002, 0.005, 0.010};
+  const double returns[] = {0.002, 0.005, 0.010, 0.020};
+  for (const double hi : incoming) {
+    for (const double hr : returns) {
+      HitPlannerConfig c;
+      c.incoming_step_s = hi;
+      c.return_step_s = hr;
+      HitPlanner planner;
+      configure(planner, scene, c);
+      double worst = 0.0;
+      int steps = 0;
+      for (const Serve& sv : kServes) {
+        planner.reset();
+        const BallState s0 = launch(scene, sv);
+        const auto r = planner.plan(s0, 0.0);
+        CHECK_TRUE(r.ok());
+        if (!r.ok()) continue;
+        worst = std::fmax(worst, landing_error(scene, fly_truth(scene, s0, 0.0, *r)));
+        steps = std::max(steps, r->flight_steps);
+      }
+      std::printf("steps %.0f ms incoming, %.0f ms return: landing error max %.3f um, flight steps max %d (cold)\n",
+                  hi * 1e3, hr * 1e3, worst * 1e6, steps);
+    }
+  }
 }

@@ -15,6 +15,14 @@ constexpr double kBounceSlack_s = 0.020;
 /// A remembered bounce older than this belongs to an earlier serve. [s]
 constexpr double kBounceMemory_s = 1.0;
 constexpr int kRootIterations = 40;
+/// fly_until's bisection: at most this many halvings, to this width. [s]
+constexpr int kBisectionLimit = 60;
+constexpr double kBisectionWidth_s = 1e-9;
+/// Bounds of the configuration: horizons [s], samples of a horizon, iterations, Jacobian increment [m/s].
+constexpr double kMaxHorizon_s = 10.0;
+constexpr double kMaxStepsPerHorizon = 10000.0;
+constexpr int kMaxIterations = 100;
+constexpr double kMaxJacobianStep_m_s = 0.1;
 /// Halvings of a Gauss-Newton step that does not bring the landing nearer.
 constexpr int kHalvings = 6;
 
@@ -59,7 +67,7 @@ Error error(Status code, const char* what, double value, double limit) {
 /// bisection to 1e-9 s, the step to the contact, the rest of the step.
 int bounce_cost(double h) {
   int n = 0;
-  for (double width = h; n < 60 && width > 1e-9; width *= 0.5) ++n;
+  for (double width = h; n < kBisectionLimit && width > kBisectionWidth_s; width *= 0.5) ++n;
   return n + 2;
 }
 
@@ -89,16 +97,16 @@ Result<void> HitPlannerConfig::validate() const {
   if (!std::isfinite(lead_s) || lead_s < 0.0) return bad("lead_s", lead_s);
   if (!finite(ready_B)) return bad("ready_B", ready_B.x() + ready_B.y() + ready_B.z());
   if (!std::isfinite(hit_plane_offset_m)) return bad("hit_plane_offset_m", hit_plane_offset_m);
-  if (!std::isfinite(horizon_s) || horizon_s <= 0.0 || horizon_s > 10.0) return bad("horizon_s", horizon_s);
+  if (!std::isfinite(horizon_s) || horizon_s <= 0.0 || horizon_s > kMaxHorizon_s) return bad("horizon_s", horizon_s);
   if (!std::isfinite(incoming_step_s) || incoming_step_s <= 0.0 || incoming_step_s > horizon_s ||
-      horizon_s / incoming_step_s > 10000.0) {
+      horizon_s / incoming_step_s > kMaxStepsPerHorizon) {
     return bad("incoming_step_s", incoming_step_s);
   }
-  if (!std::isfinite(return_horizon_s) || return_horizon_s <= 0.0 || return_horizon_s > 10.0) {
+  if (!std::isfinite(return_horizon_s) || return_horizon_s <= 0.0 || return_horizon_s > kMaxHorizon_s) {
     return bad("return_horizon_s", return_horizon_s);
   }
   if (!std::isfinite(return_step_s) || return_step_s <= 0.0 || return_step_s > return_horizon_s ||
-      return_horizon_s / return_step_s > 10000.0) {
+      return_horizon_s / return_step_s > kMaxStepsPerHorizon) {
     return bad("return_step_s", return_step_s);
   }
   if (!std::isfinite(max_paddle_speed_m_s) || max_paddle_speed_m_s <= 0.0) {
@@ -111,8 +119,8 @@ Result<void> HitPlannerConfig::validate() const {
   if (!std::isfinite(velocity_tolerance_m_s) || velocity_tolerance_m_s <= 0.0) {
     return bad("velocity_tolerance_m_s", velocity_tolerance_m_s);
   }
-  if (max_iterations < 1 || max_iterations > 100) return bad("max_iterations", max_iterations);
-  if (!std::isfinite(jacobian_step_m_s) || jacobian_step_m_s <= 0.0 || jacobian_step_m_s > 0.1) {
+  if (max_iterations < 1 || max_iterations > kMaxIterations) return bad("max_iterations", max_iterations);
+  if (!std::isfinite(jacobian_step_m_s) || jacobian_step_m_s <= 0.0 || jacobian_step_m_s > kMaxJacobianStep_m_s) {
     return bad("jacobian_step_m_s", jacobian_step_m_s);
   }
   return {};
@@ -207,20 +215,21 @@ bool HitPlanner::sample_path(const BallState& ball, double t_s, bool bounced, do
   const int max_steps = static_cast<int>(std::ceil(config_.horizon_s / h));
   BallState s = ball;
   double t = t_s;
-  // A start past the bounce may still see it within kBounceSlack_s: the estimate lagging the bounce.
-  bool provisional = bounced;
+  // A start taken as past the bounce may still meet it, within twice
+  // kBounceSlack_s (plan() assumes a bounce up to kBounceSlack_s ahead): that
+  // is the bounce, the estimate lagging it. Any later bounce is the next one.
+  bool may_meet_it = bounced && t_bounce_s >= t_s - kBounceSlack_s;
   if (bounced) push(t, s);
   for (int k = 0; k < max_steps && n_ < kHitPlannerSamples; ++k) {
     int bounces = 0;
     double tb = 0.0;
     const BallState next = fly_over_table(scene_, s, h, h, &bounces, &tb);
     steps += 1 + bounces * bounce_cost_;
-    if (provisional && t + h - t_s > kBounceSlack_s) provisional = false;
     if (bounces > 0) {
-      if (bounced && !provisional) break;  // the next bounce ends the path
+      if (bounced && !(may_meet_it && t + tb - t_s <= 2.0 * kBounceSlack_s)) break;  // the next bounce ends the path
+      may_meet_it = false;
       if (next.p.x() < 0.0) {
         bounced = true;
-        provisional = false;
         t_bounce_s = t + tb;
         n_ = 0;  // the samples start after the bounce
       }
@@ -232,19 +241,20 @@ bool HitPlanner::sample_path(const BallState& ball, double t_s, bool bounced, do
       continue;
     }
     push(t, s);
+    if (may_meet_it && t - t_s > 2.0 * kBounceSlack_s) may_meet_it = false;
+    if (may_meet_it) continue;                           // a ball about to bounce is low: not yet below the reach
     if (s.p.x() < ball_lo_.x() && s.v.x() < 0.0) break;  // past the reach
     if (s.p.z() < ball_lo_.z() && s.v.z() < 0.0) break;  // fallen below it
   }
   return bounced;
 }
 
-bool HitPlanner::choose_hit(double t_min_s, double& t_hit_s) const {
+int HitPlanner::stretches(double t_min_s, std::array<double, kHitPlannerStretches>& from,
+                          std::array<double, kHitPlannerStretches>& to) const {
   const auto margin = [this](const Vec3& p) {
     const Vec3 in = (p - ball_lo_).cwiseMin(ball_hi_ - p);
     return in.minCoeff();
   };
-  std::array<double, kHitPlannerStretches> from{};
-  std::array<double, kHitPlannerStretches> to{};
   int count = 0;
   double start = 0.0;
   bool inside = false;
@@ -266,8 +276,7 @@ bool HitPlanner::choose_hit(double t_min_s, double& t_hit_s) const {
     }
     if (in != inside) {
       const double h = t_[ku] - t_[ku - 1];
-      const double u = hermite_root(s_[ku - 1], s_[ku], h, margin);
-      const double tc = t_[ku - 1] + u * h;
+      const double tc = t_[ku - 1] + hermite_root(s_[ku - 1], s_[ku], h, margin) * h;
       if (in) {
         start = tc;
       } else {
@@ -277,23 +286,28 @@ bool HitPlanner::choose_hit(double t_min_s, double& t_hit_s) const {
     }
   }
   if (n_ > 0 && inside) close(t_[static_cast<std::size_t>(n_ - 1)]);
-  if (count == 0) return false;
+  return count;
+}
 
-  // The ball's crossing of the preferred plane (X falling through x_pref_).
-  double t_star = kInf;
-  if (s_[0].p.x() <= x_pref_) {
-    t_star = -kInf;
-  } else {
-    const auto gap = [this](const Vec3& p) { return p.x() - x_pref_; };
-    for (int k = 1; k < n_; ++k) {
-      const auto ku = static_cast<std::size_t>(k);
-      if (s_[ku].p.x() <= x_pref_) {
-        const double h = t_[ku] - t_[ku - 1];
-        t_star = t_[ku - 1] + hermite_root(s_[ku - 1], s_[ku], h, gap) * h;
-        break;
-      }
+double HitPlanner::plane_crossing() const {
+  if (s_[0].p.x() <= x_pref_) return -kInf;
+  const auto gap = [this](const Vec3& p) { return p.x() - x_pref_; };
+  for (int k = 1; k < n_; ++k) {
+    const auto ku = static_cast<std::size_t>(k);
+    if (s_[ku].p.x() <= x_pref_) {
+      const double h = t_[ku] - t_[ku - 1];
+      return t_[ku - 1] + hermite_root(s_[ku - 1], s_[ku], h, gap) * h;
     }
   }
+  return kInf;
+}
+
+bool HitPlanner::choose_hit(double t_min_s, double& t_hit_s) const {
+  std::array<double, kHitPlannerStretches> from{};
+  std::array<double, kHitPlannerStretches> to{};
+  const int count = stretches(t_min_s, from, to);
+  if (count == 0) return false;
+  const double t_star = plane_crossing();
   if (t_star == kInf) {
     t_hit_s = to[static_cast<std::size_t>(count - 1)];
     return true;
@@ -317,7 +331,7 @@ bool HitPlanner::choose_hit(double t_min_s, double& t_hit_s) const {
 
 BallState HitPlanner::state_at(double t_s, int& steps) const {
   int k = 0;
-  while (k + 1 < n_ && t_[static_cast<std::size_t>(k + 1)] <= t_s) ++k;
+  while (k + 1 < n_ && t_[static_cast<std::size_t>(k) + 1] <= t_s) ++k;
   const auto ku = static_cast<std::size_t>(k);
   const double dt = t_s - t_[ku];
   if (!(dt > 0.0)) return s_[ku];
@@ -367,7 +381,7 @@ bool HitPlanner::landing_xy(const BallState& at_hit, const Vec3& v, Eigen::Vecto
 }
 
 HitPlanner::Solve HitPlanner::solve(const BallState& at_hit, Vec3& v, Eigen::Vector2d& g, Landing& landing,
-                                     int& iterations, int& steps) const {
+                                    int& iterations, int& steps) const {
   const Eigen::Vector2d aim = scene_.aim_T.head<2>();
   const double d = config_.jacobian_step_m_s;
   if (!landing_xy(at_hit, v, g, &landing, steps)) return Solve::kNoLanding;
@@ -411,13 +425,43 @@ HitPlanner::Solve HitPlanner::solve(const BallState& at_hit, Vec3& v, Eigen::Vec
   }
 }
 
+Error HitPlanner::solve_error(Solve solved, const Eigen::Vector2d& g) {
+  switch (solved) {
+    case Solve::kNoLanding:
+      return refuse(HitRefusal::kNoLanding, Status::kTimeout, "return does not land", 0.0, config_.return_horizon_s);
+    case Solve::kSingular:
+      return refuse(HitRefusal::kSingular, Status::kNearSingular, "landing independent of the paddle velocity", 0.0,
+                    0.0);
+    case Solve::kNotConverged:
+    case Solve::kConverged: break;
+  }
+  return refuse(HitRefusal::kNotConverged, Status::kTimeout, "landing not converged",
+                (g - scene_.aim_T.head<2>()).norm(), config_.landing_tolerance_m);
+}
+
+HitPlan HitPlanner::fill(double t_hit_s, const BallState& at_hit, const Vec3& v, const Landing& landing,
+                         double t_bounce_s) const {
+  HitPlan plan;
+  plan.t_hit_s = t_hit_s;
+  plan.ball_at_hit = at_hit;
+  plan.ball_after_hit = contact(scene_.ball, at_hit, normal_T_, v, scene_.paddle.contact).out;
+  plan.paddle_centre_T = at_hit.p - scene_.ball.radius_m * normal_T_;
+  plan.paddle_velocity_T = v;
+  plan.platform_B = scene_.frames.point_to_base(plan.paddle_centre_T) - scene_.paddle.offset_B;
+  plan.platform_velocity_B = FrameParams::vector_to_base(v);
+  plan.landing_T = landing.p;
+  plan.t_landing_s = t_hit_s + landing.t_s;
+  plan.net_clearance_m = landing.clearance_m;
+  plan.t_bounce_s = t_bounce_s;
+  return plan;
+}
+
 Result<HitPlan> HitPlanner::plan_impl(const BallState& ball, double t_s, bool bounced, double t_bounce_s) {
   refusal_ = HitRefusal::kNone;
   if (!configured_) return refuse(HitRefusal::kNotConfigured, Status::kNotReady, "hit planner not configured", 0, 0);
   if (!finite(ball) || !std::isfinite(t_s) || (bounced && !std::isfinite(t_bounce_s))) {
     return refuse(HitRefusal::kInvalidBall, Status::kInvalidArgument, "ball state not finite", t_s, 0.0);
   }
-  HitPlan plan;
   int steps = 0;
   double t_bounce = t_bounce_s;
   if (!sample_path(ball, t_s, bounced, t_bounce, steps)) {
@@ -448,17 +492,7 @@ Result<HitPlan> HitPlanner::plan_impl(const BallState& ball, double t_s, bool bo
     v = Vec3::Zero();
     solved = solve(at_hit, v, g, landing, iterations, steps);
   }
-  if (solved == Solve::kNoLanding) {
-    return refuse(HitRefusal::kNoLanding, Status::kTimeout, "return does not land", 0.0, config_.return_horizon_s);
-  }
-  if (solved == Solve::kSingular) {
-    return refuse(HitRefusal::kSingular, Status::kNearSingular, "landing independent of the paddle velocity", 0.0,
-                  0.0);
-  }
-  if (solved == Solve::kNotConverged) {
-    return refuse(HitRefusal::kNotConverged, Status::kTimeout, "landing not converged",
-                  (g - scene_.aim_T.head<2>()).norm(), config_.landing_tolerance_m);
-  }
+  if (solved != Solve::kConverged) return solve_error(solved, g);
   if (v.norm() > config_.max_paddle_speed_m_s) {
     return refuse(HitRefusal::kTooFast, Status::kDriveLimit, "paddle speed [m/s]", v.norm(),
                   config_.max_paddle_speed_m_s);
@@ -470,17 +504,7 @@ Result<HitPlan> HitPlanner::plan_impl(const BallState& ball, double t_s, bool bo
   have_last_ = true;
   last_v_ = v;
 
-  plan.t_hit_s = t_hit;
-  plan.ball_at_hit = at_hit;
-  plan.ball_after_hit = contact(scene_.ball, at_hit, normal_T_, v, scene_.paddle.contact).out;
-  plan.paddle_centre_T = at_hit.p - scene_.ball.radius_m * normal_T_;
-  plan.paddle_velocity_T = v;
-  plan.platform_B = scene_.frames.point_to_base(plan.paddle_centre_T) - scene_.paddle.offset_B;
-  plan.platform_velocity_B = FrameParams::vector_to_base(v);
-  plan.landing_T = landing.p;
-  plan.t_landing_s = t_hit + landing.t_s;
-  plan.net_clearance_m = landing.clearance_m;
-  plan.t_bounce_s = t_bounce;
+  HitPlan plan = fill(t_hit, at_hit, v, landing, t_bounce);
   plan.iterations = iterations;
   plan.flight_steps = steps;
   return plan;

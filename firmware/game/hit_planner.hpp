@@ -47,6 +47,8 @@
 
 namespace robotenis::game {
 
+// The defaults: SPEC section 10's scene and the measurements of tests/test_hit_planner.cpp.
+// NOLINTBEGIN(readability-magic-numbers)
 struct HitPlannerConfig {
   /// The workspace box is shrunk by this on every side before it bounds the paddle centre. [m]
   double workspace_margin_m = 0.02;
@@ -61,7 +63,7 @@ struct HitPlannerConfig {
   /// ... and how far ahead of the ball state's time it is flown at most. [s]
   double horizon_s = 1.2;
   /// The step of the return flight [s] ...
-  double return_step_s = 0.005;
+  double return_step_s = 0.010;
   /// ... and how long it may fly before it lands. [s]
   double return_horizon_s = 2.0;
   /// The paddle speed a plan may ask for. [m/s]
@@ -79,6 +81,7 @@ struct HitPlannerConfig {
   /// @retval kInvalidArgument  a field not finite or out of its domain (`what` names it)
   Result<void> validate() const;
 };
+// NOLINTEND(readability-magic-numbers)
 
 /// Incoming samples kept after the bounce (the path through the reach is ~100 of 2 ms).
 inline constexpr int kHitPlannerSamples = 512;
@@ -103,19 +106,19 @@ enum class HitRefusal : std::uint8_t {
 const char* to_string(HitRefusal r);
 
 struct HitPlan {
-  double t_hit_s = 0.0;                       // the contact's time (the ball state's clock) [s]
-  BallState ball_at_hit{};                    // the ball just before the contact (T)
-  BallState ball_after_hit{};                 // ... and just after it
-  Vec3 paddle_centre_T = Vec3::Zero();        // [m]
-  Vec3 paddle_velocity_T = Vec3::Zero();      // [m/s]
-  Vec3 platform_B = Vec3::Zero();             // the platform centre at the hit (B) [m]
-  Vec3 platform_velocity_B = Vec3::Zero();    // [m/s]
-  Vec3 landing_T = Vec3::Zero();              // the predicted landing point (ball centre at Z = radius) [m]
-  double t_landing_s = 0.0;                   // its time [s]
-  double net_clearance_m = 0.0;               // ball centre above net height + radius at X = 0 [m]
-  double t_bounce_s = 0.0;                    // the bounce on the robot's half [s]
-  int iterations = 0;                         // Gauss-Newton iterations (Jacobians evaluated)
-  int flight_steps = 0;                       // flight_step calls the plan cost (fly_over_table's counted)
+  double t_hit_s = 0.0;                     // the contact's time (the ball state's clock) [s]
+  BallState ball_at_hit{};                  // the ball just before the contact (T)
+  BallState ball_after_hit{};               // ... and just after it
+  Vec3 paddle_centre_T = Vec3::Zero();      // [m]
+  Vec3 paddle_velocity_T = Vec3::Zero();    // [m/s]
+  Vec3 platform_B = Vec3::Zero();           // the platform centre at the hit (B) [m]
+  Vec3 platform_velocity_B = Vec3::Zero();  // [m/s]
+  Vec3 landing_T = Vec3::Zero();            // the predicted landing point (ball centre at Z = radius) [m]
+  double t_landing_s = 0.0;                 // its time [s]
+  double net_clearance_m = 0.0;             // ball centre above net height + radius at X = 0 [m]
+  double t_bounce_s = 0.0;                  // the bounce on the robot's half [s]
+  int iterations = 0;                       // Gauss-Newton iterations (Jacobians evaluated)
+  int flight_steps = 0;                     // flight_step calls the plan cost (fly_over_table's counted)
 };
 
 /// The controller's target for a plan: the platform at plan.platform_B with
@@ -174,6 +177,8 @@ class HitPlanner {
   /// Gauss-Newton from `v` (updated); `g`, `landing` the landing of the final v.
   Solve solve(const BallState& at_hit, Vec3& v, Eigen::Vector2d& g, Landing& landing, int& iterations,
               int& steps) const;
+  /// The refusal of a solve that did not converge.
+  Error solve_error(Solve solved, const Eigen::Vector2d& g);
   Result<HitPlan> plan_impl(const BallState& ball, double t_s, bool bounced, double t_bounce_s);
   Error refuse(HitRefusal why, Status code, const char* what, double value, double limit);
   void push(double t_s, const BallState& s);
@@ -181,6 +186,13 @@ class HitPlanner {
   bool sample_path(const BallState& ball, double t_s, bool bounced, double& t_bounce_s, int& steps);
   /// Chooses the hit time among the reachable stretches; false if there is none.
   bool choose_hit(double t_min_s, double& t_hit_s) const;
+  /// The reachable stretches [from, to] of the samples, cut to start at t_min_s; returns their count.
+  int stretches(double t_min_s, std::array<double, kHitPlannerStretches>& from,
+                std::array<double, kHitPlannerStretches>& to) const;
+  /// When the ball crosses the preferred plane: -inf if it starts past it, +inf if it never gets there.
+  double plane_crossing() const;
+  /// The plan's fields from the hit and the paddle velocity solved for it.
+  HitPlan fill(double t_hit_s, const BallState& at_hit, const Vec3& v, const Landing& landing, double t_bounce_s) const;
   BallState state_at(double t_s, int& steps) const;
   Landing fly_return(const BallState& after, int& steps) const;
   /// The landing (X, Y) for paddle velocity v; false if the ball does not land.
