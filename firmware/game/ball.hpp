@@ -28,7 +28,7 @@ BallState fly(const BallParams& b, const BallState& s, double dt, double max_ste
 
 struct ContactOutcome {
   BallState out{};
-  bool rolling = false;     // the contact point stopped slipping (static friction)
+  bool rolling = false;  // the contact point stopped slipping (static friction)
   double normal_impulse_Ns = 0.0;
 };
 
@@ -40,6 +40,9 @@ struct ContactOutcome {
 /// already (relative normal velocity >= 0) is returned unchanged.
 ContactOutcome contact(const BallParams& b, const BallState& in, const Vec3& n, const Vec3& surface_v,
                        const ContactParams& c);
+
+/// fly_until's bisection of a step: at most this many halvings.
+inline constexpr int kFlyUntilBisections = 60;
 
 /// Flies `s` for at most `dt` (steps of at most `max_step_s`), stopping at the
 /// first instant where `gap(state)` falls from > 0 to <= 0 (a surface reached),
@@ -54,7 +57,7 @@ double fly_until(const BallParams& b, BallState& s, double dt, double max_step_s
     const BallState next = flight_step(b, s, h);
     if (gap(s) > 0.0 && gap(next) <= 0.0) {
       double lo = 0.0, hi = h;  // gap(step(lo)) > 0 >= gap(step(hi))
-      for (int i = 0; i < 60 && hi - lo > 1e-9; ++i) {
+      for (int i = 0; i < kFlyUntilBisections && hi - lo > 1e-9; ++i) {
         const double mid = 0.5 * (lo + hi);
         if (gap(flight_step(b, s, mid)) > 0.0) {
           lo = mid;

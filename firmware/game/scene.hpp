@@ -18,6 +18,9 @@
 
 namespace robotenis::game {
 
+// The defaults below are SPEC section 10's scene.
+// NOLINTBEGIN(readability-magic-numbers)
+
 struct BallParams {
   double mass_kg = 0.0027;
   double radius_m = 0.020;
@@ -81,5 +84,7 @@ struct GameScene {
   /// Where returns are aimed: by default the centre of the opponent's half, on the table.
   Vec3 aim_T{0.685, 0.0, 0.0};
 };
+
+// NOLINTEND(readability-magic-numbers)
 
 }  // namespace robotenis::game
