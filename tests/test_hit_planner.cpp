@@ -5,8 +5,11 @@
 // the reachable box after the bounce; the box itself against its closed form
 // from the workspace, the margin and the paddle's offset; the smallest-|v_p|
 // rule against the landing's finite-difference Jacobian of the fine flight.
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <random>
 
 #include <Eigen/Geometry>
 #include <Eigen/LU>
@@ -122,7 +125,8 @@ const Serve kServes[] = {
     {0.00, -0.85, -0.15, 0.38, -10.0, 8.0},  {-0.05, -0.55, 0.10, 0.52, 5.0, 0.0},
 };
 // Heavy backspin (for the ball coming towards the robot, +Y spin is backspin):
-// the fixed 15-degree face sends it down, and the lift needs |v_p| > 3.5 m/s.
+// the fixed 15-degree face sends it down, and the lift needs |v_p| > 3.5 m/s
+// when hit at the ready point's plane.
 const Serve kBackspin = {0.10, -0.60, -0.10, 0.40, 20.0, 5.0};
 
 void configure(HitPlanner& planner, const GameScene& scene, const HitPlannerConfig& config = {}) {
@@ -183,8 +187,8 @@ TEST(HitPlanner, ReachableBoxFromTheWorkspace) {
   CHECK_TRUE((planner.ball_box_min_T() - lo).norm() < 1e-12);
   CHECK_TRUE((planner.ball_box_max_T() - hi).norm() < 1e-12);
   CHECK_TRUE((planner.normal_T() - Vec3(c15, 0.0, s15)).norm() < 1e-12);
-  // The preferred plane: the ball centre's X at the paddle's ready point, (-1.45 + 0.08) + r cos 15.
-  DOUBLES_EQUAL(-1.37 + 0.02 * c15, planner.hit_plane_x_T(), 1e-12);
+  // The preferred plane: the ball centre's X at the paddle's ready point, (-1.45 + 0.08) + r cos 15, plus 0.20.
+  DOUBLES_EQUAL(-1.37 + 0.02 * c15 + 0.20, planner.hit_plane_x_T(), 1e-12);
 }
 
 TEST(HitPlanner, ServesAreReturnedOntoTheAimPoint) {
@@ -303,14 +307,16 @@ TEST(HitPlanner, ABallThatNeverEntersTheReachIsRefused) {
 
 TEST(HitPlanner, TooFastAndNetAreRefused) {
   HitPlanner planner;
-  configure(planner, scene);
+  HitPlannerConfig c;
+  c.hit_plane_offset_m = 0.0;  // at the ready point's plane (nearer the net it needs less)
+  configure(planner, scene, c);
   const auto heavy = planner.plan(launch(scene, kBackspin), 0.0);
   STATUS_EQUAL(Status::kDriveLimit, heavy.status());
   CHECK_TRUE(HitRefusal::kTooFast == planner.last_refusal());
   CHECK_TRUE(heavy.error().value > 3.5);
   DOUBLES_EQUAL(3.5, heavy.error().limit, 0.0);
 
-  HitPlannerConfig c;
+  c = HitPlannerConfig{};
   c.min_net_clearance_m = 1.0;  // no return of these clears the net by a metre
   configure(planner, scene, c);
   const auto net = planner.plan(launch(scene, kServes[0]), 0.0);
@@ -532,4 +538,54 @@ TEST(HitPlanner, StepSizesAgainstTheFineFlight) {
                   hi * 1e3, hr * 1e3, worst * 1e6, steps);
     }
   }
+}
+
+// Serves drawn from SPEC 10's distribution (seeded): what share the planner
+// returns, why it refuses the others, and what a plan costs. Every accepted
+// plan must land on the aim point over the net in the fine flight.
+TEST(HitPlanner, ServesOfTheSpecDistribution) {
+  HitPlanner planner;
+  configure(planner, scene);
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  const auto u = [&](double a, double b) { return a + (b - a) * u01(rng); };
+  int counts[10] = {};
+  int accepted = 0;
+  int drawn = 0;
+  double worst = 0.0;
+  double worst_us = 0.0;
+  double times_us[40] = {};
+  int worst_steps = 0;
+  for (int i = 0; i < 40; ++i) {
+    const Serve sv{u(-0.15, 0.15), u(-0.9, -0.5), u(-0.2, 0.2), u(0.35, 0.55), u(-30.0, 30.0), u(-10.0, 10.0)};
+    const BallState s0 = launch(scene, sv);
+    ++drawn;
+    planner.reset();
+    const auto start = std::chrono::steady_clock::now();
+    const auto r = planner.plan(s0, 0.0);
+    const double us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count();
+    worst_us = std::fmax(worst_us, us);
+    times_us[i] = us;
+    ++counts[static_cast<int>(planner.last_refusal())];
+    if (!r.ok()) {
+      std::printf("spec serve %d (spin Y %.1f rev/s, Z %.1f): %s (%.2f)\n", i, sv.spin_y_rps, sv.spin_z_rps,
+                  to_string(planner.last_refusal()), r.error().value);
+      continue;
+    }
+    ++accepted;
+    worst_steps = std::max(worst_steps, r->flight_steps);
+    const Truth tr = fly_truth(scene, s0, 0.0, *r);
+    worst = std::fmax(worst, landing_error(scene, tr));
+    CHECK_TRUE(tr.clearance > 0.0);
+  }
+  std::sort(times_us, times_us + 40);
+  std::printf(
+      "spec serves: %d of %d planned (too fast %d, no reachable point %d, net %d, other %d); landing error max "
+      "%.3f um; flight steps max %d; plan time (cold, a shared PC, no assertion) median %.0f us, max %.0f us\n",
+      accepted, drawn, counts[static_cast<int>(HitRefusal::kTooFast)],
+      counts[static_cast<int>(HitRefusal::kNoReachablePoint)], counts[static_cast<int>(HitRefusal::kNet)],
+      drawn - accepted - counts[static_cast<int>(HitRefusal::kTooFast)] -
+          counts[static_cast<int>(HitRefusal::kNoReachablePoint)] - counts[static_cast<int>(HitRefusal::kNet)],
+      worst * 1e6, worst_steps, times_us[20], worst_us);
+  CHECK_TRUE(worst < 1e-5);
 }

@@ -12,7 +12,9 @@
 // comes at least lead_s after now. Among the reachable points the planner
 // takes the one nearest in time to the ball's crossing of the preferred hit
 // plane X = X_pref (the X of the ball centre when it meets the paddle at the
-// ready point, plus hit_plane_offset_m): the crossing itself when it is
+// ready point, plus hit_plane_offset_m, 0.20 m towards the net by default:
+// nearer the net the return needs a slower paddle, 5 of 40 SPEC serves too
+// fast against 10 at the ready point's plane): the crossing itself when it is
 // reachable, otherwise the end of a reachable stretch next to it. Times are
 // located between the samples on the cubic through their positions and
 // velocities, so the hit moves continuously with the estimate (it can jump
@@ -30,11 +32,16 @@
 // linearisation at the current v_p (finite-difference Jacobian, 3 extra
 // flights), so its fixed point lands on the aim point with v_p orthogonal to
 // the solution curve (the condition of the smallest |v_p|), whatever the
-// start. Warm-started from the last plan's v_p; at most max_iterations.
+// start. Warm-started from the last plan's v_p (then from rest if that
+// fails); a step that lands further from the aim is halved; at most
+// max_iterations each.
 //
-// Bounded, allocation-free, exception-free. Cost (measured, the default
-// configuration, a serve planned from its launch): about 250 incoming steps,
-// 100 return steps per flight, 4 flights per iteration (tests/test_hit_planner.cpp).
+// Bounded, allocation-free, exception-free. Cost, measured with the defaults
+// (tests/test_hit_planner.cpp): from a serve's launch, 3 to 5 iterations and at
+// most ~2100 flight steps; re-planned as the estimate comes in (warm), 1
+// iteration and at most ~900 steps. The steps cost nothing measurable in the
+// landing: against a 0.1 ms flight it is off by < 0.1 um for 2 to 10 ms
+// incoming steps and 2 to 20 ms return steps.
 #pragma once
 
 #include <array>
@@ -57,7 +64,7 @@ struct HitPlannerConfig {
   /// The platform's ready point (B); with hit_plane_offset_m it sets the preferred hit plane. [m]
   Vec3 ready_B{0.0, 0.0, 0.75};
   /// X of the preferred hit plane (T) from the ball centre's X at the ready point (+: towards the net). [m]
-  double hit_plane_offset_m = 0.0;
+  double hit_plane_offset_m = 0.20;
   /// The step of the incoming path (fly_over_table) [s] ...
   double incoming_step_s = 0.002;
   /// ... and how far ahead of the ball state's time it is flown at most. [s]
