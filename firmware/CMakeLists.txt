@@ -32,6 +32,7 @@ add_library(robotenis_firmware STATIC
   game/scene.cpp
   game/ball.cpp
   game/camera.cpp
+  game/hit_planner.cpp
   scheduler/scheduler.cpp
 )
 target_include_directories(robotenis_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

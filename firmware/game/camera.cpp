@@ -3,6 +3,8 @@
 #include <Eigen/Geometry>  // cross(), which Eigen/Core only declares
 #include <cmath>
 
+#include <Eigen/Geometry>
+
 namespace robotenis::game {
 
 namespace {

@@ -19,6 +19,9 @@
 
 namespace robotenis::game {
 
+// The defaults below are SPEC section 10's scene.
+// NOLINTBEGIN(readability-magic-numbers)
+
 struct BallParams {
   double mass_kg = 0.0027;
   double radius_m = 0.020;
@@ -82,6 +85,8 @@ struct GameScene {
   /// Where returns are aimed: by default the centre of the opponent's half, on the table.
   Vec3 aim_T{0.685, 0.0, 0.0};
 };
+
+// NOLINTEND(readability-magic-numbers)
 
 /// Every field in its domain: masses, lengths, the focal length and image sizes > 0; restitutions in [0, 1];
 /// frictions >= 0; the paddle's normal of unit length (within 1e-6); everything finite.
