@@ -31,6 +31,7 @@ add_library(robotenis_firmware STATIC
   planning/target_planner.cpp
   game/ball.cpp
   game/camera.cpp
+  game/ball_estimator.cpp
   scheduler/scheduler.cpp
 )
 target_include_directories(robotenis_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
