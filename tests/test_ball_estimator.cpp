@@ -241,7 +241,7 @@ double median(std::vector<double> v) {
 
 double percentile(std::vector<double> v, double q) {
   std::sort(v.begin(), v.end());
-  return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5)];
+  return v[static_cast<std::size_t>(std::lround(q * static_cast<double>(v.size() - 1)))];
 }
 
 // Per frame of a flight: the filter's error against the truth and its covariance.
@@ -666,7 +666,6 @@ TEST(BallEstimatorFlights, GateStaleAndOutliers) {
   f.frames[40].det.px = {*cams[0].project(off), *cams[1].project(off)};
   f.frames[50].det.px[0].u += 25.0;
   BallEstimator e = make_estimator(sc);
-  BallEstimator clean = make_estimator(sc);
   for (std::size_t k = 0; k < 60; ++k) {
     CHECK(e.update(f.frames[k].det).ok());
     if (k == 40) CHECK(e.last_outcome() == UpdateOutcome::kRejected);

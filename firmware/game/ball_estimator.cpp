@@ -10,8 +10,12 @@ namespace {
 
 using Mat23 = Eigen::Matrix<double, 2, 3>;
 using Mat34 = Eigen::Matrix<double, 3, 4>;
-using Mat6 = Eigen::Matrix<double, 6, 6>;
-using Vec6 = Eigen::Matrix<double, 6, 1>;
+constexpr int kFit = 6;  // the start's fit: position and velocity
+using Mat6 = Eigen::Matrix<double, kFit, kFit>;
+using Vec6 = Eigen::Matrix<double, kFit, 1>;
+using Mat93 = Eigen::Matrix<double, kBallStates, 3>;
+using Mat92 = Eigen::Matrix<double, kBallStates, 2>;
+using Mat29 = Eigen::Matrix<double, 2, kBallStates>;
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kMaxStep_s = 0.002;
@@ -48,7 +52,7 @@ BallState from_vec(const Vec9& x) {
   BallState s;
   s.p = x.segment<3>(0);
   s.v = x.segment<3>(3);
-  s.w = x.segment<3>(6);
+  s.w = x.segment<3>(kSpinAt);
   return s;
 }
 
@@ -66,9 +70,9 @@ Mat9 flight_transition(const BallParams& b, const BallState& s, double h) {
   Mat9 ah = Mat9::Zero();
   ah.block<3, 3>(0, 3) = h * Mat3::Identity();
   ah.block<3, 3>(3, 3) = h * da_dv;
-  ah.block<3, 3>(3, 6) = h * da_dw;
+  ah.block<3, 3>(kVelocityAt, kSpinAt) = h * da_dw;
   const Mat9 ah2 = ah * ah;
-  return Mat9::Identity() + ah + 0.5 * ah2 + (1.0 / 6.0) * ah2 * ah;
+  return Mat9::Identity() + ah + 0.5 * ah2 + (1.0 / 6.0) * ah2 * ah;  // NOLINT(readability-magic-numbers): 3!
 }
 
 // White acceleration noise of density `qa` on each axis, a spin random walk of density `qw`.
@@ -78,7 +82,7 @@ void add_process_noise(Mat9& p, double h, double qa, double qw) {
     p(i, i + 3) += qa * h * h / 2.0;
     p(i + 3, i) += qa * h * h / 2.0;
     p(i + 3, i + 3) += qa * h;
-    p(i + 6, i + 6) += qw * h;
+    p(i + kSpinAt, i + kSpinAt) += qw * h;
   }
 }
 
@@ -253,8 +257,8 @@ void BallEstimator::propagate(BallState& s, Mat9* cov, double dt) const {
         const Vec9 x0 = to_vec(s);
         const Vec9 x1 = to_vec(next);
         const Mat9 flight = flight_transition(scene_.ball, s, h);
-        for (int k = 0; k < 9; ++k) {
-          const double eps = k < 3 ? kPosEps : k < 6 ? kVelEps : kSpinEps;
+        for (int k = 0; k < kBallStates; ++k) {
+          const double eps = k < kVelocityAt ? kPosEps : k < kSpinAt ? kVelEps : kSpinEps;
           Vec9 xp = x0, xm = x0;
           xp(k) += eps;
           xm(k) -= eps;
@@ -279,7 +283,7 @@ void BallEstimator::propagate(BallState& s, Mat9* cov, double dt) const {
         const double sw2 = config_.bounce_spin_sigma_rad_s * config_.bounce_spin_sigma_rad_s;
         for (int k = 0; k < 3; ++k) {
           (*cov)(3 + k, 3 + k) += sv2;
-          (*cov)(6 + k, 6 + k) += sw2;
+          (*cov)(kSpinAt + k, kSpinAt + k) += sw2;
         }
       }
       symmetrise(*cov);
@@ -302,13 +306,13 @@ bool BallEstimator::update_stereo(const Vec3& z, const Mat3& r) {
   if (llt.info() != Eigen::Success) return false;
   const double d2 = y.dot(llt.solve(y));
   if (!(d2 <= config_.gate_chi2_3d)) return false;
-  const Eigen::Matrix<double, 9, 3> pht = cov_.block<9, 3>(0, 0);
-  const Eigen::Matrix<double, 9, 3> k = llt.solve(pht.transpose()).transpose();
+  const Mat93 pht = cov_.block<kBallStates, 3>(0, 0);
+  const Mat93 k = llt.solve(pht.transpose()).transpose();
   const Vec9 x = to_vec(state_) + k * y;
   state_ = from_vec(x);
   // Joseph form: (I - K H) P (I - K H)^T + K R K^T, H = [I 0 0].
   Mat9 ikh = Mat9::Identity();
-  ikh.block<9, 3>(0, 0) -= k;
+  ikh.block<kBallStates, 3>(0, 0) -= k;
   cov_ = ikh * cov_ * ikh.transpose() + k * r * k.transpose();
   symmetrise(cov_);
   return true;
@@ -324,18 +328,18 @@ bool BallEstimator::update_camera(int cam, const Pixel& z) {
   Mat23 dq;
   dq << f / q.z(), 0.0, -f * q.x() / (q.z() * q.z()), 0.0, f / q.z(), -f * q.y() / (q.z() * q.z());
   const Mat23 hp = dq * c.rotation();
-  Eigen::Matrix<double, 2, 9> h = Eigen::Matrix<double, 2, 9>::Zero();
+  Mat29 h = Mat29::Zero();
   h.block<2, 3>(0, 0) = hp;
   const Eigen::Vector2d y(z.u - pr->u, z.v - pr->v);
   const double s2 = scene_.camera_sigma_px * scene_.camera_sigma_px;
   const Eigen::Matrix2d r = s2 * Eigen::Matrix2d::Identity();
-  const Eigen::Matrix<double, 9, 2> pht = cov_ * h.transpose();
+  const Mat92 pht = cov_ * h.transpose();
   const Eigen::Matrix2d s = h * pht + r;
   const Eigen::LLT<Eigen::Matrix2d> llt(s);
   if (llt.info() != Eigen::Success) return false;
   const double d2 = y.dot(llt.solve(y));
   if (!(d2 <= config_.gate_chi2_2d)) return false;
-  const Eigen::Matrix<double, 9, 2> k = llt.solve(pht.transpose()).transpose();
+  const Mat92 k = llt.solve(pht.transpose()).transpose();
   state_ = from_vec(to_vec(state_) + k * y);
   const Mat9 ikh = Mat9::Identity() - k * h;
   cov_ = ikh * cov_ * ikh.transpose() + k * r * k.transpose();
@@ -364,6 +368,21 @@ void BallEstimator::collect(double t_s, const Vec3& p, const Mat3& cov) {
   n_points_ = keep;
   if (n_points_ == static_cast<int>(points_.size())) drop_oldest_point();
   points_[static_cast<std::size_t>(n_points_++)] = Point{t_s, p, cov};
+}
+
+void BallEstimator::begin_track(double t_s, const Mat6& fit_cov) {
+  cov_ = Mat9::Zero();
+  cov_.block<kFit, kFit>(0, 0) = fit_cov;
+  const double sv2 = config_.init_velocity_sigma_m_s * config_.init_velocity_sigma_m_s;
+  for (int k = 0; k < 3; ++k) {
+    cov_(kVelocityAt + k, kVelocityAt + k) += sv2;
+    cov_(kSpinAt + k, kSpinAt + k) = config_.init_spin_sigma_rad_s(k) * config_.init_spin_sigma_rad_s(k);
+  }
+  t_s_ = t_s;
+  last_accepted_s_ = t_s;
+  tracking_ = true;
+  n_points_ = 0;
+  ++counters_.tracks;
 }
 
 BallEstimator::Start BallEstimator::try_start() {
@@ -419,81 +438,30 @@ BallEstimator::Start BallEstimator::try_start() {
     drop_oldest_point();
     return Start::kGoingAway;
   }
-  cov_ = Mat9::Zero();
-  cov_.block<6, 6>(0, 0) = fit_cov;
-  const double sv2 = config_.init_velocity_sigma_m_s * config_.init_velocity_sigma_m_s;
-  for (int k = 0; k < 3; ++k) {
-    cov_(3 + k, 3 + k) += sv2;
-    cov_(6 + k, 6 + k) = config_.init_spin_sigma_rad_s(k) * config_.init_spin_sigma_rad_s(k);
-  }
-  t_s_ = last.t_s;
-  last_accepted_s_ = last.t_s;
-  tracking_ = true;
-  n_points_ = 0;
-  ++counters_.tracks;
+  begin_track(last.t_s, fit_cov);
   return Start::kStarted;
 }
 
-Result<void> BallEstimator::update(const Detection& d) {
-  if (!configured_) return make_error(Status::kNotReady, "ball estimator: not configured");
-  const auto malformed = [this](const char* what) {
-    ++counters_.malformed;
-    last_ = UpdateOutcome::kMalformed;
-    return Error{Status::kMalformed, 0, what, 0.0, 0.0};
-  };
-  if (!std::isfinite(d.t_exposure_s)) return malformed("the detection's time stamp is not finite");
-  if (d.seen[0] && !finite(d.px[0])) return malformed("camera 1's pixel is not finite");
-  if (d.seen[1] && !finite(d.px[1])) return malformed("camera 2's pixel is not finite");
-  const double t = d.t_exposure_s;
-  if (!d.seen[0] && !d.seen[1]) {
-    ++counters_.dropouts;
-    last_ = UpdateOutcome::kDropout;
-    return {};
-  }
-  const bool stale =
-      tracking_ ? !(t > t_s_) : (n_points_ > 0 && !(t > points_[static_cast<std::size_t>(n_points_ - 1)].t_s));
-  if (stale) {
-    ++counters_.stale;
-    last_ = UpdateOutcome::kStale;
-    return {};
-  }
-  if (tracking_ && t - last_accepted_s_ > config_.gap_s) drop_track();
-
-  const bool stereo = d.seen[0] && d.seen[1];
-  Vec3 z = Vec3::Zero();
-  Mat3 r = Mat3::Zero();
-  if (stereo) {
-    const Result<void> tri = triangulate_with_covariance(d.px[0], d.px[1], z, r);
-    if (!tri.ok()) return malformed(tri.error().what);
-  }
-
-  if (!tracking_) {
-    if (!stereo) {
+void BallEstimator::collect_and_start(double t, const Vec3& z, const Mat3& r) {
+  collect(t, z, r);
+  switch (try_start()) {
+    case Start::kStarted: last_ = UpdateOutcome::kStarted; break;
+    case Start::kWaiting: last_ = UpdateOutcome::kCollecting; break;
+    case Start::kNotOneFlight:
+      ++counters_.init_rejected;
+      last_ = UpdateOutcome::kIgnored;
+      break;
+    case Start::kGoingAway:
       ++counters_.ignored;
       last_ = UpdateOutcome::kIgnored;
-      return {};
-    }
-    collect(t, z, r);
-    switch (try_start()) {
-      case Start::kStarted: last_ = UpdateOutcome::kStarted; break;
-      case Start::kWaiting: last_ = UpdateOutcome::kCollecting; break;
-      case Start::kNotOneFlight:
-        ++counters_.init_rejected;
-        last_ = UpdateOutcome::kIgnored;
-        break;
-      case Start::kGoingAway:
-        ++counters_.ignored;
-        last_ = UpdateOutcome::kIgnored;
-        break;
-    }
-    return {};
+      break;
   }
+}
 
-  propagate(state_, &cov_, t - t_s_);
-  t_s_ = t;
+bool BallEstimator::measure(const Detection& d, const Vec3& z, const Mat3& r, bool& one) {
   bool used = false;
-  bool one = false;
-  if (stereo) {
+  one = false;
+  if (d.seen[0] && d.seen[1]) {
     used = update_stereo(z, r);
     if (!used) {
       // One view may be a false detection: use the other if exactly one passes.
@@ -520,6 +488,59 @@ Result<void> BallEstimator::update(const Detection& d) {
     used = update_camera(d.seen[0] ? 0 : 1, d.px[d.seen[0] ? 0 : 1]);
     one = used;
   }
+  return used;
+}
+
+bool BallEstimator::stale(double t) const {
+  if (tracking_) return !(t > t_s_);
+  return n_points_ > 0 && !(t > points_[static_cast<std::size_t>(n_points_ - 1)].t_s);
+}
+
+Result<void> BallEstimator::update(const Detection& d) {
+  if (!configured_) return make_error(Status::kNotReady, "ball estimator: not configured");
+  const auto malformed = [this](const char* what) {
+    ++counters_.malformed;
+    last_ = UpdateOutcome::kMalformed;
+    return Error{Status::kMalformed, 0, what, 0.0, 0.0};
+  };
+  if (!std::isfinite(d.t_exposure_s)) return malformed("the detection's time stamp is not finite");
+  if (d.seen[0] && !finite(d.px[0])) return malformed("camera 1's pixel is not finite");
+  if (d.seen[1] && !finite(d.px[1])) return malformed("camera 2's pixel is not finite");
+  const double t = d.t_exposure_s;
+  if (!d.seen[0] && !d.seen[1]) {
+    ++counters_.dropouts;
+    last_ = UpdateOutcome::kDropout;
+    return {};
+  }
+  if (stale(t)) {
+    ++counters_.stale;
+    last_ = UpdateOutcome::kStale;
+    return {};
+  }
+  if (tracking_ && t - last_accepted_s_ > config_.gap_s) drop_track();
+
+  const bool stereo = d.seen[0] && d.seen[1];
+  Vec3 z = Vec3::Zero();
+  Mat3 r = Mat3::Zero();
+  if (stereo) {
+    const Result<void> tri = triangulate_with_covariance(d.px[0], d.px[1], z, r);
+    if (!tri.ok()) return malformed(tri.error().what);
+  }
+
+  if (!tracking_) {
+    if (stereo) {
+      collect_and_start(t, z, r);
+    } else {
+      ++counters_.ignored;
+      last_ = UpdateOutcome::kIgnored;
+    }
+    return {};
+  }
+
+  propagate(state_, &cov_, t - t_s_);
+  t_s_ = t;
+  bool one = false;
+  const bool used = measure(d, z, r, one);
   if (!used) {
     ++counters_.rejected;
     last_ = UpdateOutcome::kRejected;

@@ -55,8 +55,15 @@
 
 namespace robotenis::game {
 
-using Mat9 = Eigen::Matrix<double, 9, 9>;
-using Vec9 = Eigen::Matrix<double, 9, 1>;
+/// The state's size and the offsets of its velocity and spin: x = (p, v, w).
+inline constexpr int kBallStates = 9;
+inline constexpr int kVelocityAt = 3;
+inline constexpr int kSpinAt = 6;
+using Mat9 = Eigen::Matrix<double, kBallStates, kBallStates>;
+using Vec9 = Eigen::Matrix<double, kBallStates, 1>;
+
+// The defaults below are tuned on the simulated serves of SPEC 10 (tests/test_ball_estimator.cpp).
+// NOLINTBEGIN(readability-magic-numbers)
 
 struct BallEstimatorConfig {
   /// The longest integration step of the prediction, in (0, 0.002]. [s]
@@ -95,6 +102,7 @@ struct BallEstimatorConfig {
   ///                           and the bound
   Result<void> validate() const;
 };
+// NOLINTEND(readability-magic-numbers)
 
 /// What the last update() did with its detection.
 enum class UpdateOutcome : std::uint8_t {
@@ -193,6 +201,10 @@ class BallEstimator {
   void drop_oldest_point();
   void collect(double t_s, const Vec3& p, const Mat3& cov);
   Start try_start();
+  void begin_track(double t_s, const Eigen::Matrix<double, 6, 6>& fit_cov);  // NOLINT(readability-magic-numbers)
+  void collect_and_start(double t_s, const Vec3& z, const Mat3& r);
+  /// The measurement update of a tracked detection; `one` says whether it used one view.
+  bool measure(const Detection& d, const Vec3& z, const Mat3& r, bool& one);
   /// One step of the model over `h` (flight with the table's bounces); `bounced`
   /// says whether the ball touched the table in it.
   BallState step(const BallState& s, double h, bool& bounced) const;
@@ -201,6 +213,8 @@ class BallEstimator {
   bool update_stereo(const Vec3& z, const Mat3& r);
   bool update_camera(int cam, const Pixel& z);
   bool ball_left() const;
+  /// Whether a detection at `t_s` is not later than the estimate (or the last point collected).
+  bool stale(double t_s) const;
 
   GameScene scene_{};
   BallEstimatorConfig config_{};
