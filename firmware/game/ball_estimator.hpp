@@ -32,12 +32,12 @@
 // towards the opponent faster than `leave_vx_m_s`, as after the robot's hit;
 // a track never starts on such a ball), or by reset().
 //
-// Cost (flight steps of ball.hpp, steps of `max_step_s` = 2 ms, 200 Hz frames):
-// an update predicts over 5 ms, 3 steps plus a 9x9 transition per step; a
-// step with a bounce takes about 25 flight steps for its bisection and 18x that
-// for its finite differences. A 0.5 s predict() is 250 flight steps without a
-// bounce (about 275 with one) for the state alone; with the covariance add the
-// 9x9 products per step and the bounce step's ~450 flight steps.
+// Cost (flight steps of ball.hpp at `max_step_s` = 2 ms, counted): an update
+// 5 ms after the last is 3 flight steps, 3 9x9 transitions (analytic) and 8
+// triangulations (the point's covariance); one whose interval holds a bounce
+// is ~460 flight steps (the bounce's bisection, ~24, and its 18 central
+// differences). predict() over 0.5 s with a bounce: 273 flight steps for the
+// state alone, 705 with the covariance (plus 250 9x9 transitions).
 //
 // Allocation-free, no exceptions, no OS; one owner (not thread-safe).
 #pragma once
