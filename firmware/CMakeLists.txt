@@ -33,6 +33,7 @@ add_library(robotenis_firmware STATIC
   game/ball.cpp
   game/camera.cpp
   game/hit_planner.cpp
+  game/ball_estimator.cpp
   scheduler/scheduler.cpp
 )
 target_include_directories(robotenis_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
