@@ -34,6 +34,7 @@ add_library(robotenis_firmware STATIC
   game/camera.cpp
   game/hit_planner.cpp
   game/ball_estimator.cpp
+  game/player.cpp
   scheduler/scheduler.cpp
 )
 target_include_directories(robotenis_firmware PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -22,3 +22,8 @@ target_link_libraries(robotenis_simulation PUBLIC robotenis_host_sim robotenis_s
 add_library(robotenis_world STATIC world/serve.cpp world/ball_world.cpp world/cameras.cpp)
 target_include_directories(robotenis_world PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(robotenis_world PUBLIC robotenis_firmware PRIVATE robotenis_warnings)
+
+# The game in the simulation (robotenis play): the world and the firmware's
+# player against the controller in the target mode.
+add_library(robotenis_game STATIC game.cpp)
+target_link_libraries(robotenis_game PUBLIC robotenis_simulation robotenis_world PRIVATE robotenis_warnings)

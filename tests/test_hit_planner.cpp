@@ -129,7 +129,17 @@ const Serve kServes[] = {
 // when hit at the ready point's plane.
 const Serve kBackspin = {0.10, -0.60, -0.10, 0.40, 20.0, 5.0};
 
-void configure(HitPlanner& planner, const GameScene& scene, const HitPlannerConfig& config = {}) {
+/// The planner's geometry and solve tested on their own: the aim point itself (no following of the hit
+/// across the table), the reachable box shrunk by 0.02 m, no net margin.
+HitPlannerConfig math_config() {
+  HitPlannerConfig c;
+  c.aim_follow_y = 0.0;
+  c.workspace_margin_m = 0.02;
+  c.min_net_clearance_m = 0.0;
+  return c;
+}
+
+void configure(HitPlanner& planner, const GameScene& scene, const HitPlannerConfig& config = math_config()) {
   const auto r = planner.configure(scene, kWorkspaceMin, kWorkspaceMax, config);
   CHECK_TRUE(r.ok());
 }
@@ -144,16 +154,16 @@ TEST_GROUP(HitPlanner) { GameScene scene; };
 
 TEST(HitPlanner, ConfigValidation) {
   CHECK_TRUE(HitPlannerConfig{}.validate().ok());
-  HitPlannerConfig c;
+  HitPlannerConfig c = math_config();
   c.lead_s = -0.01;
   STATUS_EQUAL(Status::kInvalidArgument, c.validate().status());
-  c = HitPlannerConfig{};
+  c = math_config();
   c.max_iterations = 0;
   STATUS_EQUAL(Status::kInvalidArgument, c.validate().status());
-  c = HitPlannerConfig{};
+  c = math_config();
   c.return_step_s = 0.0;
   STATUS_EQUAL(Status::kInvalidArgument, c.validate().status());
-  c = HitPlannerConfig{};
+  c = math_config();
   c.max_paddle_speed_m_s = std::nan("");
   STATUS_EQUAL(Status::kInvalidArgument, c.validate().status());
 
@@ -164,11 +174,11 @@ TEST(HitPlanner, ConfigValidation) {
   GameScene own_half = scene;
   own_half.aim_T = Vec3(-0.5, 0.0, 0.0);
   STATUS_EQUAL(Status::kInvalidArgument,
-               planner.configure(own_half, kWorkspaceMin, kWorkspaceMax, HitPlannerConfig{}).status());
-  c = HitPlannerConfig{};
+               planner.configure(own_half, kWorkspaceMin, kWorkspaceMax, math_config()).status());
+  c = math_config();
   c.workspace_margin_m = 0.2;  // wider than half the box's 0.3 m height
   STATUS_EQUAL(Status::kInvalidArgument, planner.configure(scene, kWorkspaceMin, kWorkspaceMax, c).status());
-  c = HitPlannerConfig{};
+  c = math_config();
   c.hit_plane_offset_m = 0.5;
   STATUS_EQUAL(Status::kInvalidArgument, planner.configure(scene, kWorkspaceMin, kWorkspaceMax, c).status());
 }
@@ -307,7 +317,7 @@ TEST(HitPlanner, ABallThatNeverEntersTheReachIsRefused) {
 
 TEST(HitPlanner, TooFastAndNetAreRefused) {
   HitPlanner planner;
-  HitPlannerConfig c;
+  HitPlannerConfig c = math_config();
   c.hit_plane_offset_m = 0.0;  // at the ready point's plane (nearer the net it needs less)
   configure(planner, scene, c);
   const auto heavy = planner.plan(launch(scene, kBackspin), 0.0);
@@ -316,13 +326,13 @@ TEST(HitPlanner, TooFastAndNetAreRefused) {
   CHECK_TRUE(heavy.error().value > 3.5);
   DOUBLES_EQUAL(3.5, heavy.error().limit, 0.0);
 
-  c = HitPlannerConfig{};
+  c = math_config();
   c.min_net_clearance_m = 1.0;  // no return of these clears the net by a metre
   configure(planner, scene, c);
   const auto net = planner.plan(launch(scene, kServes[0]), 0.0);
   STATUS_EQUAL(Status::kOutsideWorkspace, net.status());
   CHECK_TRUE(HitRefusal::kNet == planner.last_refusal());
-  c = HitPlannerConfig{};
+  c = math_config();
   c.max_iterations = 1;  // one Gauss-Newton step from rest is not enough
   configure(planner, scene, c);
   const auto once = planner.plan(launch(scene, kServes[0]), 0.0);
@@ -518,7 +528,7 @@ TEST(HitPlanner, StepSizesAgainstTheFineFlight) {
   const double returns[] = {0.002, 0.005, 0.010, 0.020};
   for (const double hi : incoming) {
     for (const double hr : returns) {
-      HitPlannerConfig c;
+      HitPlannerConfig c = math_config();
       c.incoming_step_s = hi;
       c.return_step_s = hr;
       HitPlanner planner;
@@ -588,4 +598,24 @@ TEST(HitPlanner, ServesOfTheSpecDistribution) {
           counts[static_cast<int>(HitRefusal::kNoReachablePoint)] - counts[static_cast<int>(HitRefusal::kNet)],
       worst * 1e6, worst_steps, times_us[20], worst_us);
   CHECK_TRUE(worst < 1e-5);
+}
+
+TEST(HitPlanner, TheAimFollowsTheHitAcrossTheTable) {
+  // Y_aim = aim.y + follow x (Y_hit - aim.y): the return lands there (its X on the aim point's).
+  for (const double follow : {0.5, 1.0}) {
+    HitPlanner planner;
+    HitPlannerConfig c = math_config();
+    c.aim_follow_y = follow;
+    configure(planner, scene, c);
+    for (const Serve& sv : kServes) {
+      const auto r = planner.plan(launch(scene, sv), 0.0);
+      if (!r.ok()) continue;
+      const double y_aim = scene.aim_T.y() + follow * (r->ball_at_hit.p.y() - scene.aim_T.y());
+      DOUBLES_EQUAL(y_aim, r->landing_T.y(), 1e-3);
+      DOUBLES_EQUAL(scene.aim_T.x(), r->landing_T.x(), 1e-3);
+    }
+  }
+  HitPlannerConfig bad = math_config();
+  bad.aim_follow_y = 1.5;
+  CHECK_FALSE(bad.validate().ok());
 }

@@ -17,9 +17,10 @@ add_executable(robotenis
   robotenis/cmd_dynamics.cpp
   robotenis/cmd_sim.cpp
   robotenis/outputs.cpp
+  robotenis/cmd_play.cpp
   robotenis/cmd_check.cpp
   robotenis/cmd_send_target.cpp)
-target_link_libraries(robotenis PRIVATE robotenis_target_link robotenis_cli robotenis_config robotenis_simulation robotenis_platform
+target_link_libraries(robotenis PRIVATE robotenis_target_link robotenis_cli robotenis_config robotenis_game robotenis_simulation robotenis_platform
                       nlohmann_json::nlohmann_json robotenis_warnings)
 target_compile_definitions(robotenis PRIVATE ROBOTENIS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 

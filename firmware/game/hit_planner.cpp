@@ -1,5 +1,6 @@
 #include "game/hit_planner.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -108,6 +109,9 @@ Result<void> HitPlannerConfig::validate() const {
   if (!std::isfinite(return_step_s) || return_step_s <= 0.0 || return_step_s > return_horizon_s ||
       return_horizon_s / return_step_s > kMaxStepsPerHorizon) {
     return bad("return_step_s", return_step_s);
+  }
+  if (!(std::isfinite(aim_follow_y) && aim_follow_y >= 0.0 && aim_follow_y <= 1.0)) {
+    return bad("aim_follow_y", aim_follow_y);
   }
   if (!std::isfinite(max_paddle_speed_m_s) || max_paddle_speed_m_s <= 0.0) {
     return bad("max_paddle_speed_m_s", max_paddle_speed_m_s);
@@ -380,9 +384,16 @@ bool HitPlanner::landing_xy(const BallState& at_hit, const Vec3& v, Eigen::Vecto
   return true;
 }
 
+Eigen::Vector2d HitPlanner::aim_for(const BallState& at_hit) const {
+  constexpr double kSideRoom_m = 0.1;
+  const double half = 0.5 * scene_.table.width_m - kSideRoom_m;
+  const double y = scene_.aim_T.y() + config_.aim_follow_y * (at_hit.p.y() - scene_.aim_T.y());
+  return {scene_.aim_T.x(), std::clamp(y, -half, half)};
+}
+
 HitPlanner::Solve HitPlanner::solve(const BallState& at_hit, Vec3& v, Eigen::Vector2d& g, Landing& landing,
                                     int& iterations, int& steps) const {
-  const Eigen::Vector2d aim = scene_.aim_T.head<2>();
+  const Eigen::Vector2d aim = aim_for(at_hit);
   const double d = config_.jacobian_step_m_s;
   if (!landing_xy(at_hit, v, g, &landing, steps)) return Solve::kNoLanding;
   double step_norm = kInf;
@@ -425,7 +436,7 @@ HitPlanner::Solve HitPlanner::solve(const BallState& at_hit, Vec3& v, Eigen::Vec
   }
 }
 
-Error HitPlanner::solve_error(Solve solved, const Eigen::Vector2d& g) {
+Error HitPlanner::solve_error(Solve solved, const Eigen::Vector2d& miss) {
   switch (solved) {
     case Solve::kNoLanding:
       return refuse(HitRefusal::kNoLanding, Status::kTimeout, "return does not land", 0.0, config_.return_horizon_s);
@@ -435,8 +446,8 @@ Error HitPlanner::solve_error(Solve solved, const Eigen::Vector2d& g) {
     case Solve::kNotConverged:
     case Solve::kConverged: break;
   }
-  return refuse(HitRefusal::kNotConverged, Status::kTimeout, "landing not converged",
-                (g - scene_.aim_T.head<2>()).norm(), config_.landing_tolerance_m);
+  return refuse(HitRefusal::kNotConverged, Status::kTimeout, "landing not converged", miss.norm(),
+                config_.landing_tolerance_m);
 }
 
 HitPlan HitPlanner::fill(double t_hit_s, const BallState& at_hit, const Vec3& v, const Landing& landing,
@@ -492,7 +503,7 @@ Result<HitPlan> HitPlanner::plan_impl(const BallState& ball, double t_s, bool bo
     v = Vec3::Zero();
     solved = solve(at_hit, v, g, landing, iterations, steps);
   }
-  if (solved != Solve::kConverged) return solve_error(solved, g);
+  if (solved != Solve::kConverged) return solve_error(solved, g - aim_for(at_hit));
   if (v.norm() > config_.max_paddle_speed_m_s) {
     return refuse(HitRefusal::kTooFast, Status::kDriveLimit, "paddle speed [m/s]", v.norm(),
                   config_.max_paddle_speed_m_s);

@@ -58,7 +58,7 @@ namespace robotenis::game {
 // NOLINTBEGIN(readability-magic-numbers)
 struct HitPlannerConfig {
   /// The workspace box is shrunk by this on every side before it bounds the paddle centre. [m]
-  double workspace_margin_m = 0.02;
+  double workspace_margin_m = 0.04;
   /// The hit comes at least this long after the ball state's time. [s]
   double lead_s = 0.030;
   /// The platform's ready point (B); with hit_plane_offset_m it sets the preferred hit plane. [m]
@@ -75,8 +75,13 @@ struct HitPlannerConfig {
   double return_horizon_s = 2.0;
   /// The paddle speed a plan may ask for. [m/s]
   double max_paddle_speed_m_s = 3.5;
+  /// The return's aim across the table follows the hit: Y_aim = aim_T.y + aim_follow_y x (Y_hit - aim_T.y),
+  /// within the table less 0.1 m. The face normal has no Y component: only friction turns the ball
+  /// sideways, and a ball hit off the centre line aimed back at it needs a fast sideways paddle, whose
+  /// approach swings past the workspace's side (0: always the aim point; 1: straight down the table). [-]
+  double aim_follow_y = 0.7;
   /// The ball centre's least height above net height + ball radius where it crosses X = 0. [m]
-  double min_net_clearance_m = 0.0;
+  double min_net_clearance_m = 0.03;
   /// Converged when the predicted landing is this close to the aim point ... [m]
   double landing_tolerance_m = 5e-4;
   /// ... and the last Gauss-Newton step changed v_p by less than this. [m/s]
@@ -108,6 +113,8 @@ enum class HitRefusal : std::uint8_t {
   kTooFast,           // |v_p| above max_paddle_speed_m_s (kDriveLimit)
   kNet,               // the return does not clear the net by min_net_clearance_m (kOutsideWorkspace)
 };
+/// How many HitRefusal values there are.
+inline constexpr std::size_t kHitRefusals = static_cast<std::size_t>(HitRefusal::kNet) + 1;
 
 /// A short, stable, lower-case name of a refusal ("no reachable point").
 const char* to_string(HitRefusal r);
@@ -182,10 +189,12 @@ class HitPlanner {
 
   enum class Solve : std::uint8_t { kConverged, kNotConverged, kNoLanding, kSingular };
   /// Gauss-Newton from `v` (updated); `g`, `landing` the landing of the final v.
+  /// The landing point (X, Y) the return of a ball hit at `at_hit` is aimed at (aim_follow_y).
+  Eigen::Vector2d aim_for(const BallState& at_hit) const;
   Solve solve(const BallState& at_hit, Vec3& v, Eigen::Vector2d& g, Landing& landing, int& iterations,
               int& steps) const;
-  /// The refusal of a solve that did not converge.
-  Error solve_error(Solve solved, const Eigen::Vector2d& g);
+  /// The refusal of a solve that did not converge (`miss`: the last landing from the aim).
+  Error solve_error(Solve solved, const Eigen::Vector2d& miss);
   Result<HitPlan> plan_impl(const BallState& ball, double t_s, bool bounced, double t_bounce_s);
   Error refuse(HitRefusal why, Status code, const char* what, double value, double limit);
   void push(double t_s, const BallState& s);
