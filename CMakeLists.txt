@@ -29,6 +29,14 @@ target_compile_definitions(robotenis_tomlplusplus INTERFACE TOML_HEADER_ONLY=1)
 find_package(CLI11 REQUIRED)
 # JSON output of the programs (tools/ only; the firmware stays free of it).
 find_package(nlohmann_json 3 REQUIRED)
+# MuJoCo, the independent multibody reference (host_sim/mujoco; Debian's
+# libmujoco-dev, whose CMake package needs libqhull-dev). Optional: without it
+# `robotenis verify --mujoco` says so and exits 2.
+find_package(mujoco QUIET)
+option(ROBOTENIS_MUJOCO "Build the MuJoCo reference (host_sim/mujoco) and its commands" ${mujoco_FOUND})
+if(ROBOTENIS_MUJOCO AND NOT mujoco_FOUND)
+  message(FATAL_ERROR "ROBOTENIS_MUJOCO is on but MuJoCo was not found (apt-get install libmujoco-dev libqhull-dev)")
+endif()
 
 # The strict warning set every target of the project builds with.
 add_library(robotenis_warnings INTERFACE)

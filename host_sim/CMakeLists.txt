@@ -16,3 +16,8 @@ add_subdirectory(canopen)
 add_library(robotenis_simulation STATIC drive_side.cpp simulation.cpp fault_matrix.cpp)
 target_link_libraries(robotenis_simulation PUBLIC robotenis_host_sim robotenis_sim_canopen robotenis_canopen robotenis_system
                       PRIVATE robotenis_warnings)
+
+# MuJoCo as the independent multibody reference (issue 11).
+if(ROBOTENIS_MUJOCO)
+  add_subdirectory(mujoco)
+endif()

@@ -21,6 +21,7 @@ PACKAGES=(
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib  # the Cortex-M7 image (make mcu)
   qemu-system-arm                         # runs it: golden vectors, budgets, processor in the loop
   cppcheck clang-tidy clang-format        # make lint
+  libmujoco-dev libqhull-dev              # MuJoCo, the independent multibody reference (host_sim/mujoco); its CMake package needs qhull
   clang-14 libclang-rt-14-dev             # make fuzz: clang and its libFuzzer / sanitizer runtimes (libclang_rt.fuzzer)
 )
 

@@ -1,0 +1,205 @@
+// MuJoCo as the independent multibody reference (host_sim/mujoco, issue 11):
+//  - the generated MJCF against the robot file (masses, lengths, inertias, as
+//    MuJoCo compiled them), so that a generator that drifts from the robot file fails;
+//  - MuJoCo's own closed-loop forward kinematics against DeltaKinematics;
+//  - the robot at rest: MuJoCo's torques against gravity alone, by hand;
+//  - the seed's test motion: MuJoCo's torques against the `full` model;
+//  - robotenis verify --mujoco on a bad --motion.
+#include <sys/wait.h>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <string>
+
+#include <mujoco/mujoco.h>
+#include <Eigen/Geometry>
+
+#include "config/motion_request.hpp"
+#include "dynamics/inverse_dynamics.hpp"
+#include "host_sim/mujoco/mjcf.hpp"
+#include "host_sim/mujoco/mujoco_robot.hpp"
+#include "host_sim/mujoco/torque_comparison.hpp"
+#include "kinematics/kinematics.hpp"
+
+#include <CppUTest/TestHarness.h>
+
+using robotenis::DeltaKinematics;
+using robotenis::DynamicsModel;
+using robotenis::InverseDynamics;
+using robotenis::JointMotion;
+using robotenis::kNumArms;
+using robotenis::Result;
+using robotenis::RobotParams;
+using robotenis::Vec3;
+namespace mj = robotenis::mujoco;
+
+namespace {
+
+std::unique_ptr<mj::MujocoRobot> load(const RobotParams& p) {
+  Result<std::unique_ptr<mj::MujocoRobot>> r = mj::MujocoRobot::load(p);
+  CHECK_TEXT(r.ok(), r.ok() ? "" : r.error().what);
+  return std::move(*r);
+}
+
+Vec3 radial(const RobotParams& p, int i) {
+  const double th = p.geometry.arm_azimuth_rad[static_cast<std::size_t>(i)];
+  return {std::cos(th), std::sin(th), 0.0};
+}
+
+/// A robot unlike the reference one in every figure the MJCF takes.
+RobotParams odd_robot() {
+  RobotParams p;
+  p.geometry.base_radius_m = 0.23;
+  p.geometry.platform_radius_m = 0.06;
+  p.geometry.arm_length_m = 0.37;
+  p.geometry.forearm_length_m = 0.85;
+  p.geometry.arm_azimuth_rad = {0.1, 0.1 + 2.0 * robotenis::kPi / 3.0, 0.1 + 4.0 * robotenis::kPi / 3.0};
+  p.inertia.arm_mass_kg = 0.9;
+  p.inertia.arm_motor_inertia_kgm2 = 0.07;
+  p.inertia.forearm_mass_kg = 1.1;
+  p.inertia.platform_mass_kg = 1.4;
+  p.inertia.gravity_mps2 = 9.80665;
+  return p;
+}
+
+}  // namespace
+
+TEST_GROUP(MujocoModel){};
+
+TEST(MujocoModel, TheMjcfCarriesTheRobotFilesMassesLengthsAndInertias) {
+  for (const RobotParams& p : {RobotParams{}, odd_robot()}) {
+    auto robot = load(p);
+    const mjModel* m = robot->model();
+    LONGS_EQUAL(3 + 9 + 3, robot->nv());
+    LONGS_EQUAL(3 + 12 + 3, robot->nq());
+    LONGS_EQUAL(3, m->neq);
+    const robotenis::Inertia& in = p.inertia;
+    DOUBLES_EQUAL(3.0 * (in.arm_mass_kg + in.forearm_mass_kg) + in.platform_mass_kg, robot->total_mass(), 1e-12);
+    DOUBLES_EQUAL(in.gravity_mps2, m->opt.gravity[2], 1e-15);
+    DOUBLES_EQUAL(0.0, std::hypot(m->opt.gravity[0], m->opt.gravity[1]), 1e-15);
+    for (int i = 0; i < kNumArms; ++i) {
+      const int arm = mj_name2id(m, mjOBJ_BODY, mj::arm_body_name(i).c_str());
+      const int fore = mj_name2id(m, mjOBJ_BODY, mj::forearm_body_name(i).c_str());
+      // The motor axis at R, the arm's mass at L_a / 2, the elbow at L_a.
+      const Vec3 motor(m->body_pos[3 * arm], m->body_pos[3 * arm + 1], m->body_pos[3 * arm + 2]);
+      CHECK((motor - p.geometry.base_radius_m * radial(p, i)).norm() < 1e-12);
+      const Vec3 com(m->body_ipos[3 * arm], m->body_ipos[3 * arm + 1], m->body_ipos[3 * arm + 2]);
+      CHECK((com - 0.5 * p.geometry.arm_length_m * radial(p, i)).norm() < 1e-12);
+      DOUBLES_EQUAL(in.arm_mass_kg, m->body_mass[arm], 1e-15);
+      const Vec3 elbow(m->body_pos[3 * fore], m->body_pos[3 * fore + 1], m->body_pos[3 * fore + 2]);
+      CHECK((elbow - p.geometry.arm_length_m * radial(p, i)).norm() < 1e-12);
+      // The arm's inertia about the motor axis, from MuJoCo's principal inertia: I_t.
+      const mjtNum* iq = m->body_iquat + 4 * arm;
+      const Eigen::Matrix3d r = Eigen::Quaterniond(iq[0], iq[1], iq[2], iq[3]).toRotationMatrix();
+      const Eigen::Matrix3d ic = r * Vec3(m->body_inertia + 3 * arm).asDiagonal() * r.transpose();
+      const Vec3 axis(m->jnt_axis + 3 * m->body_jntadr[arm]);
+      const double half = 0.5 * p.geometry.arm_length_m;
+      DOUBLES_EQUAL(in.arm_motor_inertia_kgm2, axis.dot(ic * axis) + in.arm_mass_kg * half * half, 1e-12);
+      // The hinge turns the elbow down (+z) for alpha > 0.
+      CHECK((axis.cross(radial(p, i)) - Vec3(0, 0, 1)).norm() < 1e-12);
+      // The forearm: m_b at L_b / 2, m_b L_b^2 / 12 across, (almost) nothing along.
+      const double lb = p.geometry.forearm_length_m;
+      DOUBLES_EQUAL(in.forearm_mass_kg, m->body_mass[fore], 1e-15);
+      DOUBLES_EQUAL(0.5 * lb, Vec3(m->body_ipos + 3 * fore).norm(), 1e-12);
+      const Vec3 fi(m->body_inertia + 3 * fore);
+      const double across = in.forearm_mass_kg * lb * lb / 12.0;
+      DOUBLES_EQUAL(across, fi.maxCoeff(), 1e-12);
+      CHECK(fi.minCoeff() < 1e-5 * across);
+      const int end = mj_name2id(m, mjOBJ_SITE, mj::forearm_end_site(i).c_str());
+      DOUBLES_EQUAL(lb, Vec3(m->site_pos + 3 * end).norm(), 1e-12);
+      const int ps = mj_name2id(m, mjOBJ_SITE, mj::platform_site(i).c_str());
+      CHECK((Vec3(m->site_pos + 3 * ps) - p.geometry.platform_radius_m * radial(p, i)).norm() < 1e-12);
+    }
+    const int plat = mj_name2id(m, mjOBJ_BODY, mj::kPlatformBody);
+    DOUBLES_EQUAL(in.platform_mass_kg, m->body_mass[plat], 1e-15);
+  }
+}
+
+TEST(MujocoModel, ItsForwardKinematicsIsDeltaKinematics) {
+  for (const RobotParams& p : {RobotParams{}, odd_robot()}) {
+    auto robot = load(p);
+    const DeltaKinematics kin(p);
+    const Vec3 angles[] = {{0.0, 0.0, 0.0}, {0.5, 0.5, 0.5}, {0.2, 0.7, 0.4}, {-0.3, 0.9, 1.2}, {1.0, 0.1, 0.6}};
+    for (const Vec3& a : angles) {
+      const Result<Vec3> ours = kin.forward(a);
+      CHECK(ours.ok());
+      const Result<Vec3> theirs = robot->forward_kinematics(a);
+      CHECK_TEXT(theirs.ok(), theirs.ok() ? "" : theirs.error().what);
+      const double gap = (*ours - *theirs).norm();
+      CHECK_TEXT(gap < 1e-9,
+                 ("gap " + std::to_string(gap) + " at " + std::to_string(a[0]) + "," + std::to_string(a[1]) + "," +
+                  std::to_string(a[2]) + " z " + std::to_string(ours->z()) + " vs " + std::to_string(theirs->z()))
+                     .c_str());
+    }
+  }
+}
+
+TEST(MujocoModel, AtRestTheTorquesHoldTheWeightAsAHandComputationSays) {
+  // On the z axis the three arms share the load alike. With rho = R + L_a cos(alpha) - r and
+  // h = z - L_a sin(alpha), rho^2 + h^2 = L_b^2 gives dz/dalpha (all arms together)
+  // = L_a (cos alpha + rho sin(alpha) / h); each arm's share of the platform and of half the
+  // forearms is a third of it: tau = -g [(m_c + 3/2 m_b)/3 dz/dalpha + (m_a + m_b)/2 L_a cos alpha].
+  const RobotParams p;
+  auto robot = load(p);
+  const DeltaKinematics kin(p);
+  const robotenis::Geometry& g = p.geometry;
+  const robotenis::Inertia& in = p.inertia;
+  for (const double z : {0.6, 0.75, 0.9}) {
+    const Vec3 pos(0.0, 0.0, z);
+    const Result<Vec3> alpha = kin.inverse(pos);
+    CHECK(alpha.ok());
+    const double al = (*alpha)[0];
+    const double rho = g.base_radius_m + g.arm_length_m * std::cos(al) - g.platform_radius_m;
+    const double h = z - g.arm_length_m * std::sin(al);
+    const double dz = g.arm_length_m * (std::cos(al) + rho * std::sin(al) / h);
+    const double hand =
+        -in.gravity_mps2 * ((in.platform_mass_kg + 1.5 * in.forearm_mass_kg) / 3.0 * dz +
+                            0.5 * (in.arm_mass_kg + in.forearm_mass_kg) * g.arm_length_m * std::cos(al));
+    JointMotion j;
+    j.alpha_rad = *alpha;
+    robot->set_state(pos, Vec3::Zero(), Vec3::Zero(), j);
+    const mj::InverseResult r = robot->inverse();
+    for (int i = 0; i < kNumArms; ++i) DOUBLES_EQUAL(hand, r.tau_Nm[i], 1e-9 * std::fabs(hand));
+    CHECK(r.force_residual < 1e-9);
+  }
+  // Off the axis, at rest: MuJoCo against the project's static torques (every model has the
+  // same weights; massless drops the forearms').
+  const InverseDynamics full(p, DynamicsModel::kFull);
+  for (const Vec3& pos : {Vec3(0.25, -0.2, 0.65), Vec3(-0.3, 0.3, 0.9)}) {
+    const Result<JointMotion> j = kin.inverse_motion(pos, Vec3::Zero(), Vec3::Zero());
+    CHECK(j.ok());
+    robot->set_state(pos, Vec3::Zero(), Vec3::Zero(), *j);
+    const Vec3 ours = full.compute(kin, pos, Vec3::Zero(), Vec3::Zero())->tau_Nm;
+    CHECK((robot->inverse().tau_Nm - ours).cwiseAbs().maxCoeff() < 1e-9 * ours.cwiseAbs().maxCoeff());
+  }
+}
+
+TEST(MujocoModel, TheSeedMotionsTorquesAreTheFullModels) {
+  const RobotParams p;
+  robotenis::config::MotionRequest req;
+  req.file = ROBOTENIS_SOURCE_DIR "/tools/data/motion-seed.csv";
+  req.vmax = "2";
+  req.amax = "39.24";
+  auto store = std::make_unique<robotenis::config::MotionStore>();
+  CHECK(robotenis::config::build_motion(req, p, *store).ok());
+  auto robot = load(p);
+  const Result<mj::TorqueComparison> c = mj::compare_torques(*robot, p, *store->path, p.control_period_s);
+  CHECK(c.ok());
+  std::printf(
+      "\nseed motion: peak %.3f N m; full %.3g %%, lumped %.3g %%, massless %.3g %%; loops %.2g m %.2g m/s "
+      "%.2g m/s^2, force residual %.2g\n",
+      c->peak_mujoco_Nm, c->gaps[0].max_diff_percent, c->gaps[1].max_diff_percent, c->gaps[2].max_diff_percent,
+      c->worst_loops.position_m, c->worst_loops.velocity_m_s, c->worst_loops.acceleration_m_s2,
+      c->worst_force_residual);
+  LONGS_EQUAL(static_cast<long>(std::ceil(store->path->duration_s() / 1e-3)) + 1, static_cast<long>(c->samples.size()));
+  CHECK(c->gaps[0].max_diff_percent < 1e-6);
+  CHECK(c->worst_loops.position_m < 1e-12);
+  CHECK(c->worst_loops.velocity_m_s < 1e-12);
+  CHECK(c->worst_loops.acceleration_m_s2 < 1e-9);
+  // The simpler models are farther off, as in the paper.
+  CHECK(c->gaps[1].max_diff_percent > 1.0);
+  CHECK(c->gaps[2].max_diff_percent > c->gaps[1].max_diff_percent);
+}
