@@ -17,10 +17,15 @@ add_executable(robotenis
   robotenis/cmd_dynamics.cpp
   robotenis/cmd_sim.cpp
   robotenis/cmd_check.cpp
-  robotenis/cmd_send_target.cpp)
+  robotenis/cmd_send_target.cpp
+  robotenis/cmd_verify.cpp)
 target_link_libraries(robotenis PRIVATE robotenis_target_link robotenis_cli robotenis_config robotenis_simulation robotenis_platform
                       nlohmann_json::nlohmann_json robotenis_warnings)
 target_compile_definitions(robotenis PRIVATE ROBOTENIS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+if(ROBOTENIS_MUJOCO)  # robotenis verify --mujoco
+  target_link_libraries(robotenis PRIVATE robotenis_mujoco)
+  target_compile_definitions(robotenis PRIVATE ROBOTENIS_HAVE_MUJOCO=1)
+endif()
 
 # The firmware as a Linux real-time process on a SocketCAN bus, with its
 # operator link (UDP commands and SIGUSR1; a receiver thread).

@@ -23,5 +23,6 @@ void add_dynamics_commands(CLI::App& app, Commands& commands);    // dynamics, m
 void add_sim_command(CLI::App& app, Commands& commands);          // sim
 void add_check_command(CLI::App& app, Commands& commands);        // check
 void add_send_target_command(CLI::App& app, Commands& commands);  // send-target
+void add_verify_command(CLI::App& app, Commands& commands);       // verify (--mujoco)
 
 }  // namespace robotenis::tools

@@ -16,6 +16,7 @@ int program(int argc, char** argv) {
   tools::add_sim_command(app, commands);
   tools::add_check_command(app, commands);
   tools::add_send_target_command(app, commands);
+  tools::add_verify_command(app, commands);
   return tools::run_cli(app, argc, argv, "robotenis", [&]() -> Result<int> {
     for (const tools::Command& c : commands) {
       if (c.app->parsed()) return c.run();
