@@ -4,7 +4,7 @@
 # MuJoCo is found (ROBOTENIS_MUJOCO).
 if(ROBOTENIS_MUJOCO)
   robotenis_add_test(test_mujoco SOURCES test_mujoco.cpp
-    LIBS robotenis_mujoco robotenis_config robotenis_alloc_counter robotenis_warnings LABELS sim)
+    LIBS robotenis_mujoco robotenis_config robotenis_alloc_counter nlohmann_json::nlohmann_json robotenis_warnings LABELS sim)
   # MuJoCo keeps allocations of its own past a test (its parser): CppUTest's leak check is off
   # where the allocation counter owns operator new.
   add_dependencies(test_mujoco robotenis)

@@ -16,6 +16,7 @@
 
 #include <mujoco/mujoco.h>
 #include <Eigen/Geometry>
+#include <nlohmann/json.hpp>
 
 #include "config/motion_request.hpp"
 #include "dynamics/inverse_dynamics.hpp"
@@ -195,11 +196,68 @@ TEST(MujocoModel, TheSeedMotionsTorquesAreTheFullModels) {
       c->worst_loops.position_m, c->worst_loops.velocity_m_s, c->worst_loops.acceleration_m_s2,
       c->worst_force_residual);
   LONGS_EQUAL(static_cast<long>(std::ceil(store->path->duration_s() / 1e-3)) + 1, static_cast<long>(c->samples.size()));
-  CHECK(c->gaps[0].max_diff_percent < 1e-6);
+  CHECK(c->gaps[0].max_diff_percent < 1e-10);  // measured 1.3e-13 %
   CHECK(c->worst_loops.position_m < 1e-12);
   CHECK(c->worst_loops.velocity_m_s < 1e-12);
   CHECK(c->worst_loops.acceleration_m_s2 < 1e-9);
   // The simpler models are farther off, as in the paper.
   CHECK(c->gaps[1].max_diff_percent > 1.0);
   CHECK(c->gaps[2].max_diff_percent > c->gaps[1].max_diff_percent);
+}
+
+namespace {
+
+struct Run {
+  int status = -1;
+  std::string out, err;
+};
+
+std::string slurp(const std::string& path) {
+  std::ifstream f(path);
+  std::ostringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+Run verify(const std::string& args) {
+  char tmpl[] = "/tmp/robotenis-mujoco-XXXXXX";
+  const std::string dir = mkdtemp(tmpl) != nullptr ? tmpl : "/tmp";
+  const std::string cmd = std::string(ROBOTENIS_CLI_PATH) + " verify " + args + " >" + dir + "/out 2>" + dir + "/err";
+  Run r;
+  const int raw = std::system(cmd.c_str());
+  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  r.out = slurp(dir + "/out");
+  r.err = slurp(dir + "/err");
+  return r;
+}
+
+}  // namespace
+
+TEST_GROUP(MujocoCli){};
+
+TEST(MujocoCli, ABadMotionIsRefusedNamingTheOption) {
+  const Run r = verify("--mujoco --motion no-such-motion");
+  LONGS_EQUAL_TEXT(2, r.status, r.err.c_str());
+  CHECK(r.out.empty());
+  CHECK_TEXT(r.err.find("--motion") != std::string::npos, r.err.c_str());
+  CHECK_TEXT(r.err.find("no-such-motion") != std::string::npos, r.err.c_str());
+  const Run none = verify("");
+  LONGS_EQUAL(2, none.status);
+  CHECK(none.err.find("--mujoco") != std::string::npos);
+}
+
+TEST(MujocoCli, TheSeedMotionsTableAndJson) {
+  char tmpl[] = "/tmp/robotenis-mujoco-json-XXXXXX";
+  CHECK(mkdtemp(tmpl) != nullptr);
+  const std::string json = std::string(tmpl) + "/verify.json";
+  const Run r = verify("--mujoco --motion seed --json " + json);
+  LONGS_EQUAL_TEXT(0, r.status, r.err.c_str());
+  CHECK(r.out.find("massless") != std::string::npos);
+  const nlohmann::json j = nlohmann::json::parse(slurp(json));
+  LONGS_EQUAL(3, static_cast<long>(j.size()));
+  STRCMP_EQUAL("seed", j[0]["motion"].get<std::string>().c_str());
+  STRCMP_EQUAL("full", j[0]["model"].get<std::string>().c_str());
+  CHECK(j[0]["max_diff_percent"].get<double>() < 1e-6);
+  STRCMP_EQUAL("massless", j[2]["model"].get<std::string>().c_str());
+  CHECK(j[2]["max_diff_percent"].get<double>() > 10.0);
 }
