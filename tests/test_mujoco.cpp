@@ -45,6 +45,12 @@ std::unique_ptr<mj::MujocoRobot> load(const RobotParams& p) {
   return std::move(*r);
 }
 
+/// Row `id` of a MuJoCo array of `width` numbers a row.
+template <typename T>
+T* at(T* array, int width, int id) {
+  return array + static_cast<std::ptrdiff_t>(width) * id;
+}
+
 Vec3 radial(const RobotParams& p, int i) {
   const double th = p.geometry.arm_azimuth_rad[static_cast<std::size_t>(i)];
   return {std::cos(th), std::sin(th), 0.0};
@@ -85,18 +91,18 @@ TEST(MujocoModel, TheMjcfCarriesTheRobotFilesMassesLengthsAndInertias) {
       const int arm = mj_name2id(m, mjOBJ_BODY, mj::arm_body_name(i).c_str());
       const int fore = mj_name2id(m, mjOBJ_BODY, mj::forearm_body_name(i).c_str());
       // The motor axis at R, the arm's mass at L_a / 2, the elbow at L_a.
-      const Vec3 motor(m->body_pos[3 * arm], m->body_pos[3 * arm + 1], m->body_pos[3 * arm + 2]);
+      const Vec3 motor(at(m->body_pos, 3, arm));
       CHECK((motor - p.geometry.base_radius_m * radial(p, i)).norm() < 1e-12);
-      const Vec3 com(m->body_ipos[3 * arm], m->body_ipos[3 * arm + 1], m->body_ipos[3 * arm + 2]);
+      const Vec3 com(at(m->body_ipos, 3, arm));
       CHECK((com - 0.5 * p.geometry.arm_length_m * radial(p, i)).norm() < 1e-12);
       DOUBLES_EQUAL(in.arm_mass_kg, m->body_mass[arm], 1e-15);
-      const Vec3 elbow(m->body_pos[3 * fore], m->body_pos[3 * fore + 1], m->body_pos[3 * fore + 2]);
+      const Vec3 elbow(at(m->body_pos, 3, fore));
       CHECK((elbow - p.geometry.arm_length_m * radial(p, i)).norm() < 1e-12);
       // The arm's inertia about the motor axis, from MuJoCo's principal inertia: I_t.
-      const mjtNum* iq = m->body_iquat + 4 * arm;
+      const mjtNum* iq = at(m->body_iquat, 4, arm);
       const Eigen::Matrix3d r = Eigen::Quaterniond(iq[0], iq[1], iq[2], iq[3]).toRotationMatrix();
-      const Eigen::Matrix3d ic = r * Vec3(m->body_inertia + 3 * arm).asDiagonal() * r.transpose();
-      const Vec3 axis(m->jnt_axis + 3 * m->body_jntadr[arm]);
+      const Eigen::Matrix3d ic = r * Vec3(at(m->body_inertia, 3, arm)).asDiagonal() * r.transpose();
+      const Vec3 axis(at(m->jnt_axis, 3, m->body_jntadr[arm]));
       const double half = 0.5 * p.geometry.arm_length_m;
       DOUBLES_EQUAL(in.arm_motor_inertia_kgm2, axis.dot(ic * axis) + in.arm_mass_kg * half * half, 1e-12);
       // The hinge turns the elbow down (+z) for alpha > 0.
@@ -104,15 +110,15 @@ TEST(MujocoModel, TheMjcfCarriesTheRobotFilesMassesLengthsAndInertias) {
       // The forearm: m_b at L_b / 2, m_b L_b^2 / 12 across, (almost) nothing along.
       const double lb = p.geometry.forearm_length_m;
       DOUBLES_EQUAL(in.forearm_mass_kg, m->body_mass[fore], 1e-15);
-      DOUBLES_EQUAL(0.5 * lb, Vec3(m->body_ipos + 3 * fore).norm(), 1e-12);
-      const Vec3 fi(m->body_inertia + 3 * fore);
+      DOUBLES_EQUAL(0.5 * lb, Vec3(at(m->body_ipos, 3, fore)).norm(), 1e-12);
+      const Vec3 fi(at(m->body_inertia, 3, fore));
       const double across = in.forearm_mass_kg * lb * lb / 12.0;
       DOUBLES_EQUAL(across, fi.maxCoeff(), 1e-12);
       CHECK(fi.minCoeff() < 1e-5 * across);
       const int end = mj_name2id(m, mjOBJ_SITE, mj::forearm_end_site(i).c_str());
-      DOUBLES_EQUAL(lb, Vec3(m->site_pos + 3 * end).norm(), 1e-12);
+      DOUBLES_EQUAL(lb, Vec3(at(m->site_pos, 3, end)).norm(), 1e-12);
       const int ps = mj_name2id(m, mjOBJ_SITE, mj::platform_site(i).c_str());
-      CHECK((Vec3(m->site_pos + 3 * ps) - p.geometry.platform_radius_m * radial(p, i)).norm() < 1e-12);
+      CHECK((Vec3(at(m->site_pos, 3, ps)) - p.geometry.platform_radius_m * radial(p, i)).norm() < 1e-12);
     }
     const int plat = mj_name2id(m, mjOBJ_BODY, mj::kPlatformBody);
     DOUBLES_EQUAL(in.platform_mass_kg, m->body_mass[plat], 1e-15);

@@ -39,6 +39,12 @@ int id_of(const mjModel* m, mjtObj type, const std::string& name) { return mj_na
 
 Vec3 vec(const mjtNum* v) { return {v[0], v[1], v[2]}; }
 
+/// Row `id` of a MuJoCo array of `width` numbers a row.
+template <typename T>
+T* at(T* array, int width, int id) {
+  return array + static_cast<std::ptrdiff_t>(width) * id;
+}
+
 }  // namespace
 
 Result<std::unique_ptr<MujocoRobot>> MujocoRobot::load(const RobotParams& params) {
@@ -86,7 +92,7 @@ void MujocoRobot::index_model() {
     forearm_body_[i] = id_of(m_, mjOBJ_BODY, forearm_body_name(i));
     end_site_[i] = id_of(m_, mjOBJ_SITE, forearm_end_site(i));
     platform_site_[i] = id_of(m_, mjOBJ_SITE, platform_site(i));
-    const mjtNum* q = m_->body_quat + 4 * forearm_body_[i];
+    const mjtNum* q = at(m_->body_quat, 4, forearm_body_[i]);
     home_rot_[i] = quat_matrix(Eigen::Vector4d(q[0], q[1], q[2], q[3]));
   }
   for (int k = 0; k < 3; ++k) {
@@ -108,11 +114,11 @@ double MujocoRobot::total_mass() const {
 }
 
 Vec3 MujocoRobot::body_position(const std::string& body) const {
-  return vec(d_->xpos + 3 * id_of(m_, mjOBJ_BODY, body));
+  return vec(at(d_->xpos, 3, id_of(m_, mjOBJ_BODY, body)));
 }
 
 Vec3 MujocoRobot::site_position(const std::string& site) const {
-  return vec(d_->site_xpos + 3 * id_of(m_, mjOBJ_SITE, site));
+  return vec(at(d_->site_xpos, 3, id_of(m_, mjOBJ_SITE, site)));
 }
 
 void MujocoRobot::set_state(const Vec3& p, const Vec3& v, const Vec3& a, const JointMotion& joint) {
@@ -177,7 +183,7 @@ LoopResiduals MujocoRobot::loop_residuals() {
     mj_objectVelocity(m_, d_, mjOBJ_SITE, platform_site_[i], v2, 0);
     mj_objectAcceleration(m_, d_, mjOBJ_SITE, end_site_[i], a1, 0);
     mj_objectAcceleration(m_, d_, mjOBJ_SITE, platform_site_[i], a2, 0);
-    const Vec3 dp = vec(d_->site_xpos + 3 * end_site_[i]) - vec(d_->site_xpos + 3 * platform_site_[i]);
+    const Vec3 dp = vec(at(d_->site_xpos, 3, end_site_[i])) - vec(at(d_->site_xpos, 3, platform_site_[i]));
     r.position_m = std::max(r.position_m, dp.norm());
     r.velocity_m_s = std::max(r.velocity_m_s, (vec(v1 + 3) - vec(v2 + 3)).norm());
     r.acceleration_m_s2 = std::max(r.acceleration_m_s2, (vec(a1 + 3) - vec(a2 + 3)).norm());
@@ -195,7 +201,7 @@ InverseResult MujocoRobot::inverse() {
   std::vector<mjtNum> jac_plat(static_cast<std::size_t>(3 * nv));
   for (int i = 0; i < kNumArms; ++i) {
     a(hinge_dof_[i], i) = 1.0;
-    const mjtNum* point = d_->site_xpos + 3 * end_site_[i];
+    const mjtNum* point = at(d_->site_xpos, 3, end_site_[i]);
     mj_jac(m_, d_, jac_end.data(), nullptr, point, forearm_body_[i]);
     mj_jac(m_, d_, jac_plat.data(), nullptr, point, platform_body_);
     for (int r = 0; r < 3; ++r) {
@@ -229,14 +235,14 @@ Result<Vec3> MujocoRobot::forward_kinematics(const Vec3& alpha_rad) {
     for (int it = 0; it < kFkIterations; ++it) {
       mj_kinematics(m_, d_);
       mj_comPos(m_, d_);
-      MatX j = MatX::Zero(3 * kNumArms, nv);
-      Eigen::VectorXd err(3 * kNumArms);
+      MatX j = MatX::Zero(Eigen::Index{3} * kNumArms, nv);
+      Eigen::VectorXd err(Eigen::Index{3} * kNumArms);
       for (int i = 0; i < kNumArms; ++i) {
-        const mjtNum* point = d_->site_xpos + 3 * end_site_[i];
+        const mjtNum* point = at(d_->site_xpos, 3, end_site_[i]);
         mj_jac(m_, d_, jac_end.data(), nullptr, point, forearm_body_[i]);
         mj_jac(m_, d_, jac_plat.data(), nullptr, point, platform_body_);
         for (int r = 0; r < 3; ++r) {
-          err[3 * i + r] = point[r] - d_->site_xpos[3 * platform_site_[i] + r];
+          err[3 * i + r] = point[r] - at(d_->site_xpos, 3, platform_site_[i])[r];
           for (int c = 0; c < nv; ++c) j(3 * i + r, c) = jac_end[idx(r * nv + c)] - jac_plat[idx(r * nv + c)];
         }
       }
@@ -254,7 +260,7 @@ Result<Vec3> MujocoRobot::forward_kinematics(const Vec3& alpha_rad) {
     return make_error(Status::kUnreachable, "MuJoCo's loops did not close at these arm angles (residual %g m)",
                       residual);
   }
-  return vec(d_->xpos + 3 * platform_body_);
+  return vec(at(d_->xpos, 3, platform_body_));
 }
 
 }  // namespace robotenis::mujoco
