@@ -211,6 +211,33 @@ TEST(MujocoModel, TheSeedMotionsTorquesAreTheFullModels) {
   CHECK(c->gaps[2].max_diff_percent > c->gaps[1].max_diff_percent);
 }
 
+TEST(MujocoModel, AOnePercentSlipInTheMjcfShowsInTheTorques) {
+  // The check's power: an MJCF whose forearms, or whose arms' inertia, are 1 % off the robot
+  // file that the project's model uses is seen, far above the agreement of the same files.
+  const RobotParams p;
+  robotenis::config::MotionRequest req;
+  req.file = ROBOTENIS_SOURCE_DIR "/tools/data/motion-seed.csv";
+  req.vmax = "2";
+  req.amax = "39.24";
+  auto store = std::make_unique<robotenis::config::MotionStore>();
+  CHECK(robotenis::config::build_motion(req, p, *store).ok());
+  RobotParams heavier_forearms = p;
+  heavier_forearms.inertia.forearm_mass_kg *= 1.01;
+  RobotParams heavier_arms = p;
+  heavier_arms.inertia.arm_motor_inertia_kgm2 *= 1.01;
+  // Measured: 0.60 % (m_b) and 0.071 % (I_t), against 1.3e-13 % with the same robot file.
+  const struct {
+    RobotParams params;
+    double min_percent;
+  } cases[] = {{heavier_forearms, 0.3}, {heavier_arms, 0.03}};
+  for (const auto& k : cases) {
+    auto robot = load(k.params);
+    const Result<mj::TorqueComparison> c = mj::compare_torques(*robot, p, *store->path, p.control_period_s);
+    CHECK(c.ok());
+    CHECK_TEXT(c->gaps[0].max_diff_percent > k.min_percent, std::to_string(c->gaps[0].max_diff_percent).c_str());
+  }
+}
+
 namespace {
 
 struct Run {

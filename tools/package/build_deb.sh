@@ -42,6 +42,7 @@ install -m 0644 "$here/drives.toml" "$root/etc/robotenis/drives.toml"
 install -m 0644 "$here/robotenis-can.default" "$root/etc/default/robotenis-can"
 for m in "$src"/tools/data/motion-*.csv; do install -m 0644 "$m" "$root/usr/share/robotenis/"; done
 install -m 0644 "$src/tools/plot_run.py" "$root/usr/share/robotenis/plot_run.py"
+install -m 0644 "$src/tools/plot_verify.py" "$root/usr/share/robotenis/plot_verify.py"
 install -m 0644 "$here/robotenis-fw@.service" "$here/robotenis-can@.service" "$root/lib/systemd/system/"
 install -m 0644 "$here/80-robotenis-can.network" "$doc/examples/"
 install -m 0644 "$here/copyright" "$doc/copyright"
@@ -71,6 +72,7 @@ for lib in $needed; do
     libc.so.6 | libm.so.6) deps+=("libc6 (>= 2.36)") ;;
     libstdc++.so.6) deps+=("libstdc++6 (>= 12)") ;;
     libgcc_s.so.1) deps+=("libgcc-s1 (>= 3.0)") ;;
+    libmujoco.so.2.2.2) deps+=("libmujoco2.2.2") ;;  # robotenis verify --mujoco, when the build found MuJoCo
     *) echo "build_deb: error: no Debian package known for $lib" >&2; exit 1 ;;
   esac
 done
