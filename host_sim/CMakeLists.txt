@@ -27,3 +27,8 @@ target_link_libraries(robotenis_world PUBLIC robotenis_firmware PRIVATE roboteni
 # player against the controller in the target mode.
 add_library(robotenis_game STATIC game.cpp)
 target_link_libraries(robotenis_game PUBLIC robotenis_simulation robotenis_world PRIVATE robotenis_warnings)
+
+# MuJoCo as the independent multibody reference (issue 11).
+if(ROBOTENIS_MUJOCO)
+  add_subdirectory(mujoco)
+endif()

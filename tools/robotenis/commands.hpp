@@ -24,5 +24,6 @@ void add_sim_command(CLI::App& app, Commands& commands);          // sim
 void add_check_command(CLI::App& app, Commands& commands);        // check
 void add_send_target_command(CLI::App& app, Commands& commands);  // send-target
 void add_play_command(CLI::App& app, Commands& commands);         // play
+void add_verify_command(CLI::App& app, Commands& commands);       // verify (--mujoco)
 
 }  // namespace robotenis::tools
