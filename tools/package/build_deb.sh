@@ -43,6 +43,8 @@ install -m 0644 "$here/robotenis-can.default" "$root/etc/default/robotenis-can"
 for m in "$src"/tools/data/motion-*.csv; do install -m 0644 "$m" "$root/usr/share/robotenis/"; done
 install -m 0644 "$src/tools/plot_run.py" "$root/usr/share/robotenis/plot_run.py"
 install -m 0644 "$src/tools/plot_verify.py" "$root/usr/share/robotenis/plot_verify.py"
+install -m 0644 "$src/tools/plot_play.py" "$root/usr/share/robotenis/plot_play.py"
+install -m 0644 "$src/tools/data/scene.toml" "$root/usr/share/robotenis/scene.toml"
 install -m 0644 "$here/robotenis-fw@.service" "$here/robotenis-can@.service" "$root/lib/systemd/system/"
 install -m 0644 "$here/80-robotenis-can.network" "$doc/examples/"
 install -m 0644 "$here/copyright" "$doc/copyright"

@@ -122,8 +122,8 @@ Result<PlaySetup> setup(const PlayCliOptions& o) {
   ROBOTENIS_ASSIGN_OR_RETURN(p.sim.plant, parse_plant_options(o.plant));
   ROBOTENIS_TRY(check_output_file(o.log, "--log"));
   ROBOTENIS_TRY(check_output_file(o.json, "--json"));
+  ROBOTENIS_TRY(check_plot_dir(o.plots));  // first: --animate may write into it
   ROBOTENIS_TRY(check_output_file(o.animate, "--animate"));
-  ROBOTENIS_TRY(check_plot_dir(o.plots));
   return s;
 }
 
