@@ -1,4 +1,4 @@
 # `make bench`: timings of the control core and of the simulation.
 add_executable(robotenis_bench bench_core.cpp)
-target_link_libraries(robotenis_bench PRIVATE robotenis_cli robotenis_simulation robotenis_config robotenis_platform
+target_link_libraries(robotenis_bench PRIVATE robotenis_cli robotenis_game robotenis_simulation robotenis_config robotenis_platform
                       nlohmann_json::nlohmann_json robotenis_warnings)

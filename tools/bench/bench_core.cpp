@@ -21,7 +21,12 @@
 #include "control/control_law.hpp"
 #include "controller/controller.hpp"
 #include "dynamics/inverse_dynamics.hpp"
+#include "game/ball_estimator.hpp"
+#include "game/hit_planner.hpp"
+#include "host_sim/game.hpp"
 #include "host_sim/simulation.hpp"
+#include "host_sim/world/cameras.hpp"
+#include "host_sim/world/serve.hpp"
 #include "kinematics/kinematics.hpp"
 #include "planning/target_planner.hpp"
 #include "platform/linux/monotonic_clock.hpp"
@@ -247,6 +252,82 @@ Result<void> target_figure(const RobotParams& params, double overhead, std::vect
   return {};
 }
 
+/// The game's firmware side on the serves of the default scene: the ball
+/// estimator's update (one stereo detection each, exact projections) and the
+/// hit planner's plan on each new estimate (warm, as the player calls it),
+/// over whole serves from the launch to the bounce and on to the hit.
+Result<void> game_figures(const RobotParams& params, double overhead, std::vector<Figure>& figures) {
+  constexpr int kServes = 20;
+  constexpr double kFrame_s = 0.005;
+  constexpr int kFrames = 130;  // 0.65 s: the launch, the bounce, the reach
+  const game::GameScene scene;
+  ROBOTENIS_ASSIGN_OR_RETURN(host_sim::Launcher launcher, host_sim::Launcher::make(scene, host_sim::ServeParams{}, 1));
+  ROBOTENIS_ASSIGN_OR_RETURN(const game::Camera left, game::Camera::make(scene.cameras[0]));
+  ROBOTENIS_ASSIGN_OR_RETURN(const game::Camera right, game::Camera::make(scene.cameras[1]));
+  std::vector<game::Detection> detections;
+  for (int s = 0; s < kServes; ++s) {
+    ROBOTENIS_ASSIGN_OR_RETURN(const host_sim::Serve serve, launcher.draw());
+    for (int k = 0; k < kFrames; ++k) {
+      const double t = k * kFrame_s;
+      const game::BallState b = game::fly_over_table(scene, serve.initial, t, 2.5e-4);
+      game::Detection d;
+      d.frame = static_cast<std::uint32_t>(s * kFrames + k);
+      d.t_exposure_s = 10.0 * s + t;
+      const Result<game::Pixel> a = left.project(b.p);
+      const Result<game::Pixel> c = right.project(b.p);
+      d.seen = {a.ok(), c.ok()};
+      if (a.ok()) d.px[0] = *a;
+      if (c.ok()) d.px[1] = *c;
+      detections.push_back(d);
+    }
+  }
+  game::BallEstimator estimator;
+  ROBOTENIS_TRY(estimator.configure(scene, game::BallEstimatorConfig{}));
+  game::HitPlanner planner;
+  const Vec3 lo(params.limits.workspace_min_m[0], params.limits.workspace_min_m[1], params.limits.workspace_min_m[2]);
+  const Vec3 hi(params.limits.workspace_max_m[0], params.limits.workspace_max_m[1], params.limits.workspace_max_m[2]);
+  ROBOTENIS_TRY(planner.configure(scene, lo, hi, game::HitPlannerConfig{}));
+  const long n = static_cast<long>(detections.size());
+  figures.push_back(time_it("ball_estimator_update", n, overhead, [&](long i) {
+    const game::Detection& d = detections[static_cast<std::size_t>(i % n)];
+    if (d.frame % kFrames == 0) estimator.reset();
+    keep(estimator.update(d));
+  }));
+  // The plans on the estimates of a second pass (the estimator's states as the player sees them).
+  std::vector<std::pair<game::BallState, double>> states;
+  estimator.reset();
+  for (const game::Detection& d : detections) {
+    if (d.frame % kFrames == 0) estimator.reset();
+    (void)estimator.update(d);
+    if (estimator.tracking() && estimator.state().v.x() < 0.0)
+      states.emplace_back(estimator.state(), estimator.time_s());
+  }
+  long planned = 0;
+  const long m = static_cast<long>(states.size());
+  figures.push_back(time_it("hit_plan", m, overhead, [&](long i) {
+    const auto& [b, t] = states[static_cast<std::size_t>(i % m)];
+    planned += planner.plan(b, t).ok() ? 1 : 0;
+  }));
+  std::printf("hit_plan: %ld of %ld estimates planned (the others: no reachable point yet, or before the bounce)\n",
+              planned, m + m / 10);
+  return {};
+}
+
+/// robotenis play's default scene, whole: the world, the cameras, the player
+/// and the controller against the plant. Returns the real-time factor.
+Result<double> play_figure(const RobotParams& params) {
+  const platform::MonotonicClock wall_clock;
+  host_sim::PlayOptions o;
+  o.serves = 20;
+  o.record_log = false;
+  o.sim.wall_clock = &wall_clock;
+  host_sim::PlaySummary p;
+  ROBOTENIS_TRY(host_sim::run_play(params, o, p, nullptr));
+  std::printf("play: %d serves, %d returned, %.1f s simulated: %.0fx faster than real time\n", p.serves, p.returns,
+              p.sim.simulated_s, p.sim.realtime_factor);
+  return p.sim.realtime_factor;
+}
+
 /// The whole host-in-the-loop run of the table-tennis motion, several times:
 /// controller, scheduler and plant (10 RK4 substeps a tick) in lock step.
 /// Returns the real-time factors of the runs, sorted.
@@ -279,8 +360,8 @@ Result<std::vector<double>> sim_figures(const RobotParams& params, int runs, std
   return factor;
 }
 
-Result<void> write_json(const std::string& path, const std::vector<Figure>& figures,
-                        const std::vector<double>& factor) {
+Result<void> write_json(const std::string& path, const std::vector<Figure>& figures, const std::vector<double>& factor,
+                        double play_factor) {
   nlohmann::ordered_json list = nlohmann::ordered_json::array();
   for (const Figure& f : figures) {
     nlohmann::ordered_json j{{"name", f.name}, {"median_ns", f.median_ns}, {"p99_ns", f.p99_ns}, {"max_ns", f.max_ns}};
@@ -290,6 +371,7 @@ Result<void> write_json(const std::string& path, const std::vector<Figure>& figu
     }
     list.push_back(j);
   }
+  list.push_back({{"name", "play_20_serves"}, {"realtime_factor", play_factor}});
   std::ofstream out(path);
   out << list.dump(2) << "\n";
   if (!out) return make_error(Status::kIoError, "cannot write '%s'", path.c_str());
@@ -305,6 +387,7 @@ Result<int> run(const BenchArgs& args) {
   ROBOTENIS_TRY(core_figures(params, args.iterations, overhead, figures));
   ROBOTENIS_TRY(controller_tick_figure(params, args.iterations, overhead, figures));
   ROBOTENIS_TRY(target_figure(params, overhead, figures));
+  ROBOTENIS_TRY(game_figures(params, overhead, figures));
   std::vector<double> factor;
   ROBOTENIS_ASSIGN_OR_RETURN(factor, sim_figures(params, kSimRuns, figures));
   std::printf("%-24s %12s %12s %12s\n", "operation", "median [ns]", "p99 [ns]", "max [ns]");
@@ -317,7 +400,8 @@ Result<int> run(const BenchArgs& args) {
       args.iterations, overhead, kSimRuns);
   std::printf("simulation: %.0fx faster than real time (median of %d runs, worst %.0fx)\n", factor[factor.size() / 2],
               kSimRuns, factor.front());
-  if (!args.json_path.empty()) ROBOTENIS_TRY(write_json(args.json_path, figures, factor));
+  ROBOTENIS_ASSIGN_OR_RETURN(const double play_factor, play_figure(params));
+  if (!args.json_path.empty()) ROBOTENIS_TRY(write_json(args.json_path, figures, factor, play_factor));
   return 0;
 }
 
