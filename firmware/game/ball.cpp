@@ -33,9 +33,10 @@ BallState flight_step(const BallParams& b, const BallState& s, double dt) {
   const Derivative k2 = derivative(b, s.v + 0.5 * dt * k1.dv, s.w);
   const Derivative k3 = derivative(b, s.v + 0.5 * dt * k2.dv, s.w);
   const Derivative k4 = derivative(b, s.v + dt * k3.dv, s.w);
+  constexpr double kSixth = 1.0 / 6.0;  // the classical weights 1, 2, 2, 1 over 6
   BallState out = s;
-  out.p = s.p + dt / 6.0 * (k1.dp + 2.0 * k2.dp + 2.0 * k3.dp + k4.dp);
-  out.v = s.v + dt / 6.0 * (k1.dv + 2.0 * k2.dv + 2.0 * k3.dv + k4.dv);
+  out.p = s.p + dt * kSixth * (k1.dp + 2.0 * k2.dp + 2.0 * k3.dp + k4.dp);
+  out.v = s.v + dt * kSixth * (k1.dv + 2.0 * k2.dv + 2.0 * k3.dv + k4.dv);
   return out;
 }
 

@@ -66,7 +66,8 @@ Result<Triangulated> triangulate(const Camera& ca, const Pixel& a, const Camera&
   const Vec3 w = ca.centre() - cb.centre();
   const double k = da.dot(db);
   const double den = 1.0 - k * k;
-  if (den < 1e-12) return make_error(Status::kInvalidArgument, "triangulation: the rays are parallel");
+  constexpr double kParallel = 1e-12;  // 1 - cos^2 of the rays' angle: below 1e-6 rad they are parallel
+  if (den < kParallel) return make_error(Status::kInvalidArgument, "triangulation: the rays are parallel");
   const double s = (k * db.dot(w) - da.dot(w)) / den;
   const double t = (db.dot(w) - k * da.dot(w)) / den;
   const Vec3 pa = ca.centre() + s * da;

@@ -97,9 +97,7 @@ bool Player::differs(const HitPlan& p) const {
          std::fabs(p.t_hit_s - sent_.t_hit_s) > config_.refine_time_s;
 }
 
-Status Player::task_hit(const TickContext& tick) {
-  (void)tick;
-  const double now = controller_->motion_time_s();
+bool Player::ready_to_plan(double now) {
   (void)estimator_.expire(now - config_.vision_to_motion_s);  // a track without detections for too long ends
   if ((phase_ == PlayerPhase::kTracking || phase_ == PlayerPhase::kCommitted) && have_sent_ &&
       now > sent_.t_hit_s + config_.after_hit_s) {
@@ -113,33 +111,24 @@ Status Player::task_hit(const TickContext& tick) {
       if (lost_since_s_ < 0.0) lost_since_s_ = now;
       if (!have_sent_ && now - lost_since_s_ > config_.give_up_s) phase_ = PlayerPhase::kWaiting;
     }
-    return Status::kOk;
+    return false;
   }
   lost_since_s_ = -1.0;
-  if (estimator_.counters().updates == planned_updates_) return Status::kOk;  // nothing new to plan on
-  if (phase_ == PlayerPhase::kTracking && now - planned_at_s_ < config_.plan_interval_s - 1e-9) return Status::kOk;
+  if (estimator_.counters().updates == planned_updates_) return false;  // nothing new to plan on
+  if (phase_ == PlayerPhase::kTracking && now - planned_at_s_ < config_.plan_interval_s - 1e-9) return false;
   planned_updates_ = estimator_.counters().updates;
-  const BallState& ball = estimator_.state();
   if (phase_ == PlayerPhase::kWaiting || phase_ == PlayerPhase::kAfterHit) {
     // A new serve: a ball coming towards the robot. A ball going away (a return) is not ours.
-    if (ball.v.x() >= 0.0) return Status::kOk;
+    if (estimator_.state().v.x() >= 0.0) return false;
     phase_ = PlayerPhase::kTracking;
     have_sent_ = false;
     planner_.reset();
     ++counters_.serves;
   }
-  if (phase_ != PlayerPhase::kTracking) return Status::kOk;
-  const double t_ball = estimator_.time_s() + config_.vision_to_motion_s;
-  planned_at_s_ = now;
-  ++counters_.plans;
-  const Result<HitPlan> plan = planner_.plan(ball, t_ball);
-  if (!plan.ok()) {
-    ++counters_.plans_refused;
-    const auto why = static_cast<std::size_t>(planner_.last_refusal());
-    if (why < kHitRefusals) ++counters_.refusals[why];
-    return Status::kOk;  // counted; the plan in force (if any) goes on
-  }
-  const HitPlan& p = plan.value();
+  return phase_ == PlayerPhase::kTracking;
+}
+
+Status Player::send(const HitPlan& p, double now) {
   if (have_sent_ && p.t_hit_s - now < config_.freeze_lead_s) {
     phase_ = PlayerPhase::kCommitted;
     return Status::kOk;
@@ -159,6 +148,22 @@ Status Player::task_hit(const TickContext& tick) {
   sent_ = p;
   have_sent_ = true;
   return Status::kOk;
+}
+
+Status Player::task_hit(const TickContext& tick) {
+  (void)tick;
+  const double now = controller_->motion_time_s();
+  if (!ready_to_plan(now)) return Status::kOk;
+  planned_at_s_ = now;
+  ++counters_.plans;
+  const Result<HitPlan> plan = planner_.plan(estimator_.state(), estimator_.time_s() + config_.vision_to_motion_s);
+  if (!plan.ok()) {
+    ++counters_.plans_refused;
+    const auto why = static_cast<std::size_t>(planner_.last_refusal());
+    if (why < kHitRefusals) ++counters_.refusals[why];
+    return Status::kOk;  // counted; the plan in force (if any) goes on
+  }
+  return send(plan.value(), now);
 }
 
 }  // namespace robotenis::game

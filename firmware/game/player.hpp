@@ -28,8 +28,11 @@
 
 namespace robotenis::game {
 
+// The defaults: what 200 serves of the SPEC's scene were measured with (docs/game.md).
+// NOLINTBEGIN(readability-magic-numbers)
 struct PlayerConfig {
   BallEstimatorConfig estimator{};
+  // NOLINTEND(readability-magic-numbers)
   HitPlannerConfig planner{};
   /// A new plan is sent only when its hit moved by more than one of these from the one sent.
   double refine_position_m = 0.002;
@@ -100,6 +103,10 @@ class Player {
 
  private:
   bool differs(const HitPlan& p) const;
+  /// The phase before planning at `now`; false when there is nothing to plan on.
+  bool ready_to_plan(double now);
+  /// The plan `p` into the controller's inbox if it moved enough.
+  Status send(const HitPlan& p, double now);
 
   GameScene scene_{};
   PlayerConfig config_{};

@@ -64,7 +64,7 @@ class CameraSim {
  private:
   CameraSimParams params_{};
   std::array<game::Camera, 2> cameras_{};
-  std::mt19937_64 engine_{};
+  std::mt19937_64 engine_{};  // NOLINT(cert-msc32-c,cert-msc51-cpp): make() seeds it with the caller's seed
   std::uint32_t frame_ = 0;
   std::deque<game::Detection> pending_;
 };

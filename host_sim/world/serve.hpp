@@ -76,7 +76,7 @@ class Launcher {
  private:
   game::GameScene scene_{};
   ServeParams params_{};
-  std::mt19937_64 engine_{};
+  std::mt19937_64 engine_{};  // NOLINT(cert-msc32-c,cert-msc51-cpp): make() seeds it with the caller's seed
 };
 
 /// The launch velocity that takes a ball from `p0_T` with spin `w` to `target_T` in

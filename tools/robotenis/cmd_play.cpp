@@ -228,7 +228,7 @@ void print_play(const host_sim::PlaySummary& p) {
               p.planner_us_max, s.replan_us_max);
   std::printf("  peak torque %.1f N m; saturated ticks %llu; overruns %llu; limit touched: %s\n",
               std::max({s.peak_torque_Nm[0], s.peak_torque_Nm[1], s.peak_torque_Nm[2]}),
-              static_cast<unsigned long long>(s.saturated_ticks[0] + s.saturated_ticks[1] + s.saturated_ticks[2]),
+              static_cast<unsigned long long>(s.saturated_ticks[0]) + s.saturated_ticks[1] + s.saturated_ticks[2],
               static_cast<unsigned long long>(s.overruns), s.stop.limit_touched ? "yes" : "no");
   std::printf("  %.1f s simulated in %.2f s: %.0fx real time\n", s.simulated_s, s.wall_s, s.realtime_factor);
 }
