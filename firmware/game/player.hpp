@@ -32,7 +32,6 @@ namespace robotenis::game {
 // NOLINTBEGIN(readability-magic-numbers)
 struct PlayerConfig {
   BallEstimatorConfig estimator{};
-  // NOLINTEND(readability-magic-numbers)
   HitPlannerConfig planner{};
   /// A new plan is sent only when its hit moved by more than one of these from the one sent.
   double refine_position_m = 0.002;
@@ -50,6 +49,7 @@ struct PlayerConfig {
   /// motion clock = detection time stamp + this. [s]
   double vision_to_motion_s = 0.0;
 };
+// NOLINTEND(readability-magic-numbers)
 
 /// @retval kInvalidArgument  a field out of its domain (`what` says which)
 Result<void> validate(const PlayerConfig& config);
