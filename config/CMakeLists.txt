@@ -14,7 +14,6 @@ add_library(robotenis_config STATIC
   motion_request.cpp
   drive_setup_file.cpp
   targets_file.cpp
-  scene_file.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/builtin_motion.cpp)
 target_include_directories(robotenis_config PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(robotenis_config PUBLIC robotenis_firmware robotenis_world PRIVATE robotenis_canopen robotenis_tomlplusplus robotenis_warnings)
+target_link_libraries(robotenis_config PUBLIC robotenis_firmware PRIVATE robotenis_canopen robotenis_tomlplusplus robotenis_warnings)

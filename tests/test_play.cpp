@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "config/scene_file.hpp"
 #include "host_sim/game.hpp"
+#include "tools/cli/scene_file.hpp"
 
 #include <CppUTest/TestHarness.h>
 
@@ -26,7 +26,7 @@ std::string error_text(const Error& e) { return std::string(e.context.data()); }
 TEST_GROUP(SceneFile){};
 
 TEST(SceneFile, TheShippedFileIsTheSpecsScene) {
-  const Result<config::SceneSetup> r = config::load_scene_file(kSceneFile);
+  const Result<tools::SceneSetup> r = tools::load_scene_file(kSceneFile);
   CHECK_TEXT(r.ok(), r.ok() ? "" : error_text(r.error()).c_str());
   const game::GameScene d{};
   const game::GameScene& s = r->scene;
@@ -77,7 +77,7 @@ TEST(SceneFile, AWrongEntryIsRefusedNamingTheFileAndTheKey) {
       {"[ball\n", "scene file 'x.toml' line 1"},
   };
   for (const Case& c : cases) {
-    const Result<config::SceneSetup> r = config::parse_scene_text(c.text, "x.toml");
+    const Result<tools::SceneSetup> r = tools::parse_scene_text(c.text, "x.toml");
     CHECK_TEXT(!r.ok(), c.text);
     const std::string text = error_text(r.error());
     CHECK_TEXT(text.find(c.says) != std::string::npos, (text + " | expected: " + c.says).c_str());

@@ -7,9 +7,11 @@
 add_library(robotenis_cli STATIC
   cli/cli_main.cpp
   cli/cli_common.cpp
-  cli/plant_cli.cpp)
+  cli/plant_cli.cpp
+  cli/scene_file.cpp)
 target_include_directories(robotenis_cli PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(robotenis_cli PUBLIC robotenis_config robotenis_host_sim CLI11::CLI11 PRIVATE robotenis_warnings)
+target_link_libraries(robotenis_cli PUBLIC robotenis_config robotenis_host_sim robotenis_world CLI11::CLI11
+                      PRIVATE robotenis_tomlplusplus robotenis_warnings)
 
 add_executable(robotenis
   robotenis/main.cpp

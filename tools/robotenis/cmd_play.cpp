@@ -11,12 +11,12 @@
 #include "commands.hpp"
 #include "config/parse.hpp"
 #include "config/robot_file.hpp"
-#include "config/scene_file.hpp"
 #include "host_sim/game.hpp"
 #include "outputs.hpp"
 #include "platform/linux/monotonic_clock.hpp"
 #include "tools/cli/cli_common.hpp"
 #include "tools/cli/plant_cli.hpp"
+#include "tools/cli/scene_file.hpp"
 
 namespace robotenis::tools {
 namespace {
@@ -63,7 +63,7 @@ constexpr double kMs = 1e-3;
 Result<PlaySetup> setup(const PlayCliOptions& o) {
   PlaySetup s;
   ROBOTENIS_ASSIGN_OR_RETURN(s.params, config::load_robot(o.robot));
-  ROBOTENIS_ASSIGN_OR_RETURN(const config::SceneSetup scene, config::load_scene(o.scene));
+  ROBOTENIS_ASSIGN_OR_RETURN(const tools::SceneSetup scene, tools::load_scene(o.scene));
   host_sim::PlayOptions& p = s.options;
   p.scene = scene.scene;
   p.serve = scene.serve;

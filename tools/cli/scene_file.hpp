@@ -14,7 +14,7 @@
 #include "host_sim/world/cameras.hpp"
 #include "host_sim/world/serve.hpp"
 
-namespace robotenis::config {
+namespace robotenis::tools {
 
 /// The largest scene file read [bytes].
 inline constexpr std::size_t kMaxSceneFileBytes = std::size_t{64} * 1024U;
@@ -32,4 +32,4 @@ Result<SceneSetup> parse_scene_text(const std::string& text, const std::string& 
 /// The scene of --scene FILE, or SPEC 10's when `path` is empty.
 Result<SceneSetup> load_scene(const std::string& path);
 
-}  // namespace robotenis::config
+}  // namespace robotenis::tools

@@ -1,4 +1,4 @@
-#include "config/scene_file.hpp"
+#include "tools/cli/scene_file.hpp"
 
 #include <array>
 #include <cmath>
@@ -6,7 +6,17 @@
 #include "config/parse.hpp"
 #include "config/toml_schema.hpp"
 
-namespace robotenis::config {
+using robotenis::config::apply_schema;
+using robotenis::config::file_error;
+using robotenis::config::in_file;
+using robotenis::config::number;
+using robotenis::config::numbers;
+using robotenis::config::parse_toml_text;
+using robotenis::config::read_regular_file;
+using robotenis::config::Schema;
+using robotenis::config::Setter;
+
+namespace robotenis::tools {
 namespace {
 
 constexpr const char* kKind = "scene file";
@@ -129,4 +139,4 @@ Result<SceneSetup> load_scene(const std::string& path) {
   return load_scene_file(path);
 }
 
-}  // namespace robotenis::config
+}  // namespace robotenis::tools
