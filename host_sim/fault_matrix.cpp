@@ -29,6 +29,23 @@ const char* reason_text(const std::string& reason) {
 
 namespace {
 
+/// A cell of `fault` on `drive` at `phase` from the run's summary: how it ended, as the plant saw it.
+MatrixCell cell_of(const SimSummary& s, const std::string& fault, int drive, const std::string& phase,
+                   std::uint64_t injection_tick) {
+  MatrixCell c;
+  c.fault = fault;
+  c.drive = drive;
+  c.phase = phase;
+  c.injection_tick = injection_tick;
+  c.stop = s.stop;
+  c.stop_reason = s.stop_reason;
+  c.peak_torque_Nm = std::max({s.peak_torque_Nm[0], s.peak_torque_Nm[1], s.peak_torque_Nm[2]});
+  c.max_position_error_mm = s.max_position_error_mm;
+  c.outcome = s.stop.outcome;
+  c.reason = s.stop.reason;
+  return c;
+}
+
 struct Phase {
   const char* name;
   std::uint64_t fault_tick;
@@ -50,18 +67,8 @@ Result<MatrixCell> run_cell(const RobotParams& params, const MotionPath& motion,
   o.operator_stop_at_s = phase.operator_stop ? static_cast<double>(stop_tick) * period : -1.0;
   SimSummary s;
   ROBOTENIS_TRY(run_simulation(params, motion, o, s, nullptr));
-  MatrixCell c;
-  c.fault = kind != nullptr ? kind->name : "operator-stop";
-  c.drive = drive;
-  c.phase = phase.name;
-  c.injection_tick = kind != nullptr ? phase.fault_tick : stop_tick;
-  c.stop = s.stop;
-  c.stop_reason = s.stop_reason;
-  c.peak_torque_Nm = std::max({s.peak_torque_Nm[0], s.peak_torque_Nm[1], s.peak_torque_Nm[2]});
-  c.max_position_error_mm = s.max_position_error_mm;
-  c.outcome = s.stop.outcome;
-  c.reason = s.stop.reason;
-  return c;
+  return cell_of(s, kind != nullptr ? kind->name : "operator-stop", drive, phase.name,
+                 kind != nullptr ? phase.fault_tick : stop_tick);
 }
 
 /// The target mode's stream for the target-stream-stop cells: four targets
@@ -100,17 +107,8 @@ Result<MatrixCell> run_stream_cell(const RobotParams& params, const SimOptions& 
   o.operator_stop_at_s = -1.0;
   SimSummary s;
   ROBOTENIS_TRY(run_target_simulation(params, stream_ready_m(), fault_stream(), o, s, nullptr));
-  MatrixCell c;
-  c.fault = kind.name;
-  c.drive = 0;
-  c.phase = phase.name;
-  c.injection_tick = static_cast<std::uint64_t>(std::llround(phase.stop_s / params.control_period_s));
-  c.stop = s.stop;
-  c.stop_reason = s.stop_reason;
-  c.peak_torque_Nm = std::max({s.peak_torque_Nm[0], s.peak_torque_Nm[1], s.peak_torque_Nm[2]});
-  c.max_position_error_mm = s.max_position_error_mm;
-  c.outcome = s.stop.outcome;
-  c.reason = s.stop.reason;
+  MatrixCell c = cell_of(s, kind.name, 0, phase.name,
+                         static_cast<std::uint64_t>(std::llround(phase.stop_s / params.control_period_s)));
   const Vec3 end(s.stop.final_p_m[0], s.stop.final_p_m[1], s.stop.final_p_m[2]);
   if (c.outcome == "continued" && (end - stream_ready_m()).norm() > kAtReady_m) {
     c.outcome = "uncontrolled";

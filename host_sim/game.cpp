@@ -361,29 +361,22 @@ Result<void> run_play(const RobotParams& params, const PlayOptions& options, Pla
 }
 
 Result<void> write_play_log_csv(const std::string& path, const std::vector<PlayLogRow>& log) {
-  const std::string tmp = replaceable_file(path) ? path + ".tmp" : path;
-  FILE* f = std::fopen(tmp.c_str(), "w");
-  if (f == nullptr) return make_error(Status::kIoError, "cannot write '%s'", path.c_str());
-  std::fputs(
-      "t,ball_x,ball_y,ball_z,ball_vx,ball_vy,ball_vz,ball_wx,ball_wy,ball_wz,est_x,est_y,est_z,paddle_x,paddle_y,"
-      "paddle_z,serve,event\n",
-      f);
-  for (const PlayLogRow& r : log) {
-    std::fprintf(f, "%.4f", r.t_s);
-    for (double v : r.ball) std::fprintf(f, ",%.6g", v);
-    if (r.est_valid) {
-      std::fprintf(f, ",%.6g,%.6g,%.6g", r.est[0], r.est[1], r.est[2]);
-    } else {
-      std::fputs(",,,", f);
+  return write_file_whole(path, [&log](FILE* f) {
+    std::fputs(
+        "t,ball_x,ball_y,ball_z,ball_vx,ball_vy,ball_vz,ball_wx,ball_wy,ball_wz,est_x,est_y,est_z,paddle_x,paddle_y,"
+        "paddle_z,serve,event\n",
+        f);
+    for (const PlayLogRow& r : log) {
+      std::fprintf(f, "%.4f", r.t_s);
+      for (double v : r.ball) std::fprintf(f, ",%.6g", v);
+      if (r.est_valid) {
+        std::fprintf(f, ",%.6g,%.6g,%.6g", r.est[0], r.est[1], r.est[2]);
+      } else {
+        std::fputs(",,,", f);
+      }
+      std::fprintf(f, ",%.6g,%.6g,%.6g,%d,%s\n", r.paddle[0], r.paddle[1], r.paddle[2], r.serve, r.event);
     }
-    std::fprintf(f, ",%.6g,%.6g,%.6g,%d,%s\n", r.paddle[0], r.paddle[1], r.paddle[2], r.serve, r.event);
-  }
-  const bool ok = std::ferror(f) == 0;
-  if (std::fclose(f) != 0 || !ok || (tmp != path && std::rename(tmp.c_str(), path.c_str()) != 0)) {
-    if (tmp != path) (void)std::remove(tmp.c_str());
-    return make_error(Status::kIoError, "cannot write '%s'", path.c_str());
-  }
-  return {};
+  });
 }
 
 }  // namespace robotenis::host_sim

@@ -594,33 +594,38 @@ bool replaceable_file(const std::string& path) {
   return S_ISREG(st.st_mode);  // not a symbolic link (/dev/stdout), a device or a pipe
 }
 
-Result<void> write_log_csv(const std::string& path, const std::vector<LogRow>& log, bool targets) {
-  // A regular file is written to a temporary file renamed over it: a reader never sees half a log.
+Result<void> write_file_whole(const std::string& path, const std::function<void(FILE*)>& write) {
   const std::string tmp = replaceable_file(path) ? path + ".tmp" : path;
   FILE* f = std::fopen(tmp.c_str(), "w");
   if (f == nullptr) return make_error(Status::kIoError, "cannot write '%s'", path.c_str());
-  std::fputs(
-      "t,motion_t,state,segment,xd,yd,zd,x,y,z,vx,vy,vz,ax,ay,az,alpha_d1,alpha_d2,alpha_d3,alpha1,alpha2,alpha3,"
-      "alpha_dot1,alpha_dot2,alpha_dot3,alpha_dot_d1,alpha_dot_d2,alpha_dot_d3,alpha_dot_true1,alpha_dot_true2,"
-      "alpha_dot_true3,tau_d1,tau_d2,tau_d3,vel_ref1,vel_ref2,vel_ref3,torque1,torque2,torque3",
-      f);
-  std::fputs(targets ? ",target_id,target_verdict,target_reason\n" : "\n", f);
-  for (const LogRow& r : log) {
-    std::fprintf(f, "%.6f,%.6f,%u,%u", r.t_s, r.motion_time_s, r.state, r.segment);
-    for (const auto* v :
-         {&r.p_d_m, &r.p_m, &r.v_m_s, &r.a_m_s2, &r.alpha_d_rad, &r.alpha_rad, &r.alpha_dot_rad_s, &r.alpha_dot_d_rad_s,
-          &r.alpha_dot_true_rad_s, &r.tau_d_Nm, &r.velocity_ref_rad_s, &r.drive_torque_Nm}) {
-      std::fprintf(f, ",%.9g,%.9g,%.9g", (*v)[0], (*v)[1], (*v)[2]);
-    }
-    if (targets) std::fprintf(f, ",%u,%u,%u", r.target_id, r.target_verdict, r.target_reason);
-    std::fputc('\n', f);
-  }
+  write(f);
   const bool ok = std::ferror(f) == 0;
   if (std::fclose(f) != 0 || !ok || (tmp != path && std::rename(tmp.c_str(), path.c_str()) != 0)) {
     if (tmp != path) (void)std::remove(tmp.c_str());
     return make_error(Status::kIoError, "cannot write '%s'", path.c_str());
   }
   return {};
+}
+
+Result<void> write_log_csv(const std::string& path, const std::vector<LogRow>& log, bool targets) {
+  return write_file_whole(path, [&log, targets](FILE* f) {
+    std::fputs(
+        "t,motion_t,state,segment,xd,yd,zd,x,y,z,vx,vy,vz,ax,ay,az,alpha_d1,alpha_d2,alpha_d3,alpha1,alpha2,alpha3,"
+        "alpha_dot1,alpha_dot2,alpha_dot3,alpha_dot_d1,alpha_dot_d2,alpha_dot_d3,alpha_dot_true1,alpha_dot_true2,"
+        "alpha_dot_true3,tau_d1,tau_d2,tau_d3,vel_ref1,vel_ref2,vel_ref3,torque1,torque2,torque3",
+        f);
+    std::fputs(targets ? ",target_id,target_verdict,target_reason\n" : "\n", f);
+    for (const LogRow& r : log) {
+      std::fprintf(f, "%.6f,%.6f,%u,%u", r.t_s, r.motion_time_s, r.state, r.segment);
+      for (const auto* v :
+           {&r.p_d_m, &r.p_m, &r.v_m_s, &r.a_m_s2, &r.alpha_d_rad, &r.alpha_rad, &r.alpha_dot_rad_s,
+            &r.alpha_dot_d_rad_s, &r.alpha_dot_true_rad_s, &r.tau_d_Nm, &r.velocity_ref_rad_s, &r.drive_torque_Nm}) {
+        std::fprintf(f, ",%.9g,%.9g,%.9g", (*v)[0], (*v)[1], (*v)[2]);
+      }
+      if (targets) std::fprintf(f, ",%u,%u,%u", r.target_id, r.target_verdict, r.target_reason);
+      std::fputc('\n', f);
+    }
+  });
 }
 
 }  // namespace robotenis::host_sim

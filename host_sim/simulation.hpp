@@ -11,6 +11,7 @@
 
 #include <array>
 #include <cstdint>
+#include <cstdio>
 #include <functional>
 #include <string>
 #include <vector>
@@ -239,6 +240,12 @@ Result<void> run_target_simulation(const RobotParams& params, const Vec3& ready_
                                    const SimOptions& options, SimSummary& summary, std::vector<LogRow>* log);
 
 bool replaceable_file(const std::string& path);
+
+/// Writes `path` through `write` (which prints into the open file): a regular
+/// file (or a new one) through a temporary file renamed over it, so that a
+/// reader never sees half a file; anything else directly.
+/// @retval kIoError  the file cannot be opened, written or renamed (the message names it)
+Result<void> write_file_whole(const std::string& path, const std::function<void(FILE*)>& write);
 
 /// Writes the log as CSV (one header line, one row a tick); the error names the file.
 /// With `targets`, three columns more at the end: target_id, target_verdict, target_reason.
