@@ -346,7 +346,7 @@ TEST(Launcher, ValidationNamesTheField) {
   p.flight_time_min_s = 0.0;
   STRCMP_CONTAINS("serve.flight_time_min_s", p.validate().error().what);
   p = ServeParams{};
-  p.spin_z_max_rev_s = NAN;
+  p.spin_z_max_rev_s = std::nan("");
   STRCMP_CONTAINS("serve.spin_z_max_rev_s", p.validate().error().what);
   p = ServeParams{};
   p.max_draws = 0;

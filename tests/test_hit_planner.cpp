@@ -130,12 +130,13 @@ const Serve kServes[] = {
 const Serve kBackspin = {0.10, -0.60, -0.10, 0.40, 20.0, 5.0};
 
 /// The planner's geometry and solve tested on their own: the aim point itself (no following of the hit
-/// across the table), the reachable box shrunk by 0.02 m, no net margin.
+/// across the table), the reachable box shrunk by 0.02 m and no more (no approach room), no net margin.
 HitPlannerConfig math_config() {
   HitPlannerConfig c;
   c.aim_follow_y = 0.0;
   c.workspace_margin_m = 0.02;
   c.min_net_clearance_m = 0.0;
+  c.approach_accel_m_s2 = 0.0;
   return c;
 }
 
@@ -617,5 +618,31 @@ TEST(HitPlanner, TheAimFollowsTheHitAcrossTheTable) {
   }
   HitPlannerConfig bad = math_config();
   bad.aim_follow_y = 1.5;
+  CHECK_FALSE(bad.validate().ok());
+}
+
+TEST(HitPlanner, ApproachRoomKeepsTheHitAwayFromTheBoxSideThePaddleComesFrom) {
+  // With a paddle velocity v from the plan before, the box is shrunk by |v_i| |v| / (2 a) on each axis:
+  // replanned, the hit lies at least that far inside it (here checked on the re-plan of each serve).
+  HitPlannerConfig c = math_config();
+  c.approach_accel_m_s2 = 40.0;
+  int checked = 0;
+  for (const Serve& sv : kServes) {
+    HitPlanner planner;
+    configure(planner, scene, c);
+    const BallState b = launch(scene, sv);
+    const auto first = planner.plan(b, 0.0);
+    if (!first.ok()) continue;
+    const auto again = planner.plan(b, 0.0);
+    if (!again.ok()) continue;
+    const Vec3 v = first->paddle_velocity_T;
+    const Vec3 room = v.cwiseAbs() * (v.norm() / (2.0 * c.approach_accel_m_s2));
+    const Vec3 p = again->ball_at_hit.p;
+    CHECK_TRUE(in_box(p, planner.ball_box_min_T() + room, planner.ball_box_max_T() - room, 1e-6));
+    ++checked;
+  }
+  CHECK_TRUE(checked >= 4);
+  HitPlannerConfig bad = math_config();
+  bad.approach_accel_m_s2 = -1.0;
   CHECK_FALSE(bad.validate().ok());
 }

@@ -110,6 +110,9 @@ Result<void> HitPlannerConfig::validate() const {
       return_horizon_s / return_step_s > kMaxStepsPerHorizon) {
     return bad("return_step_s", return_step_s);
   }
+  if (!(std::isfinite(approach_accel_m_s2) && approach_accel_m_s2 >= 0.0)) {
+    return bad("approach_accel_m_s2", approach_accel_m_s2);
+  }
   if (!(std::isfinite(aim_follow_y) && aim_follow_y >= 0.0 && aim_follow_y <= 1.0)) {
     return bad("aim_follow_y", aim_follow_y);
   }
@@ -255,8 +258,10 @@ bool HitPlanner::sample_path(const BallState& ball, double t_s, bool bounced, do
 
 int HitPlanner::stretches(double t_min_s, std::array<double, kHitPlannerStretches>& from,
                           std::array<double, kHitPlannerStretches>& to) const {
-  const auto margin = [this](const Vec3& p) {
-    const Vec3 in = (p - ball_lo_).cwiseMin(ball_hi_ - p);
+  const Vec3 lo = ball_lo_ + room_;
+  const Vec3 hi = ball_hi_ - room_;
+  const auto margin = [&lo, &hi](const Vec3& p) {
+    const Vec3 in = (p - lo).cwiseMin(hi - p);
     return in.minCoeff();
   };
   int count = 0;
@@ -481,6 +486,12 @@ Result<HitPlan> HitPlanner::plan_impl(const BallState& ball, double t_s, bool bo
   }
   have_bounce_ = true;
   last_bounce_s_ = t_bounce;
+  // Room for the paddle's approach to the hit and its follow-through, from the last plan's velocity:
+  // each axis |v_i| |v| / (2 a), the distance to reach v_i from rest along v at the acceleration a.
+  room_ = Vec3::Zero();
+  if (have_last_ && config_.approach_accel_m_s2 > 0.0) {
+    room_ = last_v_.cwiseAbs() * (last_v_.norm() / (2.0 * config_.approach_accel_m_s2));
+  }
   double t_hit = 0.0;
   if (!choose_hit(t_s + config_.lead_s, t_hit)) {
     return refuse(HitRefusal::kNoReachablePoint, Status::kOutsideWorkspace, "no reachable point", t_s,

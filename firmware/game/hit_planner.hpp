@@ -58,7 +58,7 @@ namespace robotenis::game {
 // NOLINTBEGIN(readability-magic-numbers)
 struct HitPlannerConfig {
   /// The workspace box is shrunk by this on every side before it bounds the paddle centre. [m]
-  double workspace_margin_m = 0.04;
+  double workspace_margin_m = 0.02;
   /// The hit comes at least this long after the ball state's time. [s]
   double lead_s = 0.030;
   /// The platform's ready point (B); with hit_plane_offset_m it sets the preferred hit plane. [m]
@@ -75,6 +75,11 @@ struct HitPlannerConfig {
   double return_horizon_s = 2.0;
   /// The paddle speed a plan may ask for. [m/s]
   double max_paddle_speed_m_s = 3.5;
+  /// Room inside the box for the paddle's approach to the hit and its follow-through: once a plan has
+  /// a paddle velocity v, the box is shrunk on each axis by |v_i| |v| / (2 x this), the distance the
+  /// platform needs to reach v_i from rest along v (0: no room kept). The controller's plan to the
+  /// target (one degree-7 piece) takes more than a constant-acceleration approach. [m/s^2]
+  double approach_accel_m_s2 = 150.0;
   /// The return's aim across the table follows the hit: Y_aim = aim_T.y + aim_follow_y x (Y_hit - aim_T.y),
   /// within the table less 0.1 m. The face normal has no Y component: only friction turns the ball
   /// sideways, and a ball hit off the centre line aimed back at it needs a fast sideways paddle, whose
@@ -229,6 +234,7 @@ class HitPlanner {
 
   bool have_last_ = false;
   Vec3 last_v_ = Vec3::Zero();
+  Vec3 room_ = Vec3::Zero();  // the approach room of the plan being made (per axis, T)
   bool have_bounce_ = false;
   double last_bounce_s_ = 0.0;
   HitRefusal refusal_ = HitRefusal::kNone;
