@@ -5,6 +5,7 @@
 #include <vector>
 
 #include <mujoco/mujoco.h>
+#include <Eigen/Cholesky>
 #include <Eigen/Geometry>
 #include <Eigen/QR>
 
@@ -14,7 +15,16 @@ namespace robotenis::mujoco {
 namespace {
 
 using Mat3 = Eigen::Matrix3d;
-using MatX = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+// The model's degrees of freedom: the three arms' hinges, the three forearms' ball joints, the
+// platform's three slides. Fixed-size matrices throughout: the project builds Eigen with
+// EIGEN_NO_MALLOC (the firmware's rule), which a dynamic matrix breaks in the builds with assertions.
+constexpr int kNv = kNumArms + 3 * kNumArms + 3;
+constexpr int kUnknowns = kNumArms + 3 * kNumArms;  // the motor torques and the loops' forces
+using VecNv = Eigen::Matrix<double, kNv, 1>;
+using MatA = Eigen::Matrix<double, kNv, kUnknowns>;
+using VecUnknowns = Eigen::Matrix<double, kUnknowns, 1>;
+using MatLoops = Eigen::Matrix<double, 3 * kNumArms, kNv>;
+using VecLoops = Eigen::Matrix<double, 3 * kNumArms, 1>;
 
 constexpr const char* kFileName = "robotenis.xml";
 constexpr int kFkStages = 20;
@@ -60,6 +70,12 @@ Result<std::unique_ptr<MujocoRobot>> MujocoRobot::load(const RobotParams& params
   mjModel* m = mj_loadXML(kFileName, vfs.get(), err, sizeof err);
   mj_deleteVFS(vfs.get());
   if (m == nullptr) return make_error(Status::kInvalidArgument, "MuJoCo refuses the generated model: %s", err);
+  if (m->nv != kNv) {
+    const int nv = m->nv;
+    mj_deleteModel(m);
+    return make_error(Status::kInvalidArgument, "MuJoCo: the generated model has %d degrees of freedom, not %d", nv,
+                      kNv);
+  }
   mjData* d = mj_makeData(m);
   if (d == nullptr) {
     mj_deleteModel(m);
@@ -194,9 +210,9 @@ LoopResiduals MujocoRobot::loop_residuals() {
 InverseResult MujocoRobot::inverse() {
   const int nv = m_->nv;
   mj_inverse(m_, d_);  // qfrc_inverse = M qacc + c - g of the open tree (constraints off)
-  const Eigen::Map<const Eigen::VectorXd> q_inv(d_->qfrc_inverse, nv);
+  const Eigen::Map<const VecNv> q_inv(d_->qfrc_inverse);
   // [B  J^T] (tau, f) = qfrc_inverse
-  MatX a = MatX::Zero(nv, kNumArms + 3 * kNumArms);
+  MatA a = MatA::Zero();
   std::vector<mjtNum> jac_end(static_cast<std::size_t>(3 * nv));
   std::vector<mjtNum> jac_plat(static_cast<std::size_t>(3 * nv));
   for (int i = 0; i < kNumArms; ++i) {
@@ -211,7 +227,7 @@ InverseResult MujocoRobot::inverse() {
       }
     }
   }
-  const Eigen::VectorXd x = a.colPivHouseholderQr().solve(q_inv);
+  const VecUnknowns x = a.colPivHouseholderQr().solve(q_inv);
   InverseResult out;
   out.force_residual = (a * x - q_inv).cwiseAbs().maxCoeff();
   for (int i = 0; i < kNumArms; ++i) {
@@ -235,8 +251,8 @@ Result<Vec3> MujocoRobot::forward_kinematics(const Vec3& alpha_rad) {
     for (int it = 0; it < kFkIterations; ++it) {
       mj_kinematics(m_, d_);
       mj_comPos(m_, d_);
-      MatX j = MatX::Zero(Eigen::Index{3} * kNumArms, nv);
-      Eigen::VectorXd err(Eigen::Index{3} * kNumArms);
+      MatLoops j = MatLoops::Zero();
+      VecLoops err = VecLoops::Zero();
       for (int i = 0; i < kNumArms; ++i) {
         const mjtNum* point = at(d_->site_xpos, 3, end_site_[i]);
         mj_jac(m_, d_, jac_end.data(), nullptr, point, forearm_body_[i]);
@@ -250,7 +266,9 @@ Result<Vec3> MujocoRobot::forward_kinematics(const Vec3& alpha_rad) {
       if (residual < kFkTolerance_m) break;
       // The arms are held: their columns out; the minimum-norm step of the rest.
       for (int i = 0; i < kNumArms; ++i) j.col(hinge_dof_[i]).setZero();
-      const Eigen::VectorXd step = j.completeOrthogonalDecomposition().solve(-err);
+      // The minimum-norm step J^T (J J^T)^-1 (-err): the loops' Jacobian has full row rank off the singularities.
+      const VecLoops y = (j * j.transpose()).ldlt().solve(-err);
+      const VecNv step = j.transpose() * y;
       std::vector<mjtNum> dq(step.data(), step.data() + nv);
       mj_integratePos(m_, d_->qpos, dq.data(), 1.0);
     }
