@@ -192,6 +192,7 @@ class GameSource final : public TargetSource {
       p.prediction_error_by_lead.push_back({static_cast<int>(i) * kLeadStep_ms, spread(by_lead[i])});
     }
     p.player = player_->counters();
+    p.detections_dropped = dropped_detections_;
     for (std::size_t i = 0; i < scheduler_->task_count(); ++i) {
       const std::string name = scheduler_->task_name(i);
       const double max_us = static_cast<double>(scheduler_->task_stats(i)->exec.max_ns) / 1000.0;

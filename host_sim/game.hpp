@@ -93,6 +93,8 @@ struct PlaySummary {
   double planner_us_max = 0.0;                      // its `hit` task
   std::vector<ServeResult> serve_results;
   game::PlayerCounters player{};
+  /// Detections the player's inbox had no room for (lost before the estimator saw them).
+  std::uint64_t detections_dropped = 0;
   /// The controller's rejections of the player's targets, by TargetRejection.
   std::array<std::uint64_t, 12> target_rejections{};
 };

@@ -101,6 +101,10 @@ TEST(Play, AHandfulOfServesWithAFixedSeedAreAllReturned) {
   CHECK_EQUAL(0U, p.sim.overruns + p.sim.saturated_ticks[0] + p.sim.saturated_ticks[1] + p.sim.saturated_ticks[2]);
   CHECK(!p.sim.stop.limit_touched);
   CHECK(p.sim.completed);
+  // Every detection reached the estimator, and it used them all.
+  CHECK(p.player.detections > 0);
+  CHECK_EQUAL(0U, p.detections_dropped);
+  CHECK_EQUAL(0U, p.player.detections_refused);
   // The log: a row a tick, the serves' events in it.
   CHECK(!log.empty());
   int hits = 0, serves = 0;

@@ -114,7 +114,7 @@ bool Player::ready_to_plan(double now) {
     return false;
   }
   lost_since_s_ = -1.0;
-  if (estimator_.counters().updates == planned_updates_) return false;  // nothing new to plan on
+  if (estimator_.counters().updates == planned_updates_) return false;  // no estimate since the last plan
   if (phase_ == PlayerPhase::kTracking && now - planned_at_s_ < config_.plan_interval_s - 1e-9) return false;
   planned_updates_ = estimator_.counters().updates;
   if (phase_ == PlayerPhase::kWaiting || phase_ == PlayerPhase::kAfterHit) {

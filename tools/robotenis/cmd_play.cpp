@@ -200,6 +200,7 @@ Json play_json(const host_sim::PlaySummary& p, const host_sim::PlayOptions& o) {
     refusals[game::to_string(static_cast<game::HitRefusal>(i))] = c.refusals[i];
   }
   j["player"]["plans_refused_by_reason"] = refusals;
+  j["player"]["detections_dropped"] = p.detections_dropped;
   Json rejected = Json::object();
   for (std::size_t i = 1; i < p.target_rejections.size(); ++i) {
     if (p.target_rejections[i] > 0) rejected[to_string(static_cast<TargetRejection>(i))] = p.target_rejections[i];
