@@ -231,23 +231,25 @@ Result<std::unique_ptr<PlantPeer>> PlantPeer::make(const RobotParams& params, st
   peer->plant_ = std::move(plant);
   peer->drives_ = std::make_unique<SimulatedDriveBus>(buses, *peer->plant_, params, options.quick_stop_time_us,
                                                       options.sync_timeout_us);
-  peer->syncs_seen_ = peer->drives_->syncs();
   peer->brakes_ = options.brakes;
   return peer;
 }
 
 std::uint64_t PlantPeer::service(std::uint64_t now_us) {
-  drives_->process_frames(now_us);
-  const std::uint64_t syncs = drives_->syncs();
-  if (syncs == syncs_seen_) return 0;
-  const std::uint64_t n = syncs - syncs_seen_;
-  bool held = brakes_ && plant_->braked_still(kBrakeHeldRate_rad_s);
-  for (int i = 0; i < kNumArms; ++i) held = held && !drives_->node(i).enabled();
-  for (; syncs_seen_ < syncs; ++syncs_seen_) {
+  // One period per SYNC, each with the command its drives latched at that SYNC and answered with
+  // that SYNC's TPDOs, also after a stall left several queued: as drives apply every RPDO at its
+  // own SYNC. (Integrating a whole backlog with its last command only, and answering it once,
+  // held a command for tens of periods and made the loop over the bus unstable.)
+  constexpr std::uint64_t kMaxPeriodsPerCall = 200;  // the rest on the next call (its poll returns at once)
+  std::uint64_t n = 0;
+  while (n < kMaxPeriodsPerCall && drives_->process_frames_to_sync(now_us)) {
+    bool held = brakes_ && plant_->braked_still(kBrakeHeldRate_rad_s);
+    for (int i = 0; i < kNumArms; ++i) held = held && !drives_->node(i).enabled();
     if (!held) plant_->tick();
+    drives_->publish_feedback();
+    ++n;
   }
   periods_ += n;
-  drives_->publish_feedback();
   return n;
 }
 

@@ -156,9 +156,9 @@ class PlantPeer {
                                                  const std::array<can::CanBus*, kNumArms>& buses,
                                                  const PlantPeerOptions& options);
 
-  /// The drives take their frames and send heartbeats; for every SYNC seen
-  /// since the last call the plant integrates one period (in order, one by
-  /// one after a stall), then the drives publish their feedback.
+  /// The drives take their frames and send heartbeats; for every SYNC queued
+  /// since the last call, in order: the drives latch that SYNC's command, the
+  /// plant integrates one period with it, the drives publish that SYNC's feedback.
   /// @return the periods integrated by this call
   std::uint64_t service(std::uint64_t now_us);
 
@@ -172,7 +172,6 @@ class PlantPeer {
 
   std::unique_ptr<Plant> plant_;
   std::unique_ptr<SimulatedDriveBus> drives_;
-  std::uint64_t syncs_seen_ = 0;
   std::uint64_t periods_ = 0;
   bool brakes_ = false;
 };

@@ -235,6 +235,10 @@ bool Plant::brake_engaged(int i) const {
   return opt_.brakes && !input_.enabled[idx(i)] && disabled_s_[idx(i)] >= opt_.brake_delay_s;
 }
 
+bool Plant::holding_for_brake(int i) const {
+  return opt_.brakes && !input_.enabled[idx(i)] && !input_.let_go[idx(i)] && disabled_s_[idx(i)] < opt_.brake_delay_s;
+}
+
 bool Plant::braked_still(double rate_rad_s) const {
   if (!opt_.brakes) return true;
   for (int i = 0; i < kNumArms; ++i) {
@@ -360,11 +364,12 @@ Plant::State Plant::derivative(const State& y, const Trig& trig, Eval& ev) const
     rhs(3 + i) += a.e.dot(pt_.a * g_ * Vec3::UnitZ() - pt_.aa * cent);
     // Arm weight, centre of mass at L_a/2: Q = ½ m_a g L_a cos α.
     rhs(3 + i) += 0.5 * m_a_ * g_ * a.e.z();
-    // Velocity servo, seed eq. (10), saturated; disabled = free.
+    // Velocity servo, seed eq. (10), saturated; disabled = free (with brakes: once they hold).
     double tau = 0.0;
     bool sat = false;
-    if (input_.enabled[idx(i)]) {
-      tau = dp.velocity_gain_Nms_per_rad * (vel_ref_clamped_[idx(i)] - ad);
+    if (input_.enabled[idx(i)] || holding_for_brake(i)) {
+      const double ref = input_.enabled[idx(i)] ? vel_ref_clamped_[idx(i)] : 0.0;
+      tau = dp.velocity_gain_Nms_per_rad * (ref - ad);
       const double limit = dp.torque_limit_Nm * torque_scale_[idx(i)];
       if (tau > limit) {
         tau = limit;

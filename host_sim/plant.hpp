@@ -84,6 +84,10 @@ struct PlantOptions {
   /// holds. The defaults are assumed for the reference robot (docs/fault-matrix.md):
   /// 10 N m at the motor (a holding brake of the motor's class) x the gear 10,
   /// engaging 15 ms after the drive lets go.
+  /// A drive disabled by its master keeps its velocity loop at zero until the
+  /// brake has engaged (a servo drive's brake control: torque off only once the
+  /// brake holds), so a stop does not let the arm sag; a drive that lets go at
+  /// once (DriveInput::let_go: a fault) leaves the arm free for the delay.
   bool brakes = false;
   double brake_torque_Nm = 100.0;
   double brake_delay_s = 0.015;
@@ -94,10 +98,13 @@ struct PlantOptions {
 inline constexpr double kBrakeHeldRate_rad_s = 0.02;
 
 /// What the three drives are told to do (joint side), held constant over a
-/// tick. A disabled drive produces no torque: its arm is free.
+/// tick. A disabled drive produces no torque: its arm is free (with brakes:
+/// once they have engaged, unless it let go at once).
 struct DriveInput {
   std::array<double, kNumArms> velocity_ref_rad_s{};
   std::array<bool, kNumArms> enabled{};
+  /// The drive's power stage went off at once (a fault), not on its master's command.
+  std::array<bool, kNumArms> let_go{};
 };
 
 /// The plant's true state, for logging and for checking the controller.
@@ -241,6 +248,7 @@ class Plant {
   // Returns false when an evaluation met a singular augmented system.
   bool rk4_step(double h, std::array<bool, kNumArms>& saturated);
   bool brake_engaged(int i) const;
+  bool holding_for_brake(int i) const;  // disabled by its master, its brake not yet engaged
   void project();
   void sample_encoders();
   void publish_truth(const Eval& ev);

@@ -76,14 +76,18 @@ class Bench {
     CHECK(stack_->start().ok());
   }
 
-  void step() {
+  /// One tick of the firmware; the plant's process answers it at once, or (`answer` false) not
+  /// yet: stalled, it takes the queued SYNCs on a later tick, as a starved process does.
+  void step(bool answer = true) {
     const std::uint64_t t_us = tick_ * period_us();
     bus_->set_time_us(t_us);
     clock_.set_ns(t_us * 1000U);
     (void)stack_->tick();
-    peer_->service(t_us);
+    if (answer) peer_->service(t_us);
     ++tick_;
   }
+  const host_sim::PlantPeer& peer() const { return *peer_; }
+  const RobotParams& params() const { return params_; }
   /// Runs until `done` (at most `max_ticks`); true if it came.
   template <typename F>
   bool run_until(F done, std::uint64_t max_ticks) {
@@ -293,4 +297,80 @@ TEST(Recovery, TheStopTheResetAndTheNextFlightAllocateNothing) {
   CHECK(done);
   CHECK_EQUAL(1U, b.controller().reset_report().resets);
   CHECK_EQUAL(0U, test::AllocCounter::count());
+}
+
+// A stalled plant process takes the SYNCs queued meanwhile one by one: a period and a TPDO for
+// each, as drives that latch every RPDO at its own SYNC (not one period for all of them).
+TEST(Recovery, AStalledPlantIntegratesAndAnswersEveryQueuedSync) {
+  Bench b;
+  CHECK(run_into_motion(b));
+  const std::uint64_t periods = b.peer().periods();
+  const std::uint64_t tpdos = b.drive(0).stats().tpdos_sent;
+  const double t0 = b.truth().time_s;
+  for (int i = 0; i < 5; ++i) b.step(false);
+  CHECK_EQUAL(periods, b.peer().periods());
+  b.step(true);  // the five queued SYNCs and this tick's
+  CHECK_EQUAL(periods + 6U, b.peer().periods());
+  CHECK_EQUAL(tpdos + 6U, b.drive(0).stats().tpdos_sent);
+  DOUBLES_EQUAL(t0 + 6.0 * b.params().control_period_s, b.truth().time_s, 1e-9);
+}
+
+struct BurstRun {
+  double alpha_lo_rad = 1e9;
+  double alpha_hi_rad = -1e9;
+  std::uint64_t completed = 0;  // flights to the motion's end
+  std::uint64_t stops = 0;      // stops for any other reason, each then reset
+};
+
+/// `ticks` of the firmware with its plant stalled now and then: on a tick with probability 1/`every`,
+/// no answer for 1..`max_stall` ticks, then all that was queued at once. Every stop is reset at once.
+BurstRun fly_with_bursts(std::uint64_t ticks, std::uint32_t every, std::uint32_t max_stall) {
+  Bench b;
+  BurstRun r;
+  std::uint32_t seed = 12345U;
+  auto next = [&seed] {
+    seed = seed * 1664525U + 1013904223U;
+    return seed >> 8;
+  };
+  std::uint32_t stall = 0;
+  for (std::uint64_t i = 0; i < ticks; ++i) {
+    const bool answer = stall == 0;
+    if (stall > 0) {
+      --stall;
+    } else if (next() % every == 0U) {
+      stall = 1U + next() % max_stall;
+    }
+    b.step(answer);
+    for (const double a : b.truth().alpha_rad) {
+      r.alpha_lo_rad = std::fmin(r.alpha_lo_rad, a);
+      r.alpha_hi_rad = std::fmax(r.alpha_hi_rad, a);
+    }
+    Controller& c = b.controller();
+    if (c.mode() == SequencerMode::kDone) {
+      ++r.completed;
+      c.request_stop(StopReason::kFinished);
+    }
+    if (c.mode() == SequencerMode::kStopped && c.reset_report().state != ResetState::kResetting) {
+      if (c.telemetry().stop_reason != StopReason::kFinished) ++r.stops;
+      (void)c.reset();
+    }
+  }
+  return r;
+}
+
+// A plant process starved of CPU (robotenis-plant in a loaded VM) answers in bursts: no frame
+// for some periods, then every queued SYNC at once. Each SYNC is still one period with its own
+// command and its own TPDO; whatever the controller then decides (fly, or stop for a late
+// heartbeat or missing feedback, and be reset), the arms stay within their joint range.
+TEST(Recovery, APlantAnsweringInBurstsKeepsTheArmsInTheirRange) {
+  const RobotParams params{};
+  const std::uint32_t regimes[][2] = {{200, 5}, {100, 10}, {40, 30}};
+  for (const auto& g : regimes) {
+    const BurstRun r = fly_with_bursts(60000, g[0], g[1]);
+    std::printf("\n  bursts 1/%u up to %u: alpha %.3f..%.3f rad, %llu completed, %llu stopped", g[0], g[1],
+                r.alpha_lo_rad, r.alpha_hi_rad, static_cast<unsigned long long>(r.completed),
+                static_cast<unsigned long long>(r.stops));
+    CHECK(r.alpha_lo_rad > params.limits.joint_min_rad);
+    CHECK(r.alpha_hi_rad < params.limits.joint_max_rad);
+  }
 }

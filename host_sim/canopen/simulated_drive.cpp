@@ -153,12 +153,13 @@ void SimulatedCia402Drive::enter_power(SimPowerState s, std::uint64_t now_us) {
   power_since_us_ = now_us;
 }
 
-void SimulatedCia402Drive::process(std::uint64_t now_us) {
+bool SimulatedCia402Drive::process(std::uint64_t now_us, bool up_to_sync) {
   if (!booted_) {
     boot(now_us, true);
   }
+  const std::uint64_t syncs_before = stats_.syncs;
   can::Frame f;
-  while (bus_.receive(f) == Status::kOk) {
+  while (!(up_to_sync && stats_.syncs != syncs_before) && bus_.receive(f) == Status::kOk) {
     ++stats_.frames_received;
     handle(f, now_us);
   }
@@ -186,6 +187,7 @@ void SimulatedCia402Drive::process(std::uint64_t now_us) {
     ++stats_.heartbeats_sent;
     last_heartbeat_us_ = now_us;
   }
+  return stats_.syncs != syncs_before;
 }
 
 void SimulatedCia402Drive::handle(const can::Frame& f, std::uint64_t now_us) {

@@ -125,8 +125,10 @@ class SimulatedCia402Drive {
   SimulatedCia402Drive(const SimulatedCia402Drive&) = delete;
   SimulatedCia402Drive& operator=(const SimulatedCia402Drive&) = delete;
 
-  /// Boots on the first call; takes every received frame; sends the heartbeat when due.
-  void process(std::uint64_t now_us);
+  /// Boots on the first call; takes every received frame (with `up_to_sync`: up to and
+  /// including the next SYNC, the rest left queued); sends the heartbeat when due.
+  /// True when it took a SYNC.
+  bool process(std::uint64_t now_us, bool up_to_sync = false);
   /// The measured motor position, in counts (64-bit; the TPDO carries it wrapped to 32 bits).
   void set_position_counts(std::int64_t counts) { position_counts_ = counts; }
   /// Sends TPDO1 if a SYNC made it due since the last call.

@@ -35,6 +35,15 @@ void SimulatedDriveBus::process_frames(std::uint64_t now_us) {
   }
 }
 
+bool SimulatedDriveBus::process_frames_to_sync(std::uint64_t now_us) {
+  bool first_took_sync = false;
+  for (std::size_t i = 0; i < kNumArms; ++i) {
+    const bool took = nodes_[i]->process(now_us, true);
+    if (i == 0) first_took_sync = took;
+  }
+  return first_took_sync;
+}
+
 void SimulatedDriveBus::publish_feedback() {
   DriveInput in;
   for (std::size_t i = 0; i < kNumArms; ++i) {
@@ -44,6 +53,7 @@ void SimulatedDriveBus::publish_feedback() {
     n.publish_feedback();
     in.velocity_ref_rad_s[i] = n.velocity_ref_rad_s();
     in.enabled[i] = n.enabled();
+    in.let_go[i] = n.power_state() == SimPowerState::kFault || n.power_state() == SimPowerState::kFaultReactionActive;
   }
   if (plant_.set_drive_input(in) != Status::kOk) {
     ++input_refused_;

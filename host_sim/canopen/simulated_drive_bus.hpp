@@ -43,6 +43,9 @@ class SimulatedDriveBus {
 
   /// 1. The drives take their frames (NMT, SDO, RPDO1, SYNC) and send heartbeats.
   void process_frames(std::uint64_t now_us);
+  /// 1 for one control period of a backlog: each drive takes its frames up to and
+  /// including its next SYNC, the later ones left queued. True when drive 1 took a SYNC.
+  bool process_frames_to_sync(std::uint64_t now_us);
   /// 3. After plant.tick(): the encoder counts to the drives, the TPDOs due for
   ///    the last SYNC, the drives' latched targets to the plant's drive input.
   void publish_feedback();
