@@ -6,6 +6,7 @@
 #   tools/install-deps.sh --target  also the cross toolchain for the Arm board (make target)
 #   tools/install-deps.sh --package also what the Debian packages need (make package)
 #   tools/install-deps.sh --flash   also openocd, which programs the NUCLEO-H743ZI (make flash)
+#   tools/install-deps.sh --ci      also ccache, the compiler cache of a CI run (.ci/run)
 set -euo pipefail
 
 PACKAGES=(
@@ -32,8 +33,9 @@ for arg in "$@"; do
     --target) PACKAGES+=(g++-aarch64-linux-gnu qemu-user-static) ;;  # cross compiler; qemu-aarch64 runs the smoke test
     --package) PACKAGES+=(g++-aarch64-linux-gnu binutils-aarch64-linux-gnu qemu-user-static lintian help2man systemd) ;;  # make package
     --flash) PACKAGES+=(openocd) ;;  # make flash: the board's ST-LINK
+    --ci) PACKAGES+=(ccache) ;;  # .ci/run: one compile of what two builds share
     --check) check_only=true ;;
-    *) echo "install-deps: unknown option '$arg' (--target, --package, --flash, --check)" >&2; exit 2 ;;
+    *) echo "install-deps: unknown option '$arg' (--target, --package, --flash, --ci, --check)" >&2; exit 2 ;;
   esac
 done
 

@@ -100,4 +100,8 @@ check "RSS sampled" [ "$n_samples" -ge 2 ]
 check "RSS did not grow" [ "$rss_max" -le "$rss0" ]
 check "no file descriptor leaked" [ "$fd_other" -eq 0 ]
 echo "soak: $failed check(s) failed"
+if [ $failed -gt 0 ]; then  # what ended the run, where a log's tail is all that is kept
+  echo "soak: the last lines of robotenis-fw's log:"
+  tail -n 4 /work/fw.log | cut -c1-220 | sed 's/^/soak:   /'
+fi
 [ $failed -eq 0 ]
