@@ -37,6 +37,10 @@ FUZZ_SECONDS ?= 60
 MOTION ?= paper
 DURATION ?= 120
 SOAK_SEED ?= 1
+# The sanitizer and fuzzing builds: -O1 with line tables only (-g1), enough for their reports'
+# stack traces, and a third of the compile time of RelWithDebInfo's -O2 -g (measured on
+# host_sim/plant.cpp: 44 s against 14 s).
+SAN_FLAGS = -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG"
 # What `make tsan` builds: the suites labelled tsan (threads, signals, the real-time loop's pieces).
 TSAN_TARGETS ?= test_operator_link test_socketcan test_spsc_queue test_target_link
 
@@ -61,7 +65,7 @@ bench: build
 	@$(BUILD_DIR)/bin/robotenis_bench --json $(BUILD_DIR)/bench.json
 
 asan: deps
-	@cmake -S . -B build/asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DROBOTENIS_SANITIZE=ON $(CMAKE_FLAGS) >/dev/null
+	@cmake -S . -B build/asan -DCMAKE_BUILD_TYPE=RelWithDebInfo $(SAN_FLAGS) -DROBOTENIS_SANITIZE=ON $(CMAKE_FLAGS) >/dev/null
 	@cmake --build build/asan -j$(JOBS)
 	@ctest --test-dir build/asan --output-on-failure -j$(JOBS) -LE "vm|mcu|matrix"
 
@@ -72,7 +76,7 @@ format:
 	@tools/format.sh
 
 fuzz: deps
-	@CC=clang-14 CXX=clang++-14 cmake -S . -B build/fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DROBOTENIS_SANITIZE=ON \
+	@CC=clang-14 CXX=clang++-14 cmake -S . -B build/fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo $(SAN_FLAGS) -DROBOTENIS_SANITIZE=ON \
 	  -DROBOTENIS_FUZZ=ON $(CMAKE_FLAGS) >/dev/null
 	@cmake --build build/fuzz -j$(JOBS) --target fuzz_harnesses
 	@FUZZ_SECONDS=$(FUZZ_SECONDS) tools/fuzz.sh build/fuzz
@@ -100,7 +104,7 @@ soak: deps
 	@tests/vm/soak.sh $(BUILD_DIR) $(DURATION) $(SOAK_SEED)
 
 tsan: deps
-	@cmake -S . -B build/tsan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DROBOTENIS_TSAN=ON $(CMAKE_FLAGS) >/dev/null
+	@cmake -S . -B build/tsan -DCMAKE_BUILD_TYPE=RelWithDebInfo $(SAN_FLAGS) -DROBOTENIS_TSAN=ON $(CMAKE_FLAGS) >/dev/null
 	@cmake --build build/tsan -j$(JOBS) --target $(TSAN_TARGETS)
 	@ctest --test-dir build/tsan --output-on-failure -j$(JOBS) -L tsan
 
