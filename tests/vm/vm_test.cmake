@@ -41,5 +41,7 @@ function(robotenis_add_vm_test name)
     list(APPEND opts --file ${f})
   endforeach()
   add_test(NAME ${name} COMMAND ${ROBOTENIS_RUN_VM} ${opts} -- ${V_COMMANDS})
-  set_tests_properties(${name} PROPERTIES LABELS vm TIMEOUT ${V_TIMEOUT})
+  # Alone: the VM's CPU is emulated, and a suite beside it (mcu_pil's QEMU) starves the two
+  # processes in it until a drive's heartbeat comes late (seen on CI: heartbeat lost at bring-up).
+  set_tests_properties(${name} PROPERTIES LABELS vm TIMEOUT ${V_TIMEOUT} RUN_SERIAL TRUE)
 endfunction()
