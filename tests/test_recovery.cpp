@@ -364,9 +364,12 @@ BurstRun fly_with_bursts(std::uint64_t ticks, std::uint32_t every, std::uint32_t
 // heartbeat or missing feedback, and be reset), the arms stay within their joint range.
 TEST(Recovery, APlantAnsweringInBurstsKeepsTheArmsInTheirRange) {
   const RobotParams params{};
-  const std::uint32_t regimes[][2] = {{200, 5}, {100, 10}, {40, 30}};
+  // {1/every, longest stall [periods], ticks}: the harshest the longest (the arms' slow sink under
+  // its stops and resets, before a disabled drive held its arm until the brake bit, passed the
+  // joint limit after 38 s).
+  const std::uint32_t regimes[][3] = {{200, 5, 20000}, {100, 10, 20000}, {40, 30, 60000}};
   for (const auto& g : regimes) {
-    const BurstRun r = fly_with_bursts(60000, g[0], g[1]);
+    const BurstRun r = fly_with_bursts(g[2], g[0], g[1]);
     std::printf("\n  bursts 1/%u up to %u: alpha %.3f..%.3f rad, %llu completed, %llu stopped", g[0], g[1],
                 r.alpha_lo_rad, r.alpha_hi_rad, static_cast<unsigned long long>(r.completed),
                 static_cast<unsigned long long>(r.stops));
