@@ -58,8 +58,12 @@ build: deps
 run: build
 	@MOTION=$(MOTION) tools/run.sh $(BUILD_DIR)
 
+# The suites in the SocketCAN VM (label vm) after the others, alone, and up to three times: the
+# VM's CPU is emulated and a stall of its host (10 ms, now and then) can stop a 4 m/s flight or
+# delay a heartbeat past its 30 ms; a suite that fails three times fails the step.
 test: build
-	@ctest --test-dir $(BUILD_DIR) --output-on-failure -j$(JOBS)
+	@ctest --test-dir $(BUILD_DIR) --output-on-failure -j$(JOBS) -LE vm
+	@ctest --test-dir $(BUILD_DIR) --output-on-failure -L vm --repeat until-pass:3
 
 bench: build
 	@$(BUILD_DIR)/bin/robotenis_bench --json $(BUILD_DIR)/bench.json
