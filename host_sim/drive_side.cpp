@@ -231,7 +231,7 @@ Result<std::unique_ptr<PlantPeer>> PlantPeer::make(const RobotParams& params, st
   peer->plant_ = std::move(plant);
   peer->drives_ = std::make_unique<SimulatedDriveBus>(buses, *peer->plant_, params, options.quick_stop_time_us,
                                                       options.sync_timeout_us);
-  peer->brakes_ = options.brakes;
+  peer->drives_->set_brakes(options.brakes);
   return peer;
 }
 
@@ -243,10 +243,7 @@ std::uint64_t PlantPeer::service(std::uint64_t now_us) {
   constexpr std::uint64_t kMaxPeriodsPerCall = 200;  // the rest on the next call (its poll returns at once)
   std::uint64_t n = 0;
   while (n < kMaxPeriodsPerCall && drives_->process_frames_to_sync(now_us)) {
-    bool held = brakes_ && plant_->braked_still(kBrakeHeldRate_rad_s);
-    for (int i = 0; i < kNumArms; ++i) held = held && !drives_->node(i).enabled();
-    if (!held) plant_->tick();
-    drives_->publish_feedback();
+    drives_->finish_period();
     ++n;
   }
   periods_ += n;

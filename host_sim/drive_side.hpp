@@ -173,7 +173,6 @@ class PlantPeer {
   std::unique_ptr<Plant> plant_;
   std::unique_ptr<SimulatedDriveBus> drives_;
   std::uint64_t periods_ = 0;
-  bool brakes_ = false;
 };
 
 }  // namespace robotenis::host_sim

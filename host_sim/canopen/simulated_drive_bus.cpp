@@ -67,12 +67,16 @@ void SimulatedDriveBus::freeze_encoder(int axis) {
   frozen_counts_[i] = plant_.encoder_counts()[i] + encoder_offset_[i];
 }
 
-void SimulatedDriveBus::advance_one_tick(std::uint64_t now_us) {
-  process_frames(now_us);
+void SimulatedDriveBus::finish_period() {
   bool any_enabled = false;
   for (const auto& n : nodes_) any_enabled = any_enabled || n->enabled();
   if (!brakes_ || any_enabled || !plant_.braked_still(kBrakeHeldRate_rad_s)) plant_.tick();
   publish_feedback();
+}
+
+void SimulatedDriveBus::advance_one_tick(std::uint64_t now_us) {
+  process_frames(now_us);
+  finish_period();
 }
 
 }  // namespace robotenis::host_sim

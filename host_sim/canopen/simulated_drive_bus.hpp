@@ -49,13 +49,14 @@ class SimulatedDriveBus {
   /// 3. After plant.tick(): the encoder counts to the drives, the TPDOs due for
   ///    the last SYNC, the drives' latched targets to the plant's drive input.
   void publish_feedback();
-  /// 1, plant.tick(), 3: the drives' part of one tick.
+  /// plant.tick() (unless the brakes hold every arm still), then 3: the rest of a
+  /// period once its SYNC is taken.
+  void finish_period();
+  /// 1, then finish_period(): the drives' part of one tick.
   void advance_one_tick(std::uint64_t now_us);
 
   SimulatedCia402Drive& node(int axis) { return *nodes_[static_cast<std::size_t>(axis)]; }
   const SimulatedCia402Drive& node(int axis) const { return *nodes_[static_cast<std::size_t>(axis)]; }
-  /// SYNCs drive 1 has taken (every drive sees the same SYNC).
-  std::uint64_t syncs() const { return nodes_[0]->stats().syncs; }
   /// The drive endpoints, e.g. to force one bus-off (memory-bus construction only).
   can::MemoryBus::Endpoint& endpoint(int axis) { return *endpoints_[static_cast<std::size_t>(axis)]; }
   /// Holding brakes: while no drive is enabled the arms are held and the plant
