@@ -10,3 +10,7 @@ robotenis_add_test(test_target_link SOURCES test_target_link.cpp LIBS robotenis_
 # robotenis send-target against the link: its exit statuses and its stream.
 add_dependencies(test_target_link robotenis)
 target_compile_definitions(test_target_link PRIVATE ROBOTENIS_CLI_PATH="$<TARGET_FILE:robotenis>")
+# The game on the board's interfaces: serves whose camera detections come over loopback UDP to
+# the player on the controller stack (in-memory CAN bus, simulated drives), returned.
+robotenis_add_test(test_play_link SOURCES test_play_link.cpp LIBS robotenis_board_player robotenis_simulation robotenis_world
+                   robotenis_warnings LABELS sim)

@@ -60,6 +60,11 @@ class Client {
     comm::encode_target(p, b);
     send_bytes(b, sizeof b);
   }
+  void send(const comm::DetectionPacket& p) {
+    std::uint8_t b[comm::kDetectionPacketBytes];
+    comm::encode_detection(p, b);
+    send_bytes(b, sizeof b);
+  }
   /// Every ack that arrives within `wait_ms` of the last one.
   void collect(int wait_ms) {
     pollfd p{fd_, POLLIN, 0};
@@ -425,6 +430,153 @@ TEST(TargetLink, WithoutTheIdleTimeARestartedSenderIsReordered) {
   consumer.stop();
   CHECK_EQUAL(1U, consumer.received().size());
   UNSIGNED_LONGS_EQUAL(33, acks_of(client.acks, 3).at(0).reason);
+}
+
+namespace {
+
+comm::DetectionPacket detection(std::uint32_t seq, std::uint64_t stamp_us, double t_s) {
+  comm::DetectionPacket p;
+  p.seq = seq;
+  p.timestamp_us = stamp_us;
+  p.t_exposure_s = t_s;
+  p.seen = {true, seq % 3 != 0};
+  p.px = {game::Pixel{100.0 + seq, 200.0}, game::Pixel{300.0, 400.0 + seq}};
+  return p;
+}
+
+/// The acks that answer a detection, in arrival order.
+std::vector<TargetAck> detection_acks(const std::vector<TargetAck>& all) {
+  std::vector<TargetAck> out;
+  for (const TargetAck& a : all)
+    if (a.answers == comm::MessageKind::kDetection) out.push_back(a);
+  return out;
+}
+
+}  // namespace
+
+TEST(TargetLink, DetectionsGoIntoThePlayersInboxEachAnsweredAtOnce) {
+  game::DetectionInbox dets;
+  tools::TargetLinkOptions o;
+  o.detections = &dets;
+  Rig rig(o);
+  rig.link->publish_clock(77, 0.077);
+  Client client(rig.link->port());
+  std::vector<std::uint32_t> good_seqs;
+  for (std::uint32_t i = 0; i < 6; ++i) {  // one at a time: the answers in the order sent
+    const std::uint32_t seq = 100 + i;
+    client.send(detection(seq, 5000U + 5000U * i, 0.1 + 0.005 * i));
+    good_seqs.push_back(seq);
+    if (i == 2) {
+      client.send(detection(102, 99999, 0.2));  // the same number again: duplicate
+      client.send(detection(101, 99999, 0.2));  // an older one: reordered
+      client.send(detection(150, 15000, 0.2));  // a newer number, an old timestamp: stale
+      comm::DetectionPacket nan_px = detection(151, 99999, 0.2);
+      nan_px.px[1].u = std::numeric_limits<double>::quiet_NaN();
+      client.send(nan_px);  // invalid, answered
+      std::uint8_t b[comm::kDetectionPacketBytes];
+      comm::encode_detection(detection(152, 99999, 0.2), b);
+      b[40] ^= 0x04U;
+      client.send_bytes(b, sizeof b);  // bad CRC: counted, not answered
+      client.send(good(7, 7, 0.05));   // a target: to the controller's inbox, not the player's
+    }
+    client.collect(100);
+  }
+  client.collect(200);
+  // In the player's inbox: the six good ones, in order, as sent.
+  game::Detection d;
+  for (const std::uint32_t seq : good_seqs) {
+    CHECK_TEXT(dets.pop(d), ("detection " + std::to_string(seq) + " not in the inbox").c_str());
+    UNSIGNED_LONGS_EQUAL(seq, d.frame);
+    DOUBLES_EQUAL(0.1 + 0.005 * (seq - 100), d.t_exposure_s, 0.0);
+    CHECK(d.seen[1] == (seq % 3 != 0));
+    DOUBLES_EQUAL(100.0 + seq, d.px[0].u, 0.0);
+    DOUBLES_EQUAL(400.0 + seq, d.px[1].v, 0.0);
+  }
+  CHECK_FALSE(dets.pop(d));
+  TargetRequest r;
+  CHECK(rig.inbox.pop(r));
+  UNSIGNED_LONGS_EQUAL(7, r.id);
+  CHECK_FALSE(rig.inbox.pop(r));
+  // The answers: accepted for each good one, the reason for each refusal, with the clock.
+  const std::vector<TargetAck> acks = detection_acks(client.acks);
+  LONGS_EQUAL(10, acks.size());
+  std::map<std::uint32_t, std::uint8_t> reason;
+  for (const TargetAck& a : acks) {
+    CHECK(a.tick == 77U);
+    DOUBLES_EQUAL(0.077, a.motion_time_s, 0.0);
+    CHECK_TEXT(reason.count(a.seq) == 0 || a.seq == 102 || a.seq == 101, "one answer a packet");
+    if (a.verdict == TargetVerdict::kAccepted) {
+      UNSIGNED_LONGS_EQUAL(0, a.reason);
+    } else {
+      CHECK(a.verdict == TargetVerdict::kRejected);
+      reason[a.seq] = a.reason;
+    }
+  }
+  int accepted = 0;
+  for (const TargetAck& a : acks) accepted += a.verdict == TargetVerdict::kAccepted ? 1 : 0;
+  LONGS_EQUAL(6, accepted);
+  UNSIGNED_LONGS_EQUAL(static_cast<unsigned>(comm::LinkRejection::kDuplicate), reason[102]);
+  UNSIGNED_LONGS_EQUAL(static_cast<unsigned>(comm::LinkRejection::kReordered), reason[101]);
+  UNSIGNED_LONGS_EQUAL(static_cast<unsigned>(comm::LinkRejection::kStale), reason[150]);
+  UNSIGNED_LONGS_EQUAL(static_cast<unsigned>(TargetRejection::kInvalid), reason[151]);
+  CHECK(reason.count(152) == 0);
+  const tools::TargetLinkCounters n = rig.link->counters();
+  CHECK(n.datagrams == 12U);
+  CHECK(n.detections == 11U);
+  CHECK(n.detections_forwarded == 6U);
+  CHECK(n.forwarded == 1U);  // the target
+  CHECK(n.duplicate == 1U && n.reordered == 1U && n.stale == 1U && n.invalid == 1U && n.bad_crc == 1U);
+  CHECK(n.not_taken == 0U);
+}
+
+TEST(TargetLink, ADetectionWithoutAPlayerAndATargetWhileOneIsPlayingAreRefusedNotReady) {
+  {
+    Rig rig;  // no player: a detection is refused
+    Client client(rig.link->port());
+    client.send(detection(1, 1, 0.1));
+    client.collect(200);
+    const std::vector<TargetAck> acks = detection_acks(client.acks);
+    LONGS_EQUAL(1, acks.size());
+    CHECK(acks[0].verdict == TargetVerdict::kRejected);
+    UNSIGNED_LONGS_EQUAL(static_cast<unsigned>(TargetRejection::kNotReady), acks[0].reason);
+    CHECK(rig.link->counters().not_taken == 1U);
+  }
+  game::DetectionInbox dets;
+  tools::TargetLinkOptions o;
+  o.detections = &dets;
+  o.take_targets = false;  // the player sends the targets
+  Rig rig(o);
+  Client client(rig.link->port());
+  client.send(good(1, 1, 0.05));
+  client.collect(200);
+  LONGS_EQUAL(1, client.acks.size());
+  CHECK(client.acks[0].answers == comm::MessageKind::kTarget);
+  UNSIGNED_LONGS_EQUAL(static_cast<unsigned>(TargetRejection::kNotReady), client.acks[0].reason);
+  TargetRequest r;
+  CHECK_FALSE(rig.inbox.pop(r));
+  CHECK(rig.link->counters().not_taken == 1U);
+  CHECK(rig.link->counters().forwarded == 0U);
+}
+
+TEST(TargetLink, AFullDetectionInboxIsAnsweredQueueFull) {
+  game::DetectionInbox probe;
+  std::size_t capacity = 0;
+  while (probe.push(game::Detection{})) ++capacity;
+  game::DetectionInbox dets;
+  tools::TargetLinkOptions o;
+  o.detections = &dets;
+  Rig rig(o);
+  Client client(rig.link->port());
+  const std::size_t sent = capacity + 4;
+  for (std::uint32_t i = 0; i < sent; ++i) client.send(detection(10 + i, 100U + i, 0.01 * i));
+  client.collect(300);
+  const std::vector<TargetAck> acks = detection_acks(client.acks);
+  LONGS_EQUAL(sent, acks.size());
+  std::size_t full = 0;
+  for (const TargetAck& a : acks) full += a.reason == static_cast<std::uint8_t>(TargetRejection::kQueueFull) ? 1 : 0;
+  LONGS_EQUAL(4, full);
+  CHECK(rig.link->counters().queue_full == 4U);
+  CHECK(rig.link->counters().detections_forwarded == capacity);
 }
 
 TEST(TargetLink, BadOpenArguments) {

@@ -45,13 +45,19 @@ target_link_libraries(robotenis_operator_link PUBLIC robotenis_firmware roboteni
 add_library(robotenis_target_link STATIC fw/target_link.cpp)
 target_include_directories(robotenis_target_link PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(robotenis_target_link PUBLIC robotenis_firmware robotenis_udp Threads::Threads PRIVATE robotenis_warnings)
+
+# The game on the board: the player fed by detections over the target link.
+add_library(robotenis_board_player STATIC fw/board_player.cpp)
+target_include_directories(robotenis_board_player PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(robotenis_board_player PUBLIC robotenis_target_link robotenis_system PRIVATE robotenis_warnings)
+
 # The board's self-checks (--latency-test, --preflight).
 add_library(robotenis_board_checks STATIC fw/board_checks.cpp fw/ip_link.cpp)
 target_include_directories(robotenis_board_checks PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(robotenis_board_checks PUBLIC robotenis_platform robotenis_config robotenis_socketcan robotenis_cli
                       PRIVATE nlohmann_json::nlohmann_json robotenis_warnings)
 add_executable(robotenis-fw fw/fw_main.cpp)
-target_link_libraries(robotenis-fw PRIVATE robotenis_board_checks robotenis_operator_link robotenis_target_link robotenis_cli robotenis_config robotenis_system robotenis_canopen
+target_link_libraries(robotenis-fw PRIVATE robotenis_board_player robotenis_board_checks robotenis_operator_link robotenis_target_link robotenis_cli robotenis_config robotenis_system robotenis_canopen
                       robotenis_socketcan robotenis_platform nlohmann_json::nlohmann_json robotenis_warnings)
 
 # Simulated CiA 402 drives and the plant on a SocketCAN bus.

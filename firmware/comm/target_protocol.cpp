@@ -13,13 +13,21 @@ constexpr std::size_t kOffVersion = 4, kOffFlags = 5, kOffLength = 6, kOffSeq = 
 constexpr std::size_t kHeaderBytes = 8;
 // Target: then seq (4), timestamp (8), x y z (8 each), t_arrive (8), vx vy vz (8 each), crc (4).
 constexpr std::size_t kOffPos = 20, kOffTArrive = 44, kOffVel = 52, kOffTargetCrc = 76;
-// Ack: then seq (4), timestamp (8), verdict (1), reason (1), reserved (2), tick (8), motion time (8),
-// nine counters (4 each), crc (4).
-constexpr std::size_t kOffVerdict = 20, kOffReason = 21, kOffReserved = 22, kOffTick = 24, kOffMotionTime = 32,
-                      kOffCounts = 40, kOffAckCrc = 76;
+// Detection: then seq (4), timestamp (8), t_exposure (8), seen (1), reserved (3), u1 v1 u2 v2 (8 each),
+// reserved (12), crc (4).
+constexpr std::size_t kOffTExposure = 20, kOffSeen = 28, kOffSeenReserved = 29, kOffPixels = 32,
+                      kOffDetectionReserved = 64, kOffDetectionCrc = 76;
+constexpr unsigned kSeenBits = 0x3U;  // bit 0 camera 1, bit 1 camera 2
+// Ack: then seq (4), timestamp (8), verdict (1), reason (1), answers (1), reserved (1), tick (8),
+// motion time (8), nine counters (4 each), crc (4).
+constexpr std::size_t kOffVerdict = 20, kOffReason = 21, kOffAnswers = 22, kOffReserved = 23, kOffTick = 24,
+                      kOffMotionTime = 32, kOffCounts = 40, kOffAckCrc = 76;
 constexpr std::size_t kCounts = 9;
 static_assert(kOffCounts + 4 * kCounts == kOffAckCrc, "the ack's layout");
-static_assert(kOffTargetCrc + 4 == kTargetPacketBytes && kOffAckCrc + 4 == kTargetAckBytes, "the CRC closes both");
+static_assert(kOffDetectionReserved == kOffPixels + std::size_t{32}, "the detection's layout");
+static_assert(kOffTargetCrc + 4 == kTargetPacketBytes && kOffAckCrc + 4 == kTargetAckBytes &&
+                  kOffDetectionCrc + 4 == kDetectionPacketBytes,
+              "the CRC closes every message");
 
 constexpr std::uint32_t kCrcPolynomial = 0xEDB88320U;  // 0x04C11DB7 bit-reversed
 constexpr std::uint32_t kCrcInit = 0xFFFFFFFFU;        // also the final xor
@@ -96,6 +104,13 @@ bool within(double v, double lo, double hi) { return std::isfinite(v) && v >= lo
 
 bool known_verdict(std::uint8_t v) { return v <= static_cast<std::uint8_t>(TargetVerdict::kMet); }
 
+bool all_zero(const std::uint8_t* p, std::size_t n) {
+  for (std::size_t i = 0; i < n; ++i) {
+    if (p[i] != 0) return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 std::uint32_t crc32(const std::uint8_t* data, std::size_t size) {
@@ -168,6 +183,70 @@ TargetRequest to_request(const TargetPacket& p) {
   return r;
 }
 
+void encode_detection(const DetectionPacket& p, std::uint8_t (&out)[kDetectionPacketBytes]) {
+  std::memset(out, 0, sizeof out);
+  put_header(out, kDetectionMagic, kDetectionPacketBytes);
+  put_u32(out + kOffSeq, p.seq);
+  put_u64(out + kOffStamp, p.timestamp_us);
+  put_f64(out + kOffTExposure, p.t_exposure_s);
+  out[kOffSeen] = static_cast<std::uint8_t>((p.seen[0] ? 1U : 0U) | (p.seen[1] ? 2U : 0U));
+  for (std::size_t c = 0; c < 2; ++c) {
+    put_f64(out + kOffPixels + 16 * c, p.px[c].u);
+    put_f64(out + kOffPixels + 16 * c + 8, p.px[c].v);
+  }
+  put_u32(out + kOffDetectionCrc, crc32(out, kOffDetectionCrc));
+}
+
+bool check_fields(const DetectionPacket& p) {
+  for (const game::Pixel& px : p.px) {
+    if (!within(px.u, -kMaxAbsPixel_px, kMaxAbsPixel_px) || !within(px.v, -kMaxAbsPixel_px, kMaxAbsPixel_px)) {
+      return false;
+    }
+  }
+  return within(p.t_exposure_s, 0.0, kMaxTArrive_s);
+}
+
+DecodeError decode_detection(const std::uint8_t* data, std::size_t size, DetectionPacket& out, PacketId* id) {
+  const DecodeError e = check_frame(data, size, kDetectionMagic, kDetectionPacketBytes);
+  if (e != DecodeError::kNone) return e;
+  if (!all_zero(data + kOffSeenReserved, kOffPixels - kOffSeenReserved) ||
+      !all_zero(data + kOffDetectionReserved, kOffDetectionCrc - kOffDetectionReserved)) {
+    return DecodeError::kBadFlags;
+  }
+  DetectionPacket p;
+  p.seq = get_u32(data + kOffSeq);
+  p.timestamp_us = get_u64(data + kOffStamp);
+  p.t_exposure_s = get_f64(data + kOffTExposure);
+  const unsigned seen = data[kOffSeen];
+  p.seen = {(seen & 1U) != 0, (seen & 2U) != 0};
+  for (std::size_t c = 0; c < 2; ++c) {
+    p.px[c].u = get_f64(data + kOffPixels + 16 * c);
+    p.px[c].v = get_f64(data + kOffPixels + 16 * c + 8);
+  }
+  if ((seen & ~kSeenBits) != 0 || !check_fields(p)) {
+    if (id != nullptr) *id = PacketId{p.seq, p.timestamp_us};
+    return DecodeError::kInvalid;
+  }
+  out = p;
+  return DecodeError::kNone;
+}
+
+game::Detection to_detection(const DetectionPacket& p) {
+  game::Detection d;
+  d.frame = p.seq;
+  d.t_exposure_s = p.t_exposure_s;
+  d.seen = p.seen;
+  d.px = p.px;
+  return d;
+}
+
+MessageKind message_kind(const std::uint8_t* data, std::size_t size) {
+  if (data == nullptr || size < 4) return MessageKind::kUnknown;
+  if (std::memcmp(data, kTargetMagic, 4) == 0) return MessageKind::kTarget;
+  if (std::memcmp(data, kDetectionMagic, 4) == 0) return MessageKind::kDetection;
+  return MessageKind::kUnknown;
+}
+
 const char* reason_name(std::uint8_t reason) {
   switch (reason) {
     case static_cast<std::uint8_t>(LinkRejection::kDuplicate): return "duplicate";
@@ -193,7 +272,8 @@ void encode_ack(const TargetAck& a, std::uint8_t (&out)[kTargetAckBytes]) {
   put_u64(out + kOffStamp, a.timestamp_us);
   out[kOffVerdict] = static_cast<std::uint8_t>(a.verdict);
   out[kOffReason] = a.reason;
-  put_u16(out + kOffReserved, 0);
+  out[kOffAnswers] = static_cast<std::uint8_t>(a.answers);
+  out[kOffReserved] = 0;
   put_u64(out + kOffTick, a.tick);
   put_f64(out + kOffMotionTime, a.motion_time_s);
   const DropCounts& d = a.drops;
@@ -206,11 +286,17 @@ void encode_ack(const TargetAck& a, std::uint8_t (&out)[kTargetAckBytes]) {
 DecodeError decode_ack(const std::uint8_t* data, std::size_t size, TargetAck& out) {
   const DecodeError e = check_frame(data, size, kAckMagic, kTargetAckBytes);
   if (e != DecodeError::kNone) return e;
-  if (get_u16(data + kOffReserved) != 0) return DecodeError::kBadFlags;
+  if (data[kOffReserved] != 0) return DecodeError::kBadFlags;
   TargetAck a;
   a.seq = get_u32(data + kOffSeq);
   a.timestamp_us = get_u64(data + kOffStamp);
   if (!known_verdict(data[kOffVerdict]) || !known_reason(data[kOffReason])) return DecodeError::kInvalid;
+  const std::uint8_t answers = data[kOffAnswers];
+  if (answers != static_cast<std::uint8_t>(MessageKind::kTarget) &&
+      answers != static_cast<std::uint8_t>(MessageKind::kDetection)) {
+    return DecodeError::kInvalid;
+  }
+  a.answers = static_cast<MessageKind>(answers);
   a.verdict = static_cast<TargetVerdict>(data[kOffVerdict]);
   a.reason = data[kOffReason];
   a.tick = get_u64(data + kOffTick);

@@ -1,11 +1,12 @@
-// The target protocol: run-time targets from a vision computer to the
-// controller, one datagram each, and the controller's acknowledgement of each
-// (docs/target-protocol.md has the byte tables and an example in hex).
+// The target protocol: run-time targets and camera detections from a vision
+// computer to the controller, one datagram each, and the controller's
+// acknowledgement of each (docs/target-protocol.md has the byte tables and an
+// example of each in hex).
 //
-// Both messages are 80 bytes, little-endian, IEEE-754 binary64 numbers, closed
+// The three messages are 80 bytes, little-endian, IEEE-754 binary64 numbers, closed
 // by a CRC-32 (IEEE 802.3: reflected polynomial 0xEDB88320, initial value and
 // final xor 0xFFFFFFFF; check value of "123456789" 0xCBF43926) over every byte
-// before it. A target carries a sequence number and the sender's timestamp;
+// before it. A target or a detection carries a sequence number and the sender's timestamp;
 // SequenceGate keeps the rule that only a packet newer than the last accepted
 // one is acted on (serial-number arithmetic, RFC 1982, so the number may wrap).
 //
@@ -13,9 +14,11 @@
 // receiver, on a microcontroller and in the reference client.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 
+#include "game/detection.hpp"
 #include "planning/target.hpp"
 
 namespace robotenis::comm {
@@ -23,14 +26,17 @@ namespace robotenis::comm {
 inline constexpr std::uint8_t kTargetProtocolVersion = 1;
 inline constexpr std::size_t kTargetPacketBytes = 80;
 inline constexpr std::size_t kTargetAckBytes = 80;
-/// The first four bytes: "RTTG" for a target, "RTAK" for an acknowledgement.
+inline constexpr std::size_t kDetectionPacketBytes = 80;
+/// The first four bytes: "RTTG" for a target, "RTDT" for a detection, "RTAK" for an acknowledgement.
 inline constexpr std::uint8_t kTargetMagic[4] = {'R', 'T', 'T', 'G'};
+inline constexpr std::uint8_t kDetectionMagic[4] = {'R', 'T', 'D', 'T'};
 inline constexpr std::uint8_t kAckMagic[4] = {'R', 'T', 'A', 'K'};
 
 /// Sanity bounds of the protocol, far outside any robot: the planner checks the robot's own.
 inline constexpr double kMaxAbsPosition_m = 10.0;
 inline constexpr double kMaxAbsVelocity_m_s = 100.0;
-inline constexpr double kMaxTArrive_s = 1.0e6;  // about 11.6 days of motion clock
+inline constexpr double kMaxTArrive_s = 1.0e6;    // about 11.6 days of motion clock (t_exposure too)
+inline constexpr double kMaxAbsPixel_px = 1.0e5;  // a detection's image coordinates
 
 /// CRC-32 (IEEE 802.3, as in Ethernet, zlib, PNG) of `size` bytes.
 std::uint32_t crc32(const std::uint8_t* data, std::size_t size);
@@ -80,6 +86,29 @@ bool check_fields(const TargetPacket& p);
 /// The request the core takes (the id is the sequence number).
 TargetRequest to_request(const TargetPacket& p);
 
+/// One synchronised exposure of the two cameras as it travels: where each found the ball.
+struct DetectionPacket {
+  std::uint32_t seq = 0;            // the exposure's number (game::Detection::frame); newer than the last accepted
+  std::uint64_t timestamp_us = 0;   // the sender's clock at the exposure [us]; must grow
+  double t_exposure_s = 0.0;        // when the exposure was taken, on the controller's motion clock [s]
+  std::array<bool, 2> seen{};       // the ball found in camera 1, camera 2
+  std::array<game::Pixel, 2> px{};  // where [px]; a camera that did not see it: ignored (0 by convention)
+};
+
+/// Writes the packet into `out` (kDetectionPacketBytes), as it is (see encode_target).
+void encode_detection(const DetectionPacket& p, std::uint8_t (&out)[kDetectionPacketBytes]);
+/// Decodes one datagram, as decode_target does: kInvalid leaves `out` untouched and fills `id`.
+DecodeError decode_detection(const std::uint8_t* data, std::size_t size, DetectionPacket& out, PacketId* id = nullptr);
+/// The numbers of a detection: finite and within the protocol's bounds (the pixels of a camera
+/// that did not see the ball too).
+bool check_fields(const DetectionPacket& p);
+/// What the player's estimator takes.
+game::Detection to_detection(const DetectionPacket& p);
+
+/// Which message a datagram claims to be, by its first four bytes alone.
+enum class MessageKind : std::uint8_t { kTarget = 0, kDetection = 1, kUnknown = 0xFF };
+MessageKind message_kind(const std::uint8_t* data, std::size_t size);
+
 /// Why a packet was refused before it reached the controller, beside the
 /// TargetRejection codes (kInvalid, kQueueFull) the link answers with itself.
 /// Their values share the acknowledgement's reason byte with TargetRejection.
@@ -108,10 +137,12 @@ struct DropCounts {
   std::uint32_t queue_full = 0;   // the controller's inbox was full
 };
 
-/// The controller's answer to one target (or news of an earlier one: superseded, met).
+/// The controller's answer to one target (or news of an earlier one: superseded, met), or the
+/// receiver's to one detection (accepted: in the player's inbox).
 struct TargetAck {
-  std::uint32_t seq = 0;           // the target's sequence number
-  std::uint64_t timestamp_us = 0;  // the target's timestamp, echoed (the sender's round trip)
+  MessageKind answers = MessageKind::kTarget;  // what it answers: a target or a detection
+  std::uint32_t seq = 0;                       // the target's sequence number
+  std::uint64_t timestamp_us = 0;              // the target's timestamp, echoed (the sender's round trip)
   TargetVerdict verdict = TargetVerdict::kRejected;
   std::uint8_t reason = 0;     // TargetRejection or LinkRejection value; 0 unless rejected
   std::uint64_t tick = 0;      // the controller tick of the decision (or the last tick the link knew)
@@ -120,7 +151,7 @@ struct TargetAck {
 };
 
 void encode_ack(const TargetAck& a, std::uint8_t (&out)[kTargetAckBytes]);
-/// kNone: `out` holds the ack, its verdict and reason are known codes and its clock is finite.
+/// kNone: `out` holds the ack, its verdict, reason and kind are known codes and its clock is finite.
 DecodeError decode_ack(const std::uint8_t* data, std::size_t size, TargetAck& out);
 
 /// What the sequence rule says of a packet.

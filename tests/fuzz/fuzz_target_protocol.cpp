@@ -1,9 +1,10 @@
 // The target protocol (firmware/comm/target_protocol.*). The input bytes are
-// one datagram, decoded as a target and as an acknowledgement; then the same
+// one datagram, decoded as a target, a detection and an acknowledgement; then the same
 // bytes read as fields (any bit pattern, NaN and infinities included) and as a
 // stream of sequence numbers. Properties:
 //   - a datagram that decodes re-encodes to the same bytes, and its fields
-//     pass check_fields() (a target) or are known codes and a finite clock (an ack);
+//     pass check_fields() (a target, a detection) or are known codes and a
+//     finite clock (an ack);
 //   - fields encoded decode to the same bits when check_fields() holds, and to
 //     kInvalid (never a packet) when it does not;
 //   - the sequence rule calls newer only a number after the last accepted one
@@ -34,6 +35,15 @@ void check_decoders(const std::uint8_t* data, std::size_t size) {
     std::uint8_t again[comm::kTargetPacketBytes];
     comm::encode_target(p, again);
     FUZZ_CHECK(std::memcmp(again, data, size) == 0, "seq %u does not re-encode to its bytes", p.seq);
+  }
+  comm::DetectionPacket det;
+  if (comm::decode_detection(data, size, det) == comm::DecodeError::kNone) {
+    FUZZ_CHECK(size == comm::kDetectionPacketBytes, "decoded a %zu-byte detection", size);
+    FUZZ_CHECK(comm::check_fields(det), "detection %u decoded with fields out of bounds", det.seq);
+    FUZZ_CHECK(comm::message_kind(data, size) == comm::MessageKind::kDetection, "a detection of another kind");
+    std::uint8_t again[comm::kDetectionPacketBytes];
+    comm::encode_detection(det, again);
+    FUZZ_CHECK(std::memcmp(again, data, size) == 0, "detection %u does not re-encode to its bytes", det.seq);
   }
   comm::TargetAck a;
   if (comm::decode_ack(data, size, a) == comm::DecodeError::kNone) {
@@ -71,6 +81,34 @@ void check_fields_round_trip(robotenis::fuzz::FuzzInput& in) {
   bool same = d.seq == p.seq && d.timestamp_us == p.timestamp_us && same_bits(d.t_arrive_s, p.t_arrive_s);
   for (int k = 0; k < 3; ++k) same = same && same_bits(d.p_m[k], p.p_m[k]) && same_bits(d.v_m_s[k], p.v_m_s[k]);
   FUZZ_CHECK(same, "seq %u: fields changed on the way", p.seq);
+}
+
+void check_detection_round_trip(robotenis::fuzz::FuzzInput& in) {
+  comm::DetectionPacket p;
+  p.seq = in.u32();
+  p.timestamp_us = in.u32() | (std::uint64_t{in.u32()} << 32U);
+  p.t_exposure_s = any_double(in);
+  const std::uint8_t seen = in.u8();
+  p.seen = {(seen & 1U) != 0, (seen & 2U) != 0};
+  for (robotenis::game::Pixel& px : p.px) {
+    px.u = any_double(in);
+    px.v = any_double(in);
+  }
+  std::uint8_t b[comm::kDetectionPacketBytes];
+  comm::encode_detection(p, b);
+  comm::DetectionPacket d;
+  const comm::DecodeError e = comm::decode_detection(b, sizeof b, d);
+  if (!comm::check_fields(p)) {
+    FUZZ_CHECK(e == comm::DecodeError::kInvalid, "detection fields out of bounds decoded as '%s'", comm::to_string(e));
+    return;
+  }
+  FUZZ_CHECK(e == comm::DecodeError::kNone, "good detection fields decoded as '%s'", comm::to_string(e));
+  bool same = d.seq == p.seq && d.timestamp_us == p.timestamp_us && same_bits(d.t_exposure_s, p.t_exposure_s) &&
+              d.seen == p.seen;
+  for (std::size_t c = 0; c < 2; ++c) {
+    same = same && same_bits(d.px[c].u, p.px[c].u) && same_bits(d.px[c].v, p.px[c].v);
+  }
+  FUZZ_CHECK(same, "detection %u: fields changed on the way", p.seq);
 }
 
 void check_sequence_rule(robotenis::fuzz::FuzzInput& in) {
@@ -111,6 +149,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   check_decoders(data, size);
   robotenis::fuzz::FuzzInput fields(data, size);
   check_fields_round_trip(fields);
+  robotenis::fuzz::FuzzInput detection_fields(data, size);
+  check_detection_round_trip(detection_fields);
   robotenis::fuzz::FuzzInput seqs(data, size);
   check_sequence_rule(seqs);
   return 0;

@@ -6,12 +6,15 @@
 //                [--control ffpd|ffpd-vel|pd] [--model full|lumped|massless]
 //                [--priority N] [--cpu N] [--json FILE] [--fail-above-mm E] [--max-missed-tpdo N]
 //                [--udp-port P] [--udp-address A] [--repeat-for S] [--approach-speed V] [--exit-on-fault]
-//                [--targets-udp ADDR:PORT [--ready X,Y,Z]]
+//                [--targets-udp ADDR:PORT [--ready X,Y,Z] [--play [--scene FILE]]]
 //
 // With --targets-udp the robot flies no motion file: it approaches the ready
 // point (default 0,0,0.75), holds there and takes targets over UDP
 // (tools/fw/target_link.hpp, docs/target-protocol.md) until it is stopped
-// (signal, STOP).
+// (signal, STOP). With --play as well it plays table tennis: the port takes the
+// vision computer's camera detections instead, and the firmware's player (ball
+// estimator and hit planner, as in `robotenis play`) sends the targets
+// (tools/fw/board_player.hpp).
 //
 // The motion is flown once; the process then ends (status 0). With
 // --repeat-for S it is flown again and again, back to back, for S seconds.
@@ -57,7 +60,9 @@
 #include "system/controller_stack.hpp"
 #include "tools/cli/cli_common.hpp"
 #include "tools/cli/cli_main.hpp"
+#include "tools/cli/scene_file.hpp"
 #include "tools/fw/board_checks.hpp"
+#include "tools/fw/board_player.hpp"
 #include "tools/fw/operator_link.hpp"
 #include "tools/fw/target_link.hpp"
 
@@ -88,6 +93,8 @@ struct FwOptions {
   bool exit_on_fault = false;
   std::string targets_udp;  // empty: fly the motion
   std::string ready = "0,0,0.75";
+  bool play = false;  // --play: detections on the targets' port, the player sends the targets
+  std::string scene;  // --scene: the table-tennis scene ("" = SPEC 10's)
 };
 
 /// Everything a run needs, checked before the bus is opened.
@@ -100,12 +107,25 @@ struct FwSetup {
   bool targets = false;  // --targets-udp: the target mode
   tools::UdpEndpoint targets_at;
   Vec3 ready_m = Vec3::Zero();
+  bool play = false;
+  game::GameScene scene{};
 };
 
 /// --targets-udp ADDR:PORT and --ready X,Y,Z.
 Result<void> check_target_options(const FwOptions& o, FwSetup& s) {
-  if (o.targets_udp.empty()) return {};
+  if (o.targets_udp.empty()) {
+    if (o.play)
+      return make_error(Status::kInvalidArgument, "--play needs --targets-udp ADDR:PORT (the detections' port)");
+    if (!o.scene.empty()) return make_error(Status::kInvalidArgument, "--scene is for --play");
+    return {};
+  }
   s.targets = true;
+  if (!o.play && !o.scene.empty()) return make_error(Status::kInvalidArgument, "--scene is for --play");
+  if (o.play) {
+    s.play = true;
+    ROBOTENIS_ASSIGN_OR_RETURN(const tools::SceneSetup scene, tools::load_scene(o.scene));
+    s.scene = scene.scene;
+  }
   ROBOTENIS_ASSIGN_OR_RETURN(s.targets_at, tools::parse_udp_endpoint(o.targets_udp, "--targets-udp"));
   std::string rest = o.ready;
   static const char* const names[3] = {"--ready X", "--ready Y", "--ready Z"};
@@ -437,6 +457,19 @@ FwReport fly(Loop& L) {
   return r;
 }
 
+void print_player(const game::Player& p, const tools::TargetLink& link) {
+  const game::PlayerCounters& c = p.counters();
+  const tools::TargetLinkCounters n = link.counters();
+  std::printf(
+      "  player: %llu detections over UDP (%llu into the player), %llu taken, %llu refused by the estimator; "
+      "%llu serves, %llu plans (%llu without a hit), %llu targets sent (%llu dropped)\n",
+      static_cast<unsigned long long>(n.detections), static_cast<unsigned long long>(n.detections_forwarded),
+      static_cast<unsigned long long>(c.detections), static_cast<unsigned long long>(c.detections_refused),
+      static_cast<unsigned long long>(c.serves), static_cast<unsigned long long>(c.plans),
+      static_cast<unsigned long long>(c.plans_refused), static_cast<unsigned long long>(c.targets_sent),
+      static_cast<unsigned long long>(c.targets_dropped));
+}
+
 void print_targets(const tools::TargetLink& link) {
   const tools::TargetLinkCounters n = link.counters();
   std::printf(
@@ -493,9 +526,22 @@ nlohmann::ordered_json span_json(const Span& s, double period_s) {
   return {{"n", s.n}, {"last_ms", ms(s.last, period_s)}, {"max_ms", ms(s.max, period_s)}};
 }
 
+nlohmann::ordered_json player_json(const game::Player* p) {
+  if (p == nullptr) return nullptr;
+  const game::PlayerCounters& c = p->counters();
+  return {{"detections", c.detections},
+          {"detections_refused", c.detections_refused},
+          {"serves", c.serves},
+          {"plans", c.plans},
+          {"plans_refused", c.plans_refused},
+          {"targets_sent", c.targets_sent},
+          {"targets_dropped", c.targets_dropped}};
+}
+
 Result<void> write_json(const std::string& path, const FwReport& r, const ControllerStack& stack,
                         const canopen::Cia402Master& master, const platform::PeriodicTimer& timer,
-                        const tools::OperatorLink* link, const tools::TargetLink* targets, double period_s) {
+                        const tools::OperatorLink* link, const tools::TargetLink* targets, const game::Player* player,
+                        double period_s) {
   if (path.empty()) return {};
   const canopen::MasterStats& ms_ = master.stats();
   nlohmann::ordered_json stops = nlohmann::ordered_json::object();
@@ -524,7 +570,10 @@ Result<void> write_json(const std::string& path, const FwReport& r, const Contro
          {"queue_full", n.queue_full},
          {"events", n.events},
          {"unmatched", n.unmatched},
-         {"sequence_resets", n.sequence_resets}};
+         {"sequence_resets", n.sequence_resets},
+         {"detections", n.detections},
+         {"detections_forwarded", n.detections_forwarded},
+         {"not_taken", n.not_taken}};
   }
   const nlohmann::ordered_json j{
       {"completed", r.completed},
@@ -559,7 +608,8 @@ Result<void> write_json(const std::string& path, const FwReport& r, const Contro
       {"reset_to_ready", span_json(r.reset_to_ready, period_s)},
       {"fault_to_ready", span_json(r.fault_to_ready, period_s)},
       {"udp", {{"datagrams", u.datagrams}, {"bad", u.bad}, {"commands", u.commands}, {"busy", u.busy}}},
-      {"targets_udp", t}};
+      {"targets_udp", t},
+      {"player", player_json(player)}};
   std::ofstream f(path);
   f << j.dump(2) << "\n";
   if (!f) return make_error(Status::kIoError, "cannot write '%s'", path.c_str());
@@ -591,7 +641,7 @@ Result<std::unique_ptr<tools::OperatorLink>> open_link(const FwOptions& o) {
 }
 
 Result<std::unique_ptr<tools::TargetLink>> open_targets(const FwSetup& s, ControllerStack& stack) {
-  if (!s.targets) return std::unique_ptr<tools::TargetLink>();
+  if (!s.targets || s.play) return std::unique_ptr<tools::TargetLink>();
   Controller& c = stack.controller();
   Result<std::unique_ptr<tools::TargetLink>> link =
       tools::TargetLink::open(s.targets_at.address, s.targets_at.port, c.target_inbox(), c.target_events());
@@ -600,6 +650,17 @@ Result<std::unique_ptr<tools::TargetLink>> open_targets(const FwSetup& s, Contro
                  s.targets_at.address.c_str(), (*link)->port(), s.ready_m.x(), s.ready_m.y(), s.ready_m.z());
   }
   return link;
+}
+
+Result<std::unique_ptr<tools::BoardPlayer>> open_player(const FwSetup& s, ControllerStack& stack) {
+  if (!s.play) return std::unique_ptr<tools::BoardPlayer>();
+  Result<std::unique_ptr<tools::BoardPlayer>> b =
+      tools::BoardPlayer::open(s.scene, s.params, game::PlayerConfig{}, stack, s.targets_at.address, s.targets_at.port);
+  if (b.ok()) {
+    std::fprintf(stderr, "%s: playing: camera detections on UDP %s:%d, ready point (%.4f, %.4f, %.4f) m\n", kProg,
+                 s.targets_at.address.c_str(), (*b)->link().port(), s.ready_m.x(), s.ready_m.y(), s.ready_m.z());
+  }
+  return b;
 }
 
 /// The motion, or the target mode (approach the ready point, hold, take targets).
@@ -641,6 +702,13 @@ Result<int> run(const FwOptions& o) {
     tools::print_error(kProg, targets.error());
     return tools::kExitFailure;
   }
+  Result<std::unique_ptr<tools::BoardPlayer>> board = open_player(s, *stack);
+  if (!board.ok()) {
+    if (board.error().code != Status::kIoError) return board.error();  // the scene or the player's set-up
+    tools::print_error(kProg, board.error());
+    return tools::kExitFailure;
+  }
+  tools::TargetLink* target_link = s.play ? &(*board)->link() : targets->get();
   const Result<void> started = start_stack(s, *stack, motion);
   if (!started.ok()) {
     if (started.error().code != Status::kNotReady) return started.error();  // the motion or the ready point
@@ -666,14 +734,16 @@ Result<int> run(const FwOptions& o) {
             static_cast<std::uint64_t>((s.targets ? kMaxRepeatS : motion.duration_s() + kRunMarginS) / period),
             s.repeat_for_s > 0.0 ? platform::monotonic_now_ns() + static_cast<std::uint64_t>(s.repeat_for_s * 1e9) : 0,
             o.exit_on_fault,
-            targets->get()};
+            target_link};
   const FwReport r = fly(loop);
   // The drives are disabled by the controlled stop already; a refused NMT stop changes nothing for the robot.
   (void)master->shutdown(clock.now_ns() / 1000U);
 
   print_report(r, *stack, *master, timer, period);
-  if (s.targets) print_targets(**targets);
-  ROBOTENIS_TRY(write_json(o.json, r, *stack, *master, timer, link->get(), targets->get(), period));
+  if (s.play) print_player((*board)->player(), *target_link);
+  if (s.targets) print_targets(*target_link);
+  const game::Player* player = s.play ? &(*board)->player() : nullptr;
+  ROBOTENIS_TRY(write_json(o.json, r, *stack, *master, timer, link->get(), target_link, player, period));
   if (o.fail_above_mm > 0.0 && r.max_error_mm > o.fail_above_mm) {
     std::fprintf(stderr, "%s: error: tracking error %.3f mm above the bound of %.3f mm\n", kProg, r.max_error_mm,
                  o.fail_above_mm);
@@ -729,6 +799,10 @@ int program(int argc, char** argv) {
   app.add_option("--targets-udp", o.targets_udp,
                  "take run-time targets on this UDP ADDR:PORT instead of flying a motion (docs/target-protocol.md)");
   app.add_option("--ready", o.ready, "with --targets-udp: the ready point X,Y,Z [m] (default 0,0,0.75)");
+  app.add_flag("--play", o.play,
+               "with --targets-udp: play table tennis: take the vision computer's camera detections on that port; "
+               "the player sends the targets");
+  app.add_option("--scene", o.scene, "with --play: the scene file (default: SPEC section 10; see scene.toml)");
   std::string latency;
   bool preflight = false;
   bool advisory = false;

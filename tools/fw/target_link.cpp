@@ -19,6 +19,7 @@ namespace {
 constexpr int kMaxPort = 65535;
 // One more than a message: a longer datagram is seen as too long, not cut to size.
 constexpr std::size_t kReceiveBytes = comm::kTargetPacketBytes + 1;
+static_assert(comm::kDetectionPacketBytes == comm::kTargetPacketBytes, "one receive buffer for both messages");
 static_assert(sizeof(sockaddr_in) <= 16, "a peer's address fits Peer::addr");
 
 std::uint64_t steady_ms() {
@@ -105,6 +106,9 @@ TargetLinkCounters TargetLink::counters() const {
   c.events = n_.events.load();
   c.unmatched = n_.unmatched.load();
   c.sequence_resets = n_.sequence_resets.load();
+  c.detections = n_.detections.load();
+  c.detections_forwarded = n_.detections_forwarded.load();
+  c.not_taken = n_.not_taken.load();
   return c;
 }
 
@@ -133,11 +137,12 @@ void TargetLink::send_ack(const Peer& peer, const comm::TargetAck& ack) {
   }
 }
 
-void TargetLink::answer(const Peer& peer, const comm::PacketId& id, std::uint8_t reason) {
+void TargetLink::answer(const Peer& peer, const comm::PacketId& id, std::uint8_t reason, comm::MessageKind kind) {
   comm::TargetAck a;
+  a.answers = kind;
   a.seq = id.seq;
   a.timestamp_us = id.timestamp_us;
-  a.verdict = TargetVerdict::kRejected;
+  a.verdict = reason == 0 ? TargetVerdict::kAccepted : TargetVerdict::kRejected;
   a.reason = reason;
   a.tick = clock_tick_.load(std::memory_order_acquire);
   const std::uint64_t bits = clock_time_bits_.load(std::memory_order_relaxed);
@@ -159,8 +164,58 @@ void TargetLink::count_error(comm::DecodeError e) {
   }
 }
 
+void TargetLink::count_sequence(comm::SequenceVerdict v) {
+  if (v == comm::SequenceVerdict::kStale) ++n_.stale;
+  if (v == comm::SequenceVerdict::kDuplicate) ++n_.duplicate;
+  if (v == comm::SequenceVerdict::kReordered) ++n_.reordered;
+}
+
+void TargetLink::serve_detection(const std::uint8_t* data, std::size_t size, const Peer& peer, std::uint64_t now_ms) {
+  constexpr comm::MessageKind kKind = comm::MessageKind::kDetection;
+  ++n_.detections;
+  comm::DetectionPacket p;
+  comm::PacketId id;
+  const comm::DecodeError e = comm::decode_detection(data, size, p, &id);
+  if (e != comm::DecodeError::kNone) {
+    count_error(e);
+    if (e == comm::DecodeError::kInvalid) {
+      answer(peer, id, static_cast<std::uint8_t>(TargetRejection::kInvalid), kKind);
+    }
+    return;
+  }
+  id = comm::PacketId{p.seq, p.timestamp_us};
+  if (options_.detections == nullptr) {
+    ++n_.not_taken;
+    answer(peer, id, static_cast<std::uint8_t>(TargetRejection::kNotReady), kKind);
+    return;
+  }
+  if (detection_gate_.has_last() && now_ms - last_detection_ms_ > static_cast<std::uint64_t>(options_.idle_reset_ms)) {
+    detection_gate_.reset();
+    ++n_.sequence_resets;
+  }
+  const comm::SequenceVerdict v = detection_gate_.check(p.seq, p.timestamp_us);
+  if (v != comm::SequenceVerdict::kNewer) {
+    count_sequence(v);
+    answer(peer, id, static_cast<std::uint8_t>(comm::to_rejection(v)), kKind);
+    return;
+  }
+  if (!options_.detections->push(comm::to_detection(p))) {
+    ++n_.queue_full;
+    answer(peer, id, static_cast<std::uint8_t>(TargetRejection::kQueueFull), kKind);
+    return;
+  }
+  detection_gate_.accept(p.seq, p.timestamp_us);
+  last_detection_ms_ = now_ms;
+  ++n_.detections_forwarded;
+  answer(peer, id, 0, kKind);
+}
+
 void TargetLink::serve(const std::uint8_t* data, std::size_t size, const Peer& peer, std::uint64_t now_ms) {
   ++n_.datagrams;
+  if (comm::message_kind(data, size) == comm::MessageKind::kDetection) {
+    serve_detection(data, size, peer, now_ms);
+    return;
+  }
   comm::TargetPacket p;
   comm::PacketId id;
   const comm::DecodeError e = comm::decode_target(data, size, p, &id);
@@ -170,15 +225,18 @@ void TargetLink::serve(const std::uint8_t* data, std::size_t size, const Peer& p
     return;
   }
   id = comm::PacketId{p.seq, p.timestamp_us};
+  if (!options_.take_targets) {
+    ++n_.not_taken;
+    answer(peer, id, static_cast<std::uint8_t>(TargetRejection::kNotReady));
+    return;
+  }
   if (gate_.has_last() && now_ms - last_forward_ms_ > static_cast<std::uint64_t>(options_.idle_reset_ms)) {
     gate_.reset();
     ++n_.sequence_resets;
   }
   const comm::SequenceVerdict v = gate_.check(p.seq, p.timestamp_us);
   if (v != comm::SequenceVerdict::kNewer) {
-    if (v == comm::SequenceVerdict::kStale) ++n_.stale;
-    if (v == comm::SequenceVerdict::kDuplicate) ++n_.duplicate;
-    if (v == comm::SequenceVerdict::kReordered) ++n_.reordered;
+    count_sequence(v);
     answer(peer, id, static_cast<std::uint8_t>(comm::to_rejection(v)));
     return;
   }

@@ -1,15 +1,23 @@
-// Run-time targets over UDP (the protocol of firmware/comm/target_protocol.hpp,
-// docs/target-protocol.md): a receiver thread owns the socket, checks each
-// datagram (framing, CRC, fields, the sequence rule), pushes the good ones into
-// the controller's TargetInbox and answers each from the TargetEventQueue the
-// control tick fills: the acknowledgement says what the controller decided,
-// not what the receiver guessed. A packet refused before the controller (its
-// fields, the sequence rule, a full inbox) is answered by the receiver with its
-// reason; a datagram whose framing or CRC is wrong is counted and not answered.
+// Run-time targets and camera detections over UDP (the protocol of
+// firmware/comm/target_protocol.hpp, docs/target-protocol.md): a receiver
+// thread owns the socket, checks each datagram (framing, CRC, fields, the
+// sequence rule), pushes the good targets into the controller's TargetInbox
+// and answers each from the TargetEventQueue the control tick fills: the
+// acknowledgement says what the controller decided, not what the receiver
+// guessed. A packet refused before the controller (its fields, the sequence
+// rule, a full inbox) is answered by the receiver with its reason; a datagram
+// whose framing or CRC is wrong is counted and not answered.
 //
-// Threads: the receiver is the inbox's only producer and the event queue's only
-// consumer; the control tick is the other side of both (SpscQueue, no locks).
-// The loop tells the receiver its clock with publish_clock() (atomics only).
+// Detections (the player's, robotenis-fw --play) have a sequence rule of their
+// own and go into the player's DetectionInbox; the receiver answers each at
+// once (accepted: in the inbox), so that the vision computer learns the motion
+// clock it stamps the exposures on. Without an inbox each is refused, not ready;
+// so is a target while the player is the one that sends the controller targets
+// (TargetLinkOptions::take_targets false: the controller's inbox has one producer).
+//
+// Threads: the receiver is the inboxes' only producer and the event queue's
+// only consumer; the control tick is the other side of each (SpscQueue, no
+// locks). The loop tells the receiver its clock with publish_clock() (atomics only).
 #pragma once
 
 #include <array>
@@ -22,6 +30,7 @@
 
 #include "comm/target_protocol.hpp"
 #include "core/status.hpp"
+#include "game/detection.hpp"
 #include "planning/target.hpp"
 
 namespace robotenis::tools {
@@ -54,7 +63,11 @@ struct TargetLinkCounters {
   std::uint64_t acks_sent = 0;        // acknowledgements sent (the link's own and the controller's)
   std::uint64_t events = 0;           // decisions taken from the event queue
   std::uint64_t unmatched = 0;        // decisions on an id the receiver no longer remembers (not answered)
-  std::uint64_t sequence_resets = 0;  // the reference forgotten after the idle time
+  std::uint64_t sequence_resets = 0;  // the reference forgotten after the idle time (targets' or detections')
+  // Detections (the errors above count both messages):
+  std::uint64_t detections = 0;            // datagrams that claimed to be a detection
+  std::uint64_t detections_forwarded = 0;  // pushed into the player's inbox
+  std::uint64_t not_taken = 0;             // good packets of a kind the link does not take (answered: not ready)
 };
 
 struct TargetLinkOptions {
@@ -62,6 +75,11 @@ struct TargetLinkOptions {
   int idle_reset_ms = 1000;
   /// The receiver wakes at least this often to forward the controller's decisions [ms].
   int poll_ms = 1;
+  /// Where detections go (the player's inbox; it must outlive the link); none: each is refused.
+  game::DetectionInbox* detections = nullptr;
+  /// Whether targets go into the controller's inbox; false while the player sends them (each is
+  /// refused, not ready) - the decisions the controller reports are then drained and counted.
+  bool take_targets = true;
 };
 
 class TargetLink {
@@ -102,8 +120,13 @@ class TargetLink {
   TargetLink(int fd, int port, TargetInbox& inbox, TargetEventQueue& events, const TargetLinkOptions& options);
   void receive_loop();
   void serve(const std::uint8_t* data, std::size_t size, const Peer& peer, std::uint64_t now_ms);
+  void serve_detection(const std::uint8_t* data, std::size_t size, const Peer& peer, std::uint64_t now_ms);
   void count_error(comm::DecodeError e);
-  void answer(const Peer& peer, const comm::PacketId& id, std::uint8_t reason);
+  /// Counts a sequence verdict other than kNewer.
+  void count_sequence(comm::SequenceVerdict v);
+  /// The receiver's own answer: rejected for `reason`, or (reason 0) a detection accepted.
+  void answer(const Peer& peer, const comm::PacketId& id, std::uint8_t reason,
+              comm::MessageKind kind = comm::MessageKind::kTarget);
   void forward_events();
   void send_ack(const Peer& peer, const comm::TargetAck& ack);
 
@@ -115,14 +138,14 @@ class TargetLink {
   std::atomic<bool> quit_{false};
   std::atomic<std::uint64_t> clock_tick_{0}, clock_time_bits_{0};
   // The receiver thread's own state.
-  comm::SequenceGate gate_;
-  std::uint64_t last_forward_ms_ = 0;
+  comm::SequenceGate gate_, detection_gate_;
+  std::uint64_t last_forward_ms_ = 0, last_detection_ms_ = 0;
   std::array<Pending, kPending> pending_{};
   std::size_t next_pending_ = 0;
   struct Counts {
     std::atomic<std::uint64_t> datagrams{0}, forwarded{0}, bad_magic{0}, truncated{0}, bad_length{0}, bad_flags{0},
         bad_crc{0}, bad_version{0}, invalid{0}, stale{0}, duplicate{0}, reordered{0}, queue_full{0}, acks_sent{0},
-        events{0}, unmatched{0}, sequence_resets{0};
+        events{0}, unmatched{0}, sequence_resets{0}, detections{0}, detections_forwarded{0}, not_taken{0};
   } n_;
   std::thread thread_;
 };
