@@ -243,6 +243,55 @@ TEST(CanFrame, StuffedSequenceIsValidAndDestuffsBack) {
   }
 }
 
+TEST(CanFrame, TheFastCountIsTheReferencesForEveryFormat) {
+  // frame_bits_on_wire packs the bits into words, takes the CRC a byte at a time and counts
+  // the stuff bits run by run: against the bit-per-byte reference (wire::region_bits, crc15,
+  // stuff) over every format - standard, extended, remote, DLC codes 0..15 - with long runs.
+  std::uint32_t x = 777;
+  auto next = [&x]() {
+    x = x * 1664525U + 1013904223U;
+    return x >> 8;
+  };
+  int checked = 0;
+  for (int k = 0; k < 20000; ++k) {
+    Frame f;
+    f.extended = (next() & 1U) != 0;
+    f.remote = next() % 5U == 0;
+    const std::uint32_t id_pattern = next() % 3U;
+    f.id = id_pattern == 0 ? 0U : id_pattern == 1 ? 0x1FFFFFFFU : next();
+    f.id &= f.extended ? 0x1FFFFFFFU : 0x7FFU;
+    f.dlc = static_cast<std::uint8_t>(next() % 16U);
+    for (std::size_t i = 0; i < 8; ++i) {
+      const std::uint32_t r = next() % 5U;
+      f.data[i] = r == 0 ? 0x00 : r == 1 ? 0xFF : r == 2 ? 0xF0 : r == 3 ? 0x1F : static_cast<std::uint8_t>(next());
+    }
+    const wire::Bits ref = wire::stuff(wire::region_bits(f));
+    LONGS_EQUAL(ref.size + wire::kFixedTailBits, frame_bits_on_wire(f));
+    ++checked;
+  }
+  // And every format with uniform data, where the runs are longest (a run of ones across 64 bits).
+  for (const bool extended : {false, true}) {
+    for (const bool remote : {false, true}) {
+      for (std::uint8_t dlc = 0; dlc < 16; ++dlc) {
+        for (const unsigned fill : {0x00U, 0xFFU, 0xF0U, 0x0FU, 0xAAU, 0x80U}) {
+          for (const std::uint32_t id : {0U, 0x1FFFFFFFU, 0x15555555U}) {
+            Frame f;
+            f.extended = extended;
+            f.remote = remote;
+            f.dlc = dlc;
+            f.id = id & (extended ? 0x1FFFFFFFU : 0x7FFU);
+            f.data.fill(static_cast<std::uint8_t>(fill));
+            const wire::Bits ref = wire::stuff(wire::region_bits(f));
+            LONGS_EQUAL(ref.size + wire::kFixedTailBits, frame_bits_on_wire(f));
+            ++checked;
+          }
+        }
+      }
+    }
+  }
+  LONGS_EQUAL(20000 + 2 * 2 * 16 * 6 * 3, checked);
+}
+
 TEST(CanFrame, BoundsOfEveryLength) {
   // 47 + 8n <= bits <= 47 + 8n + (33 + 8n) / 4 for standard frames (44 + 8n
   // without the interframe space), 67 + 8n ... for extended.

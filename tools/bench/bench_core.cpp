@@ -20,6 +20,8 @@
 #include "config/motion_file.hpp"
 #include "control/control_law.hpp"
 #include "controller/controller.hpp"
+#include "drivers/can/can_wire.hpp"
+#include "drivers/canopen/codec.hpp"
 #include "dynamics/inverse_dynamics.hpp"
 #include "game/ball_estimator.hpp"
 #include "game/hit_planner.hpp"
@@ -155,6 +157,31 @@ Result<void> core_figures(const RobotParams& params, long iterations, double ove
     keep(law->update(in));
   }));
   return {};
+}
+
+/// The bus-load count of one frame (the master counts every frame of every cycle): the packed
+/// count the code uses, and the bit-per-byte reference it is tested against, on a cycle's frames.
+void can_figures(long iterations, double overhead, std::vector<Figure>& figures) {
+  std::vector<can::Frame> frames;
+  for (std::uint8_t node = 1; node <= 3; ++node) {
+    for (int k = 0; k < 64; ++k) {
+      canopen::Rpdo1 r;
+      r.controlword = 0x0F;
+      r.target_velocity_counts_s = 1000 * k - 30000 * node;
+      frames.push_back(canopen::encode_rpdo1(node, r));
+      canopen::Tpdo1 t;
+      t.statusword = 0x37;
+      t.position_counts = 4096 * k + 77 * node;
+      frames.push_back(canopen::encode_tpdo1(node, t));
+    }
+  }
+  frames.push_back(canopen::encode_sync());
+  const std::size_t n = frames.size();
+  figures.push_back(time_it("can_frame_bits", iterations, overhead,
+                            [&](long i) { keep(can::frame_bits_on_wire(frames[static_cast<std::size_t>(i) % n])); }));
+  figures.push_back(time_it("can_frame_bits_reference", iterations, overhead, [&](long i) {
+    keep(can::wire::stuff(can::wire::region_bits(frames[static_cast<std::size_t>(i) % n])).size);
+  }));
 }
 
 /// Ideal drives for the controller's tick: they integrate the command.
@@ -385,6 +412,7 @@ Result<int> run(const BenchArgs& args) {
   std::vector<Figure> figures;
   constexpr int kSimRuns = 15;
   ROBOTENIS_TRY(core_figures(params, args.iterations, overhead, figures));
+  can_figures(args.iterations, overhead, figures);
   ROBOTENIS_TRY(controller_tick_figure(params, args.iterations, overhead, figures));
   ROBOTENIS_TRY(target_figure(params, overhead, figures));
   ROBOTENIS_TRY(game_figures(params, overhead, figures));
