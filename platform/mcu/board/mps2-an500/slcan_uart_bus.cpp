@@ -106,8 +106,8 @@ Status SlcanUartBus::DoSend(const can::Frame& frame) {
     return Status::kWouldBlock;
   }
   ++counters_.frames_sent;
-  // bits_sent stays 0 here: the stuffed bit count costs ~2 800 instructions a
-  // frame on the Cortex-M7, and the master already counts the bus load.
+  // bits_sent stays 0 here: the master already counts the bus load (the stuffed
+  // bits of each frame), and counting it twice would cost the tick again.
   return Status::kOk;
 }
 
