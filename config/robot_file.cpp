@@ -120,4 +120,52 @@ Result<RobotParams> load_robot(const std::string& path) {
   return load_robot_file(path);
 }
 
+Result<void> check_model_robot(const RobotParams& robot, const RobotParams& model, const char* option) {
+  struct Field {
+    const char* key;
+    double robot, model;
+  };
+  const Geometry& g = robot.geometry;
+  const Geometry& h = model.geometry;
+  const DriveParams& d = robot.drive;
+  const DriveParams& e = model.drive;
+  const Field fields[] = {
+      {"geometry.base_radius_m", g.base_radius_m, h.base_radius_m},
+      {"geometry.platform_radius_m", g.platform_radius_m, h.platform_radius_m},
+      {"geometry.arm_length_m", g.arm_length_m, h.arm_length_m},
+      {"geometry.forearm_length_m", g.forearm_length_m, h.forearm_length_m},
+      {"geometry.arm_azimuth_deg[1]", g.arm_azimuth_rad[0] / kDegToRad, h.arm_azimuth_rad[0] / kDegToRad},
+      {"geometry.arm_azimuth_deg[2]", g.arm_azimuth_rad[1] / kDegToRad, h.arm_azimuth_rad[1] / kDegToRad},
+      {"geometry.arm_azimuth_deg[3]", g.arm_azimuth_rad[2] / kDegToRad, h.arm_azimuth_rad[2] / kDegToRad},
+      {"inertia.gravity_mps2", robot.inertia.gravity_mps2, model.inertia.gravity_mps2},
+      {"limits.workspace_x_m[min]", robot.limits.workspace_min_m[0], model.limits.workspace_min_m[0]},
+      {"limits.workspace_x_m[max]", robot.limits.workspace_max_m[0], model.limits.workspace_max_m[0]},
+      {"limits.workspace_y_m[min]", robot.limits.workspace_min_m[1], model.limits.workspace_min_m[1]},
+      {"limits.workspace_y_m[max]", robot.limits.workspace_max_m[1], model.limits.workspace_max_m[1]},
+      {"limits.workspace_z_m[min]", robot.limits.workspace_min_m[2], model.limits.workspace_min_m[2]},
+      {"limits.workspace_z_m[max]", robot.limits.workspace_max_m[2], model.limits.workspace_max_m[2]},
+      {"limits.joint_deg[min]", robot.limits.joint_min_rad / kDegToRad, model.limits.joint_min_rad / kDegToRad},
+      {"limits.joint_deg[max]", robot.limits.joint_max_rad / kDegToRad, model.limits.joint_max_rad / kDegToRad},
+      {"drive.velocity_gain_Nms_per_rad", d.velocity_gain_Nms_per_rad, e.velocity_gain_Nms_per_rad},
+      {"drive.torque_limit_Nm", d.torque_limit_Nm, e.torque_limit_Nm},
+      {"drive.velocity_limit_rad_s", d.velocity_limit_rad_s, e.velocity_limit_rad_s},
+      {"drive.gear_ratio", d.gear_ratio, e.gear_ratio},
+      {"drive.encoder_counts_per_motor_rev", d.encoder_counts_per_motor_rev, e.encoder_counts_per_motor_rev},
+      {"control.period_s", robot.control_period_s, model.control_period_s},
+      {"can.bitrate_bps", static_cast<double>(robot.can.bitrate_bps), static_cast<double>(model.can.bitrate_bps)},
+      {"can.node_ids[1]", static_cast<double>(robot.can.node_ids[0]), static_cast<double>(model.can.node_ids[0])},
+      {"can.node_ids[2]", static_cast<double>(robot.can.node_ids[1]), static_cast<double>(model.can.node_ids[1])},
+      {"can.node_ids[3]", static_cast<double>(robot.can.node_ids[2]), static_cast<double>(model.can.node_ids[2])},
+  };
+  for (const Field& f : fields) {
+    // Bit for bit: both come from the same kind of file, and a model of another robot is no model.
+    if (f.robot != f.model) {  // NOLINT(clang-diagnostic-float-equal)
+      return make_error(Status::kInvalidArgument,
+                        "%s: %s is %.9g, the robot's is %.9g: a model may differ only in its masses and inertias",
+                        option, f.key, f.model, f.robot);
+    }
+  }
+  return {};
+}
+
 }  // namespace robotenis::config

@@ -32,4 +32,11 @@ Result<void> check_bus_capacity(const RobotParams& p);
 /// The robot of --robot FILE, or the reference robot when `path` is empty.
 Result<RobotParams> load_robot(const std::string& path);
 
+/// A model of `robot` for the controller's feed-forward (e.g. identified from a log): the same
+/// robot in everything but its masses and inertias (inertia.arm_mass_kg, arm_motor_inertia_kgm2,
+/// forearm_mass_kg, platform_mass_kg), which are what a model gets wrong and an identification
+/// corrects; gravity, geometry, limits, drives, period and bus are the robot's own.
+/// @retval kInvalidArgument  another field differs: the message names `option`, the key and both values
+Result<void> check_model_robot(const RobotParams& robot, const RobotParams& model, const char* option);
+
 }  // namespace robotenis::config

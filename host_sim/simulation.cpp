@@ -339,7 +339,8 @@ class Run {
     const Vec3 start = motion_ != nullptr ? motion_->start_point() : ready_;
     ROBOTENIS_ASSIGN_OR_RETURN(robot_, SimulatedRobot::make(params_, options_.plant, start, options_.bus));
     stack_ = std::make_unique<ControllerStack>();
-    ROBOTENIS_TRY(stack_->assemble(params_, options_.controller, robot_->port(), clock_));
+    const RobotParams& model = options_.model_robot ? *options_.model_robot : params_;
+    ROBOTENIS_TRY(stack_->assemble(model, options_.controller, robot_->port(), clock_));
     if (motion_ == nullptr) {
       ROBOTENIS_TRY(source_->attach(*stack_));
       return stack_->start_targets(ready_);

@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -28,6 +29,10 @@ namespace robotenis::host_sim {
 struct SimOptions {
   ControllerConfig controller{};
   PlantOptions plant{};
+  /// The robot the controller is built on (its kinematics and feed-forward), when it is not the
+  /// plant's: a model of it (config::check_model_robot), e.g. identified from a log. The plant
+  /// keeps the robot it is given (times PlantOptions::mass_scale).
+  std::optional<RobotParams> model_robot{};
   SimBus bus = SimBus::kDirect;
   BusFault fault{};
   /// An operator stop requested at this simulation time (< 0: none): e.g. to

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "config/motion_file.hpp"
+#include "config/robot_file.hpp"
 #include "controller/controller.hpp"
 #include "dynamics/inverse_dynamics.hpp"
 #include "host_sim/plant.hpp"
@@ -122,6 +123,58 @@ TEST(Simulation, MassErrorOfTwentyPercentStaysUnderOnePointOneMillimetres) {
     // The error is real: a wrong model costs more than the nominal one.
     CHECK(s.max_position_error_mm > fly(SimOptions{}).max_position_error_mm);
   }
+}
+
+TEST(Simulation, AModelRobotWithTheRightMassesGivesTheNominalTrackingBack) {
+  // The plant 20 % heavier; the controller's feed-forward from a model robot with the same
+  // masses and inertias (what an identification should find): the nominal figure again.
+  RobotParams heavy{};
+  heavy.inertia.arm_mass_kg *= 1.2;
+  heavy.inertia.arm_motor_inertia_kgm2 *= 1.2;
+  heavy.inertia.forearm_mass_kg *= 1.2;
+  heavy.inertia.platform_mass_kg *= 1.2;
+  CHECK(config::check_model_robot(RobotParams{}, heavy, "--model-robot").ok());
+  SimOptions o;
+  o.plant.mass_scale = 1.2;
+  o.model_robot = heavy;
+  const SimSummary fixed = fly(o);
+  o.model_robot.reset();
+  const SimSummary wrong = fly(o);
+  const SimSummary nominal = fly(SimOptions{});
+  std::printf("\n  sim mass x1.2: nominal model %.3f mm, model x1.2 %.4f mm (plant nominal %.4f mm)\n",
+              wrong.max_position_error_mm, fixed.max_position_error_mm, nominal.max_position_error_mm);
+  CHECK(fixed.completed && wrong.completed);
+  CHECK(fixed.max_position_error_mm < 2.0 * nominal.max_position_error_mm);  // measured 0.002 mm
+  CHECK(wrong.max_position_error_mm > 0.5);                                  // measured 0.975 mm
+  // A model 20 % too heavy against the nominal plant is as wrong the other way.
+  SimOptions over;
+  over.model_robot = heavy;
+  CHECK(fly(over).max_position_error_mm > 0.5);
+}
+
+TEST(Simulation, AModelRobotMayDifferOnlyInItsMassesAndInertias) {
+  const RobotParams robot{};
+  RobotParams m = robot;
+  m.geometry.arm_length_m = 0.41;
+  const Result<void> r = config::check_model_robot(robot, m, "--model-robot");
+  CHECK(!r.ok());
+  STRCMP_CONTAINS("--model-robot: geometry.arm_length_m is 0.41, the robot's is 0.4", r.error().context.data());
+  m = robot;
+  m.drive.gear_ratio = 12.0;
+  STRCMP_CONTAINS("drive.gear_ratio", config::check_model_robot(robot, m, "x").error().context.data());
+  m = robot;
+  m.inertia.gravity_mps2 = 9.8;
+  STRCMP_CONTAINS("inertia.gravity_mps2", config::check_model_robot(robot, m, "x").error().context.data());
+  m = robot;
+  m.can.node_ids[2] = 9;
+  STRCMP_CONTAINS("can.node_ids[3]", config::check_model_robot(robot, m, "x").error().context.data());
+  m = robot;
+  m.limits.joint_max_rad = 1.0;
+  STRCMP_CONTAINS("limits.joint_deg[max]", config::check_model_robot(robot, m, "x").error().context.data());
+  m = robot;
+  m.inertia.platform_mass_kg = 1.3;  // masses and inertias may differ
+  m.inertia.arm_motor_inertia_kgm2 = 0.07;
+  CHECK(config::check_model_robot(robot, m, "x").ok());
 }
 
 TEST(Simulation, TheForearmInertiaMatters) {

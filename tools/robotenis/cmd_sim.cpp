@@ -33,6 +33,7 @@ namespace {
 
 struct SimCliOptions {
   std::string robot, control = "ffpd-vel", model = "full", log, plots, json, bus = "direct";
+  std::string model_robot;       // --model-robot: the controller's robot file ("" = the plant's)
   config::MotionRequest motion;  // --motion, --vmax, --amax, --pass-through, --torque-margin, --time-scale
   PlantOptionText plant;
   std::string kp, kd, lead;
@@ -246,9 +247,22 @@ struct SimSetup {
   host_sim::SimOptions options;
 };
 
+/// --model-robot FILE: the controller's own robot file, a model of the plant's robot.
+Result<void> load_model_robot(const SimCliOptions& o, const RobotParams& robot, host_sim::SimOptions& options) {
+  if (o.model_robot.empty()) return {};
+  ROBOTENIS_ASSIGN_OR_RETURN(const RobotParams model, config::load_robot_file(o.model_robot));
+  ROBOTENIS_TRY(config::check_model_robot(robot, model, "--model-robot"));
+  options.model_robot = model;
+  std::printf("the controller's model: %s (m_a %.4g kg, I_t %.4g kg m^2, m_b %.4g kg, m_c %.4g kg)\n",
+              o.model_robot.c_str(), model.inertia.arm_mass_kg, model.inertia.arm_motor_inertia_kgm2,
+              model.inertia.forearm_mass_kg, model.inertia.platform_mass_kg);
+  return {};
+}
+
 Result<SimSetup> setup(const SimCliOptions& o, config::MotionStore& motion) {
   SimSetup s;
   ROBOTENIS_ASSIGN_OR_RETURN(s.params, config::load_robot(o.robot));
+  ROBOTENIS_TRY(load_model_robot(o, s.params, s.options));
   ROBOTENIS_TRY(config::build_motion(o.motion, s.params, motion));
   const std::string scaled = config::describe_scaling(motion);
   if (!scaled.empty()) std::printf("%s\n", scaled.c_str());
@@ -456,6 +470,7 @@ Result<TargetSetup> setup_targets(const SimCliOptions& o) {
     ROBOTENIS_ASSIGN_OR_RETURN(t.sim.options.fault.at_s, config::parse_nonnegative(o.fault_at, "--fault-at"));
   }
   ROBOTENIS_ASSIGN_OR_RETURN(t.sim.params, config::load_robot(o.robot));
+  ROBOTENIS_TRY(load_model_robot(o, t.sim.params, t.sim.options));
   ROBOTENIS_ASSIGN_OR_RETURN(const std::vector<config::TargetLine> lines, config::load_targets_file(o.targets));
   for (const config::TargetLine& l : lines) t.targets.push_back({l.t_send_s, l.request});
   if (!o.ready.empty()) {
@@ -615,6 +630,9 @@ void add_sim_command(CLI::App& app, Commands& commands) {
                   "clock, '#' comments): the robot waits at the ready point and flies each target as it comes");
   sim->add_option("--ready", o->ready, "with --targets: the ready point X,Y,Z [m] (default 0,0,0.75)");
   sim->add_option("--robot", o->robot, "robot file (reference-robot.toml format)");
+  sim->add_option("--model-robot", o->model_robot,
+                  "the controller's own robot file (its feed-forward; e.g. identified): the robot's but for its "
+                  "masses and inertias; the plant keeps --robot (times --plant-mass-scale)");
   sim->add_option("--log", o->log, "write every tick to this CSV file");
   sim->add_option("--plots", o->plots, "draw PNG figures into this folder");
   sim->add_option("--json", o->json, "write the summary (a list with --compare) as JSON");
