@@ -2,6 +2,8 @@
 
 #include <array>
 #include <cmath>
+#include <fstream>
+#include <sstream>
 
 #include "config/parse.hpp"
 #include "config/toml_schema.hpp"
@@ -118,6 +120,56 @@ Result<RobotParams> load_robot_file(const std::string& path) {
 Result<RobotParams> load_robot(const std::string& path) {
   if (path.empty()) return RobotParams{};
   return load_robot_file(path);
+}
+
+namespace {
+
+toml::array pair(double a, double b) { return toml::array{a, b}; }
+
+}  // namespace
+
+std::string robot_file_text(const RobotParams& p, const std::string& header) {
+  toml::array azimuth;
+  for (const double a : p.geometry.arm_azimuth_rad) azimuth.push_back(a / kDegToRad);
+  toml::array nodes;
+  for (const std::uint8_t n : p.can.node_ids) nodes.push_back(static_cast<std::int64_t>(n));
+  const Limits& l = p.limits;
+  const toml::table t{
+      {"geometry", toml::table{{"base_radius_m", p.geometry.base_radius_m},
+                               {"platform_radius_m", p.geometry.platform_radius_m},
+                               {"arm_length_m", p.geometry.arm_length_m},
+                               {"forearm_length_m", p.geometry.forearm_length_m},
+                               {"arm_azimuth_deg", azimuth}}},
+      {"inertia", toml::table{{"arm_mass_kg", p.inertia.arm_mass_kg},
+                              {"arm_motor_inertia_kgm2", p.inertia.arm_motor_inertia_kgm2},
+                              {"forearm_mass_kg", p.inertia.forearm_mass_kg},
+                              {"platform_mass_kg", p.inertia.platform_mass_kg},
+                              {"gravity_mps2", p.inertia.gravity_mps2}}},
+      {"limits", toml::table{{"workspace_x_m", pair(l.workspace_min_m[0], l.workspace_max_m[0])},
+                             {"workspace_y_m", pair(l.workspace_min_m[1], l.workspace_max_m[1])},
+                             {"workspace_z_m", pair(l.workspace_min_m[2], l.workspace_max_m[2])},
+                             {"joint_deg", pair(l.joint_min_rad / kDegToRad, l.joint_max_rad / kDegToRad)}}},
+      {"drive", toml::table{{"velocity_gain_Nms_per_rad", p.drive.velocity_gain_Nms_per_rad},
+                            {"torque_limit_Nm", p.drive.torque_limit_Nm},
+                            {"velocity_limit_rad_s", p.drive.velocity_limit_rad_s},
+                            {"gear_ratio", p.drive.gear_ratio},
+                            {"encoder_counts_per_motor_rev", p.drive.encoder_counts_per_motor_rev}}},
+      {"control", toml::table{{"period_s", p.control_period_s}}},
+      {"can", toml::table{{"bitrate_bps", static_cast<std::int64_t>(p.can.bitrate_bps)}, {"node_ids", nodes}}},
+  };
+  std::ostringstream out;
+  std::istringstream lines(header);
+  for (std::string line; std::getline(lines, line);) out << "# " << line << "\n";
+  out << toml::toml_formatter(t) << "\n";
+  return out.str();
+}
+
+Result<void> write_robot_file(const std::string& path, const RobotParams& p, const std::string& header) {
+  std::ofstream f(path);
+  f << robot_file_text(p, header);
+  f.close();
+  if (!f) return make_error(Status::kIoError, "cannot write the robot file '%s'", path.c_str());
+  return {};
 }
 
 Result<void> check_model_robot(const RobotParams& robot, const RobotParams& model, const char* option) {

@@ -32,6 +32,14 @@ Result<void> check_bus_capacity(const RobotParams& p);
 /// The robot of --robot FILE, or the reference robot when `path` is empty.
 Result<RobotParams> load_robot(const std::string& path);
 
+/// The robot as a robot file's text (every key of reference-robot.toml, numbers to 17 digits),
+/// after the comment lines `header` (each line prefixed with "# "). parse_robot_text reads it back
+/// to the same RobotParams.
+std::string robot_file_text(const RobotParams& p, const std::string& header);
+/// robot_file_text into the file at `path`.
+/// @retval kIoError  the file cannot be written (the message names it)
+Result<void> write_robot_file(const std::string& path, const RobotParams& p, const std::string& header);
+
 /// A model of `robot` for the controller's feed-forward (e.g. identified from a log): the same
 /// robot in everything but its masses and inertias (inertia.arm_mass_kg, arm_motor_inertia_kgm2,
 /// forearm_mass_kg, platform_mass_kg), which are what a model gets wrong and an identification

@@ -13,6 +13,11 @@ target_include_directories(robotenis_cli PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(robotenis_cli PUBLIC robotenis_config robotenis_host_sim robotenis_world CLI11::CLI11
                       PRIVATE robotenis_tomlplusplus robotenis_warnings)
 
+# Identification of the masses and inertias from a logged run (robotenis identify).
+add_library(robotenis_identify STATIC identify/identify.cpp)
+target_include_directories(robotenis_identify PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(robotenis_identify PUBLIC robotenis_firmware PRIVATE robotenis_warnings)
+
 add_executable(robotenis
   robotenis/main.cpp
   robotenis/cmd_kinematics.cpp
@@ -22,8 +27,9 @@ add_executable(robotenis
   robotenis/cmd_play.cpp
   robotenis/cmd_check.cpp
   robotenis/cmd_send_target.cpp
-  robotenis/cmd_verify.cpp)
-target_link_libraries(robotenis PRIVATE robotenis_target_link robotenis_cli robotenis_config robotenis_game robotenis_simulation robotenis_platform
+  robotenis/cmd_verify.cpp
+  robotenis/cmd_identify.cpp)
+target_link_libraries(robotenis PRIVATE robotenis_identify robotenis_target_link robotenis_cli robotenis_config robotenis_game robotenis_simulation robotenis_platform
                       nlohmann_json::nlohmann_json robotenis_warnings)
 target_compile_definitions(robotenis PRIVATE ROBOTENIS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 if(ROBOTENIS_MUJOCO)  # robotenis verify --mujoco

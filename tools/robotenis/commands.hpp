@@ -25,5 +25,6 @@ void add_check_command(CLI::App& app, Commands& commands);        // check
 void add_send_target_command(CLI::App& app, Commands& commands);  // send-target
 void add_play_command(CLI::App& app, Commands& commands);         // play
 void add_verify_command(CLI::App& app, Commands& commands);       // verify (--mujoco)
+void add_identify_command(CLI::App& app, Commands& commands);     // identify
 
 }  // namespace robotenis::tools

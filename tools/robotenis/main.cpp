@@ -18,6 +18,7 @@ int program(int argc, char** argv) {
   tools::add_send_target_command(app, commands);
   tools::add_play_command(app, commands);
   tools::add_verify_command(app, commands);
+  tools::add_identify_command(app, commands);
   return tools::run_cli(app, argc, argv, "robotenis", [&]() -> Result<int> {
     for (const tools::Command& c : commands) {
       if (c.app->parsed()) return c.run();

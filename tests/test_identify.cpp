@@ -1,0 +1,195 @@
+// Identification (tools/identify/identify.*, robotenis identify): the robot's
+// masses and inertias from a logged run. The test that matters: the plant 20 %
+// heavier flies the excitation motion; its log (written and read back as CSV)
+// gives the heavier robot's parameters; the table-tennis motion flown with
+// that model in the feed-forward tracks as well as the nominal controller on
+// the nominal plant. Then the regressor on a robot at rest (nothing excites
+// the inertia), the log's errors, and the robot file written and read back.
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "config/motion_file.hpp"
+#include "config/robot_file.hpp"
+#include "host_sim/simulation.hpp"
+#include "tools/identify/identify.hpp"
+
+#include <CppUTest/TestHarness.h>
+
+using namespace robotenis;
+
+namespace {
+
+/// The table-tennis motion's waypoints, read before main() so that CppUTest's leak check does not
+/// count the built-in motion's text, kept for the whole run.
+const Result<std::vector<Vec3>> kTableTennis = config::load_waypoints("");
+
+std::string temp_path(const char* name) { return std::string("/tmp/robotenis_test_identify_") + name; }
+
+std::string error_of(const Result<tools::IdentifyLog>& r) { return r.ok() ? "" : r.error().context.data(); }
+
+/// The heavier robot: what the plant is with mass_scale 1.2.
+RobotParams scaled(double f) {
+  RobotParams p{};
+  p.inertia.arm_mass_kg *= f;
+  p.inertia.arm_motor_inertia_kgm2 *= f;
+  p.inertia.forearm_mass_kg *= f;
+  p.inertia.platform_mass_kg *= f;
+  return p;
+}
+
+host_sim::SimSummary fly(const MotionPath& motion, const host_sim::SimOptions& o, std::vector<host_sim::LogRow>* log) {
+  host_sim::SimSummary s;
+  const Result<void> r = host_sim::run_simulation(RobotParams{}, motion, o, s, log);
+  CHECK_TEXT(r.ok(), r.ok() ? "" : r.error().context.data());
+  return s;
+}
+
+}  // namespace
+
+TEST_GROUP(Identify){};
+
+TEST(Identify, TheHeavierPlantsMassesFromItsExcitationRunAndItsModelTracksAsTheNominalOne) {
+  const RobotParams nominal{};
+  const std::vector<Vec3> w = tools::excitation_waypoints(nominal);
+  auto excite = std::make_unique<Motion>();
+  // Gentler than the table-tennis motion: the heavier robot must not reach its drives' limits.
+  CHECK(excite->build(w.data(), static_cast<int>(w.size()), 3.0, 50.0).ok());
+  host_sim::SimOptions o;
+  o.plant.mass_scale = 1.2;
+  std::vector<host_sim::LogRow> rows;
+  const host_sim::SimSummary run = fly(*excite, o, &rows);
+  CHECK(run.completed);
+  const std::string csv = temp_path("run.csv");
+  CHECK(host_sim::write_log_csv(csv, rows).ok());
+  const Result<tools::IdentifyLog> log = tools::read_identify_log(csv);
+  CHECK_TEXT(log.ok(), error_of(log).c_str());
+  const Result<tools::Identification> id = tools::identify(nominal, *log, tools::IdentifyOptions{});
+  CHECK_TEXT(id.ok(), id.ok() ? "" : id.error().context.data());
+  const RobotParams truth = scaled(1.2);
+  const double expected[4] = {truth.inertia.arm_motor_inertia_kgm2, truth.inertia.arm_mass_kg,
+                              truth.inertia.forearm_mass_kg, truth.inertia.platform_mass_kg};
+  LONGS_EQUAL(4, id->params.size());
+  for (std::size_t k = 0; k < 4; ++k) {
+    const tools::IdentifiedParam& p = id->params[k];
+    std::printf("\n  %s: %.6g (truth %.6g, %+.3f %%), std error %.2g", p.name.c_str(), p.value, expected[k],
+                100.0 * (p.value / expected[k] - 1.0), p.std_error);
+    // Measured: within 0.1 % of the truth (the plant is noise-free but for the encoders' counts).
+    DOUBLES_EQUAL(expected[k], p.value, 0.002 * expected[k]);
+    CHECK(p.std_error > 0.0 && p.std_error < 0.01 * expected[k]);
+  }
+  std::printf("\n  condition number %.1f, %zu rows, rms residual %.3f N m\n", id->condition_number, id->samples,
+              id->rms_residual_Nm[0]);
+  CHECK(id->condition_number > 1.0 && id->condition_number < 100.0);
+  CHECK(id->samples > 5000);
+  // The identified model in the feed-forward of the table-tennis motion against the heavier plant.
+  const Result<void> ok = config::check_model_robot(nominal, id->robot, "identified");
+  CHECK(ok.ok());
+  const Result<std::vector<Vec3>>& wp = kTableTennis;
+  CHECK(wp.ok());
+  auto table_tennis = std::make_unique<Motion>();
+  CHECK(table_tennis->build(wp->data(), static_cast<int>(wp->size()), 4.0, 98.1).ok());
+  host_sim::SimOptions heavy;
+  heavy.plant.mass_scale = 1.2;
+  heavy.model_robot = id->robot;
+  const double identified_mm = fly(*table_tennis, heavy, nullptr).max_position_error_mm;
+  heavy.model_robot.reset();
+  const double unidentified_mm = fly(*table_tennis, heavy, nullptr).max_position_error_mm;
+  const double nominal_mm = fly(*table_tennis, host_sim::SimOptions{}, nullptr).max_position_error_mm;
+  std::printf("  table tennis, plant x1.2: %.4f mm with the identified model, %.3f mm without; nominal %.4f mm\n",
+              identified_mm, unidentified_mm, nominal_mm);
+  CHECK(identified_mm < 2.0 * nominal_mm);
+  CHECK(unidentified_mm > 0.5);
+}
+
+TEST(Identify, TheJointsFrictionToo) {
+  const std::vector<Vec3> w = tools::excitation_waypoints(RobotParams{});
+  auto excite = std::make_unique<Motion>();
+  CHECK(excite->build(w.data(), static_cast<int>(w.size()), 3.0, 50.0).ok());
+  host_sim::SimOptions o;
+  o.plant.mass_scale = 1.2;
+  o.plant.friction_viscous_Nms_per_rad = 0.5;
+  o.plant.friction_coulomb_Nm = 2.0;
+  std::vector<host_sim::LogRow> rows;
+  CHECK(fly(*excite, o, &rows).completed);
+  const std::string csv = temp_path("friction.csv");
+  CHECK(host_sim::write_log_csv(csv, rows).ok());
+  const Result<tools::IdentifyLog> log = tools::read_identify_log(csv);
+  CHECK(log.ok());
+  tools::IdentifyOptions opt;
+  opt.friction = true;
+  const Result<tools::Identification> id = tools::identify(RobotParams{}, *log, opt);
+  CHECK(id.ok());
+  LONGS_EQUAL(6, id->params.size());
+  STRCMP_EQUAL("friction_viscous_Nms_per_rad", id->params[4].name.c_str());
+  std::printf("\n  friction: B %.4f (0.5), C %.4f (2.0); m_c %.5f (1.2)\n", id->params[4].value, id->params[5].value,
+              id->params[3].value);
+  DOUBLES_EQUAL(0.5, id->params[4].value, 0.02);  // measured 0.503
+  DOUBLES_EQUAL(2.0, id->params[5].value, 0.05);  // measured 1.991
+  DOUBLES_EQUAL(1.2, id->params[3].value, 0.003);
+  // Without the friction terms the same log gives worse masses: what the friction does is put on them.
+  const Result<tools::Identification> without = tools::identify(RobotParams{}, *log, tools::IdentifyOptions{});
+  CHECK(without.ok());
+  CHECK(std::fabs(without->params[3].value - 1.2) > 10.0 * std::fabs(id->params[3].value - 1.2));
+}
+
+TEST(Identify, ARobotAtRestDoesNotExciteTheInertia) {
+  // A log of the robot holding still: every acceleration 0, so the arm's inertia has no column.
+  tools::IdentifyLog log;
+  log.period_s = 1e-3;
+  for (int i = 0; i < 200; ++i) {
+    log.state.push_back(static_cast<int>(ControllerState::kRunning));
+    log.alpha_rad.push_back({0.3, 0.3, 0.3});
+    log.vel_ref.push_back({0.0, 0.0, 0.0});
+  }
+  const Result<tools::Identification> id = tools::identify(RobotParams{}, log, tools::IdentifyOptions{});
+  CHECK(!id.ok());
+  STRCMP_CONTAINS("does not excite", id.error().context.data());
+  STRCMP_CONTAINS("excite", id.error().context.data());
+}
+
+TEST(Identify, TheLogsErrorsNameTheColumnAndTheLine) {
+  const Result<tools::IdentifyLog> no_alpha =
+      tools::parse_identify_log("t,state,alpha1,alpha2\n0,2,0,0\n0.001,2,0,0\n", "x.csv");
+  STRCMP_CONTAINS("no column 'alpha3'", error_of(no_alpha).c_str());
+  const Result<tools::IdentifyLog> bad_cell = tools::parse_identify_log(
+      "t,state,alpha1,alpha2,alpha3,vel_ref1,vel_ref2,vel_ref3\n0,2,0,0,0,0,0,0\n0.001,2,0,abc,0,0,0,0\n", "x.csv");
+  STRCMP_CONTAINS("line 3, column alpha2: 'abc' is not a finite number", error_of(bad_cell).c_str());
+  const Result<tools::IdentifyLog> uneven =
+      tools::parse_identify_log("t,state,alpha1,alpha2,alpha3\n0,2,0,0,0\n0.001,2,0,0,0\n0.0025,2,0,0,0\n", "x.csv");
+  STRCMP_CONTAINS("line 4: t = 0.0025, the rows are not evenly spaced", error_of(uneven).c_str());
+  const Result<tools::IdentifyLog> short_row =
+      tools::parse_identify_log("t,state,alpha1,alpha2,alpha3\n0,2,0,0\n", "x.csv");
+  STRCMP_CONTAINS("line 2: 4 cells, the header has 5", error_of(short_row).c_str());
+  CHECK(tools::read_identify_log("/nonexistent/run.csv").status() == Status::kIoError);
+  // A log without the torque source asked for.
+  const Result<tools::IdentifyLog> no_ref =
+      tools::parse_identify_log("t,state,alpha1,alpha2,alpha3\n0,2,0,0,0\n0.001,2,0,0,0\n", "x.csv");
+  CHECK(no_ref.ok());
+  const Result<tools::Identification> id = tools::identify(RobotParams{}, *no_ref, tools::IdentifyOptions{});
+  STRCMP_CONTAINS("vel_ref1..3", id.error().context.data());
+  tools::IdentifyOptions bad;
+  bad.half_window = 1;
+  STRCMP_CONTAINS("half window", tools::identify(RobotParams{}, *no_ref, bad).error().context.data());
+}
+
+TEST(Identify, TheRobotFileWrittenReadsBackToTheSameRobot) {
+  RobotParams p = scaled(1.2345678901234567);
+  p.geometry.arm_azimuth_rad[1] += 1e-3;
+  p.can.node_ids = {4, 5, 6};
+  const std::string text = config::robot_file_text(p, "a header\nof two lines");
+  CHECK(text.rfind("# a header\n# of two lines\n", 0) == 0);
+  const Result<RobotParams> back = config::parse_robot_text(text, "written");
+  CHECK_TEXT(back.ok(), back.ok() ? "" : back.error().context.data());
+  DOUBLES_EQUAL(p.inertia.arm_mass_kg, back->inertia.arm_mass_kg, 0.0);
+  DOUBLES_EQUAL(p.inertia.arm_motor_inertia_kgm2, back->inertia.arm_motor_inertia_kgm2, 0.0);
+  DOUBLES_EQUAL(p.inertia.forearm_mass_kg, back->inertia.forearm_mass_kg, 0.0);
+  DOUBLES_EQUAL(p.inertia.platform_mass_kg, back->inertia.platform_mass_kg, 0.0);
+  DOUBLES_EQUAL(p.geometry.arm_azimuth_rad[1], back->geometry.arm_azimuth_rad[1], 1e-15);
+  DOUBLES_EQUAL(p.limits.joint_max_rad, back->limits.joint_max_rad, 1e-15);
+  LONGS_EQUAL(6, back->can.node_ids[2]);
+  CHECK(back->drive.encoder_counts_per_motor_rev == p.drive.encoder_counts_per_motor_rev);
+}

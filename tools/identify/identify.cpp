@@ -1,0 +1,450 @@
+#include "tools/identify/identify.hpp"
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include <Eigen/Dense>
+
+#include "controller/tick_signals.hpp"
+#include "dynamics/inverse_dynamics.hpp"
+#include "kinematics/kinematics.hpp"
+
+namespace robotenis::tools {
+namespace {
+
+constexpr std::size_t kMaxLogBytes = std::size_t{1} << 30;  // a day at 1 kHz is about 2 GB: take a part
+constexpr int kMinHalfWindow = 2, kMaxHalfWindow = 500;
+constexpr int kMinDegree = 2, kMaxDegree = 7;
+constexpr double kSpacing = 1e-3;        // relative, of the rows' spacing
+constexpr double kRankTolerance = 1e-9;  // smallest / largest singular value of the scaled regressor
+constexpr int kBaseParams = 4;
+constexpr double kSaturatedShare = 0.98;  // a torque this close to the drive's limit may be clamped
+constexpr int kAllParams = 6;
+
+/// One cell as a number, or an error naming the line and the column.
+Result<double> cell(const std::string& text, const std::string& name, std::size_t line, const std::string& column) {
+  const char* s = text.c_str();
+  char* end = nullptr;
+  errno = 0;
+  const double v = std::strtod(s, &end);
+  if (end == s || *end != '\0' || errno == ERANGE || !std::isfinite(v)) {
+    return make_error(Status::kInvalidArgument, "log '%s' line %zu, column %s: '%s' is not a finite number",
+                      name.c_str(), line, column.c_str(), text.c_str());
+  }
+  return v;
+}
+
+std::vector<std::string> split(const std::string& line) {
+  std::vector<std::string> out;
+  std::string item;
+  std::istringstream in(line);
+  while (std::getline(in, item, ',')) {
+    while (!item.empty() && (item.back() == '\r' || item.back() == ' ')) item.pop_back();
+    while (!item.empty() && item.front() == ' ') item.erase(item.begin());
+    out.push_back(item);
+  }
+  if (!line.empty() && line.back() == ',') out.emplace_back();
+  return out;
+}
+
+/// Savitzky-Golay weights of a polynomial of degree `degree` fitted over rows -h..h: its value,
+/// first and second derivative at row `at` (0: the centre; 0.5: half a row after it).
+struct SavitzkyGolay {
+  std::vector<double> w0, w1, w2;
+  SavitzkyGolay(int h, int degree, double dt, double at) {
+    const int d = degree + 1;
+    auto powers = [d](double x) {
+      Eigen::VectorXd v(d);
+      for (int k = 0; k < d; ++k) v[k] = std::pow(x, k);
+      return v;
+    };
+    Eigen::MatrixXd g = Eigen::MatrixXd::Zero(d, d);
+    for (int j = -h; j <= h; ++j) g += powers(j) * powers(j).transpose();
+    const Eigen::MatrixXd gi = g.inverse();
+    Eigen::VectorXd value = powers(at), slope = Eigen::VectorXd::Zero(d), curve = Eigen::VectorXd::Zero(d);
+    for (int k = 1; k < d; ++k) slope[k] = k * std::pow(at, k - 1);
+    for (int k = 2; k < d; ++k) curve[k] = k * (k - 1) * std::pow(at, k - 2);
+    for (int j = -h; j <= h; ++j) {
+      const Eigen::VectorXd c = gi * powers(j);
+      w0.push_back(value.dot(c));
+      w1.push_back(slope.dot(c) / dt);
+      w2.push_back(curve.dot(c) / (dt * dt));
+    }
+  }
+};
+
+template <typename Row>
+Vec3 apply(const std::vector<double>& w, const std::vector<Row>& rows, std::size_t centre, int h) {
+  Vec3 s = Vec3::Zero();
+  for (int j = -h; j <= h; ++j) {
+    const Row& r = rows[centre + static_cast<std::size_t>(j)];
+    const double c = w[static_cast<std::size_t>(j) + static_cast<std::size_t>(h)];
+    for (Eigen::Index k = 0; k < 3; ++k) s[k] += c * r[static_cast<std::size_t>(k)];
+  }
+  return s;
+}
+
+const char* const kParamNames[kAllParams] = {"inertia.arm_motor_inertia_kgm2", "inertia.arm_mass_kg",
+                                             "inertia.forearm_mass_kg",        "inertia.platform_mass_kg",
+                                             "friction_viscous_Nms_per_rad",   "friction_coulomb_Nm"};
+
+double& param_of(RobotParams& p, int k) {
+  switch (k) {
+    case 0: return p.inertia.arm_motor_inertia_kgm2;
+    case 1: return p.inertia.arm_mass_kg;
+    case 2: return p.inertia.forearm_mass_kg;
+    default: return p.inertia.platform_mass_kg;
+  }
+}
+
+}  // namespace
+
+Result<IdentifyLog> parse_identify_log(const std::string& text, const std::string& name) {
+  std::istringstream in(text);
+  std::string line;
+  std::size_t line_no = 0;
+  // The header: the first line that is not a comment.
+  std::vector<std::string> header;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line.empty() || line[0] == '#') continue;
+    header = split(line);
+    break;
+  }
+  std::map<std::string, std::size_t> col;
+  for (std::size_t i = 0; i < header.size(); ++i) col[header[i]] = i;
+  auto need = [&](const std::string& c) -> Result<std::size_t> {
+    const auto it = col.find(c);
+    if (it == col.end()) {
+      return make_error(Status::kInvalidArgument, "log '%s': no column '%s' (robotenis sim --log writes it)",
+                        name.c_str(), c.c_str());
+    }
+    return it->second;
+  };
+  ROBOTENIS_ASSIGN_OR_RETURN(const std::size_t c_t, need("t"));
+  ROBOTENIS_ASSIGN_OR_RETURN(const std::size_t c_state, need("state"));
+  std::array<std::size_t, 3> c_alpha{}, c_tau{}, c_ref{};
+  bool has_tau = true, has_ref = true;
+  for (std::size_t i = 0; i < 3; ++i) {
+    const std::string n = std::to_string(i + 1);
+    ROBOTENIS_ASSIGN_OR_RETURN(c_alpha[i], need("alpha" + n));
+    has_tau = has_tau && col.count("torque" + n) != 0;
+    has_ref = has_ref && col.count("vel_ref" + n) != 0;
+    if (has_tau) c_tau[i] = col["torque" + n];
+    if (has_ref) c_ref[i] = col["vel_ref" + n];
+  }
+  IdentifyLog log;
+  double t_first = 0.0, t_last = 0.0;
+  std::size_t rows = 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line.empty() || line[0] == '#') continue;
+    const std::vector<std::string> cells = split(line);
+    if (cells.size() != header.size()) {
+      return make_error(Status::kInvalidArgument, "log '%s' line %zu: %zu cells, the header has %zu", name.c_str(),
+                        line_no, cells.size(), header.size());
+    }
+    ROBOTENIS_ASSIGN_OR_RETURN(const double t, cell(cells[c_t], name, line_no, "t"));
+    ROBOTENIS_ASSIGN_OR_RETURN(const double state, cell(cells[c_state], name, line_no, "state"));
+    std::array<double, 3> a{}, tau{}, ref{};
+    for (std::size_t i = 0; i < 3; ++i) {
+      const std::string n = std::to_string(i + 1);
+      ROBOTENIS_ASSIGN_OR_RETURN(a[i], cell(cells[c_alpha[i]], name, line_no, "alpha" + n));
+      if (has_tau) {
+        ROBOTENIS_ASSIGN_OR_RETURN(tau[i], cell(cells[c_tau[i]], name, line_no, "torque" + n));
+      }
+      if (has_ref) {
+        ROBOTENIS_ASSIGN_OR_RETURN(ref[i], cell(cells[c_ref[i]], name, line_no, "vel_ref" + n));
+      }
+    }
+    if (rows == 1) log.period_s = t - t_first;
+    if (rows == 0) t_first = t;
+    // The spacing to a thousandth of a period: the log's numbers are printed to a few digits.
+    if (rows >= 1 && (!(log.period_s > 0.0) || std::fabs(t - t_last - log.period_s) > kSpacing * log.period_s)) {
+      return make_error(Status::kInvalidArgument, "log '%s' line %zu: t = %.9g, the rows are not evenly spaced",
+                        name.c_str(), line_no, t);
+    }
+    t_last = t;
+    log.state.push_back(static_cast<int>(state));
+    log.alpha_rad.push_back(a);
+    if (has_tau) log.tau_Nm.push_back(tau);
+    if (has_ref) log.vel_ref.push_back(ref);
+    ++rows;
+  }
+  if (rows < 2) return make_error(Status::kInvalidArgument, "log '%s': fewer than two rows", name.c_str());
+  return log;
+}
+
+Result<IdentifyLog> read_identify_log(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) return make_error(Status::kIoError, "log '%s': cannot be opened", path.c_str());
+  std::ostringstream s;
+  s << f.rdbuf();
+  if (s.str().size() > kMaxLogBytes) {
+    return make_error(Status::kInvalidArgument, "log '%s': larger than 1 GiB (take a part of it)", path.c_str());
+  }
+  return parse_identify_log(s.str(), path);
+}
+
+namespace {
+
+Result<void> check_options(const IdentifyLog& log, const IdentifyOptions& o) {
+  if (o.half_window < kMinHalfWindow || o.half_window > kMaxHalfWindow) {
+    return make_error(Status::kInvalidArgument, "the filter's half window must be %d..%d rows, got %d", kMinHalfWindow,
+                      kMaxHalfWindow, o.half_window);
+  }
+  if (o.degree < kMinDegree || o.degree > kMaxDegree || 2 * o.half_window < o.degree + 1) {
+    return make_error(Status::kInvalidArgument,
+                      "the filter's degree must be %d..%d and below the window's %d rows, got %d", kMinDegree,
+                      kMaxDegree, 2 * o.half_window + 1, o.degree);
+  }
+  if (o.command_delay_rows < 0 || o.command_delay_rows > kMaxHalfWindow) {
+    return make_error(Status::kInvalidArgument, "the command delay must be 0..%d rows, got %d", kMaxHalfWindow,
+                      o.command_delay_rows);
+  }
+  if (!std::isfinite(o.coulomb_smoothing_rad_s) || o.coulomb_smoothing_rad_s <= 0.0) {
+    return make_error(Status::kInvalidArgument, "the Coulomb smoothing must be > 0 rad/s");
+  }
+  if (!(log.period_s > 0.0)) return make_error(Status::kInvalidArgument, "the log's rows are not spaced in time");
+  const std::size_t n = log.alpha_rad.size();
+  const bool drive = o.torque == TorqueSource::kDrive;
+  if ((drive ? log.tau_Nm.size() : log.vel_ref.size()) != n || log.state.size() != n) {
+    return make_error(Status::kInvalidArgument, "the log has no %s columns",
+                      drive ? "torque1..3 (the drives' torque)" : "vel_ref1..3 (the velocity references)");
+  }
+  return {};
+}
+
+/// The stacked equations: p regressor values a row, the torque, the arm.
+struct Equations {
+  int p = 0;
+  std::vector<double> y, torque;
+  std::vector<int> arm;
+  std::size_t samples = 0;
+};
+
+/// The torque each row stands for: the drives' samples, or each tick's mean from its reference.
+std::vector<std::array<double, 3>> torques(const RobotParams& base, const IdentifyLog& log, const IdentifyOptions& o) {
+  if (o.torque == TorqueSource::kDrive) return log.tau_Nm;
+  const std::size_t n = log.alpha_rad.size();
+  std::vector<std::array<double, 3>> mean_tau(n);
+  const auto delay = static_cast<std::size_t>(o.command_delay_rows);
+  for (std::size_t i = delay; i + 1 < n; ++i) {
+    for (std::size_t k = 0; k < 3; ++k) {
+      const double step = (log.alpha_rad[i + 1][k] - log.alpha_rad[i][k]) / log.period_s;
+      mean_tau[i][k] = base.drive.velocity_gain_Nms_per_rad * (log.vel_ref[i - delay][k] - step);
+    }
+  }
+  return mean_tau;
+}
+
+/// For each row, how many rows before it are usable: running the motion, every drive below its
+/// torque limit (a saturated drive does not give the torque eq. 10 says), a known pose.
+std::vector<int> usable_prefix(const RobotParams& base, const IdentifyLog& log,
+                               const std::vector<std::array<double, 3>>& tau,
+                               std::vector<std::array<double, 3>>& platform, const DeltaKinematics& kin) {
+  const std::size_t n = log.alpha_rad.size();
+  const double saturated_Nm = kSaturatedShare * base.drive.torque_limit_Nm;
+  std::vector<int> usable(n + 1, 0);
+  platform.assign(n, {});
+  for (std::size_t i = 0; i < n; ++i) {
+    bool ok = log.state[i] == static_cast<int>(ControllerState::kRunning);
+    for (const double t : tau[i]) ok = ok && std::fabs(t) < saturated_Nm;
+    const auto& a = log.alpha_rad[i];
+    const Result<Vec3> x = kin.forward(Vec3(a[0], a[1], a[2]));
+    if (x.ok()) platform[i] = {x->x(), x->y(), x->z()};
+    usable[i + 1] = usable[i] + (ok && x.ok() ? 1 : 0);
+  }
+  return usable;
+}
+
+Equations equations(const RobotParams& base, const IdentifyLog& log, const IdentifyOptions& o) {
+  const std::size_t n = log.alpha_rad.size();
+  const bool drive = o.torque == TorqueSource::kDrive;
+  const int h = o.half_window;
+  const auto hs = static_cast<std::size_t>(h);
+  Equations eq;
+  eq.p = o.friction ? kAllParams : kBaseParams;
+  // The drives' torque is a sample at the row's instant; the velocity references give the mean
+  // torque over the tick after it (eq. 10: K_V (ref - the mean rate, which is the angle's step)),
+  // which pairs with the motion half a tick later.
+  const SavitzkyGolay sg(h, o.degree, log.period_s, drive ? 0.0 : 0.5);
+  const SavitzkyGolay centred(h, o.degree, log.period_s, 0.0);
+  const std::vector<std::array<double, 3>> tau_rows = torques(base, log, o);
+  const DeltaKinematics kin(base);
+  std::vector<std::array<double, 3>> platform;
+  const std::vector<int> usable = usable_prefix(base, log, tau_rows, platform, kin);
+  // The regressor's columns: the inverse dynamics with one parameter doubled, less the base's.
+  const InverseDynamics dyn0(base, DynamicsModel::kFull);
+  std::vector<InverseDynamics> dyn;
+  std::array<double, kBaseParams> delta{};
+  for (int k = 0; k < kBaseParams; ++k) {
+    RobotParams twice = base;
+    delta[static_cast<std::size_t>(k)] = param_of(twice, k);
+    param_of(twice, k) *= 2.0;
+    dyn.emplace_back(twice, DynamicsModel::kFull);
+  }
+  const auto delay = static_cast<std::size_t>(o.command_delay_rows);
+  for (std::size_t c = hs + delay; c + hs + 1 < n; ++c) {
+    if (usable[c + hs + 2] - usable[c - hs] != 2 * h + 2) continue;
+    const Vec3 pos = apply(sg.w0, platform, c, h);
+    const Vec3 vel = apply(sg.w1, platform, c, h);
+    const Vec3 acc = apply(sg.w2, platform, c, h);
+    const Result<JointMotion> jm = kin.inverse_motion(pos, vel, acc);
+    const Result<DynamicsResult> r0 = dyn0.compute(kin, pos, vel, acc);
+    if (!jm.ok() || !r0.ok()) continue;
+    const Vec3 tau = apply(centred.w0, tau_rows, c, h);
+    std::array<Vec3, kBaseParams> y{};
+    bool ok = true;
+    for (std::size_t k = 0; k < y.size() && ok; ++k) {
+      const Result<DynamicsResult> rk = dyn[k].compute(kin, pos, vel, acc);
+      ok = rk.ok();
+      if (ok) y[k] = (rk->tau_Nm - r0->tau_Nm) / delta[k];
+    }
+    if (!ok) continue;
+    // What the parameters do not explain (zero for a model linear in them; kept exact anyway).
+    Vec3 offset = r0->tau_Nm;
+    for (std::size_t k = 0; k < y.size(); ++k) offset -= y[k] * delta[k];
+    for (Eigen::Index i = 0; i < 3; ++i) {
+      const double rate = jm->alpha_dot_rad_s[i];
+      for (std::size_t k = 0; k < y.size(); ++k) eq.y.push_back(y[k][i]);
+      if (o.friction) {
+        eq.y.push_back(rate);
+        eq.y.push_back(std::tanh(rate / o.coulomb_smoothing_rad_s));
+      }
+      eq.torque.push_back(tau[i] - offset[i]);
+      eq.arm.push_back(static_cast<int>(i));
+    }
+    ++eq.samples;
+  }
+  return eq;
+}
+
+}  // namespace
+
+Result<Identification> identify(const RobotParams& base, const IdentifyLog& log, const IdentifyOptions& o) {
+  ROBOTENIS_TRY(check_options(log, o));
+  const Equations eq = equations(base, log, o);
+  const int p = eq.p;
+  const std::vector<double>& rows = eq.y;
+  const std::vector<double>& torque = eq.torque;
+  const std::vector<int>& arm = eq.arm;
+  const std::size_t samples = eq.samples;
+  const auto m = static_cast<Eigen::Index>(torque.size());
+  if (m < Eigen::Index{4} * p) {
+    return make_error(Status::kInvalidArgument,
+                      "%zu usable rows: too few (a window of %d rows must be running the motion, with a known pose)",
+                      samples, 2 * o.half_window + 1);
+  }
+  const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> y(rows.data(), m, p);
+  const Eigen::Map<const Eigen::VectorXd> b(torque.data(), m);
+  const Eigen::VectorXd scale = y.colwise().norm().transpose().cwiseMax(1e-300);
+  std::array<double, 3> weight{1.0, 1.0, 1.0};
+  Eigen::VectorXd theta_scaled;
+  Eigen::MatrixXd a;
+  Eigen::VectorXd rhs;
+  for (int pass = 0; pass < 2; ++pass) {
+    Eigen::VectorXd sw(m);
+    for (Eigen::Index e = 0; e < m; ++e)
+      sw[e] = std::sqrt(weight[static_cast<std::size_t>(arm[static_cast<std::size_t>(e)])]);
+    a = sw.asDiagonal() * y * scale.cwiseInverse().asDiagonal();
+    rhs = sw.asDiagonal() * b;
+    theta_scaled = a.colPivHouseholderQr().solve(rhs);
+    if (pass == 0) {
+      const Eigen::VectorXd r = b - y * scale.cwiseInverse().asDiagonal() * theta_scaled;
+      std::array<double, 3> ss{}, cnt{};
+      for (Eigen::Index e = 0; e < m; ++e) {
+        const auto i = static_cast<std::size_t>(arm[static_cast<std::size_t>(e)]);
+        ss[i] += r[e] * r[e];
+        cnt[i] += 1.0;
+      }
+      for (std::size_t i = 0; i < 3; ++i) {
+        const double var = ss[i] / std::max(1.0, cnt[i]);
+        weight[i] = var > 0.0 ? 1.0 / var : 1.0;
+      }
+      const double wmax = *std::max_element(weight.begin(), weight.end());
+      for (double& w : weight) w /= wmax;  // only the ratios matter
+    }
+  }
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(a, Eigen::ComputeThinV);
+  const Eigen::VectorXd sv = svd.singularValues();
+  Identification out;
+  const double smax = sv.maxCoeff(), smin = sv.minCoeff();
+  out.condition_number = smax / smin;
+  if (!(smin > kRankTolerance * smax)) {
+    Eigen::Index worst = 0;
+    svd.matrixV().col(p - 1).cwiseAbs().maxCoeff(&worst);
+    return make_error(Status::kInvalidArgument,
+                      "the motion does not excite %s (condition number %.3g): fly an excitation motion "
+                      "(robotenis identify --excite)",
+                      kParamNames[worst], out.condition_number);
+  }
+  const Eigen::VectorXd theta = scale.cwiseInverse().asDiagonal() * theta_scaled;
+  const Eigen::VectorXd wr = rhs - a * theta_scaled;
+  const double sigma2 = wr.squaredNorm() / static_cast<double>(m - p);
+  const Eigen::MatrixXd cov_scaled = sigma2 * (a.transpose() * a).inverse();
+  const Eigen::VectorXd r = b - y * theta;
+  std::array<double, 3> ss{}, tt{}, cnt{};
+  for (Eigen::Index e = 0; e < m; ++e) {
+    const auto i = static_cast<std::size_t>(arm[static_cast<std::size_t>(e)]);
+    ss[i] += r[e] * r[e];
+    tt[i] += b[e] * b[e];
+    cnt[i] += 1.0;
+  }
+  for (std::size_t i = 0; i < 3; ++i) {
+    out.rms_residual_Nm[i] = std::sqrt(ss[i] / cnt[i]);
+    out.rms_torque_Nm[i] = std::sqrt(tt[i] / cnt[i]);
+  }
+  out.samples = samples;
+  out.robot = base;
+  for (int k = 0; k < p; ++k) {
+    const double v = theta[k];
+    const double se = std::sqrt(std::max(0.0, cov_scaled(k, k))) / scale[k];
+    out.params.push_back({kParamNames[k], v, se});
+    if (k < kBaseParams) param_of(out.robot, k) = v;
+  }
+  const Result<void> valid = validate(out.robot);
+  if (!valid.ok()) {
+    return with_context(valid.error(), "the identified values are no robot (a poorly excited motion?)");
+  }
+  return out;
+}
+
+std::vector<Vec3> excitation_waypoints(const RobotParams& p, double margin) {
+  Vec3 lo, hi;
+  for (Eigen::Index k = 0; k < 3; ++k) {
+    const double a = p.limits.workspace_min_m[static_cast<std::size_t>(k)];
+    const double b = p.limits.workspace_max_m[static_cast<std::size_t>(k)];
+    lo[k] = a + margin * (b - a);
+    hi[k] = b - margin * (b - a);
+  }
+  const Vec3 c = 0.5 * (lo + hi);
+  auto corner = [&](int i) {
+    return Vec3((i & 1) != 0 ? hi.x() : lo.x(), (i & 2) != 0 ? hi.y() : lo.y(), (i & 4) != 0 ? hi.z() : lo.z());
+  };
+  std::vector<Vec3> w{c};
+  // Through the centre to each corner and back: long strokes at the limits (inertia), in every
+  // direction; then corner to corner around the top and the bottom faces and up and down the
+  // edges (gravity and the platform's mass at every height).
+  for (int i = 0; i < 8; ++i) {
+    w.push_back(corner(i));
+    w.push_back(c);
+  }
+  const int ring[4] = {0, 1, 3, 2};
+  for (int level : {0, 4}) {
+    for (int i : ring) w.push_back(corner(i + level));
+  }
+  for (int i : ring) {
+    w.push_back(corner(i));
+    w.push_back(corner(i + 4));
+  }
+  w.push_back(c);
+  return w;
+}
+
+}  // namespace robotenis::tools
