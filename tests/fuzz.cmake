@@ -42,3 +42,4 @@ robotenis_add_fuzz_harness(simulated_drive LIBS robotenis_sim_canopen robotenis_
 robotenis_add_fuzz_harness(drive_setup LIBS robotenis_config robotenis_canopen)
 robotenis_add_fuzz_harness(target_protocol LIBS robotenis_firmware)
 robotenis_add_fuzz_harness(scene_toml LIBS robotenis_cli robotenis_config)
+robotenis_add_fuzz_harness(identify_log LIBS robotenis_identify)
