@@ -26,6 +26,7 @@
 #include "game/ball_estimator.hpp"
 #include "game/hit_planner.hpp"
 #include "host_sim/game.hpp"
+#include "host_sim/plant.hpp"
 #include "host_sim/simulation.hpp"
 #include "host_sim/world/cameras.hpp"
 #include "host_sim/world/serve.hpp"
@@ -36,6 +37,12 @@
 #include "system/controller_stack.hpp"
 #include "tools/cli/cli_main.hpp"
 #include "trajectory/trajectory.hpp"
+
+#ifdef ROBOTENIS_HAVE_MUJOCO
+#include <mujoco/mujoco.h>
+
+#include "host_sim/mujoco/mujoco_robot.hpp"
+#endif
 
 using namespace robotenis;
 using BenchClock = std::chrono::steady_clock;
@@ -105,29 +112,55 @@ const Vec3 kBenchWaypoints[] = {
 constexpr double kBenchSpeed_m_s = 4.0;
 constexpr double kBenchAccel_m_s2 = 98.1;
 
+/// The benchmark motion sampled every 1 ms, with each sample's joint motion and pose terms:
+/// the inputs of the timed operations, computed beforehand.
+struct BenchSamples {
+  Motion* motion = nullptr;
+  std::vector<CartesianSample> cart;
+  std::vector<Vec3> alphas;
+  std::vector<JointMotion> joints;
+  std::vector<PoseTerms> terms;
+  std::size_t mask = 0;  // size - 1 (a power of two)
+  double t_of(long i) const { return std::fmod(static_cast<double>(i) * 1e-3, motion->duration_s()); }
+};
+
+Result<BenchSamples> bench_samples(const DeltaKinematics& kin) {
+  static Motion motion;
+  if (!motion.build(kBenchWaypoints, 4, kBenchSpeed_m_s, kBenchAccel_m_s2).ok()) {
+    return make_error(Status::kInvalidArgument, "benchmark motion rejected");
+  }
+  BenchSamples b;
+  b.motion = &motion;
+  constexpr std::size_t kSamples = 4096;
+  b.cart.resize(kSamples);
+  b.alphas.resize(kSamples);
+  b.joints.resize(kSamples);
+  b.terms.resize(kSamples);
+  b.mask = kSamples - 1;
+  for (std::size_t k = 0; k < kSamples; ++k) {
+    b.cart[k] = motion.eval(b.t_of(static_cast<long>(k)));
+    b.alphas[k] = *kin.inverse(b.cart[k].p_m);
+    b.joints[k] = *kin.inverse_motion(b.cart[k].p_m, b.cart[k].v_m_s, b.cart[k].a_m_s2);
+    b.terms[k] = kin.pose_terms(b.cart[k].p_m, b.alphas[k]);
+  }
+  return b;
+}
+
 /// The core's operations one by one, each on precomputed inputs so that a
 /// figure times only its own operation.
 Result<void> core_figures(const RobotParams& params, long iterations, double overhead, std::vector<Figure>& figures) {
   const DeltaKinematics kin(params);
   const InverseDynamics dyn(params, DynamicsModel::kFull);
   const Result<ControlLaw> law = ControlLaw::make(ControlGains{ControlForm::kFfpdVel}, params.drive);
-  static Motion motion;
-  if (!motion.build(kBenchWaypoints, 4, kBenchSpeed_m_s, kBenchAccel_m_s2).ok() || !law.ok()) {
-    return make_error(Status::kInvalidArgument, "benchmark motion rejected");
-  }
-  const double duration = motion.duration_s();
-  auto t_of = [&](long i) { return std::fmod(static_cast<double>(i) * 1e-3, duration); };
-  std::vector<CartesianSample> samples(4096);
-  std::vector<Vec3> alphas(samples.size());
-  std::vector<JointMotion> joints(samples.size());
-  std::vector<PoseTerms> terms(samples.size());
-  for (std::size_t k = 0; k < samples.size(); ++k) {
-    samples[k] = motion.eval(t_of(static_cast<long>(k)));
-    alphas[k] = *kin.inverse(samples[k].p_m);
-    joints[k] = *kin.inverse_motion(samples[k].p_m, samples[k].v_m_s, samples[k].a_m_s2);
-    terms[k] = kin.pose_terms(samples[k].p_m, alphas[k]);
-  }
-  const std::size_t mask = samples.size() - 1;
+  if (!law.ok()) return law.error();
+  ROBOTENIS_ASSIGN_OR_RETURN(const BenchSamples b, bench_samples(kin));
+  const Motion& motion = *b.motion;
+  auto t_of = [&b](long i) { return b.t_of(i); };
+  const std::vector<CartesianSample>& samples = b.cart;
+  const std::vector<Vec3>& alphas = b.alphas;
+  const std::vector<JointMotion>& joints = b.joints;
+  const std::vector<PoseTerms>& terms = b.terms;
+  const std::size_t mask = b.mask;
   figures.push_back(time_it("inverse_kinematics", iterations, overhead,
                             [&](long i) { keep(kin.inverse(samples[static_cast<std::size_t>(i) & mask].p_m)); }));
   figures.push_back(time_it("forward_kinematics", iterations, overhead,
@@ -183,6 +216,47 @@ void can_figures(long iterations, double overhead, std::vector<Figure>& figures)
     keep(can::wire::stuff(can::wire::region_bits(frames[static_cast<std::size_t>(i) % n])).size);
   }));
 }
+
+/// The plant's step (1 ms of simulated time: 10 RK4 substeps), holding still at the workspace centre.
+Result<void> plant_figure(const RobotParams& params, long iterations, double overhead, std::vector<Figure>& figures) {
+  host_sim::Plant plant;
+  ROBOTENIS_TRY(plant.configure(params, host_sim::PlantOptions{}));
+  host_sim::DriveInput hold;
+  hold.enabled = {true, true, true};
+  (void)plant.set_drive_input(hold);
+  figures.push_back(time_it("plant_tick", iterations, overhead, [&plant](long) { plant.tick(); }));
+  return {};
+}
+
+#ifdef ROBOTENIS_HAVE_MUJOCO
+/// The performance peer: MuJoCo on the same robot (the MJCF of host_sim/mujoco). Its inverse
+/// dynamics of the closed-loop state beside the project's `full` model, and its step (1 ms,
+/// the model's Euler step with the loop constraints) beside the plant's.
+Result<void> mujoco_figures(const RobotParams& params, long iterations, double overhead, std::vector<Figure>& figures) {
+  ROBOTENIS_ASSIGN_OR_RETURN(std::unique_ptr<mujoco::MujocoRobot> robot, mujoco::MujocoRobot::load(params));
+  const DeltaKinematics kin(params);
+  ROBOTENIS_ASSIGN_OR_RETURN(const BenchSamples b, bench_samples(kin));
+  figures.push_back(time_it("mujoco_inverse", iterations, overhead, [&](long i) {
+    const std::size_t k = static_cast<std::size_t>(i) & b.mask;
+    robot->set_state(b.cart[k].p_m, b.cart[k].v_m_s, b.cart[k].a_m_s2, b.joints[k]);
+    keep(robot->inverse().tau_Nm);
+  }));
+  const mjModel* m = robot->model();
+  mjData* d = robot->data();
+  robot->set_state(b.cart[0].p_m, b.cart[0].v_m_s, b.cart[0].a_m_s2, b.joints[0]);
+  figures.push_back(time_it("mj_inverse", iterations, overhead, [&](long) { mj_inverse(m, d); }));
+  // From rest at a pose of the motion, again every 100 steps (the arms are free: they fall).
+  constexpr long kRestart = 100;
+  figures.push_back(time_it("mj_step", iterations, overhead, [&](long i) {
+    if (i % kRestart == 0) {
+      mju_zero(d->qvel, m->nv);
+      mju_zero(d->qacc, m->nv);
+    }
+    mj_step(m, d);
+  }));
+  return {};
+}
+#endif
 
 /// Ideal drives for the controller's tick: they integrate the command.
 struct IdealDrives final : DrivePort {
@@ -387,6 +461,23 @@ Result<std::vector<double>> sim_figures(const RobotParams& params, int runs, std
   return factor;
 }
 
+/// MuJoCo against the project, when both were timed: the ratios of the medians.
+void print_peer_ratios(const std::vector<Figure>& figures) {
+  auto median = [&figures](const char* name) {
+    for (const Figure& f : figures) {
+      if (f.name == name) return f.median_ns;
+    }
+    return -1.0;
+  };
+  const double ours_id = median("inverse_dynamics_full"), theirs_id = median("mujoco_inverse");
+  const double raw_id = median("mj_inverse"), ours_step = median("plant_tick"), theirs_step = median("mj_step");
+  if (theirs_id < 0.0 || ours_id <= 0.0 || ours_step <= 0.0) return;
+  std::printf(
+      "MuJoCo peer: inverse dynamics of a closed-loop state %.0fx the project's (mj_inverse alone %.0fx); "
+      "a 1 ms step %.2fx the plant's (MuJoCo: one Euler step; the plant: 10 RK4 substeps)\n",
+      theirs_id / ours_id, raw_id / ours_id, theirs_step / ours_step);
+}
+
 Result<void> write_json(const std::string& path, const std::vector<Figure>& figures, const std::vector<double>& factor,
                         double play_factor) {
   nlohmann::ordered_json list = nlohmann::ordered_json::array();
@@ -413,6 +504,10 @@ Result<int> run(const BenchArgs& args) {
   constexpr int kSimRuns = 15;
   ROBOTENIS_TRY(core_figures(params, args.iterations, overhead, figures));
   can_figures(args.iterations, overhead, figures);
+  ROBOTENIS_TRY(plant_figure(params, args.iterations, overhead, figures));
+#ifdef ROBOTENIS_HAVE_MUJOCO
+  ROBOTENIS_TRY(mujoco_figures(params, args.iterations, overhead, figures));
+#endif
   ROBOTENIS_TRY(controller_tick_figure(params, args.iterations, overhead, figures));
   ROBOTENIS_TRY(target_figure(params, overhead, figures));
   ROBOTENIS_TRY(game_figures(params, overhead, figures));
@@ -428,6 +523,7 @@ Result<int> run(const BenchArgs& args) {
       args.iterations, overhead, kSimRuns);
   std::printf("simulation: %.0fx faster than real time (median of %d runs, worst %.0fx)\n", factor[factor.size() / 2],
               kSimRuns, factor.front());
+  print_peer_ratios(figures);
   ROBOTENIS_ASSIGN_OR_RETURN(const double play_factor, play_figure(params));
   if (!args.json_path.empty()) ROBOTENIS_TRY(write_json(args.json_path, figures, factor, play_factor));
   return 0;
