@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <sstream>
 
@@ -52,6 +53,13 @@ std::vector<std::string> split(const std::string& line) {
   return out;
 }
 
+// Fixed capacities: the firmware's EIGEN_NO_MALLOC reaches this host code too, so Eigen never
+// allocates here (the equations live in std::vector).
+using PolyVec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxDegree + 1, 1>;
+using PolyMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxDegree + 1, kMaxDegree + 1>;
+using ParamVec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kAllParams, 1>;
+using ParamMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kAllParams, kAllParams>;
+
 /// Savitzky-Golay weights of a polynomial of degree `degree` fitted over rows -h..h: its value,
 /// first and second derivative at row `at` (0: the centre; 0.5: half a row after it).
 struct SavitzkyGolay {
@@ -59,18 +67,18 @@ struct SavitzkyGolay {
   SavitzkyGolay(int h, int degree, double dt, double at) {
     const int d = degree + 1;
     auto powers = [d](double x) {
-      Eigen::VectorXd v(d);
+      PolyVec v(d);
       for (int k = 0; k < d; ++k) v[k] = std::pow(x, k);
       return v;
     };
-    Eigen::MatrixXd g = Eigen::MatrixXd::Zero(d, d);
+    PolyMat g = PolyMat::Zero(d, d);
     for (int j = -h; j <= h; ++j) g += powers(j) * powers(j).transpose();
-    const Eigen::MatrixXd gi = g.inverse();
-    Eigen::VectorXd value = powers(at), slope = Eigen::VectorXd::Zero(d), curve = Eigen::VectorXd::Zero(d);
+    const PolyMat gi = g.inverse();
+    PolyVec value = powers(at), slope = PolyVec::Zero(d), curve = PolyVec::Zero(d);
     for (int k = 1; k < d; ++k) slope[k] = k * std::pow(at, k - 1);
     for (int k = 2; k < d; ++k) curve[k] = k * (k - 1) * std::pow(at, k - 2);
     for (int j = -h; j <= h; ++j) {
-      const Eigen::VectorXd c = gi * powers(j);
+      const PolyVec c = gi * powers(j);
       w0.push_back(value.dot(c));
       w1.push_back(slope.dot(c) / dt);
       w2.push_back(curve.dot(c) / (dt * dt));
@@ -341,27 +349,36 @@ Result<Identification> identify(const RobotParams& base, const IdentifyLog& log,
                       "%zu usable rows: too few (a window of %d rows must be running the motion, with a known pose)",
                       samples, 2 * o.half_window + 1);
   }
-  const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> y(rows.data(), m, p);
-  const Eigen::Map<const Eigen::VectorXd> b(torque.data(), m);
-  const Eigen::VectorXd scale = y.colwise().norm().transpose().cwiseMax(1e-300);
+  auto row = [&rows, p](Eigen::Index e) {
+    ParamVec r(p);
+    for (int k = 0; k < p; ++k) r[k] = rows[static_cast<std::size_t>(e * p + k)];
+    return r;
+  };
+  auto arm_of = [&arm](Eigen::Index e) { return static_cast<std::size_t>(arm[static_cast<std::size_t>(e)]); };
+  // Column scaling: the normal equations of the regressor with unit columns.
+  ParamVec scale = ParamVec::Zero(p);
+  for (Eigen::Index e = 0; e < m; ++e) scale += row(e).cwiseAbs2();
+  scale = scale.cwiseSqrt().cwiseMax(1e-300);
   std::array<double, 3> weight{1.0, 1.0, 1.0};
-  Eigen::VectorXd theta_scaled;
-  Eigen::MatrixXd a;
-  Eigen::VectorXd rhs;
+  ParamMat normal;
+  ParamVec theta = ParamVec::Zero(p);
   for (int pass = 0; pass < 2; ++pass) {
-    Eigen::VectorXd sw(m);
-    for (Eigen::Index e = 0; e < m; ++e)
-      sw[e] = std::sqrt(weight[static_cast<std::size_t>(arm[static_cast<std::size_t>(e)])]);
-    a = sw.asDiagonal() * y * scale.cwiseInverse().asDiagonal();
-    rhs = sw.asDiagonal() * b;
-    theta_scaled = a.colPivHouseholderQr().solve(rhs);
-    if (pass == 0) {
-      const Eigen::VectorXd r = b - y * scale.cwiseInverse().asDiagonal() * theta_scaled;
+    normal = ParamMat::Zero(p, p);
+    ParamVec rhs = ParamVec::Zero(p);
+    for (Eigen::Index e = 0; e < m; ++e) {
+      const ParamVec r = row(e).cwiseQuotient(scale);
+      const double w = weight[arm_of(e)];
+      normal += w * r * r.transpose();
+      rhs += w * torque[static_cast<std::size_t>(e)] * r;
+    }
+    const ParamVec theta_scaled = normal.ldlt().solve(rhs);
+    theta = theta_scaled.cwiseQuotient(scale);
+    if (pass == 0) {  // each arm's residual variance weights the second pass
       std::array<double, 3> ss{}, cnt{};
       for (Eigen::Index e = 0; e < m; ++e) {
-        const auto i = static_cast<std::size_t>(arm[static_cast<std::size_t>(e)]);
-        ss[i] += r[e] * r[e];
-        cnt[i] += 1.0;
+        const double r = torque[static_cast<std::size_t>(e)] - row(e).dot(theta);
+        ss[arm_of(e)] += r * r;
+        cnt[arm_of(e)] += 1.0;
       }
       for (std::size_t i = 0; i < 3; ++i) {
         const double var = ss[i] / std::max(1.0, cnt[i]);
@@ -371,31 +388,35 @@ Result<Identification> identify(const RobotParams& base, const IdentifyLog& log,
       for (double& w : weight) w /= wmax;  // only the ratios matter
     }
   }
-  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(a, Eigen::ComputeThinV);
-  const Eigen::VectorXd sv = svd.singularValues();
+  // The condition number of the weighted, column-scaled regressor: the square root of its normal matrix's.
+  const Eigen::SelfAdjointEigenSolver<ParamMat> eig(normal);
+  const ParamVec ev = eig.eigenvalues().cwiseMax(0.0);
   Identification out;
-  const double smax = sv.maxCoeff(), smin = sv.minCoeff();
-  out.condition_number = smax / smin;
-  if (!(smin > kRankTolerance * smax)) {
+  const double emax = ev.maxCoeff(), emin = ev.minCoeff();
+  out.condition_number = emin > 0.0 ? std::sqrt(emax / emin) : std::numeric_limits<double>::infinity();
+  if (!(emin > kRankTolerance * kRankTolerance * emax)) {
     Eigen::Index worst = 0;
-    svd.matrixV().col(p - 1).cwiseAbs().maxCoeff(&worst);
+    Eigen::Index smallest = 0;
+    (void)ev.minCoeff(&smallest);
+    eig.eigenvectors().col(smallest).cwiseAbs().maxCoeff(&worst);
     return make_error(Status::kInvalidArgument,
                       "the motion does not excite %s (condition number %.3g): fly an excitation motion "
                       "(robotenis identify --excite)",
                       kParamNames[worst], out.condition_number);
   }
-  const Eigen::VectorXd theta = scale.cwiseInverse().asDiagonal() * theta_scaled;
-  const Eigen::VectorXd wr = rhs - a * theta_scaled;
-  const double sigma2 = wr.squaredNorm() / static_cast<double>(m - p);
-  const Eigen::MatrixXd cov_scaled = sigma2 * (a.transpose() * a).inverse();
-  const Eigen::VectorXd r = b - y * theta;
+  // The standard errors: sigma^2 (A^T W A)^-1 of the weighted fit, back in the parameters' units.
+  double wss = 0.0;
   std::array<double, 3> ss{}, tt{}, cnt{};
   for (Eigen::Index e = 0; e < m; ++e) {
-    const auto i = static_cast<std::size_t>(arm[static_cast<std::size_t>(e)]);
-    ss[i] += r[e] * r[e];
-    tt[i] += b[e] * b[e];
-    cnt[i] += 1.0;
+    const double b = torque[static_cast<std::size_t>(e)];
+    const double r = b - row(e).dot(theta);
+    wss += weight[arm_of(e)] * r * r;
+    ss[arm_of(e)] += r * r;
+    tt[arm_of(e)] += b * b;
+    cnt[arm_of(e)] += 1.0;
   }
+  const double sigma2 = wss / static_cast<double>(m - p);
+  const ParamMat cov_scaled = sigma2 * normal.inverse();
   for (std::size_t i = 0; i < 3; ++i) {
     out.rms_residual_Nm[i] = std::sqrt(ss[i] / cnt[i]);
     out.rms_torque_Nm[i] = std::sqrt(tt[i] / cnt[i]);
