@@ -165,6 +165,10 @@ TEST(Identify, TheLogsErrorsNameTheColumnAndTheLine) {
       tools::parse_identify_log("t,state,alpha1,alpha2,alpha3\n0,2,0,0\n", "x.csv");
   STRCMP_CONTAINS("line 2: 4 cells, the header has 5", error_of(short_row).c_str());
   CHECK(tools::read_identify_log("/nonexistent/run.csv").status() == Status::kIoError);
+  // Found by the fuzzer: a state far outside a byte (it was cast to int).
+  const Result<tools::IdentifyLog> huge_state =
+      tools::parse_identify_log("t,state,alpha1,alpha2,alpha3\n0,1.1e37,0,0,0\n", "x.csv");
+  STRCMP_CONTAINS("line 2, column state: 1.1e+37 is not a controller state", error_of(huge_state).c_str());
   // A log without the torque source asked for.
   const Result<tools::IdentifyLog> no_ref =
       tools::parse_identify_log("t,state,alpha1,alpha2,alpha3\n0,2,0,0,0\n0.001,2,0,0,0\n", "x.csv");

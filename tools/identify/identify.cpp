@@ -21,6 +21,7 @@ namespace {
 constexpr std::size_t kMaxLogBytes = std::size_t{1} << 30;  // a day at 1 kHz is about 2 GB: take a part
 constexpr int kMinHalfWindow = 2, kMaxHalfWindow = 500;
 constexpr int kMinDegree = 2, kMaxDegree = 7;
+constexpr double kMaxState = 255.0;      // ControllerState is a byte
 constexpr double kSpacing = 1e-3;        // relative, of the rows' spacing
 constexpr double kRankTolerance = 1e-9;  // smallest / largest singular value of the scaled regressor
 constexpr int kBaseParams = 4;
@@ -159,6 +160,10 @@ Result<IdentifyLog> parse_identify_log(const std::string& text, const std::strin
     }
     ROBOTENIS_ASSIGN_OR_RETURN(const double t, cell(cells[c_t], name, line_no, "t"));
     ROBOTENIS_ASSIGN_OR_RETURN(const double state, cell(cells[c_state], name, line_no, "state"));
+    if (state < 0.0 || state > kMaxState || state != std::floor(state)) {
+      return make_error(Status::kInvalidArgument, "log '%s' line %zu, column state: %g is not a controller state",
+                        name.c_str(), line_no, state);
+    }
     std::array<double, 3> a{}, tau{}, ref{};
     for (std::size_t i = 0; i < 3; ++i) {
       const std::string n = std::to_string(i + 1);
