@@ -131,6 +131,36 @@ TEST(PolySegment, PeakBoundsHoldBetweenSamplesAndStayClose) {
   }
 }
 
+TEST(PolySegment, WithinLimitsGivesTheVerdictOfItsPeakBounds) {
+  // The search's quick test stops at the first sample above a limit: its
+  // verdict must be that of the bounds peaks() gives, limits just around the
+  // sampled peaks and the bounds included (between them: the bound decides).
+  std::mt19937 rng(11);
+  int within = 0;
+  int outside = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    const Result<PolySegment> s = PolySegment::make(random_state(rng), random_state(rng), 0.02 + 0.01 * trial);
+    CHECK(s.ok());
+    const double spacing = trial % 2 == 0 ? 1e-3 : s->duration_s() / 64.0;
+    const SegmentPeaks pk = s->peaks(spacing);
+    CHECK(pk.speed_m_s < pk.speed_bound_m_s);
+    CHECK(pk.accel_m_s2 < pk.accel_bound_m_s2);
+    const double v_tries[] = {0.5 * pk.speed_m_s, pk.speed_m_s, 0.5 * (pk.speed_m_s + pk.speed_bound_m_s),
+                              pk.speed_bound_m_s, 2.0 * pk.speed_bound_m_s};
+    const double a_tries[] = {0.5 * pk.accel_m_s2, pk.accel_m_s2, 0.5 * (pk.accel_m_s2 + pk.accel_bound_m_s2),
+                              pk.accel_bound_m_s2, 2.0 * pk.accel_bound_m_s2};
+    for (const double v_max : v_tries) {
+      for (const double a_max : a_tries) {
+        const bool expected = pk.speed_bound_m_s <= v_max && pk.accel_bound_m_s2 <= a_max;
+        CHECK_EQUAL(expected, s->within_limits(spacing, v_max, a_max));
+        (expected ? within : outside) += 1;
+      }
+    }
+  }
+  CHECK_EQUAL(40 * 4, within);  // the two largest of five limits on each: 2 x 2 of 25
+  CHECK_EQUAL(40 * 21, outside);
+}
+
 TEST(PolySegment, RejectsBadInput) {
   BoundaryState bad;
   bad.v_m_s.x() = std::nan("");

@@ -39,8 +39,7 @@ BoundaryState on_line(const Vec3& p, const Vec3& dir, double speed) {
 }
 
 bool within(const PolySegment& s, const PassThroughLimits& lim) {
-  const SegmentPeaks pk = s.peaks(lim.check_spacing_s);
-  return pk.speed_bound_m_s <= lim.v_max_m_s && pk.accel_bound_m_s2 <= lim.a_max_m_s2;
+  return s.within_limits(lim.check_spacing_s, lim.v_max_m_s, lim.a_max_m_s2);
 }
 
 /// A transition between a via and a point at distance `length` along the line

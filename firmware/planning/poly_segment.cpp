@@ -67,30 +67,32 @@ Result<PolySegment> PolySegment::rest_to_rest(const Vec3& start_m, const Vec3& e
   return make(a, b, duration_s);
 }
 
-PolySegment::Derivatives PolySegment::derivatives(double t_s) const {
+template <std::size_t M>
+std::array<Vec3, M> PolySegment::derivatives(double t_s) const {
   double u = duration_s_ > 0.0 ? t_s / duration_s_ : 0.0;
   if (!(u > 0.0)) u = 0.0;  // also catches NaN
   if (u > 1.0) u = 1.0;
-  // Horner's rule for the value and the derivatives at once: d[m] = x^(m)(u) / m!.
-  Derivatives d{};
+  // Horner's rule for the value and the derivatives at once: d[m] = x^(m)(u) / m!
+  // (each d[m] depends on d[0..m] only: the derivatives not asked for are not computed).
+  std::array<Vec3, M> d{};
   for (Vec3& x : d) x = Vec3::Zero();
   for (int k = kDegree; k >= 0; --k) {
-    for (int m = kDerivatives - 1; m > 0; --m)
-      d[static_cast<std::size_t>(m)] = d[static_cast<std::size_t>(m)] * u + d[static_cast<std::size_t>(m - 1)];
+    for (std::size_t m = M - 1; m > 0; --m) d[m] = d[m] * u + d[m - 1];
     d[0] = d[0] * u + coeff_[static_cast<std::size_t>(k)];
   }
   // In time: the m-th derivative is m! d[m] / T^m.
   double scale = 1.0;
   const double inv_t = 1.0 / duration_s_;
-  for (int m = 1; m < kDerivatives; ++m) {
+  for (std::size_t m = 1; m < M; ++m) {
     scale *= static_cast<double>(m) * inv_t;
-    d[static_cast<std::size_t>(m)] *= scale;
+    d[m] *= scale;
   }
   return d;
 }
 
 CartesianSample PolySegment::eval(double t_s) const {
-  const Derivatives d = derivatives(t_s);
+  constexpr std::size_t kToJerk = 4;
+  const std::array<Vec3, kToJerk> d = derivatives<kToJerk>(t_s);
   CartesianSample out;
   out.p_m = d[0];
   out.v_m_s = d[1];
@@ -117,6 +119,17 @@ Vec3 PolySegment::end() const {
 
 SegmentPeaks PolySegment::peaks(double spacing_s) const {
   SegmentPeaks pk;
+  (void)scan(spacing_s, HUGE_VAL, HUGE_VAL, pk);
+  return pk;
+}
+
+bool PolySegment::within_limits(double spacing_s, double v_max_m_s, double a_max_m_s2) const {
+  SegmentPeaks pk;
+  return scan(spacing_s, v_max_m_s, a_max_m_s2, pk) && pk.speed_bound_m_s <= v_max_m_s &&
+         pk.accel_bound_m_s2 <= a_max_m_s2;
+}
+
+bool PolySegment::scan(double spacing_s, double v_stop, double a_stop, SegmentPeaks& pk) const {
   const double T = duration_s_;
   int n = static_cast<int>(std::ceil(T / spacing_s));
   if (n < kMinSamples) n = kMinSamples;
@@ -133,9 +146,11 @@ SegmentPeaks PolySegment::peaks(double spacing_s) const {
   double chord_v = 0.0;  // largest max(|v_k|, |v_k+1|) over the intervals
   double chord_a = 0.0;
   for (int i = 0; i <= n; ++i) {
-    const Derivatives d = derivatives(i * h);
+    const Derivatives d = derivatives<kDerivatives>(i * h);
     const double v = d[1].norm();
     const double a = d[2].norm();
+    // Every bound is at least its samples: one sample above a limit decides.
+    if (v > v_stop || a > a_stop) return false;
     pk.speed_m_s = std::fmax(pk.speed_m_s, v);
     pk.accel_m_s2 = std::fmax(pk.accel_m_s2, a);
     jerk_max = std::fmax(jerk_max, d[3].norm());
@@ -153,7 +168,7 @@ SegmentPeaks PolySegment::peaks(double spacing_s) const {
   constexpr double kChordFactor = 1.0 / 8.0;
   pk.speed_bound_m_s = chord_v + kChordFactor * h * h * jerk_bound;
   pk.accel_bound_m_s2 = chord_a + kChordFactor * h * h * snap_bound;
-  return pk;
+  return true;
 }
 
 double PolySegment::coefficient_bound(int m) const {

@@ -59,12 +59,20 @@ class PolySegment {
   /// Peaks of speed and acceleration along the segment, sampled every `spacing_s`
   /// (at least 16 samples), with bounds for what lies between the samples.
   SegmentPeaks peaks(double spacing_s) const;
+  /// peaks(spacing_s).speed_bound_m_s <= v_max_m_s && .accel_bound_m_s2 <= a_max_m_s2,
+  /// the same verdict, but it stops at the first sample above a limit (whose
+  /// bound would be above it too): the cheap test of a search.
+  bool within_limits(double spacing_s, double v_max_m_s, double a_max_m_s2) const;
 
  private:
-  static constexpr int kDerivatives = 6;  // position to crackle
+  static constexpr std::size_t kDerivatives = 5;  // position to snap: what eval() and peaks() use
   using Derivatives = std::array<Vec3, kDerivatives>;
-  /// Position and its derivatives in time at t (clamped to the segment).
-  Derivatives derivatives(double t_s) const;
+  /// Position and its first M - 1 derivatives in time at t (clamped to the segment).
+  template <std::size_t M>
+  std::array<Vec3, M> derivatives(double t_s) const;
+  /// The scan behind peaks(): false (and `pk` incomplete) as soon as a sampled
+  /// speed is above `v_stop` or an acceleration above `a_stop`.
+  bool scan(double spacing_s, double v_stop, double a_stop, SegmentPeaks& pk) const;
   /// sum_k |c_k| k!/(k-m)!: a bound of |d^m x / du^m| on [0, 1].
   double coefficient_bound(int m) const;
 

@@ -161,8 +161,7 @@ TargetRejection TargetPlanner::check_request(const TargetRequest& t, std::uint64
 }
 
 bool TargetPlanner::within_limits(const PolySegment& piece, double spacing_s) const {
-  const SegmentPeaks pk = piece.peaks(spacing_s);
-  return pk.speed_bound_m_s <= config_.v_max_m_s && pk.accel_bound_m_s2 <= config_.a_max_m_s2;
+  return piece.within_limits(spacing_s, config_.v_max_m_s, config_.a_max_m_s2);
 }
 
 double TargetPlanner::check_spacing(double duration_s) const {
@@ -184,7 +183,7 @@ TargetRejection TargetPlanner::check_peaks(const PolySegment& piece, int segment
   return TargetRejection::kNone;
 }
 
-Result<PolySegment> TargetPlanner::way_back(const BoundaryState& from, double stretch) const {
+Result<double> TargetPlanner::shortest_back_s(const BoundaryState& from) const {
   const BoundaryState to = rest_at(ready_);
   const double d = (ready_ - from.p_m).norm();
   double guess =
@@ -212,7 +211,7 @@ Result<PolySegment> TargetPlanner::way_back(const BoundaryState& from, double st
     const double mid = kHalf * (lo + hi);
     (fits(mid) ? hi : lo) = mid;
   }
-  return PolySegment::make(from, to, hi * stretch);
+  return hi;  // fits(hi) held: every hi above was checked
 }
 
 TargetRejection TargetPlanner::validate_piece(const PolySegment& piece, int segment) {
@@ -251,12 +250,17 @@ TargetRejection TargetPlanner::plan(const TargetRequest& target, std::uint64_t t
   if (r != TargetRejection::kNone) return r;
   // The way back, validated on its own (each piece is checked from end to end,
   // so the two checks are the whole plan's); slowed if the drives need it.
+  const Result<double> shortest = shortest_back_s(at);
+  if (!shortest.ok()) return reject(TargetRejection::kAccelLimit, shortest.error().what, 0.0, 0.0, 2);
+  const BoundaryState rest = rest_at(ready_);
   Result<PolySegment> back = Error{Status::kInvalidArgument, 0, "no way back"};
   double stretch = 1.0;
   for (int round = 0;; ++round, stretch *= kStretchFactor) {
-    back = way_back(at, stretch);
+    back = PolySegment::make(at, rest, *shortest * stretch);
     if (!back.ok()) return reject(TargetRejection::kAccelLimit, back.error().what, 0.0, 0.0, 2);
-    r = check_peaks(*back, 2);
+    // Unstretched, it is the very piece the search found within the limits
+    // (the same check, at the same spacing): only a stretched one is checked again.
+    r = round == 0 ? TargetRejection::kNone : check_peaks(*back, 2);
     if (r == TargetRejection::kNone) r = validate_piece(*back, 2);
     if (r != TargetRejection::kDriveLimit || round + 1 >= kStretchRounds) break;
   }

@@ -119,8 +119,9 @@ class TargetPlanner {
  private:
   TargetRejection check_request(const TargetRequest& target, std::uint64_t tick) const;
   TargetRejection check_peaks(const PolySegment& piece, int segment);
-  /// The shortest way back to rest at the ready point from `from` within the limits.
-  Result<PolySegment> way_back(const BoundaryState& from, double stretch) const;
+  /// The duration of the shortest way back to rest at the ready point from
+  /// `from` within the speed and acceleration limits (a bounded search).
+  Result<double> shortest_back_s(const BoundaryState& from) const;
   bool within_limits(const PolySegment& piece, double spacing_s) const;
   /// The spacing of the speed and acceleration checks of a piece of `duration_s`:
   /// config().check_spacing_s, finer for a short piece (64 samples at least).
