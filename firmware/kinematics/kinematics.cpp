@@ -154,12 +154,18 @@ Vec3 DeltaKinematics::cartesian_velocity(const PoseTerms& t, const Vec3& alpha_d
 
 Result<JointMotion> DeltaKinematics::inverse_motion(const Vec3& p_m, const Vec3& p_dot_m_s,
                                                     const Vec3& p_ddot_m_s2) const {
+  PoseTerms t;
+  return inverse_motion(p_m, p_dot_m_s, p_ddot_m_s2, t);
+}
+
+Result<JointMotion> DeltaKinematics::inverse_motion(const Vec3& p_m, const Vec3& p_dot_m_s, const Vec3& p_ddot_m_s2,
+                                                    PoseTerms& t) const {
   if (!all_finite(p_dot_m_s) || !all_finite(p_ddot_m_s2)) {
     return Error{Status::kInvalidArgument, 0, "platform velocity or acceleration is not finite"};
   }
   const Result<Vec3> alpha = inverse(p_m);
   if (!alpha.ok()) return alpha.error();
-  const PoseTerms t = pose_terms(p_m, *alpha);
+  t = pose_terms(p_m, *alpha);
   JointMotion m;
   m.alpha_rad = *alpha;
   m.alpha_dot_rad_s = joint_velocity(t, p_dot_m_s);

@@ -84,6 +84,11 @@ class DeltaKinematics {
   /// Inverse kinematics of a whole Cartesian motion sample (reachability only).
   /// @retval kUnreachable, kInvalidArgument as inverse()
   Result<JointMotion> inverse_motion(const Vec3& p_m, const Vec3& p_dot_m_s, const Vec3& p_ddot_m_s2) const;
+  /// The same, and the pose terms it computed on the way (pose_terms(p, alpha),
+  /// for the conditioning and the dynamics of the same sample); `terms` is
+  /// written only on success.
+  Result<JointMotion> inverse_motion(const Vec3& p_m, const Vec3& p_dot_m_s, const Vec3& p_ddot_m_s2,
+                                     PoseTerms& terms) const;
 
   Conditioning conditioning(const PoseTerms& t) const;
 

@@ -15,10 +15,16 @@ double between(double f0, double f1, double second_difference) {
 
 Result<JointSample> joint_sample(const DeltaKinematics& kin, const InverseDynamics& dyn, const Vec3& p, const Vec3& v,
                                  const Vec3& a) {
+  PoseTerms terms;
   JointMotion jm;
-  ROBOTENIS_ASSIGN_OR_RETURN(jm, kin.inverse_motion(p, v, a));
+  ROBOTENIS_ASSIGN_OR_RETURN(jm, kin.inverse_motion(p, v, a, terms));
+  return joint_sample(dyn, terms, jm, v, a);
+}
+
+Result<JointSample> joint_sample(const InverseDynamics& dyn, const PoseTerms& terms, const JointMotion& jm,
+                                 const Vec3& v, const Vec3& a) {
   DynamicsResult d;
-  ROBOTENIS_ASSIGN_OR_RETURN(d, dyn.compute(kin.pose_terms(p, jm.alpha_rad), jm, v, a));
+  ROBOTENIS_ASSIGN_OR_RETURN(d, dyn.compute(terms, jm, v, a));
   JointSample s;
   s.tau = d.tau_Nm;
   s.rate = jm.alpha_dot_rad_s;
@@ -109,12 +115,17 @@ Result<void> add_sample(detail::FeasibilityAccumulator& acc, const MotionPath& p
 
 }  // namespace
 
-Result<FeasibilityViolation> check_feasibility(const MotionPath& path, const DeltaKinematics& kin,
-                                               const InverseDynamics& dyn, const FeasibilityOptions& opt,
-                                               SegmentFeasibility* per_segment, int capacity) {
+Result<void> check_feasibility_options(const FeasibilityOptions& opt) {
   if (!(opt.sample_period_s > 0.0) || !(opt.torque_margin > 0.0) || !(opt.torque_margin <= 1.0)) {
     return make_error(Status::kInvalidArgument, "feasibility: sample period > 0 and a torque margin in (0, 1] needed");
   }
+  return {};
+}
+
+Result<FeasibilityViolation> check_feasibility(const MotionPath& path, const DeltaKinematics& kin,
+                                               const InverseDynamics& dyn, const FeasibilityOptions& opt,
+                                               SegmentFeasibility* per_segment, int capacity) {
+  ROBOTENIS_TRY(check_feasibility_options(opt));
   detail::FeasibilityAccumulator acc(kin.params().drive, opt, per_segment, capacity);
   const double T = path.duration_s();
   const int n = static_cast<int>(std::ceil(T / opt.sample_period_s));

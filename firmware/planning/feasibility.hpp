@@ -58,6 +58,10 @@ struct JointSample {
 /// Inverse kinematics and dynamics of one Cartesian sample.
 Result<JointSample> joint_sample(const DeltaKinematics& kin, const InverseDynamics& dyn, const Vec3& p, const Vec3& v,
                                  const Vec3& a);
+/// The same from the sample's inverse kinematics, already computed
+/// (DeltaKinematics::inverse_motion with its pose terms): the dynamics alone.
+Result<JointSample> joint_sample(const InverseDynamics& dyn, const PoseTerms& terms, const JointMotion& jm,
+                                 const Vec3& v, const Vec3& a);
 
 /// Takes the samples in time order and keeps the per-segment figures and the
 /// first violation.
@@ -90,6 +94,10 @@ class FeasibilityAccumulator {
 };
 
 }  // namespace detail
+
+/// The options check_feasibility() accepts.
+/// @retval kInvalidArgument  a sample period not > 0, or a torque margin outside (0, 1]
+Result<void> check_feasibility_options(const FeasibilityOptions& opt);
 
 /// Evaluates `path` every opt.sample_period_s; fills `per_segment` (capacity
 /// `capacity`, may be null) and returns the first violation, or one with
