@@ -359,6 +359,83 @@ TEST(Kinematics, AllArmsStretchedTogetherIsFlagged) {
   CHECK_STATUS(Status::kOk, kin.check_conditioning(kin.pose_terms(q, *kin.inverse(q))).status());
 }
 
+TEST(Kinematics, TheConditioningBoundIsBelowTheEigenvaluesAndTheVerdictTheirs) {
+  // check_conditioning skips the eigenvalues when inverse_condition_bound
+  // shows the pose well conditioned. The bound must never be above the
+  // figure conditioning() gives (itself checked against an SVD above), on
+  // poses of the robot and on arbitrary forearm vectors from well conditioned
+  // to nearly singular; and the verdict must be the one of that figure.
+  // J = A^-1 D with A = I and D = diag(s, 1, 1): singular values s, 1, 1, and
+  // the bound sqrt(4 s^2 / (s^2 + 2)^3) exactly.
+  for (const double s : {1.0, 0.5, 0.2, 0.05, 0.01}) {
+    PoseTerms t{};
+    for (std::size_t i = 0; i < 3; ++i) {
+      t.d[i] = Vec3::Unit(static_cast<Eigen::Index>(i));
+      t.e[i] = Vec3::Unit(static_cast<Eigen::Index>(i));
+      t.d_dot_e[i] = i == 0 ? s : 1.0;
+    }
+    DOUBLES_EQUAL(s, kin.conditioning(t).inverse_condition, 1e-12);
+    DOUBLES_EQUAL(std::sqrt(4.0 * s * s / std::pow(s * s + 2.0, 3)), kin.inverse_condition_bound(t), 1e-12);
+  }
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::uniform_real_distribution<double> squash(0.0, 1.0);
+  int below = 0;     // inverse condition under the minimum (arm sines fine)
+  int fallback = 0;  // the bound could not show it, the eigenvalues did
+  int skipped = 0;   // the bound showed it
+  double worst_ratio = 0.0;
+  for (int trial = 0; trial < 20000; ++trial) {
+    PoseTerms t{};
+    // Forearm vectors squashed toward a plane or a line now and then: nearly singular.
+    const double flat = std::pow(squash(rng), 3);
+    for (std::size_t i = 0; i < 3; ++i) {
+      t.d[i] = Vec3(u(rng), u(rng), flat * u(rng)) * 0.4;
+      // e_i with d_i . e_i large enough for the arm sines to pass: the ratio decides.
+      t.e[i] = (t.d[i].normalized() + 0.5 * Vec3(u(rng), u(rng), u(rng))) * 0.3;
+      t.d_dot_e[i] = t.d[i].dot(t.e[i]);
+    }
+    const Conditioning c = kin.conditioning(t);
+    const double bound = kin.inverse_condition_bound(t);
+    // (Below 1e-6 the eigenvalues' own rounding is the larger: conditioning() may say 0.)
+    if (c.inverse_condition > 1e-6) CHECK(bound <= c.inverse_condition * (1.0 + 1e-9));
+    if (bound >= DeltaKinematics::kMinInverseCondition)
+      CHECK(c.inverse_condition >= DeltaKinematics::kMinInverseCondition);
+    if (c.inverse_condition > 1e-6) worst_ratio = std::max(worst_ratio, bound / c.inverse_condition);
+    // The verdict of conditioning()'s figures, as check_conditioning gave it before the bound.
+    Error expected{};
+    for (int i = 0; i < 3 && expected.code == Status::kOk; ++i) {
+      if (c.arm_sine[static_cast<std::size_t>(i)] < DeltaKinematics::kMinArmSine) {
+        expected = Error{Status::kNearSingular, static_cast<std::int16_t>(i + 1), "",
+                         c.arm_sine[static_cast<std::size_t>(i)], DeltaKinematics::kMinArmSine};
+      }
+    }
+    if (expected.code == Status::kOk && c.inverse_condition < DeltaKinematics::kMinInverseCondition) {
+      expected = Error{Status::kNearSingular, 0, "", c.inverse_condition, DeltaKinematics::kMinInverseCondition};
+      ++below;
+    } else if (expected.code == Status::kOk) {
+      (bound >= DeltaKinematics::kMinInverseCondition ? skipped : fallback) += 1;
+    }
+    const Error e = kin.check_conditioning(t);
+    CHECK_STATUS(expected.code, e.code);
+    LONGS_EQUAL(expected.arm, e.arm);
+    CHECK(expected.value == e.value);
+  }
+  std::printf(
+      "\n  conditioning bound: %d poses below the minimum, %d shown by the bound, %d by the eigenvalues; "
+      "bound / figure at most %.3f\n",
+      below, skipped, fallback, worst_ratio);
+  CHECK(below >= 100);
+  CHECK(skipped >= 1000);
+  CHECK(fallback >= 100);
+  // The robot's own poses over the box: the bound shows every one (the figure is above 0.2 there).
+  for_each_grid_point([&](const Vec3& p) {
+    const PoseTerms t = kin.pose_terms(p, *kin.inverse(p));
+    const double bound = kin.inverse_condition_bound(t);
+    CHECK(bound <= kin.conditioning(t).inverse_condition * (1.0 + 1e-9));
+    CHECK(bound >= DeltaKinematics::kMinInverseCondition);
+  });
+}
+
 TEST(Kinematics, UnreachablePointNamesItsArm) {
   // Moving away from arm k stretches arm k alone past its reach.
   for (int k = 0; k < 3; ++k) {

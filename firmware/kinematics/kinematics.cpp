@@ -229,14 +229,42 @@ Result<void> DeltaKinematics::check_joint_limits(const Vec3& alpha_rad) const {
   return Error{};
 }
 
+double DeltaKinematics::inverse_condition_bound(const PoseTerms& t) const {
+  // J = A^-1 D: column j of A^-1 is c_j / det(A), c_j the cross product of the
+  // other two rows (in cyclic order). So det(M) = prod (d_j.e_j)^2 / det(A)^2 and
+  // tr(M) = |J|_F^2 = sum (d_j.e_j)^2 |c_j|^2 / det(A)^2, and
+  // 4 det(M) / tr(M)^3 = 4 prod (d_j.e_j)^2 det(A)^4 / (sum (d_j.e_j)^2 |c_j|^2)^3.
+  double prod = 1.0;
+  double sum = 0.0;
+  for (int j = 0; j < kNumArms; ++j) {
+    const Vec3 c = t.d[idx((j + 1) % kNumArms)].cross(t.d[idx((j + 2) % kNumArms)]);
+    const double dde2 = t.d_dot_e[idx(j)] * t.d_dot_e[idx(j)];
+    prod *= dde2;
+    sum += dde2 * c.squaredNorm();
+  }
+  const double det = t.d[0].dot(t.d[1].cross(t.d[2]));
+  const double det2 = det * det;
+  constexpr double kFour = 4.0;
+  const double ratio = sum > 0.0 ? kFour * prod * det2 * det2 / (sum * sum * sum) : 0.0;
+  return ratio > 0.0 ? std::sqrt(ratio) : 0.0;
+}
+
 Result<void> DeltaKinematics::check_conditioning(const PoseTerms& t) const {
-  const Conditioning c = conditioning(t);
+  // The arm-forearm sines as conditioning() computes them, and then the
+  // eigenvalues only when the cheap bound cannot show the pose well
+  // conditioned (with a margin far above the rounding of either figure): the
+  // verdict is the one of conditioning()'s figures.
+  constexpr double kBoundMargin = 1.0 + 1e-6;
   for (int i = 0; i < kNumArms; ++i) {
-    if (c.arm_sine[idx(i)] < kMinArmSine) {
+    const double denom = t.d[idx(i)].norm() * t.e[idx(i)].norm();
+    const double arm_sine = denom > 0.0 ? std::fabs(t.d_dot_e[idx(i)]) / denom : 0.0;
+    if (arm_sine < kMinArmSine) {
       return Error{Status::kNearSingular, static_cast<std::int16_t>(i + 1),
-                   "arm and forearm nearly aligned (stretched or folded)", c.arm_sine[idx(i)], kMinArmSine};
+                   "arm and forearm nearly aligned (stretched or folded)", arm_sine, kMinArmSine};
     }
   }
+  if (inverse_condition_bound(t) >= kMinInverseCondition * kBoundMargin) return Error{};
+  const Conditioning c = conditioning(t);
   if (c.inverse_condition < kMinInverseCondition) {
     return Error{Status::kNearSingular, 0, "Jacobian inverse condition number below the minimum", c.inverse_condition,
                  kMinInverseCondition};

@@ -91,6 +91,11 @@ class DeltaKinematics {
                                      PoseTerms& terms) const;
 
   Conditioning conditioning(const PoseTerms& t) const;
+  /// A lower bound of conditioning(t).inverse_condition from a few products,
+  /// no eigenvalues: with M = J^T J, lambda_min / lambda_max >= 4 det(M) / tr(M)^3
+  /// (lambda_mid lambda_max <= (tr/2)^2 and lambda_max <= tr), where det(M) and
+  /// tr(M) follow from the forearm vectors d_i (J^-1 = D^-1 A, A's rows the d_i).
+  double inverse_condition_bound(const PoseTerms& t) const;
 
   /// @retval kOutsideWorkspace  `what` names the axis and the bound
   Result<void> check_workspace(const Vec3& p_m) const;
