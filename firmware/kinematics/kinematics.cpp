@@ -56,9 +56,11 @@ Result<Vec3> DeltaKinematics::inverse(const Vec3& p_m) const {
     const double s1 = phi + delta;
     const double s2 = phi - delta;
     // Elbow-out: the elbow farther from the z axis, i.e. the larger cos(alpha).
-    double sol = std::cos(s1) >= std::cos(s2) ? s1 : s2;
-    sol = std::atan2(std::sin(sol), std::cos(sol));  // wrap to (-pi, pi]
-    alpha[i] = sol;
+    const double c1 = std::cos(s1);
+    const double c2 = std::cos(s2);
+    const bool first = c1 >= c2;
+    const double sol = first ? s1 : s2;
+    alpha[i] = std::atan2(std::sin(sol), first ? c1 : c2);  // wrap to (-pi, pi]
   }
   return alpha;
 }
