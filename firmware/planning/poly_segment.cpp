@@ -21,6 +21,10 @@ constexpr double kEndInverse[kEndConditions][kEndConditions] = {
 bool finite(const Vec3& v) { return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z()); }
 bool finite(const BoundaryState& s) { return finite(s.p_m) && finite(s.v_m_s) && finite(s.a_m_s2) && finite(s.j_m_s3); }
 
+// std::fmax (the larger; a NaN loses), without the library call it is at -O3
+// on the host: the scan's inner loop takes eight a sample.
+double larger(double a, double b) { return b > a || a != a ? b : a; }  // NOLINT(misc-redundant-expression)
+
 // k! / (k - m)!, the factor of u^(k-m) in the m-th derivative of u^k.
 double falling(int k, int m) {
   double f = 1.0;
@@ -151,13 +155,13 @@ bool PolySegment::scan(double spacing_s, double v_stop, double a_stop, SegmentPe
     const double a = d[2].norm();
     // Every bound is at least its samples: one sample above a limit decides.
     if (v > v_stop || a > a_stop) return false;
-    pk.speed_m_s = std::fmax(pk.speed_m_s, v);
-    pk.accel_m_s2 = std::fmax(pk.accel_m_s2, a);
-    jerk_max = std::fmax(jerk_max, d[3].norm());
-    snap_max = std::fmax(snap_max, d[4].norm());
+    pk.speed_m_s = larger(pk.speed_m_s, v);
+    pk.accel_m_s2 = larger(pk.accel_m_s2, a);
+    jerk_max = larger(jerk_max, d[3].norm());
+    snap_max = larger(snap_max, d[4].norm());
     if (i > 0) {
-      chord_v = std::fmax(chord_v, std::fmax(v, v_prev));
-      chord_a = std::fmax(chord_a, std::fmax(a, a_prev));
+      chord_v = larger(chord_v, larger(v, v_prev));
+      chord_a = larger(chord_a, larger(a, a_prev));
     }
     v_prev = v;
     a_prev = a;
