@@ -159,7 +159,7 @@ Error check_piece(const MotionPath& path, int piece, const DeltaKinematics& kin,
   }
   const int steps = n_samples < 1.0 ? 1 : static_cast<int>(n_samples);
   const double h = (t1 - t0) / steps;
-  CheckedSample prev;
+  CartesianSample prev;
   CheckedSample c;
   for (int n = 0; n <= steps; ++n) {
     const double t = n == steps ? t1 : t0 + n * h;
@@ -167,11 +167,11 @@ Error check_piece(const MotionPath& path, int piece, const DeltaKinematics& kin,
     c.s = path.eval(t, piece);
     Error e = kin.check_workspace(c.s.p_m);
     if (e.code == Status::kOk) e = check_sample(c, h, kin, options);
-    if (e.code == Status::kOk && n > 0) e = check_between(prev.s, c.s, h, kin);
+    if (e.code == Status::kOk && n > 0) e = check_between(prev, c.s, h, kin);
     if (e.code != Status::kOk) return e;
     if (whole != nullptr) whole->advance_to(t, piece, c);
     if (short_piece != nullptr) short_piece->advance_to(t, piece, c);
-    prev.s = c.s;
+    prev = c.s;
   }
   return Error{};
 }
