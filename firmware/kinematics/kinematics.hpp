@@ -84,8 +84,18 @@ class DeltaKinematics {
   /// Inverse kinematics of a whole Cartesian motion sample (reachability only).
   /// @retval kUnreachable, kInvalidArgument as inverse()
   Result<JointMotion> inverse_motion(const Vec3& p_m, const Vec3& p_dot_m_s, const Vec3& p_ddot_m_s2) const;
+  /// The same, and the pose terms it computed on the way (pose_terms(p, alpha),
+  /// for the conditioning and the dynamics of the same sample); `terms` is
+  /// written only on success.
+  Result<JointMotion> inverse_motion(const Vec3& p_m, const Vec3& p_dot_m_s, const Vec3& p_ddot_m_s2,
+                                     PoseTerms& terms) const;
 
   Conditioning conditioning(const PoseTerms& t) const;
+  /// A lower bound of conditioning(t).inverse_condition from a few products,
+  /// no eigenvalues: with M = J^T J, lambda_min / lambda_max >= 4 det(M) / tr(M)^3
+  /// (lambda_mid lambda_max <= (tr/2)^2 and lambda_max <= tr), where det(M) and
+  /// tr(M) follow from the forearm vectors d_i (J^-1 = D^-1 A, A's rows the d_i).
+  double inverse_condition_bound(const PoseTerms& t) const;
 
   /// @retval kOutsideWorkspace  `what` names the axis and the bound
   Result<void> check_workspace(const Vec3& p_m) const;
