@@ -154,25 +154,32 @@ Vec3 DeltaKinematics::cartesian_velocity(const PoseTerms& t, const Vec3& alpha_d
   return a.inverse() * rhs;
 }
 
-Result<JointMotion> DeltaKinematics::inverse_motion(const Vec3& p_m, const Vec3& p_dot_m_s,
-                                                    const Vec3& p_ddot_m_s2) const {
-  PoseTerms t;
-  return inverse_motion(p_m, p_dot_m_s, p_ddot_m_s2, t);
-}
-
-Result<JointMotion> DeltaKinematics::inverse_motion(const Vec3& p_m, const Vec3& p_dot_m_s, const Vec3& p_ddot_m_s2,
-                                                    PoseTerms& t) const {
+// One body for both forms: the tick's (no pose terms wanted) builds its terms in place, with no
+// default-constructed PoseTerms to fill and copy (which cost the Cortex-M7's tick ~200 instructions a call).
+Result<JointMotion> DeltaKinematics::inverse_motion_impl(const Vec3& p_m, const Vec3& p_dot_m_s,
+                                                         const Vec3& p_ddot_m_s2, PoseTerms* out) const {
   if (!all_finite(p_dot_m_s) || !all_finite(p_ddot_m_s2)) {
     return Error{Status::kInvalidArgument, 0, "platform velocity or acceleration is not finite"};
   }
   const Result<Vec3> alpha = inverse(p_m);
   if (!alpha.ok()) return alpha.error();
-  t = pose_terms(p_m, *alpha);
+  const PoseTerms t = pose_terms(p_m, *alpha);
   JointMotion m;
   m.alpha_rad = *alpha;
   m.alpha_dot_rad_s = joint_velocity(t, p_dot_m_s);
   m.alpha_ddot_rad_s2 = joint_acceleration(t, p_dot_m_s, m.alpha_dot_rad_s, p_ddot_m_s2);
+  if (out != nullptr) *out = t;
   return m;
+}
+
+Result<JointMotion> DeltaKinematics::inverse_motion(const Vec3& p_m, const Vec3& p_dot_m_s,
+                                                    const Vec3& p_ddot_m_s2) const {
+  return inverse_motion_impl(p_m, p_dot_m_s, p_ddot_m_s2, nullptr);
+}
+
+Result<JointMotion> DeltaKinematics::inverse_motion(const Vec3& p_m, const Vec3& p_dot_m_s, const Vec3& p_ddot_m_s2,
+                                                    PoseTerms& t) const {
+  return inverse_motion_impl(p_m, p_dot_m_s, p_ddot_m_s2, &t);
 }
 
 Conditioning DeltaKinematics::conditioning(const PoseTerms& t) const {

@@ -107,6 +107,9 @@ class DeltaKinematics {
   const RobotParams& params() const { return params_; }
 
  private:
+  Result<JointMotion> inverse_motion_impl(const Vec3& p_m, const Vec3& p_dot_m_s, const Vec3& p_ddot_m_s2,
+                                          PoseTerms* out) const;
+
   RobotParams params_;
   std::array<double, kNumArms> cos_theta_{};
   std::array<double, kNumArms> sin_theta_{};
