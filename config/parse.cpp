@@ -121,11 +121,17 @@ Result<std::string> read_regular_file(const std::string& path, const char* kind,
   }
   std::ifstream f(path, std::ios::binary);
   if (!f) return file_error(Status::kIoError, kind, path, ": cannot be opened");
-  // Read at most one byte past the limit: a file that grew meanwhile is still refused.
-  std::string bytes(max_bytes + 1, '\0');
-  f.read(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  // Read at most one byte past the limit: a file that grew meanwhile is still refused. The
+  // buffer grows with what is read (the size seen is its first guess), not to the limit: a limit
+  // of a gigabyte (a log) costs nothing for a file of a few megabytes.
+  std::string bytes;
+  bytes.reserve(static_cast<std::size_t>(size) + 1);
+  constexpr std::size_t kChunk = std::size_t{64} * 1024U;
+  char chunk[kChunk];
+  while (bytes.size() <= max_bytes && f.read(chunk, static_cast<std::streamsize>(kChunk)).gcount() > 0) {
+    bytes.append(chunk, static_cast<std::size_t>(f.gcount()));
+  }
   if (f.bad()) return file_error(Status::kIoError, kind, path, ": read error");
-  bytes.resize(static_cast<std::size_t>(f.gcount()));
   if (bytes.size() > max_bytes) {
     return file_error(Status::kInvalidArgument, kind, path,
                       ": larger than the limit of " + std::to_string(max_bytes) + " bytes");
