@@ -147,8 +147,10 @@ TEST(Identify, ARobotAtRestDoesNotExciteTheInertia) {
   }
   const Result<tools::Identification> id = tools::identify(RobotParams{}, log, tools::IdentifyOptions{});
   CHECK(!id.ok());
-  STRCMP_CONTAINS("does not excite", id.error().context.data());
-  STRCMP_CONTAINS("excite", id.error().context.data());
+  // At rest the inertia has no column and the three masses' gravity columns are parallel at this
+  // symmetric pose: the message names one parameter of what is left unexcited.
+  STRCMP_CONTAINS("the motion does not excite inertia.", id.error().context.data());
+  STRCMP_CONTAINS("fly one from identify --excite", id.error().context.data());
 }
 
 TEST(Identify, TheLogsErrorsNameTheColumnAndTheLine) {

@@ -16,7 +16,7 @@ target_link_libraries(robotenis_cli PUBLIC robotenis_config robotenis_host_sim r
 # Identification of the masses and inertias from a logged run (robotenis identify).
 add_library(robotenis_identify STATIC identify/identify.cpp)
 target_include_directories(robotenis_identify PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(robotenis_identify PUBLIC robotenis_firmware PRIVATE robotenis_warnings)
+target_link_libraries(robotenis_identify PUBLIC robotenis_firmware PRIVATE robotenis_config robotenis_warnings)
 
 add_executable(robotenis
   robotenis/main.cpp

@@ -4,13 +4,13 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
-#include <fstream>
 #include <limits>
 #include <map>
 #include <sstream>
 
 #include <Eigen/Dense>
 
+#include "config/parse.hpp"
 #include "controller/tick_signals.hpp"
 #include "dynamics/inverse_dynamics.hpp"
 #include "kinematics/kinematics.hpp"
@@ -148,7 +148,7 @@ Result<IdentifyLog> parse_identify_log(const std::string& text, const std::strin
     if (has_ref) c_ref[i] = col["vel_ref" + n];
   }
   IdentifyLog log;
-  double t_first = 0.0, t_last = 0.0;
+  double t_last = 0.0;
   std::size_t rows = 0;
   while (std::getline(in, line)) {
     ++line_no;
@@ -175,8 +175,7 @@ Result<IdentifyLog> parse_identify_log(const std::string& text, const std::strin
         ROBOTENIS_ASSIGN_OR_RETURN(ref[i], cell(cells[c_ref[i]], name, line_no, "vel_ref" + n));
       }
     }
-    if (rows == 1) log.period_s = t - t_first;
-    if (rows == 0) t_first = t;
+    if (rows == 1) log.period_s = t - t_last;
     // The spacing to a thousandth of a period: the log's numbers are printed to a few digits.
     if (rows >= 1 && (!(log.period_s > 0.0) || std::fabs(t - t_last - log.period_s) > kSpacing * log.period_s)) {
       return make_error(Status::kInvalidArgument, "log '%s' line %zu: t = %.9g, the rows are not evenly spaced",
@@ -194,14 +193,8 @@ Result<IdentifyLog> parse_identify_log(const std::string& text, const std::strin
 }
 
 Result<IdentifyLog> read_identify_log(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) return make_error(Status::kIoError, "log '%s': cannot be opened", path.c_str());
-  std::ostringstream s;
-  s << f.rdbuf();
-  if (s.str().size() > kMaxLogBytes) {
-    return make_error(Status::kInvalidArgument, "log '%s': larger than 1 GiB (take a part of it)", path.c_str());
-  }
-  return parse_identify_log(s.str(), path);
+  ROBOTENIS_ASSIGN_OR_RETURN(const std::string text, config::read_regular_file(path, "log", kMaxLogBytes));
+  return parse_identify_log(text, path);
 }
 
 namespace {
@@ -405,8 +398,8 @@ Result<Identification> identify(const RobotParams& base, const IdentifyLog& log,
     (void)ev.minCoeff(&smallest);
     eig.eigenvectors().col(smallest).cwiseAbs().maxCoeff(&worst);
     return make_error(Status::kInvalidArgument,
-                      "the motion does not excite %s (condition number %.3g): fly an excitation motion "
-                      "(robotenis identify --excite)",
+                      // Short enough for an error's context (128 bytes) with the longest name.
+                      "the motion does not excite %s (condition %.3g): fly one from identify --excite",
                       kParamNames[worst], out.condition_number);
   }
   // The standard errors: sigma^2 (A^T W A)^-1 of the weighted fit, back in the parameters' units.
