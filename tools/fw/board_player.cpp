@@ -20,7 +20,4 @@ Result<std::unique_ptr<BoardPlayer>> BoardPlayer::open(const game::GameScene& sc
   return b;
 }
 
-// The link first: its thread writes into the player's inbox until it is joined.
-BoardPlayer::~BoardPlayer() { link_.reset(); }
-
 }  // namespace robotenis::tools

@@ -33,7 +33,7 @@ class BoardPlayer {
                                                    const std::string& address, int port);
   BoardPlayer(const BoardPlayer&) = delete;
   BoardPlayer& operator=(const BoardPlayer&) = delete;
-  ~BoardPlayer();
+  ~BoardPlayer() = default;  // the link first (declared last): its thread writes into the player's inbox
 
   const game::Player& player() const { return *player_; }
   TargetLink& link() { return *link_; }

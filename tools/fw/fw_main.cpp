@@ -113,14 +113,13 @@ struct FwSetup {
 
 /// --targets-udp ADDR:PORT and --ready X,Y,Z.
 Result<void> check_target_options(const FwOptions& o, FwSetup& s) {
+  if (!o.play && !o.scene.empty()) return make_error(Status::kInvalidArgument, "--scene is for --play");
   if (o.targets_udp.empty()) {
     if (o.play)
       return make_error(Status::kInvalidArgument, "--play needs --targets-udp ADDR:PORT (the detections' port)");
-    if (!o.scene.empty()) return make_error(Status::kInvalidArgument, "--scene is for --play");
     return {};
   }
   s.targets = true;
-  if (!o.play && !o.scene.empty()) return make_error(Status::kInvalidArgument, "--scene is for --play");
   if (o.play) {
     s.play = true;
     ROBOTENIS_ASSIGN_OR_RETURN(const tools::SceneSetup scene, tools::load_scene(o.scene));

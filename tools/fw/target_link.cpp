@@ -164,10 +164,17 @@ void TargetLink::count_error(comm::DecodeError e) {
   }
 }
 
-void TargetLink::count_sequence(comm::SequenceVerdict v) {
+comm::SequenceVerdict TargetLink::check_sequence(comm::SequenceGate& gate, std::uint64_t last_ms,
+                                                 const comm::PacketId& id, std::uint64_t now_ms) {
+  if (gate.has_last() && now_ms - last_ms > static_cast<std::uint64_t>(options_.idle_reset_ms)) {
+    gate.reset();
+    ++n_.sequence_resets;
+  }
+  const comm::SequenceVerdict v = gate.check(id.seq, id.timestamp_us);
   if (v == comm::SequenceVerdict::kStale) ++n_.stale;
   if (v == comm::SequenceVerdict::kDuplicate) ++n_.duplicate;
   if (v == comm::SequenceVerdict::kReordered) ++n_.reordered;
+  return v;
 }
 
 void TargetLink::serve_detection(const std::uint8_t* data, std::size_t size, const Peer& peer, std::uint64_t now_ms) {
@@ -189,13 +196,8 @@ void TargetLink::serve_detection(const std::uint8_t* data, std::size_t size, con
     answer(peer, id, static_cast<std::uint8_t>(TargetRejection::kNotReady), kKind);
     return;
   }
-  if (detection_gate_.has_last() && now_ms - last_detection_ms_ > static_cast<std::uint64_t>(options_.idle_reset_ms)) {
-    detection_gate_.reset();
-    ++n_.sequence_resets;
-  }
-  const comm::SequenceVerdict v = detection_gate_.check(p.seq, p.timestamp_us);
+  const comm::SequenceVerdict v = check_sequence(detection_gate_, last_detection_ms_, id, now_ms);
   if (v != comm::SequenceVerdict::kNewer) {
-    count_sequence(v);
     answer(peer, id, static_cast<std::uint8_t>(comm::to_rejection(v)), kKind);
     return;
   }
@@ -230,13 +232,8 @@ void TargetLink::serve(const std::uint8_t* data, std::size_t size, const Peer& p
     answer(peer, id, static_cast<std::uint8_t>(TargetRejection::kNotReady));
     return;
   }
-  if (gate_.has_last() && now_ms - last_forward_ms_ > static_cast<std::uint64_t>(options_.idle_reset_ms)) {
-    gate_.reset();
-    ++n_.sequence_resets;
-  }
-  const comm::SequenceVerdict v = gate_.check(p.seq, p.timestamp_us);
+  const comm::SequenceVerdict v = check_sequence(gate_, last_forward_ms_, id, now_ms);
   if (v != comm::SequenceVerdict::kNewer) {
-    count_sequence(v);
     answer(peer, id, static_cast<std::uint8_t>(comm::to_rejection(v)));
     return;
   }

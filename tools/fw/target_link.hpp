@@ -122,8 +122,10 @@ class TargetLink {
   void serve(const std::uint8_t* data, std::size_t size, const Peer& peer, std::uint64_t now_ms);
   void serve_detection(const std::uint8_t* data, std::size_t size, const Peer& peer, std::uint64_t now_ms);
   void count_error(comm::DecodeError e);
-  /// Counts a sequence verdict other than kNewer.
-  void count_sequence(comm::SequenceVerdict v);
+  /// The sequence rule for one kind of message (its gate, the time it last passed one on): the
+  /// reference forgotten after the idle time, the verdict counted when it is not kNewer.
+  comm::SequenceVerdict check_sequence(comm::SequenceGate& gate, std::uint64_t last_ms, const comm::PacketId& id,
+                                       std::uint64_t now_ms);
   /// The receiver's own answer: rejected for `reason`, or (reason 0) a detection accepted.
   void answer(const Peer& peer, const comm::PacketId& id, std::uint8_t reason,
               comm::MessageKind kind = comm::MessageKind::kTarget);
