@@ -28,6 +28,7 @@
 #include "host_sim/world/ball_world.hpp"
 #include "host_sim/world/cameras.hpp"
 #include "host_sim/world/serve.hpp"
+#include "support/tick_clock.hpp"
 #include "system/controller_stack.hpp"
 #include "tools/fw/board_player.hpp"
 
@@ -41,14 +42,7 @@ const Vec3 kReady(0.0, 0.0, 0.75);
 constexpr double kRestSpeed_mps = 1e-3;
 constexpr double kRestDistance_m = 1e-3;
 
-class TickClock final : public Clock {
- public:
-  void set(std::uint64_t ns) { ns_ = ns; }
-
- private:
-  std::uint64_t DoNowNs() const override { return ns_; }
-  std::uint64_t ns_ = 0;
-};
+using test::TickClock;
 
 /// The vision computer's socket: sends detections, counts the answers.
 class Vision {

@@ -18,6 +18,7 @@
 #include "controller/controller.hpp"
 #include "host_sim/drive_side.hpp"
 #include "host_sim/simulation.hpp"
+#include "support/tick_clock.hpp"
 #include "system/controller_stack.hpp"
 
 #include <Eigen/Eigenvalues>
@@ -157,14 +158,7 @@ const Motion& tabletennis() {
   return motion;
 }
 
-class TickClock final : public Clock {
- public:
-  void set(std::uint64_t ns) { ns_ = ns; }
-
- private:
-  std::uint64_t DoNowNs() const override { return ns_; }
-  std::uint64_t ns_ = 0;
-};
+using test::TickClock;
 
 struct StopCase {
   const char* name;

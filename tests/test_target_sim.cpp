@@ -14,6 +14,7 @@
 #include "controller/controller.hpp"
 #include "host_sim/drive_side.hpp"
 #include "host_sim/simulation.hpp"
+#include "support/tick_clock.hpp"
 #include "system/controller_stack.hpp"
 
 #include <CppUTest/TestHarness.h>
@@ -24,14 +25,7 @@ namespace {
 
 const Vec3 kReady(0.0, 0.0, 0.75);
 
-class TickClock final : public Clock {
- public:
-  void set(std::uint64_t ns) { ns_ = ns; }
-
- private:
-  std::uint64_t DoNowNs() const override { return ns_; }
-  std::uint64_t ns_ = 0;
-};
+using test::TickClock;
 
 /// The controller in the target mode on the simulated robot, ticked by hand.
 struct Rig {
