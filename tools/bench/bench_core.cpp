@@ -246,9 +246,11 @@ Result<void> mujoco_figures(const RobotParams& params, long iterations, double o
   robot->set_state(b.cart[0].p_m, b.cart[0].v_m_s, b.cart[0].a_m_s2, b.joints[0]);
   figures.push_back(time_it("mj_inverse", iterations, overhead, [&](long) { mj_inverse(m, d); }));
   // From rest at a pose of the motion, again every 100 steps (the arms are free: they fall).
+  const std::vector<double> pose(d->qpos, d->qpos + m->nq);
   constexpr long kRestart = 100;
   figures.push_back(time_it("mj_step", iterations, overhead, [&](long i) {
     if (i % kRestart == 0) {
+      mju_copy(d->qpos, pose.data(), m->nq);
       mju_zero(d->qvel, m->nv);
       mju_zero(d->qacc, m->nv);
     }
