@@ -12,6 +12,7 @@ add_library(robotenis_firmware STATIC
   trajectory/path_stop.cpp
   control/control_law.cpp
   control/loop_stability.cpp
+  control/drive_model.cpp
   supervision/supervisor.cpp
   supervision/excursion_monitor.cpp
   supervision/feedback_plausibility.cpp

@@ -96,7 +96,14 @@ Plant::Plant() {
 
 Result<void> Plant::configure(const RobotParams& params, const PlantOptions& options) {
   ROBOTENIS_TRY(validate(params));
-  const PlantOptions& o = options;
+  // What the options leave to the robot file: the drive's K_I, the gear's stiffness (and then the rotor's share).
+  PlantOptions o = options;
+  if (o.drive.integral_gain_Nm_per_rad < 0.0)
+    o.drive.integral_gain_Nm_per_rad = params.drive.velocity_integral_gain_Nm_per_rad;
+  if (o.gear.stiffness_Nm_per_rad < 0.0) o.gear.stiffness_Nm_per_rad = params.drive.gear_stiffness_Nm_per_rad;
+  if (o.gear.stiffness_Nm_per_rad > 0.0 && o.gear.motor_inertia_kgm2 == 0.0) {
+    o.gear.motor_inertia_kgm2 = params.inertia.arm_motor_inertia_kgm2 / 3.0;
+  }
   if (!std::isfinite(o.mass_scale) || o.mass_scale <= 0.0) return bad("plant.mass_scale must be > 0", o.mass_scale);
   if (!std::isfinite(o.friction_viscous_Nms_per_rad) || o.friction_viscous_Nms_per_rad < 0.0) {
     return bad("plant.friction_viscous_Nms_per_rad must be >= 0", o.friction_viscous_Nms_per_rad);
@@ -125,14 +132,49 @@ Result<void> Plant::configure(const RobotParams& params, const PlantOptions& opt
   }
   if (!std::isfinite(o.baumgarte_zeta) || o.baumgarte_zeta < 0.0)
     return bad("plant.baumgarte_zeta must be >= 0", o.baumgarte_zeta);
+  if (!(o.feedback_jitter_s >= 0.0 && o.feedback_jitter_s <= 100e-6)) {
+    return bad("plant.feedback_jitter_s must be in [0, 100 us]", o.feedback_jitter_s);
+  }
+  if (!std::isfinite(o.payload_kg) || o.payload_kg < 0.0) return bad("plant.payload_kg must be >= 0", o.payload_kg);
+  const DriveLoopOptions& dl = o.drive;
+  if (!std::isfinite(dl.proportional_gain_Nms_per_rad) || dl.proportional_gain_Nms_per_rad < 0.0) {
+    return bad("plant.drive.proportional_gain must be >= 0", dl.proportional_gain_Nms_per_rad);
+  }
+  if (!std::isfinite(dl.integral_gain_Nm_per_rad) || dl.integral_gain_Nm_per_rad < 0.0) {
+    return bad("plant.drive.integral_gain must be >= 0", dl.integral_gain_Nm_per_rad);
+  }
+  if (!(dl.current_lag_s >= 0.0 && dl.current_lag_s <= 0.1)) {
+    return bad("plant.drive.current_lag_s must be in [0, 0.1]", dl.current_lag_s);
+  }
+  const GearOptions& gr = o.gear;
+  if (!std::isfinite(gr.stiffness_Nm_per_rad) || gr.stiffness_Nm_per_rad < 0.0) {
+    return bad("plant.gear.stiffness must be >= 0", gr.stiffness_Nm_per_rad);
+  }
+  if (!std::isfinite(gr.damping_Nms_per_rad) || gr.damping_Nms_per_rad < 0.0) {
+    return bad("plant.gear.damping must be >= 0", gr.damping_Nms_per_rad);
+  }
+  if (!(gr.backlash_rad >= 0.0 && gr.backlash_rad <= 0.1))
+    return bad("plant.gear.backlash must be in [0, 0.1] rad", gr.backlash_rad);
+  if (gr.stiffness_Nm_per_rad > 0.0) {
+    if (!(gr.motor_inertia_kgm2 > 0.0 && gr.motor_inertia_kgm2 < params.inertia.arm_motor_inertia_kgm2)) {
+      return bad("plant.gear.motor_inertia must be in (0, I_t)", gr.motor_inertia_kgm2);
+    }
+  } else if (gr.backlash_rad > 0.0 || gr.damping_Nms_per_rad > 0.0) {
+    return bad("plant.gear backlash and damping need a stiffness", gr.backlash_rad);
+  }
 
   params_ = params;
-  opt_ = options;
+  opt_ = o;
   const Inertia& in = params.inertia;
   m_a_ = in.arm_mass_kg * o.mass_scale;
   I_t_ = in.arm_motor_inertia_kgm2 * o.mass_scale;
   m_b_ = in.forearm_mass_kg * o.mass_scale;
-  m_c_ = in.platform_mass_kg * o.mass_scale;
+  m_c_ = in.platform_mass_kg * o.mass_scale + o.payload_kg;
+  J_motor_ = gr.stiffness_Nm_per_rad > 0.0 ? gr.motor_inertia_kgm2 * o.mass_scale : 0.0;
+  I_arm_ = I_t_ - J_motor_;
+  ki_ = dl.integral_gain_Nm_per_rad;
+  kp_ = dl.proportional_gain_Nms_per_rad > 0.0 ? dl.proportional_gain_Nms_per_rad
+                                               : params.drive.velocity_gain_Nms_per_rad;
   g_ = in.gravity_mps2;
   for (int i = 0; i < kNumArms; ++i) {
     cos_theta_[idx(i)] = std::cos(params.geometry.arm_azimuth_rad[idx(i)]);
@@ -212,6 +254,8 @@ Result<void> Plant::reset(const Vec3& p0_m, const Vec3& v0_mps) {
   y_.setZero();
   y_.head<6>() = q;
   y_.segment<6>(6) = qd;
+  y_.segment<3>(kMotorPos) = q.tail<3>();
+  y_.segment<3>(kMotorVel) = qd.tail<3>();
   tick_count_ = 0;
   stats_ = PlantStats{};
   project();
@@ -321,7 +365,7 @@ void Plant::mass_matrix(const Kin& k, Mat66& m) const {
     const Vec3& e = k[idx(i)].e;
     m.block<3, 1>(0, 3 + i) = pt_.pa * e;
     m.block<1, 3>(3 + i, 0) = pt_.pa * e.transpose();
-    m(3 + i, 3 + i) = I_t_ + pt_.aa * e.squaredNorm();
+    m(3 + i, 3 + i) = I_arm_ + pt_.aa * e.squaredNorm();
   }
 }
 
@@ -331,6 +375,62 @@ void Plant::constraint_jacobian(const Kin& k, Mat36& g) {
     g.block<1, 3>(i, 0) = k[idx(i)].d.transpose();
     g(i, 3 + i) = -k[idx(i)].d.dot(k[idx(i)].e);
   }
+}
+
+double Plant::axis_torque(int i, const State& y, double ad, State& dy, Eval& ev, double& p_drive,
+                          double& p_gear) const {
+  const DriveParams& dp = params_.drive;
+  const DriveLoopOptions& dl = opt_.drive;
+  const GearOptions& gr = opt_.gear;
+  const bool elastic = J_motor_ > 0.0;
+  const double half_play = 0.5 * gr.backlash_rad;
+  // Velocity servo, seed eq. (10) (or a PI loop), saturated; disabled = free
+  // (with brakes: once they hold). The loop is closed on the motor's rate.
+  const double motor_rate = elastic ? y(kMotorVel + i) : ad;
+  double tau = 0.0;
+  bool sat = false;
+  if (input_.enabled[idx(i)] || holding_for_brake(i)) {
+    const double ref = input_.enabled[idx(i)] ? vel_ref_clamped_[idx(i)] : 0.0;
+    const double err = ref - motor_rate;
+    double demand = kp_ * err + ki_ * y(kIntegral + i);
+    const double limit = dp.torque_limit_Nm * torque_scale_[idx(i)];
+    const bool up = demand > limit;
+    const bool down = demand < -limit;
+    if (up || down) {
+      demand = up ? limit : -limit;
+      sat = true;
+    }
+    // Conditional integration: held while the demand is saturated and the error would push it further.
+    if (ki_ > 0.0 && !((up && err > 0.0) || (down && err < 0.0))) dy(kIntegral + i) = err;
+    if (dl.current_lag_s > 0.0) {
+      tau = y(kTorque + i);
+      dy(kTorque + i) = (demand - tau) / dl.current_lag_s;
+    } else {
+      tau = demand;
+    }
+  }
+  ev.tau_drive[idx(i)] = tau;
+  ev.saturated[idx(i)] = sat;
+  p_drive += tau * motor_rate;
+  double tau_arm = tau;
+  if (elastic) {
+    // Gear: a spring-damper with a smooth dead band between motor and arm.
+    const double x = y(kMotorPos + i) - y(3 + i);
+    const double xd = motor_rate - ad;
+    double spring = gr.stiffness_Nm_per_rad * x;
+    double engaged = 1.0;
+    if (half_play > 0.0) {
+      const double th = std::tanh(x / half_play);
+      spring = gr.stiffness_Nm_per_rad * (x - half_play * th);
+      engaged = th * th;
+    }
+    const double damper = gr.damping_Nms_per_rad * engaged * xd;
+    tau_arm = spring + damper;
+    p_gear += damper * xd;
+    dy(kMotorPos + i) = motor_rate;
+    dy(kMotorVel + i) = (tau - tau_arm) / J_motor_;
+  }
+  return tau_arm;
 }
 
 Plant::State Plant::derivative(const State& y, const Trig& trig, Eval& ev) const {
@@ -347,8 +447,8 @@ Plant::State Plant::derivative(const State& y, const Trig& trig, Eval& ev) const
   // Generalised forces Q minus the velocity-product terms h = Σ m_k J_kᵀ J̇_k q̇.
   Vec6 rhs = Vec6::Zero();
   rhs(2) += m_c_ * g_;  // platform weight along +z
-  const DriveParams& dp = params_.drive;
-  double p_drive = 0.0, p_ext = 0.0, p_fric = 0.0;
+  State dy = State::Zero();
+  double p_drive = 0.0, p_ext = 0.0, p_fric = 0.0, p_gear = 0.0;
   Eigen::Matrix<double, 3, 1> gamma;
   const double w = opt_.baumgarte_omega_rad_s;
   const double zeta = opt_.baumgarte_zeta;
@@ -364,30 +464,13 @@ Plant::State Plant::derivative(const State& y, const Trig& trig, Eval& ev) const
     rhs(3 + i) += a.e.dot(pt_.a * g_ * Vec3::UnitZ() - pt_.aa * cent);
     // Arm weight, centre of mass at L_a/2: Q = ½ m_a g L_a cos α.
     rhs(3 + i) += 0.5 * m_a_ * g_ * a.e.z();
-    // Velocity servo, seed eq. (10), saturated; disabled = free (with brakes: once they hold).
-    double tau = 0.0;
-    bool sat = false;
-    if (input_.enabled[idx(i)] || holding_for_brake(i)) {
-      const double ref = input_.enabled[idx(i)] ? vel_ref_clamped_[idx(i)] : 0.0;
-      tau = dp.velocity_gain_Nms_per_rad * (ref - ad);
-      const double limit = dp.torque_limit_Nm * torque_scale_[idx(i)];
-      if (tau > limit) {
-        tau = limit;
-        sat = true;
-      } else if (tau < -limit) {
-        tau = -limit;
-        sat = true;
-      }
-    }
-    ev.tau_drive[idx(i)] = tau;
-    ev.saturated[idx(i)] = sat;
+    const double tau_arm = axis_torque(i, y, ad, dy, ev, p_drive, p_gear);
     double tau_f = opt_.friction_viscous_Nms_per_rad * ad;
     if (opt_.friction_coulomb_Nm > 0.0)
       tau_f += opt_.friction_coulomb_Nm * std::tanh(ad / opt_.coulomb_smoothing_rad_s);
     if (brake_engaged(i)) tau_f += opt_.brake_torque_Nm * std::tanh(ad / opt_.brake_smoothing_rad_s);
     const double tau_x = external_torque_[idx(i)];
-    rhs(3 + i) += tau + tau_x - tau_f;
-    p_drive += tau * ad;
+    rhs(3 + i) += tau_arm + tau_x - tau_f;
     p_ext += tau_x * ad;
     p_fric += tau_f * ad;
 
@@ -402,12 +485,12 @@ Plant::State Plant::derivative(const State& y, const Trig& trig, Eval& ev) const
   Vec3 mu;
   ev.solved = solve_augmented(m, g, rhs, gamma, ev.qdd, mu);
 
-  State dy;
   dy.head<6>() = qd;
   dy.segment<6>(6) = ev.qdd;
   dy(kWDrive) = p_drive;
   dy(kWExt) = p_ext;
   dy(kWFric) = p_fric;
+  dy(kWGear) = p_gear;
   return dy;
 }
 
@@ -474,6 +557,13 @@ void Plant::tick() {
   const int n = opt_.substeps;
   const double h = params_.control_period_s / static_cast<double>(n);
   std::array<bool, kNumArms> sat_tick{};
+  for (int i = 0; i < kNumArms; ++i) {
+    // A drive that is off keeps no integral and no current.
+    if (!input_.enabled[idx(i)] && !holding_for_brake(i)) {
+      y_(kIntegral + i) = 0.0;
+      y_(kTorque + i) = 0.0;
+    }
+  }
   for (int s = 0; s < n; ++s) {
     std::array<bool, kNumArms> sat{};
     if (!rk4_step(h, sat)) ++stats_.singular_steps;
@@ -520,6 +610,8 @@ void Plant::publish_truth(const Eval& ev) {
     truth_.alpha_dot_rad_s[idx(i)] = y_(9 + i);
     truth_.alpha_ddot_rad_s2[idx(i)] = ev.qdd(3 + i);
     truth_.drive_torque_Nm[idx(i)] = ev.tau_drive[idx(i)];
+    truth_.motor_rad[idx(i)] = elastic_gear() ? y_(kMotorPos + i) : y_(3 + i);
+    truth_.motor_rad_s[idx(i)] = elastic_gear() ? y_(kMotorVel + i) : y_(9 + i);
   }
 }
 
@@ -534,7 +626,14 @@ std::uint64_t Plant::next_random() {
 void Plant::sample_encoders() {
   const double step = encoder_step_rad();
   for (int i = 0; i < kNumArms; ++i) {
-    double c = y_(3 + i) * counts_per_joint_rad_;
+    // The encoder is on the motor: the arm's angle through a rigid gear.
+    const bool motor = elastic_gear();
+    double angle = motor ? y_(kMotorPos + i) : y_(3 + i);
+    if (opt_.feedback_jitter_s > 0.0) {
+      const double u = static_cast<double>(next_random() >> 11) * 0x1.0p-53;
+      angle += (2.0 * u - 1.0) * opt_.feedback_jitter_s * (motor ? y_(kMotorVel + i) : y_(9 + i));
+    }
+    double c = angle * counts_per_joint_rad_;
     if (opt_.encoder_noise_counts > 0.0) {
       // 53 random bits → u ∈ [0, 1), offset ∈ [−N, N).
       const double u = static_cast<double>(next_random() >> 11) * 0x1.0p-53;
@@ -560,10 +659,54 @@ double Plant::energy_J() const {
     const double sa = std::sin(a);
     const double ca = std::cos(a);
     const Vec3 vb = Vec3(-la * sa * cos_theta_[idx(i)], -la * sa * sin_theta_[idx(i)], la * ca) * ad;
-    t += 0.5 * I_t_ * ad * ad + (m_b_ / 6.0) * (vb.squaredNorm() + vb.dot(v) + v.squaredNorm());
+    t += 0.5 * I_arm_ * ad * ad + (m_b_ / 6.0) * (vb.squaredNorm() + vb.dot(v) + v.squaredNorm());
+    if (elastic_gear()) t += 0.5 * J_motor_ * y_(kMotorVel + i) * y_(kMotorVel + i);
     u += -0.5 * m_a_ * g_ * la * sa - 0.5 * m_b_ * g_ * (p.z() + la * sa);
   }
-  return t + u;
+  return t + u + gear_spring_energy_J();
+}
+
+double Plant::gear_spring_energy_J() const {
+  if (!elastic_gear()) return 0.0;
+  const double k = opt_.gear.stiffness_Nm_per_rad;
+  const double b = 0.5 * opt_.gear.backlash_rad;
+  double e = 0.0;
+  for (int i = 0; i < kNumArms; ++i) {
+    const double x = y_(kMotorPos + i) - y_(3 + i);
+    // ∫ (x − b tanh(x/b)) dx = x²/2 − b² ln cosh(x/b); ln cosh written to stay finite for large x/b.
+    double v = 0.5 * x * x;
+    if (b > 0.0) {
+      const double a = std::fabs(x / b);
+      v -= b * b * (a + std::log1p(std::exp(-2.0 * a)) - std::log(2.0));
+    }
+    e += k * v;
+  }
+  return e;
+}
+
+PlantOptions realistic_plant_options(const RobotParams& params) {
+  PlantOptions o;
+  const double kv = params.drive.velocity_gain_Nms_per_rad;
+  o.drive.proportional_gain_Nms_per_rad = kv;
+  const double ki = params.drive.velocity_integral_gain_Nm_per_rad;
+  o.drive.integral_gain_Nm_per_rad = ki > 0.0 ? ki : 20.0 * kv;  // else the PI's corner at 20 rad/s
+  o.drive.current_lag_s = 250e-6;
+  // The robot file's, else about 29 N m/arcmin: a precision planetary gear of the 150 N m class.
+  const double k = params.drive.gear_stiffness_Nm_per_rad;
+  o.gear.stiffness_Nm_per_rad = k > 0.0 ? k : 1.0e5;
+  o.gear.backlash_rad = 2.0 / 60.0 * kPi / 180.0;  // 2 arcmin
+  // The rotor and gearbox: a third of the reference robot's I_t (and never more than half another robot's).
+  o.gear.motor_inertia_kgm2 = std::min(0.02, 0.5 * params.inertia.arm_motor_inertia_kgm2);
+  // About 5 % of critical damping for the rotor against the arm.
+  const double j_m = o.gear.motor_inertia_kgm2;
+  const double j_a = params.inertia.arm_motor_inertia_kgm2 - j_m;
+  o.gear.damping_Nms_per_rad = 2.0 * 0.05 * std::sqrt(o.gear.stiffness_Nm_per_rad * j_m * j_a / (j_m + j_a));
+  o.friction_coulomb_Nm = 1.0;
+  o.friction_viscous_Nms_per_rad = 0.2;
+  o.payload_kg = 0.1;
+  o.encoder_noise_counts = 1.0;
+  o.feedback_jitter_s = 20e-6;
+  return o;
 }
 
 double Plant::constraint_residual_m() const {

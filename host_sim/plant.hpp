@@ -20,9 +20,15 @@
 // 7 µs of CPU on a 2.1 GHz x86-64 core, and is bit-for-bit deterministic for
 // a given configuration, seed and input sequence.
 //
+// By default the drive is seed eq. (10) acting in continuous time inside the
+// tick and the gear is rigid. PlantOptions::drive and ::gear add what a real
+// axis has (the `realistic` preset, realistic_plant_options()): a PI velocity
+// loop behind a first-order current loop, an elastic gear with backlash
+// between the motor (which carries the encoder) and the arm, a payload the
+// controller does not know and a jittered feedback sample.
+//
 // Not modelled: mechanical end stops (a free arm can swing beyond the joint
-// limits), drive faults, compliance, the drives' own current loops (the
-// velocity servo acts in continuous time inside the tick).
+// limits), drive faults.
 #pragma once
 
 #include <Eigen/Core>
@@ -47,6 +53,38 @@ using Mat36 = Eigen::Matrix<double, 3, 6>;
 ///         rank-deficient (a parallel singularity); outputs then unusable.
 bool solve_augmented(const Mat66& m, const Mat36& g, const Vec6& r, const Vec3& gamma, Vec6& qdd, Vec3& mu);
 
+/// The drive's velocity loop. The defaults are seed eq. (10): τ = K_V (α̇_ref − ω)
+/// at once. With `integral_gain` > 0 the loop is a PI (τ* = K_P e + K_I ∫e, the
+/// integral held while τ* is saturated in the error's direction, zeroed while the
+/// drive is disabled); with `current_lag_s` > 0 the torque follows the saturated
+/// demand τ* through a first-order lag, τ̇ = (τ* − τ) / T_c (the current loop).
+/// ω is the motor's rate (the arm's with a rigid gear).
+struct DriveLoopOptions {
+  /// K_P [N·m·s/rad], joint side; 0 = the robot file's K_V.
+  double proportional_gain_Nms_per_rad = 0.0;
+  /// K_I [N·m/rad], joint side; 0 = a P loop (eq. 10); < 0 = the robot file's
+  /// (DriveParams::velocity_integral_gain_Nm_per_rad, 0 for the reference robot).
+  double integral_gain_Nm_per_rad = -1.0;
+  /// T_c [s], >= 0; 0 = the torque follows the demand at once.
+  double current_lag_s = 0.0;
+};
+
+/// The gear between motor and arm. Rigid by default. With `stiffness` > 0 the
+/// motor is a body of its own (inertia `motor_inertia`, taken out of the arm's
+/// I_t, which the robot file gives for arm and rotor together) joined to the arm
+/// by a torsional spring-damper with a dead band of `backlash` (total play):
+/// τ_g = k·(x − b·tanh(x/b)) + c·tanh²(x/b)·ẋ, x = θ_motor − α, b = backlash/2
+/// (a smooth dead band: its stiffness rises from 0 inside the play to k outside,
+/// and the damper acts with it; b = 0 is a plain spring-damper). The encoder
+/// then reads the motor, as a motor encoder does. All on the joint side.
+struct GearOptions {
+  double stiffness_Nm_per_rad =
+      -1.0;                          ///< k; 0 = rigid; < 0 = the robot file's (DriveParams::gear_stiffness_Nm_per_rad)
+  double damping_Nms_per_rad = 0.0;  ///< c, >= 0
+  double backlash_rad = 0.0;         ///< total play, >= 0
+  double motor_inertia_kgm2 = 0.0;   ///< rotor + gearbox, in (0, I_t) when elastic; 0 = I_t / 3
+};
+
 struct PlantOptions {
   /// Every mass and inertia of the plant (m_a, I_t, m_b, m_c) is multiplied by
   /// this factor; the controller keeps its nominal model. Must be > 0.
@@ -64,6 +102,15 @@ struct PlantOptions {
   /// Encoder noise: each sample gets a uniform offset in [−N, +N] motor
   /// counts before quantisation. [counts], >= 0. 0 = ideal encoder.
   double encoder_noise_counts = 0.0;
+  /// The feedback sample's time jitter: each encoder sample is taken at the
+  /// tick's end plus an offset uniform in [−J, +J] (extrapolated with the
+  /// encoder shaft's rate). [s], in [0, 100 µs]. 0 = sampled on the tick.
+  double feedback_jitter_s = 0.0;
+  /// A payload on the platform that the controller's model does not know:
+  /// added to m_c after `mass_scale`. [kg], >= 0.
+  double payload_kg = 0.0;
+  DriveLoopOptions drive{};
+  GearOptions gear{};
   /// RK4 steps per control period (1 ms by default). >= 1; 10 gives 10 kHz.
   int substeps = 10;
   /// Seed of the plant's own PRNG (splitmix64), for the encoder noise.
@@ -94,6 +141,15 @@ struct PlantOptions {
   double brake_smoothing_rad_s = 0.1;
 };
 
+/// The `realistic` preset (SPEC section 5's drives as they behave; the figures are
+/// assumed for the reference robot's class of axis, docs/realistic-plant.md):
+/// a PI velocity loop (K_P = K_V, K_I the robot file's or else an integral corner
+/// at 20 rad/s) behind a 250 µs current
+/// loop; a gear of 100 kN·m/rad with 2 arcmin of play and the rotor's 0.02 kg·m²
+/// (joint side) on the motor side; Coulomb 1 N·m and viscous 0.2 N·m·s/rad; a
+/// +100 g payload; ±1 count of encoder noise and ±20 µs of sample jitter.
+PlantOptions realistic_plant_options(const RobotParams& params);
+
 /// An arm braked and slower than this is held by its brake (static friction). [rad/s]
 inline constexpr double kBrakeHeldRate_rad_s = 0.02;
 
@@ -117,6 +173,9 @@ struct PlantTruth {
   std::array<double, kNumArms> alpha_dot_rad_s{};
   std::array<double, kNumArms> alpha_ddot_rad_s2{};  // from the last evaluation
   std::array<double, kNumArms> drive_torque_Nm{};    // servo torque of the last evaluation
+  /// The motor's angle and rate (joint side); the arm's with a rigid gear.
+  std::array<double, kNumArms> motor_rad{};
+  std::array<double, kNumArms> motor_rad_s{};
 };
 
 struct PlantStats {
@@ -209,13 +268,27 @@ class Plant {
   double drive_work_J() const { return y_[kWDrive]; }
   double external_work_J() const { return y_[kWExt]; }
   double friction_work_J() const { return y_[kWFric]; }
+  /// Energy the gear's damper has dissipated since reset (>= 0). [J]
+  double gear_damping_work_J() const { return y_[kWGear]; }
+  /// The gear spring's stored energy, k·(x²/2 − b²·ln cosh(x/b)) per arm. [J]
+  double gear_spring_energy_J() const;
+  /// Whether the motor is a body of its own (an elastic gear).
+  bool elastic_gear() const { return opt_.gear.stiffness_Nm_per_rad > 0.0; }
 
  private:
-  // State vector: q (6), q̇ (6), work by drives, by external torques, by friction.
-  static constexpr int kN = 15;
+  // State vector: q (6), q̇ (6), work by drives, by external torques, by
+  // friction; then per arm the motor's angle and rate (used with an elastic
+  // gear), the PI loop's integral and the current loop's torque (used with a
+  // lag); the gear damper's work.
   static constexpr int kWDrive = 12;
   static constexpr int kWExt = 13;
   static constexpr int kWFric = 14;
+  static constexpr int kMotorPos = 15;
+  static constexpr int kMotorVel = 18;
+  static constexpr int kIntegral = 21;
+  static constexpr int kTorque = 24;
+  static constexpr int kWGear = 27;
+  static constexpr int kN = 28;
   using State = Eigen::Matrix<double, kN, 1>;
 
   // Per-arm kinematic quantities at a configuration q.
@@ -245,6 +318,10 @@ class Plant {
   // Constraint Jacobian of φ_i = ½(|d_i|² − L_b²): row i = [d_iᵀ, −d_i·e_i at α_i].
   static void constraint_jacobian(const Kin& k, Mat36& g);
   State derivative(const State& y, const Trig& trig, Eval& ev) const;
+  // Arm i's drive (its loop, current lag and saturation) and gear: the torque on the arm. Fills
+  // the drive's and the gear's state derivatives in `dy`, the drive torque in `ev`, and adds the
+  // drive's power and the gear damper's to `p_drive`, `p_gear`.
+  double axis_torque(int i, const State& y, double ad, State& dy, Eval& ev, double& p_drive, double& p_gear) const;
   // Returns false when an evaluation met a singular augmented system.
   bool rk4_step(double h, std::array<bool, kNumArms>& saturated);
   bool brake_engaged(int i) const;
@@ -270,6 +347,10 @@ class Plant {
   State y_ = State::Zero();
   std::uint64_t tick_count_ = 0;
   DriveInput input_{};
+  double ki_ = 0.0;                                 // the velocity loop's K_I
+  double kp_ = 0.0;                                 // the velocity loop's K_P
+  double I_arm_ = 0.0;                              // the arm's inertia without the rotor (I_t with a rigid gear)
+  double J_motor_ = 0.0;                            // the rotor's (0 with a rigid gear)
   std::array<double, kNumArms> vel_ref_clamped_{};  // the input after clamping
   std::array<double, kNumArms> external_torque_{};
   std::array<double, kNumArms> torque_scale_{1.0, 1.0, 1.0};

@@ -26,3 +26,9 @@ robotenis_add_test(test_control_law
   SOURCES test_control_law.cpp
   LIBS robotenis_firmware robotenis_warnings
   LABELS core)
+
+# What the controller knows of its drives beyond eq. (10): the PI's integral, the gear's wind-up.
+robotenis_add_test(test_drive_model
+  SOURCES test_drive_model.cpp
+  LIBS robotenis_firmware robotenis_warnings
+  LABELS core)

@@ -292,6 +292,15 @@ TEST(CliSim, TwoRunsWriteByteIdenticalLogs) {
   CHECK(la == slurp(b));
 }
 
+TEST(CliSim, TheRealisticPlantSaysWhatItAdds) {
+  const Run r = robotenis_cli("sim --plant realistic --gear-backlash 1");
+  LONGS_EQUAL(0, r.status);
+  CHECK_TEXT(r.out.find("plant: payload 0.1 kg, PI drives (K_I 600 N m/rad), current lag 250 us, gear 100000 N m/rad, "
+                        "play 1 arcmin, Coulomb 1 N m") != std::string::npos,
+             r.out.c_str());
+  CHECK(robotenis_cli("sim").out.find("plant:") == std::string::npos);
+}
+
 TEST(CliSim, CompareWritesOneSummaryPerController) {
   const std::string json = temp_dir() + "/compare.json";
   const Run r = robotenis_cli("sim --compare --json " + json);
@@ -317,6 +326,11 @@ TEST(CliSim, RejectedMotionAndBadOptions) {
   check_rejected("sim --lead 0.5", "--lead: must be in [0, 0.01], got 0.5");
   check_rejected("sim --bus can --fault emcy --fault-at 0", "--fault-at: 0 s is before the drives are up");
   check_rejected("sim --friction-coulomb x", "--friction-coulomb: 'x' is not a finite number");
+  check_rejected("sim --plant perfect", "--plant: 'perfect' is not one of ideal, realistic");
+  check_rejected("sim --gear-backlash 2", "--gear-backlash needs an elastic gear (--gear-stiffness)");
+  check_rejected("sim --gear-stiffness 5", "--gear-stiffness: 5 is below 100 N m/rad (0 for a rigid gear)");
+  check_rejected("sim --feedback-jitter 500", "--feedback-jitter: must be in [0, 100], got 500");
+  check_rejected("sim --payload -1", "--payload: must be in [0, 10], got -1");
   check_rejected("sim --kp -5", "--kp: must be >= 0");
   check_rejected("sim --kp 5000", "Kp above its bound");
   check_rejected("sim --kd 50", "Kd above its bound");

@@ -258,3 +258,27 @@ TEST(TomlGuard, TheClassesThatReachTomlAssertionsAreRefused) {
   CHECK_TEXT(contains(message_of(s.error()), "drive.gear_ratio: expected a finite number"),
              message_of(s.error()).c_str());
 }
+
+TEST(RobotParameters, TheDrivesLoopAndTheGearAreOptionalAndNeverNegative) {
+  const Result<RobotParams> none = robot("[drive]\nvelocity_gain_Nms_per_rad = 30\n");
+  CHECK(none.ok());
+  DOUBLES_EQUAL(0.0, none->drive.velocity_integral_gain_Nm_per_rad, 0.0);
+  DOUBLES_EQUAL(0.0, none->drive.gear_stiffness_Nm_per_rad, 0.0);
+  const Result<RobotParams> both =
+      robot("[drive]\nvelocity_integral_gain_Nm_per_rad = 600\ngear_stiffness_Nm_per_rad = 1e5\n");
+  CHECK(both.ok());
+  DOUBLES_EQUAL(600.0, both->drive.velocity_integral_gain_Nm_per_rad, 0.0);
+  DOUBLES_EQUAL(1e5, both->drive.gear_stiffness_Nm_per_rad, 0.0);
+  for (const char* bad : {"velocity_integral_gain_Nm_per_rad = -1", "gear_stiffness_Nm_per_rad = -5",
+                          "gear_stiffness_Nm_per_rad = nan", "velocity_integral_gain_Nm_per_rad = 'x'"}) {
+    const Result<RobotParams> r = robot(std::string("[drive]\n") + bad + "\n");
+    const std::string key = std::string("drive.") + std::string(bad).substr(0, std::string(bad).find(' '));
+    CHECK_TEXT(!r.ok() && contains(message_of(r.error()), key.c_str()), bad);
+  }
+  // A model robot must have the robot's drives: another loop or gear is another robot.
+  RobotParams model;
+  model.drive.velocity_integral_gain_Nm_per_rad = 600.0;
+  const Result<void> m = config::check_model_robot(RobotParams{}, model, "--model-robot");
+  CHECK_TEXT(!m.ok() && contains(message_of(m.error()), "drive.velocity_integral_gain_Nm_per_rad"),
+             m.ok() ? "" : message_of(m.error()).c_str());
+}

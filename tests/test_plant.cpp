@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <vector>
 
@@ -15,6 +16,7 @@
 
 using robotenis::Error;
 using robotenis::kNumArms;
+using robotenis::Result;
 using robotenis::RobotParams;
 using robotenis::Status;
 using robotenis::host_sim::DriveInput;
@@ -559,4 +561,233 @@ TEST(Plant, TwoRunsAreIdenticalBitForBit) {
     CHECK(a.encoder_counts() == b.encoder_counts());
   }
   CHECK(a.energy_J() == b.energy_J());
+}
+
+// ---- Drives and gears as they behave (PlantOptions::drive, ::gear) ---------
+
+namespace {
+
+// The gear spring's law, written from PlantOptions::gear's text.
+double gear_spring(double k, double half_play, double x) {
+  return half_play > 0.0 ? k * (x - half_play * std::tanh(x / half_play)) : k * x;
+}
+
+// Its stored energy by Simpson's rule on the law itself (not the closed form the plant uses).
+double gear_energy_quadrature(double k, double half_play, double x) {
+  constexpr int kIntervals = 400;
+  const double h = x / kIntervals;
+  double s = gear_spring(k, half_play, 0.0) + gear_spring(k, half_play, x);
+  for (int j = 1; j < kIntervals; ++j) s += (j % 2 ? 4.0 : 2.0) * gear_spring(k, half_play, j * h);
+  return s * h / 3.0;
+}
+
+// The deflection x that carries torque `tau` through the spring, by bisection.
+double gear_deflection(double k, double half_play, double tau) {
+  double lo = -1.0, hi = 1.0;
+  for (int j = 0; j < 200; ++j) {
+    const double mid = 0.5 * (lo + hi);
+    (gear_spring(k, half_play, mid) < tau ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+PlantOptions elastic_options() {
+  PlantOptions o;
+  o.drive.integral_gain_Nm_per_rad = 600.0;
+  o.drive.current_lag_s = 250e-6;
+  o.gear.stiffness_Nm_per_rad = 3.0e4;
+  o.gear.damping_Nms_per_rad = 2.0;
+  o.gear.backlash_rad = 6e-4;
+  o.gear.motor_inertia_kgm2 = 0.02;
+  return o;
+}
+
+}  // namespace
+
+// T + V of the robot with the rotor on its own shaft, plus the spring, against
+// the work the drives and external torques did and what friction and the gear's
+// damper took: one law for every new element (PI, lag, spring, dead band, damper).
+TEST(Plant, PowerBalanceWithElasticGearPiDriveAndCurrentLag) {
+  const RobotParams rp;
+  PlantOptions o = elastic_options();
+  o.friction_viscous_Nms_per_rad = 0.3;
+  o.friction_coulomb_Nm = 0.5;
+  o.payload_kg = 0.2;
+  Plant plant;
+  CHECK(plant.configure(rp, o).status() == Status::kOk);
+  CHECK(plant.elastic_gear());
+  const Vec3 p0(0.05, -0.03, 0.75);
+  CHECK(plant.reset(p0).status() == Status::kOk);
+  CHECK(plant.set_external_torque_Nm({0.0, -1.0, 0.0}) == Status::kOk);
+  // The arm without the rotor, the payload on the platform: the same formula as the rigid robot's.
+  RobotParams arm_only = rp;
+  arm_only.inertia.arm_motor_inertia_kgm2 -= o.gear.motor_inertia_kgm2;
+  arm_only.inertia.platform_mass_kg += o.payload_kg;
+  const double half_play = 0.5 * o.gear.backlash_rad;
+  const auto energy = [&](const Plant& p) {
+    const PlantTruth& t = p.truth();
+    double e = energy_simpson(arm_only, t, 1.0);
+    for (int i = 0; i < kNumArms; ++i) {
+      e += 0.5 * o.gear.motor_inertia_kgm2 * t.motor_rad_s[ix(i)] * t.motor_rad_s[ix(i)];
+      e += gear_energy_quadrature(o.gear.stiffness_Nm_per_rad, half_play, t.motor_rad[ix(i)] - t.alpha_rad[ix(i)]);
+    }
+    return e;
+  };
+  const double e0 = energy(plant);
+  DOUBLES_EQUAL(e0, plant.energy_J(), 1e-9 * std::fabs(e0));
+  double max_deflection = 0.0;
+  for (int k = 0; k < 1500; ++k) {
+    const double t = k * rp.control_period_s;
+    CHECK(plant.set_drive_input(drives(0.8 * std::sin(7.0 * t), -0.6 * std::sin(11.0 * t), 0.5 * std::cos(5.0 * t))) ==
+          Status::kOk);
+    plant.tick();
+    for (int i = 0; i < kNumArms; ++i) {
+      max_deflection =
+          std::max(max_deflection, std::fabs(plant.truth().motor_rad[ix(i)] - plant.truth().alpha_rad[ix(i)]));
+    }
+  }
+  const double de = energy(plant) - e0;
+  DOUBLES_EQUAL(energy(plant), plant.energy_J(), 1e-9 * std::fabs(e0));
+  const double w =
+      plant.drive_work_J() + plant.external_work_J() - plant.friction_work_J() - plant.gear_damping_work_J();
+  const double scale = std::fabs(plant.drive_work_J()) + plant.friction_work_J() + plant.gear_damping_work_J();
+  // Every term is at work: the gear winds through its play and its damper takes energy.
+  CHECK(max_deflection > 2.0 * half_play);
+  CHECK(plant.gear_damping_work_J() > 1e-4);
+  CHECK(plant.friction_work_J() > 0.05);
+  CHECK(scale > 0.5);
+  // Integration error only (measured 1.7e-7 of the scale): a missing term is larger than 1e-4 of it
+  // (the damper's work 2e-4, the spring's energy 2e-3, the rotor's kinetic energy more).
+  CHECK(std::fabs(de - w) < 1e-6 * scale);
+  CHECK(plant.stats().max_constraint_drift_m < 1e-9);
+}
+
+// A saturated demand reaches the arm through the current loop as 1 − e^(−t/T_c).
+TEST(Plant, CurrentLoopLagsTheTorqueByItsTimeConstant) {
+  const RobotParams rp;
+  PlantOptions o;
+  o.drive.current_lag_s = 400e-6;
+  Plant lag, ideal;
+  CHECK(lag.configure(rp, o).status() == Status::kOk);
+  CHECK(ideal.configure(rp, PlantOptions{}).status() == Status::kOk);
+  // 15 rad/s asked at rest: the demand K_V·15 = 450 N m is held at the 150 N m limit for several ticks.
+  for (Plant* p : {&lag, &ideal}) {
+    CHECK(p->set_drive_input(drives(15.0, 0.0, 0.0)) == Status::kOk);
+    p->tick();
+  }
+  const double limit = rp.drive.torque_limit_Nm;
+  // RK4 on τ̇ = (τ* − τ)/T_c multiplies the gap by R(z) = 1 + z + z²/2 + z³/6 + z⁴/24 a step, z = −h/T_c,
+  // exactly (the demand is constant while saturated); against e^z its error is z⁵/120 a step.
+  const double z = -1e-4 / 400e-6;
+  const double r = 1.0 + z + z * z / 2.0 + z * z * z / 6.0 + z * z * z * z / 24.0;
+  DOUBLES_EQUAL(limit * (1.0 - std::pow(r, 10)), lag.truth().drive_torque_Nm[0], 1e-12 * limit);
+  DOUBLES_EQUAL(limit * (1.0 - std::exp(-1e-3 / 400e-6)), lag.truth().drive_torque_Nm[0], 1.2e-5 * limit);
+  DOUBLES_EQUAL(limit, ideal.truth().drive_torque_Nm[0], 0.0);
+  lag.tick();
+  DOUBLES_EQUAL(limit * (1.0 - std::pow(r, 20)), lag.truth().drive_torque_Nm[0], 1e-12 * limit);
+  // Off: no torque at once, and none stored for the next enable.
+  CHECK(lag.set_drive_input(drives(15.0, 0.0, 0.0, false)) == Status::kOk);
+  lag.tick();
+  DOUBLES_EQUAL(0.0, lag.truth().drive_torque_Nm[0], 0.0);
+  CHECK(lag.set_drive_input(drives(15.0, 0.0, 0.0)) == Status::kOk);
+  lag.evaluate_now();
+  DOUBLES_EQUAL(0.0, lag.truth().drive_torque_Nm[0], 0.0);
+}
+
+// At rest with a zero reference a P drive (eq. 10) lets gravity move the arm at
+// −τ/K_V; the PI's integral takes the load instead and the robot stands still on
+// the virtual-work torques, with the gear wound up by the spring law's deflection
+// for that torque and the encoder reading the motor.
+TEST(Plant, PiDriveHoldsTheLoadAndTheGearDeflectsByItsLaw) {
+  RobotParams rp;
+  PlantOptions o = elastic_options();
+  o.payload_kg = 0.3;
+  Plant plant;
+  CHECK(plant.configure(rp, o).status() == Status::kOk);
+  const Vec3 p0(0.1, 0.05, 0.7);
+  CHECK(plant.reset(p0).status() == Status::kOk);
+  CHECK(plant.set_drive_input(drives(0.0, 0.0, 0.0)) == Status::kOk);
+  for (int k = 0; k < 4000; ++k) plant.tick();
+  const PlantTruth& t = plant.truth();
+  CHECK(t.v_mps.norm() < 1e-7);
+  // Sagged a little while the integral built up; the torques for where it stands.
+  // It sagged while the integral built up (the P part lets the arm move at −τ/K_V).
+  CHECK((t.p_m - p0).norm() > 1e-3);
+  RobotParams loaded = rp;
+  loaded.inertia.platform_mass_kg += o.payload_kg;
+  const auto hold = static_torque(loaded, t.p_m);
+  const auto hold_unloaded = static_torque(rp, t.p_m);
+  for (int i = 0; i < kNumArms; ++i) {
+    DOUBLES_EQUAL(hold[ix(i)], t.drive_torque_Nm[ix(i)], 1e-6 * std::fabs(hold[ix(i)]));
+    CHECK(std::fabs(hold[ix(i)] - hold_unloaded[ix(i)]) > 0.3);  // the payload shows
+    const double x = gear_deflection(o.gear.stiffness_Nm_per_rad, 0.5 * o.gear.backlash_rad, hold[ix(i)]);
+    DOUBLES_EQUAL(x, t.motor_rad[ix(i)] - t.alpha_rad[ix(i)], 1e-9);
+    CHECK(std::fabs(x) > 0.5 * o.gear.backlash_rad);  // through the play
+    DOUBLES_EQUAL(t.motor_rad[ix(i)], plant.measured_joint_rad()[ix(i)], 0.5 * plant.encoder_step_rad() + 1e-15);
+    // At rest the error is zero and the torque is all integral: K_I ∫(0 − ω) dt = −K_I (θ − θ(0)) = τ,
+    // the motor starting at the arm's reset angle.
+    const double theta0 = ik_half_angle(rp, p0)[ix(i)];
+    DOUBLES_EQUAL(-hold[ix(i)] / o.drive.integral_gain_Nm_per_rad, t.motor_rad[ix(i)] - theta0,
+                  1e-6 * std::fabs(hold[ix(i)] / o.drive.integral_gain_Nm_per_rad));
+  }
+  // A P drive at the same reference: the arms keep moving.
+  Plant p_drive;
+  CHECK(p_drive.reset(p0).status() == Status::kOk);
+  CHECK(p_drive.set_drive_input(drives(0.0, 0.0, 0.0)) == Status::kOk);
+  for (int k = 0; k < 500; ++k) p_drive.tick();
+  CHECK(p_drive.truth().v_mps.norm() > 0.05);
+}
+
+// The feedback sample's time jitter: the reading is off by the rate times an
+// offset within ±J, and it does vary.
+TEST(Plant, FeedbackJitterOffsetsTheSampleByRateTimesJitter) {
+  const RobotParams rp;
+  PlantOptions o;
+  o.feedback_jitter_s = 50e-6;
+  Plant plant;
+  CHECK(plant.configure(rp, o).status() == Status::kOk);
+  const double step = plant.encoder_step_rad();
+  double worst = 0.0, worst_bound = 0.0;
+  for (int k = 0; k < 300; ++k) {
+    CHECK(plant.set_drive_input(drives(2.0, -1.0, 0.5)) == Status::kOk);
+    plant.tick();
+    for (int i = 0; i < kNumArms; ++i) {
+      const double off = std::fabs(plant.measured_joint_rad()[ix(i)] - plant.truth().alpha_rad[ix(i)]);
+      const double bound = o.feedback_jitter_s * std::fabs(plant.truth().alpha_dot_rad_s[ix(i)]) + 0.5 * step;
+      CHECK(off <= bound * (1.0 + 1e-9));
+      worst = std::max(worst, off / bound);
+      worst_bound = std::max(worst_bound, bound);
+    }
+  }
+  CHECK(worst_bound > 20.0 * step);  // the rate makes the jitter many counts wide
+  CHECK(worst > 0.9);                // and the offsets reach across it
+}
+
+TEST(Plant, RejectsBadDriveAndGearOptions) {
+  const RobotParams rp;
+  Plant plant;
+  const auto refused = [&](PlantOptions o, const char* what) {
+    const Result<void> r = plant.configure(rp, o);
+    CHECK(r.status() == Status::kInvalidArgument);
+    if (!r.ok()) STRCMP_CONTAINS(what, r.error().what);
+  };
+  PlantOptions o;
+  o.drive.integral_gain_Nm_per_rad = std::nan("");
+  refused(o, "integral_gain");
+  o = PlantOptions{};
+  o.drive.current_lag_s = std::nan("");
+  refused(o, "current_lag");
+  o = PlantOptions{};
+  o.gear.backlash_rad = 1e-3;  // no stiffness
+  refused(o, "need a stiffness");
+  o = elastic_options();
+  o.gear.motor_inertia_kgm2 = rp.inertia.arm_motor_inertia_kgm2;  // nothing left for the arm
+  refused(o, "motor_inertia");
+  o = PlantOptions{};
+  o.feedback_jitter_s = 1e-3;
+  refused(o, "feedback_jitter");
+  o = PlantOptions{};
+  o.payload_kg = -0.1;
+  refused(o, "payload");
+  CHECK(plant.configure(rp, robotenis::host_sim::realistic_plant_options(rp)).ok());
 }

@@ -50,6 +50,9 @@ Result<void> Controller::configure(const RobotParams& params, const ControllerCo
   estimator_ = FeedbackEstimator(period, params.drive, config.supervision);
   trajectory_ = ReferenceGenerator(period, config.feedforward_lead_periods * period, config.stop_decel_m_s2);
   dynamics_ = JointReference(params, config.model);
+  gear_ = GearCompliance(params.drive.gear_stiffness_Nm_per_rad, period);
+  drive_integral_ =
+      DriveIntegral(params.drive.velocity_integral_gain_Nm_per_rad, period, config.feedforward_lead_periods);
   sequencer_ = Sequencer(params, config);
   planner_ = TargetPlanner(params, config.targets);
   pending_ = Pending{};
@@ -144,19 +147,35 @@ Status Controller::task_dynamics(const TickContext&) { return dynamics_.update(p
 Status Controller::task_control(const TickContext&) {
   pins_.clamped = {};
   pins_.enable = pins_.drive_output != DriveOutput::kDisabled;
+  if (drive_integral_.active()) {
+    std::array<bool, kNumArms> up{};
+    for (std::size_t i = 0; i < kNumArms; ++i) up[i] = pins_.feedback.axis[i].enabled;
+    drive_integral_.update(up, pins_.alpha_rad, pins_.alpha_dot_rad_s);
+  }
   if (pins_.drive_output != DriveOutput::kClosedLoop) {
     pins_.velocity_ref_rad_s = Vec3::Zero();  // disabled, or braking: the drives' loops hold zero
+    drive_integral_.sent(pins_.velocity_ref_rad_s);
+    gear_.update(false, pins_.tau_d_Nm);
     return Status::kOk;
   }
   ControlInput in;
   in.alpha_d_rad = pins_.alpha_d_rad;
   in.alpha_dot_d_rad_s = pins_.alpha_dot_d_at_estimate_rad_s;
   in.alpha_dot_ff_rad_s = pins_.alpha_dot_d_rad_s;
-  in.tau_d_Nm = pins_.tau_d_Nm;
+  // A PI drive's integral delivers part of the torque: the feed-forward asks for the rest.
+  in.tau_d_Nm = drive_integral_.active() ? Vec3(pins_.tau_d_Nm - drive_integral_.torque_Nm()) : pins_.tau_d_Nm;
   in.alpha_rad = pins_.alpha_rad;
   in.alpha_dot_rad_s = pins_.alpha_dot_rad_s;
+  if (gear_.active()) {
+    // The motor's reference: the arm's plus the gear's wind-up under the feed-forward torque.
+    gear_.update(true, pins_.tau_d_Nm);
+    in.alpha_d_rad += gear_.windup_rad();
+    in.alpha_dot_d_rad_s += gear_.windup_rate_rad_s();
+    in.alpha_dot_ff_rad_s += gear_.windup_rate_rad_s();
+  }
   const ControlOutput out = law_.update(in);
   pins_.velocity_ref_rad_s = out.velocity_ref_rad_s;
+  drive_integral_.sent(pins_.velocity_ref_rad_s);
   pins_.clamped = out.clamped;
   for (std::size_t i = 0; i < kNumArms; ++i) pins_.counters.clamped_ticks[i] += out.clamped[i] ? 1U : 0U;
   return Status::kOk;

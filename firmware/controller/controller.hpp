@@ -22,6 +22,7 @@
 #include <cstdint>
 
 #include "control/control_law.hpp"
+#include "control/drive_model.hpp"
 #include "controller/controller_config.hpp"
 #include "controller/feedback_estimator.hpp"
 #include "controller/joint_reference.hpp"
@@ -160,6 +161,8 @@ class Controller {
   ReferenceGenerator trajectory_{};
   JointReference dynamics_{};
   ControlLaw law_{};
+  DriveIntegral drive_integral_{};
+  GearCompliance gear_{};
   Sequencer sequencer_{};
   TelemetryRecord snapshot_{};
   TelemetryBuffer telemetry_buffer_{};

@@ -24,6 +24,10 @@ Result<void> validate_drive(const RobotParams& p) {
   const DriveParams& d = p.drive;
   if (!finite(d.velocity_gain_Nms_per_rad) || d.velocity_gain_Nms_per_rad <= 0.0)
     return bad("drive.velocity_gain_Nms_per_rad must be > 0", d.velocity_gain_Nms_per_rad);
+  if (!finite(d.velocity_integral_gain_Nm_per_rad) || d.velocity_integral_gain_Nm_per_rad < 0.0)
+    return bad("drive.velocity_integral_gain_Nm_per_rad must be >= 0", d.velocity_integral_gain_Nm_per_rad);
+  if (!finite(d.gear_stiffness_Nm_per_rad) || d.gear_stiffness_Nm_per_rad < 0.0)
+    return bad("drive.gear_stiffness_Nm_per_rad must be >= 0", d.gear_stiffness_Nm_per_rad);
   if (!finite(d.torque_limit_Nm) || d.torque_limit_Nm <= 0.0)
     return bad("drive.torque_limit_Nm must be > 0", d.torque_limit_Nm);
   if (!finite(d.velocity_limit_rad_s) || d.velocity_limit_rad_s <= 0.0)

@@ -54,9 +54,15 @@ struct Limits {
 
 struct DriveParams {
   double velocity_gain_Nms_per_rad = 30.0;  // K_V, seed eq. (10), joint side
-  double torque_limit_Nm = 150.0;           // joint side
-  double velocity_limit_rad_s = 15.0;       // joint side
-  double gear_ratio = 10.0;                 // motor : joint
+  // K_I of the drive's velocity loop when it is a PI, joint side [N m/rad]; 0 = seed eq. (10)'s
+  // P loop. The controller then takes the drive's integral into its feed-forward (DriveIntegral).
+  double velocity_integral_gain_Nm_per_rad = 0.0;
+  // Torsional stiffness of the gear, joint side [N m/rad]; 0 = rigid. The motor
+  // encoder then reads the arm's angle plus the gear's wind-up (GearCompliance).
+  double gear_stiffness_Nm_per_rad = 0.0;
+  double torque_limit_Nm = 150.0;      // joint side
+  double velocity_limit_rad_s = 15.0;  // joint side
+  double gear_ratio = 10.0;            // motor : joint
   double encoder_counts_per_motor_rev = 131072.0;
 };
 

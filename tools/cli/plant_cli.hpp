@@ -1,5 +1,5 @@
-// The plant's command-line options, shared by `robotenis sim` and
-// robotenis-plant so that both take the same names, defaults and bounds.
+// The plant's command-line options, shared by `robotenis sim`, `robotenis play`
+// and robotenis-plant so that all take the same names, defaults and bounds.
 #pragma once
 
 #include <string>
@@ -8,17 +8,29 @@
 
 #include "core/status.hpp"
 #include "host_sim/plant.hpp"
+#include "params/robot_params.hpp"
 
 namespace robotenis::tools {
 
+/// Each option as typed; an empty one was not given and keeps the preset's value.
 struct PlantOptionText {
-  std::string mass_scale = "1", friction_viscous = "0", friction_coulomb = "0", encoder_noise = "0";
+  std::string preset = "ideal";
+  std::string mass_scale, friction_viscous, friction_coulomb, encoder_noise;
+  std::string payload, feedback_jitter_us, drive_integral_gain, current_lag_us;
+  std::string gear_stiffness, gear_backlash_arcmin;
 };
 
-/// --plant-mass-scale, --friction-viscous, --friction-coulomb, --encoder-noise.
+/// --plant ideal|realistic, and the knobs that override it: --plant-mass-scale,
+/// --friction-viscous, --friction-coulomb, --encoder-noise, --payload,
+/// --feedback-jitter, --drive-integral-gain, --current-lag, --gear-stiffness,
+/// --gear-backlash.
 void add_plant_options(CLI::App* app, PlantOptionText& text);
 
-/// The options, each checked against its bound; the error names the option.
-Result<host_sim::PlantOptions> parse_plant_options(const PlantOptionText& text);
+/// The preset for `params`, then each given option checked against its bound
+/// (the error names the option).
+Result<host_sim::PlantOptions> parse_plant_options(const PlantOptionText& text, const RobotParams& params);
+
+/// One line on what the plant adds to the ideal one ("" for the ideal plant), for the run's header.
+std::string describe_plant(const host_sim::PlantOptions& o);
 
 }  // namespace robotenis::tools

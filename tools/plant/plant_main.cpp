@@ -113,7 +113,7 @@ Result<FaultPlan> parse_fault_plan(const PlantCliOptions& o) {
 Result<PlantSetup> setup(const PlantCliOptions& o) {
   PlantSetup s;
   ROBOTENIS_ASSIGN_OR_RETURN(s.params, config::load_robot(o.robot));
-  ROBOTENIS_ASSIGN_OR_RETURN(host_sim::PlantOptions plant_options, tools::parse_plant_options(o.plant));
+  ROBOTENIS_ASSIGN_OR_RETURN(host_sim::PlantOptions plant_options, tools::parse_plant_options(o.plant, s.params));
   // --brakes: the robot's holding brakes in its dynamics too, each arm's applied while its own drive is
   // disabled (as the simulated robot of robotenis sim has them), not only the standstill with every drive off.
   plant_options.brakes = o.brakes;

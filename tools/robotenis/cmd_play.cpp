@@ -119,7 +119,7 @@ Result<PlaySetup> setup(const PlayCliOptions& o) {
   } else if (o.bus != "direct") {
     return make_error(Status::kInvalidArgument, "--bus: '%s' is not one of direct, can", o.bus.c_str());
   }
-  ROBOTENIS_ASSIGN_OR_RETURN(p.sim.plant, parse_plant_options(o.plant));
+  ROBOTENIS_ASSIGN_OR_RETURN(p.sim.plant, parse_plant_options(o.plant, s.params));
   ROBOTENIS_TRY(check_output_file(o.log, "--log"));
   ROBOTENIS_TRY(check_output_file(o.json, "--json"));
   ROBOTENIS_TRY(check_plot_dir(o.plots));  // first: --animate may write into it

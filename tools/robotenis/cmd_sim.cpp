@@ -275,7 +275,9 @@ Result<SimSetup> setup(const SimCliOptions& o, config::MotionStore& motion) {
   if (!o.fault_matrix) {
     ROBOTENIS_ASSIGN_OR_RETURN(s.options.fault, parse_fault(o, s.options.bus, *motion.path));
   }
-  ROBOTENIS_ASSIGN_OR_RETURN(s.options.plant, parse_plant_options(o.plant));
+  ROBOTENIS_ASSIGN_OR_RETURN(s.options.plant, parse_plant_options(o.plant, s.params));
+  const std::string plant = describe_plant(s.options.plant);
+  if (!plant.empty()) std::printf("%s\n", plant.c_str());
   if (o.compare && !o.log.empty()) {
     return make_error(Status::kInvalidArgument, "--log goes with a single run, not with --compare");
   }
@@ -492,7 +494,7 @@ Result<TargetSetup> setup_targets(const SimCliOptions& o) {
   } else if (o.bus != "direct") {
     return make_error(Status::kInvalidArgument, "--bus: '%s' is not one of direct, can", o.bus.c_str());
   }
-  ROBOTENIS_ASSIGN_OR_RETURN(t.sim.options.plant, parse_plant_options(o.plant));
+  ROBOTENIS_ASSIGN_OR_RETURN(t.sim.options.plant, parse_plant_options(o.plant, t.sim.params));
   ROBOTENIS_TRY(check_output_file(o.log, "--log"));
   ROBOTENIS_TRY(check_output_file(o.json, "--json"));
   ROBOTENIS_TRY(check_plot_dir(o.plots));
