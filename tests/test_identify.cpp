@@ -41,9 +41,10 @@ RobotParams scaled(double f) {
   return p;
 }
 
-host_sim::SimSummary fly(const MotionPath& motion, const host_sim::SimOptions& o, std::vector<host_sim::LogRow>* log) {
+host_sim::SimSummary fly(const MotionPath& motion, const host_sim::SimOptions& o, std::vector<host_sim::LogRow>* log,
+                         const RobotParams& robot = RobotParams{}) {
   host_sim::SimSummary s;
-  const Result<void> r = host_sim::run_simulation(RobotParams{}, motion, o, s, log);
+  const Result<void> r = host_sim::run_simulation(robot, motion, o, s, log);
   CHECK_TEXT(r.ok(), r.ok() ? "" : r.error().context.data());
   return s;
 }
@@ -103,6 +104,81 @@ TEST(Identify, TheHeavierPlantsMassesFromItsExcitationRunAndItsModelTracksAsTheN
               identified_mm, unidentified_mm, nominal_mm);
   CHECK(identified_mm < 2.0 * nominal_mm);
   CHECK(unidentified_mm > 0.5);
+}
+
+// The realistic plant (PI drives, current lag, an elastic gear with play, friction, a payload,
+// encoder noise, a jittered sample) 20 % heavier, the drives' K_I and the gear's stiffness in the
+// robot file (what the controller and identify take into account), and a gentler excitation: a PI
+// drive at its limit holds its integral, which the log cannot show (identify refuses such a log).
+TEST(Identify, TheRealisticPlantsMassesWithThePiDrivesAndTheGearTakenIntoAccount) {
+  RobotParams robot;
+  robot.drive.velocity_integral_gain_Nm_per_rad = 600.0;
+  robot.drive.gear_stiffness_Nm_per_rad = 1.0e5;
+  const std::vector<Vec3> w = tools::excitation_waypoints(robot);
+  auto excite = std::make_unique<Motion>();
+  CHECK(excite->build(w.data(), static_cast<int>(w.size()), 2.5, 35.0).ok());
+  host_sim::SimOptions o;
+  o.plant = host_sim::realistic_plant_options(robot);
+  o.plant.mass_scale = 1.2;
+  o.controller.gains.kd = 1.0;  // Kd = 2 is unstable against this gear (docs/realistic-plant.md)
+  std::vector<host_sim::LogRow> rows;
+  CHECK(fly(*excite, o, &rows, robot).completed);
+  const std::string csv = temp_path("realistic.csv");
+  CHECK(host_sim::write_log_csv(csv, rows).ok());
+  const Result<tools::IdentifyLog> log = tools::read_identify_log(csv);
+  CHECK(log.ok());
+  tools::IdentifyOptions opt;
+  opt.friction = true;
+  opt.half_window = 30;  // the jitter's noise on the angles' steps wants a wider window than 8 ms
+  const Result<tools::Identification> id = tools::identify(robot, *log, opt);
+  CHECK_TEXT(id.ok(), id.ok() ? "" : id.error().context.data());
+  // The truth: the heavier robot with the payload on its platform.
+  const RobotParams truth = scaled(1.2);
+  const double want[4] = {truth.inertia.arm_motor_inertia_kgm2, truth.inertia.arm_mass_kg,
+                          truth.inertia.forearm_mass_kg, truth.inertia.platform_mass_kg + o.plant.payload_kg};
+  for (int k = 0; k < 4; ++k) {
+    const tools::IdentifiedParam& got = id->params[static_cast<std::size_t>(k)];
+    std::printf("\n  %s: %.5g (true %.5g, %+.2f %%)", got.name.c_str(), got.value, want[k],
+                100.0 * (got.value / want[k] - 1.0));
+    CHECK_TEXT(std::fabs(got.value / want[k] - 1.0) < 0.02, got.name.c_str());  // measured within 1 %
+  }
+  // Without K_I in the robot file the drives' integral is unexplained torque and the fit fails.
+  const Result<tools::Identification> blind = tools::identify(RobotParams{}, *log, opt);
+  CHECK(!blind.ok() || std::fabs(blind->params[1].value / want[1] - 1.0) > 0.2);
+  // The table-tennis motion with the identified model, against the same plant: as the nominal-mass
+  // robot tracks with the nominal model (within 2x), and better than with the nominal model.
+  auto table_tennis = std::make_unique<Motion>();
+  CHECK(table_tennis->build(kTableTennis->data(), static_cast<int>(kTableTennis->size()), 4.0, 98.1).ok());
+  o.model_robot = id->robot;
+  const double identified_mm = fly(*table_tennis, o, nullptr, robot).max_position_error_mm;
+  o.model_robot.reset();
+  const double unidentified_mm = fly(*table_tennis, o, nullptr, robot).max_position_error_mm;
+  o.plant.mass_scale = 1.0;
+  const double nominal_mm = fly(*table_tennis, o, nullptr, robot).max_position_error_mm;
+  std::printf("\n  table tennis, realistic plant x1.2: %.3f mm identified, %.3f mm nominal model; x1 %.3f mm\n",
+              identified_mm, unidentified_mm, nominal_mm);
+  CHECK(identified_mm < 2.0 * nominal_mm);
+  CHECK(unidentified_mm > 1.5 * identified_mm);
+}
+
+TEST(Identify, ALogWhereAPiDriveSaturatedIsRefused) {
+  RobotParams robot;
+  robot.drive.velocity_integral_gain_Nm_per_rad = 600.0;
+  const std::vector<Vec3> w = tools::excitation_waypoints(robot);
+  auto excite = std::make_unique<Motion>();
+  CHECK(excite->build(w.data(), static_cast<int>(w.size()), 4.0, 80.0).ok());
+  host_sim::SimOptions o;
+  o.plant.mass_scale = 1.35;  // saturates a few ticks: the model's torque check does not know the masses
+  std::vector<host_sim::LogRow> rows;
+  const host_sim::SimSummary run = fly(*excite, o, &rows, robot);
+  CHECK(run.saturated_ticks[0] + run.saturated_ticks[1] + run.saturated_ticks[2] > 0);
+  const std::string csv = temp_path("saturated.csv");
+  CHECK(host_sim::write_log_csv(csv, rows).ok());
+  const Result<tools::IdentifyLog> log = tools::read_identify_log(csv);
+  CHECK(log.ok());
+  const Result<tools::Identification> id = tools::identify(robot, *log, tools::IdentifyOptions{});
+  CHECK(!id.ok());
+  if (!id.ok()) STRCMP_CONTAINS("a PI drive at its torque limit", id.error().context.data());
 }
 
 TEST(Identify, TheJointsFrictionToo) {

@@ -27,6 +27,7 @@ constexpr double kRankTolerance = 1e-9;  // smallest / largest singular value of
 constexpr int kBaseParams = 4;
 constexpr double kSaturatedShare = 0.98;  // a torque this close to the drive's limit may be clamped
 constexpr int kAllParams = 6;
+constexpr int kMaxParams = kAllParams + 3;  // and the drives' integrals at the log's start
 
 /// One cell as a number, or an error naming the line and the column.
 Result<double> cell(const std::string& text, const std::string& name, std::size_t line, const std::string& column) {
@@ -58,8 +59,8 @@ std::vector<std::string> split(const std::string& line) {
 // allocates here (the equations live in std::vector).
 using PolyVec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxDegree + 1, 1>;
 using PolyMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxDegree + 1, kMaxDegree + 1>;
-using ParamVec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kAllParams, 1>;
-using ParamMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kAllParams, kAllParams>;
+using ParamVec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxParams, 1>;
+using ParamMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxParams, kMaxParams>;
 
 /// Savitzky-Golay weights of a polynomial of degree `degree` fitted over rows -h..h: its value,
 /// first and second derivative at row `at` (0: the centre; 0.5: half a row after it).
@@ -98,9 +99,10 @@ Vec3 apply(const std::vector<double>& w, const std::vector<Row>& rows, std::size
   return s;
 }
 
-const char* const kParamNames[kAllParams] = {"inertia.arm_motor_inertia_kgm2", "inertia.arm_mass_kg",
-                                             "inertia.forearm_mass_kg",        "inertia.platform_mass_kg",
-                                             "friction_viscous_Nms_per_rad",   "friction_coulomb_Nm"};
+const char* const kParamNames[kMaxParams] = {
+    "inertia.arm_motor_inertia_kgm2", "inertia.arm_mass_kg",          "inertia.forearm_mass_kg",
+    "inertia.platform_mass_kg",       "friction_viscous_Nms_per_rad", "friction_coulomb_Nm",
+    "drive_integral_offset1_Nm",      "drive_integral_offset2_Nm",    "drive_integral_offset3_Nm"};
 
 double& param_of(RobotParams& p, int k) {
   switch (k) {
@@ -229,6 +231,7 @@ Result<void> check_options(const IdentifyLog& log, const IdentifyOptions& o) {
 /// The stacked equations: p regressor values a row, the torque, the arm.
 struct Equations {
   int p = 0;
+  std::vector<int> name;  // each column's index in kParamNames
   std::vector<double> y, torque;
   std::vector<int> arm;
   std::size_t samples = 0;
@@ -240,10 +243,19 @@ std::vector<std::array<double, 3>> torques(const RobotParams& base, const Identi
   const std::size_t n = log.alpha_rad.size();
   std::vector<std::array<double, 3>> mean_tau(n);
   const auto delay = static_cast<std::size_t>(o.command_delay_rows);
+  // A PI drive adds K_I times its integral of (reference - rate): T x the references applied less
+  // the shaft's turn, up to a constant (where the log starts), which the fit takes per arm.
+  const double ki = base.drive.velocity_integral_gain_Nm_per_rad;
+  const double t = log.period_s;
+  std::array<double, 3> applied{};
   for (std::size_t i = delay; i + 1 < n; ++i) {
     for (std::size_t k = 0; k < 3; ++k) {
-      const double step = (log.alpha_rad[i + 1][k] - log.alpha_rad[i][k]) / log.period_s;
-      mean_tau[i][k] = base.drive.velocity_gain_Nms_per_rad * (log.vel_ref[i - delay][k] - step);
+      const double ref = log.vel_ref[i - delay][k];
+      const double step = (log.alpha_rad[i + 1][k] - log.alpha_rad[i][k]) / t;
+      const double turned = log.alpha_rad[i][k] - log.alpha_rad[0][k];
+      const double integral = applied[k] - turned + 0.5 * t * (ref - step);  // the tick's mean
+      mean_tau[i][k] = base.drive.velocity_gain_Nms_per_rad * (ref - step) + ki * integral;
+      applied[k] += t * ref;
     }
   }
   return mean_tau;
@@ -252,6 +264,7 @@ std::vector<std::array<double, 3>> torques(const RobotParams& base, const Identi
 /// For each row, how many rows before it are usable: running the motion, every drive below its
 /// torque limit (a saturated drive does not give the torque eq. 10 says), a known pose.
 std::vector<int> usable_prefix(const RobotParams& base, const IdentifyLog& log,
+                               const std::vector<std::array<double, 3>>& arm_rad,
                                const std::vector<std::array<double, 3>>& tau,
                                std::vector<std::array<double, 3>>& platform, const DeltaKinematics& kin) {
   const std::size_t n = log.alpha_rad.size();
@@ -261,7 +274,7 @@ std::vector<int> usable_prefix(const RobotParams& base, const IdentifyLog& log,
   for (std::size_t i = 0; i < n; ++i) {
     bool ok = log.state[i] == static_cast<int>(ControllerState::kRunning);
     for (const double t : tau[i]) ok = ok && std::fabs(t) < saturated_Nm;
-    const auto& a = log.alpha_rad[i];
+    const auto& a = arm_rad[i];
     const Result<Vec3> x = kin.forward(Vec3(a[0], a[1], a[2]));
     if (x.ok()) platform[i] = {x->x(), x->y(), x->z()};
     usable[i + 1] = usable[i] + (ok && x.ok() ? 1 : 0);
@@ -269,13 +282,18 @@ std::vector<int> usable_prefix(const RobotParams& base, const IdentifyLog& log,
   return usable;
 }
 
-Equations equations(const RobotParams& base, const IdentifyLog& log, const IdentifyOptions& o) {
+Result<Equations> equations(const RobotParams& base, const IdentifyLog& log, const IdentifyOptions& o) {
   const std::size_t n = log.alpha_rad.size();
   const bool drive = o.torque == TorqueSource::kDrive;
   const int h = o.half_window;
   const auto hs = static_cast<std::size_t>(h);
   Equations eq;
-  eq.p = o.friction ? kAllParams : kBaseParams;
+  // A PI drive's integral at the log's start, per arm: unknown constants the fit takes too.
+  const bool pi = !drive && base.drive.velocity_integral_gain_Nm_per_rad > 0.0;
+  for (int k = 0; k < kBaseParams; ++k) eq.name.push_back(k);
+  if (o.friction) eq.name.insert(eq.name.end(), {kBaseParams, kBaseParams + 1});
+  if (pi) eq.name.insert(eq.name.end(), {kAllParams, kAllParams + 1, kAllParams + 2});
+  eq.p = static_cast<int>(eq.name.size());
   // The drives' torque is a sample at the row's instant; the velocity references give the mean
   // torque over the tick after it (eq. 10: K_V (ref - the mean rate, which is the angle's step)),
   // which pairs with the motion half a tick later.
@@ -283,8 +301,32 @@ Equations equations(const RobotParams& base, const IdentifyLog& log, const Ident
   const SavitzkyGolay centred(h, o.degree, log.period_s, 0.0);
   const std::vector<std::array<double, 3>> tau_rows = torques(base, log, o);
   const DeltaKinematics kin(base);
+  // The arms' angles: through an elastic gear the motor's encoder reads them plus the wind-up τ/k
+  // (τ at the row's instant: the mean of the ticks either side).
+  std::vector<std::array<double, 3>> arm_rad = log.alpha_rad;
+  const double k_gear = base.drive.gear_stiffness_Nm_per_rad;
+  if (k_gear > 0.0) {
+    for (std::size_t i = 1; i + 1 < n; ++i) {
+      for (std::size_t k = 0; k < 3; ++k) arm_rad[i][k] -= 0.5 * (tau_rows[i - 1][k] + tau_rows[i][k]) / k_gear;
+    }
+  }
   std::vector<std::array<double, 3>> platform;
-  const std::vector<int> usable = usable_prefix(base, log, tau_rows, platform, kin);
+  const std::vector<int> usable = usable_prefix(base, log, arm_rad, tau_rows, platform, kin);
+  if (pi) {
+    // A PI drive at its torque limit holds its integral (anti-windup), which the log does not show:
+    // every torque after it would be off by what it held.
+    const double saturated_Nm = kSaturatedShare * base.drive.torque_limit_Nm;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (log.state[i] != static_cast<int>(ControllerState::kRunning)) continue;
+      for (const double t : tau_rows[i]) {
+        if (std::fabs(t) >= saturated_Nm) {
+          return make_error(Status::kInvalidArgument,
+                            "row %zu: a PI drive at its torque limit (its integral is then unknown): fly slower",
+                            i + 1);
+        }
+      }
+    }
+  }
   // The regressor's columns: the inverse dynamics with one parameter doubled, less the base's.
   const InverseDynamics dyn0(base, DynamicsModel::kFull);
   std::vector<InverseDynamics> dyn;
@@ -323,6 +365,9 @@ Equations equations(const RobotParams& base, const IdentifyLog& log, const Ident
         eq.y.push_back(rate);
         eq.y.push_back(std::tanh(rate / o.coulomb_smoothing_rad_s));
       }
+      if (pi) {
+        for (Eigen::Index j = 0; j < 3; ++j) eq.y.push_back(j == i ? 1.0 : 0.0);
+      }
       eq.torque.push_back(tau[i] - offset[i]);
       eq.arm.push_back(static_cast<int>(i));
     }
@@ -335,7 +380,7 @@ Equations equations(const RobotParams& base, const IdentifyLog& log, const Ident
 
 Result<Identification> identify(const RobotParams& base, const IdentifyLog& log, const IdentifyOptions& o) {
   ROBOTENIS_TRY(check_options(log, o));
-  const Equations eq = equations(base, log, o);
+  ROBOTENIS_ASSIGN_OR_RETURN(const Equations eq, equations(base, log, o));
   const int p = eq.p;
   const std::vector<double>& rows = eq.y;
   const std::vector<double>& torque = eq.torque;
@@ -400,7 +445,7 @@ Result<Identification> identify(const RobotParams& base, const IdentifyLog& log,
     return make_error(Status::kInvalidArgument,
                       // Short enough for an error's context (128 bytes) with the longest name.
                       "the motion does not excite %s (condition %.3g): fly one from identify --excite",
-                      kParamNames[worst], out.condition_number);
+                      kParamNames[eq.name[static_cast<std::size_t>(worst)]], out.condition_number);
   }
   // The standard errors: sigma^2 (A^T W A)^-1 of the weighted fit, back in the parameters' units.
   double wss = 0.0;
@@ -424,7 +469,7 @@ Result<Identification> identify(const RobotParams& base, const IdentifyLog& log,
   for (int k = 0; k < p; ++k) {
     const double v = theta[k];
     const double se = std::sqrt(std::max(0.0, cov_scaled(k, k))) / scale[k];
-    out.params.push_back({kParamNames[k], v, se});
+    out.params.push_back({kParamNames[eq.name[static_cast<std::size_t>(k)]], v, se});
     if (k < kBaseParams) param_of(out.robot, k) = v;
   }
   const Result<void> valid = validate(out.robot);

@@ -22,6 +22,17 @@
 // one instant of a tick whose torque jumps at each new reference). Rows where
 // a drive is at its torque limit are left out. Two-pass weighted least
 // squares: the first pass's residual variance of each arm weights the second.
+//
+// What the robot file says of the drives beyond eq. (10) is taken in: a PI
+// drive (drive.velocity_integral_gain_Nm_per_rad) adds K_I times its integral,
+// T x the references applied less the shaft's turn, up to a constant per arm
+// that the fit takes as three more parameters (drive_integral_offset1..3_Nm);
+// a PI drive that reached its torque limit held its integral, which the log
+// cannot show, so such a log is refused. An elastic gear
+// (drive.gear_stiffness_Nm_per_rad) puts the arm at the motor's angle less the
+// wind-up τ/k. Against the realistic plant the angles' noise (the sample's
+// jitter) wants a wider window than the default 8 ms: 30 ms finds the masses
+// within 1 % (tests/test_identify.cpp).
 // Host code (Eigen, allocation allowed).
 #pragma once
 
