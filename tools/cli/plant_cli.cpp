@@ -82,7 +82,9 @@ Result<host_sim::PlantOptions> parse_plant_options(const PlantOptionText& text, 
   }
   ROBOTENIS_TRY(
       take(text.gear_backlash_arcmin, "--gear-backlash", 0.0, kMaxBacklash_arcmin, kArcmin_rad, out.gear.backlash_rad));
-  if (out.gear.backlash_rad > 0.0 && out.gear.stiffness_Nm_per_rad <= 0.0) {
+  const double stiffness =
+      out.gear.stiffness_Nm_per_rad < 0.0 ? params.drive.gear_stiffness_Nm_per_rad : out.gear.stiffness_Nm_per_rad;
+  if (out.gear.backlash_rad > 0.0 && stiffness <= 0.0) {
     return make_error(Status::kInvalidArgument, "--gear-backlash needs an elastic gear (--gear-stiffness)");
   }
   return out;
