@@ -301,6 +301,13 @@ TEST(CliSim, TheRealisticPlantSaysWhatItAdds) {
   CHECK(robotenis_cli("sim").out.find("plant:") == std::string::npos);
 }
 
+TEST(CliSim, APlayWhoseRobotNeverGetsReadyFails) {
+  // The realistic plant with the default K_d = 2: the loop rings and the robot never rests at the ready point.
+  const Run r = robotenis_cli("play --serves 2 --plant realistic");
+  LONGS_EQUAL(4, r.status);
+  CHECK_TEXT(r.out.find("robotenis play: 0 of 2 serves played: uncontrolled") != std::string::npos, r.out.c_str());
+}
+
 TEST(CliSim, CompareWritesOneSummaryPerController) {
   const std::string json = temp_dir() + "/compare.json";
   const Run r = robotenis_cli("sim --compare --json " + json);

@@ -2,6 +2,7 @@
 // launcher, the cameras, the firmware's player (ball estimator and hit planner
 // in the controller's scheduler) and the controller in the target mode against
 // the simulated robot (host_sim/game.hpp).
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -15,6 +16,7 @@
 #include "outputs.hpp"
 #include "platform/linux/monotonic_clock.hpp"
 #include "tools/cli/cli_common.hpp"
+#include "tools/cli/cli_main.hpp"
 #include "tools/cli/plant_cli.hpp"
 #include "tools/cli/scene_file.hpp"
 
@@ -245,6 +247,12 @@ Result<int> run_play(const PlayCliOptions& o) {
   const Result<void> r = host_sim::run_play(s.params, s.options, p, want_log ? &log : nullptr);
   if (!r.ok()) return with_context(r.error(), "play refused");
   print_play(p);
+  // Fewer serves than asked: the robot never got (back) to the ready point; say why, and fail.
+  const bool short_of_serves = p.serves < s.options.serves;
+  if (short_of_serves) {
+    std::printf("robotenis play: %d of %d serves played: %s%s%s\n", p.serves, s.options.serves,
+                p.sim.stop.outcome.c_str(), p.sim.stop.why.empty() ? "" : ": ", p.sim.stop.why.c_str());
+  }
   const Json j = play_json(p, s.options);
   const std::string json_path = !o.json.empty() ? o.json : (o.plots.empty() ? "" : o.plots + "/summary.json");
   if (!json_path.empty()) {
@@ -272,6 +280,7 @@ Result<int> run_play(const PlayCliOptions& o) {
     }
     ROBOTENIS_TRY(run_plotter("plot_play.py", args));
   }
+  if (short_of_serves) return std::max(kExitStopped, exit_status(p.sim.stop));
   return 0;
 }
 
@@ -301,6 +310,9 @@ void add_play_command(CLI::App& app, Commands& commands) {
   c->add_option("--ready", o->ready, "the robot's ready point X,Y,Z in its base frame [m] (default 0,0,0.75)");
   c->add_option("--bus", o->bus, "direct (in-process drives) or can (the CANopen stack on a simulated bus)");
   add_plant_options(c, o->plant);
+  c->footer(
+      "Exit status: 0 every serve was played; 3 (a controlled stop) or 4 (uncontrolled) when fewer were, the robot\n"
+      "not getting (back) to the ready point; 2 a bad option or file.");
   commands.push_back({c, [o] { return run_play(*o); }});
 }
 

@@ -186,13 +186,6 @@ void remove_stale_outputs(const SimCliOptions& o) {
   }
 }
 
-/// The exit status of a run: 0 flown to its end, 3 a controlled stop, 4 uncontrolled.
-int exit_status(const host_sim::StopReport& r) {
-  if (r.outcome == "uncontrolled") return kExitUncontrolled;
-  if (r.outcome == "controlled_stop") return kExitStopped;
-  return 0;
-}
-
 /// --fault, --fault-axis, --fault-at (only with --bus can, within the motion).
 Result<host_sim::BusFault> parse_fault(const SimCliOptions& o, host_sim::SimBus bus, const MotionPath& motion) {
   host_sim::BusFault f;

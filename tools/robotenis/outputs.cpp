@@ -1,5 +1,7 @@
 #include "outputs.hpp"
 
+#include "tools/cli/cli_main.hpp"
+
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -64,6 +66,12 @@ Result<void> run_plotter(const char* script, const std::vector<std::string>& arg
   cmd += " >/dev/null";
   if (std::system(cmd.c_str()) != 0) return make_error(Status::kIoError, "plotting failed (%s)", cmd.c_str());
   return {};
+}
+
+int exit_status(const host_sim::StopReport& r) {
+  if (r.outcome == "uncontrolled") return kExitUncontrolled;
+  if (r.outcome == "controlled_stop") return kExitStopped;
+  return 0;
 }
 
 }  // namespace robotenis::tools

@@ -1,6 +1,6 @@
 // What the commands that write results share: a JSON file written whole (never
-// half a file for a reader), the plots folder checked before any work, and the
-// Python plotting scripts run on what was written.
+// half a file for a reader), the plots folder checked before any work, the
+// Python plotting scripts run on what was written, and a run's exit status.
 #pragma once
 
 #include <string>
@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/status.hpp"
+#include "host_sim/simulation.hpp"
 
 namespace robotenis::tools {
 
@@ -28,5 +29,8 @@ std::string plot_script(const char* name);
 /// Runs `python3 <script> <args...>` with its output discarded.
 /// @retval kIoError  it failed (the message has the command)
 Result<void> run_plotter(const char* script, const std::vector<std::string>& args);
+
+/// The exit status of a run (sim, play): 0 flown to its end, 3 a controlled stop, 4 uncontrolled.
+int exit_status(const host_sim::StopReport& r);
 
 }  // namespace robotenis::tools
