@@ -26,6 +26,7 @@ namespace {
 struct PlayCliOptions {
   std::string robot, scene, json, log, plots, animate, bus = "direct", ready;
   std::string serves = "10", seed = "1";
+  std::string kd;  // "" = the default gain
   std::string camera_noise_px, camera_latency_ms, camera_dropout, camera_rate_hz;
   std::string spin_y, spin_z, flight_time, aim;
   PlantOptionText plant;
@@ -122,6 +123,9 @@ Result<PlaySetup> setup(const PlayCliOptions& o) {
     return make_error(Status::kInvalidArgument, "--bus: '%s' is not one of direct, can", o.bus.c_str());
   }
   ROBOTENIS_ASSIGN_OR_RETURN(p.sim.plant, parse_plant_options(o.plant, s.params));
+  if (!o.kd.empty()) {
+    ROBOTENIS_ASSIGN_OR_RETURN(p.sim.controller.gains.kd, config::parse_nonnegative(o.kd, "--kd"));
+  }
   ROBOTENIS_TRY(check_output_file(o.log, "--log"));
   ROBOTENIS_TRY(check_output_file(o.json, "--json"));
   ROBOTENIS_TRY(check_plot_dir(o.plots));  // first: --animate may write into it
@@ -233,6 +237,10 @@ void print_play(const host_sim::PlaySummary& p) {
               std::max({s.peak_torque_Nm[0], s.peak_torque_Nm[1], s.peak_torque_Nm[2]}),
               static_cast<unsigned long long>(s.saturated_ticks[0]) + s.saturated_ticks[1] + s.saturated_ticks[2],
               static_cast<unsigned long long>(s.overruns), s.stop.limit_touched ? "yes" : "no");
+  if (s.stop.limit_touched) {
+    std::printf("  largest excursion: %.1f mm outside the workspace, %.2f deg beyond the joint limits\n",
+                s.stop.workspace_excursion_mm, s.stop.joint_excursion_rad / kDegToRad);
+  }
   std::printf("  %.1f s simulated in %.2f s: %.0fx real time\n", s.simulated_s, s.wall_s, s.realtime_factor);
 }
 
@@ -309,6 +317,7 @@ void add_play_command(CLI::App& app, Commands& commands) {
   c->add_option("--aim", o->aim, "where returns are aimed X,Y,Z in the table frame [m] (default 0.685,0,0)");
   c->add_option("--ready", o->ready, "the robot's ready point X,Y,Z in its base frame [m] (default 0,0,0.75)");
   c->add_option("--bus", o->bus, "direct (in-process drives) or can (the CANopen stack on a simulated bus)");
+  c->add_option("--kd", o->kd, "the controller's velocity-error gain Kd [-] (default 2; 1 against an elastic gear)");
   add_plant_options(c, o->plant);
   c->footer(
       "Exit status: 0 every serve was played; 3 (a controlled stop) or 4 (uncontrolled) when fewer were, the robot\n"
