@@ -49,6 +49,15 @@ host_sim::SimSummary fly(const MotionPath& motion, const host_sim::SimOptions& o
   return s;
 }
 
+/// The run's log written as CSV (as `robotenis sim --log` does) and read back as identify reads it.
+Result<tools::IdentifyLog> logged(const std::vector<host_sim::LogRow>& rows, const char* name) {
+  const std::string csv = temp_path(name);
+  CHECK(host_sim::write_log_csv(csv, rows).ok());
+  Result<tools::IdentifyLog> log = tools::read_identify_log(csv);
+  CHECK_TEXT(log.ok(), error_of(log).c_str());
+  return log;
+}
+
 }  // namespace
 
 TEST_GROUP(Identify){};
@@ -64,10 +73,7 @@ TEST(Identify, TheHeavierPlantsMassesFromItsExcitationRunAndItsModelTracksAsTheN
   std::vector<host_sim::LogRow> rows;
   const host_sim::SimSummary run = fly(*excite, o, &rows);
   CHECK(run.completed);
-  const std::string csv = temp_path("run.csv");
-  CHECK(host_sim::write_log_csv(csv, rows).ok());
-  const Result<tools::IdentifyLog> log = tools::read_identify_log(csv);
-  CHECK_TEXT(log.ok(), error_of(log).c_str());
+  const Result<tools::IdentifyLog> log = logged(rows, "run.csv");
   const Result<tools::Identification> id = tools::identify(nominal, *log, tools::IdentifyOptions{});
   CHECK_TEXT(id.ok(), id.ok() ? "" : id.error().context.data());
   const RobotParams truth = scaled(1.2);
@@ -123,10 +129,7 @@ TEST(Identify, TheRealisticPlantsMassesWithThePiDrivesAndTheGearTakenIntoAccount
   o.controller.gains.kd = 1.0;  // Kd = 2 is unstable against this gear (docs/realistic-plant.md)
   std::vector<host_sim::LogRow> rows;
   CHECK(fly(*excite, o, &rows, robot).completed);
-  const std::string csv = temp_path("realistic.csv");
-  CHECK(host_sim::write_log_csv(csv, rows).ok());
-  const Result<tools::IdentifyLog> log = tools::read_identify_log(csv);
-  CHECK(log.ok());
+  const Result<tools::IdentifyLog> log = logged(rows, "realistic.csv");
   tools::IdentifyOptions opt;
   opt.friction = true;
   opt.half_window = 30;  // the jitter's noise on the angles' steps wants a wider window than 8 ms
@@ -172,10 +175,7 @@ TEST(Identify, ALogWhereAPiDriveSaturatedIsRefused) {
   std::vector<host_sim::LogRow> rows;
   const host_sim::SimSummary run = fly(*excite, o, &rows, robot);
   CHECK(run.saturated_ticks[0] + run.saturated_ticks[1] + run.saturated_ticks[2] > 0);
-  const std::string csv = temp_path("saturated.csv");
-  CHECK(host_sim::write_log_csv(csv, rows).ok());
-  const Result<tools::IdentifyLog> log = tools::read_identify_log(csv);
-  CHECK(log.ok());
+  const Result<tools::IdentifyLog> log = logged(rows, "saturated.csv");
   const Result<tools::Identification> id = tools::identify(robot, *log, tools::IdentifyOptions{});
   CHECK(!id.ok());
   if (!id.ok()) STRCMP_CONTAINS("a PI drive at its torque limit", id.error().context.data());
@@ -191,10 +191,7 @@ TEST(Identify, TheJointsFrictionToo) {
   o.plant.friction_coulomb_Nm = 2.0;
   std::vector<host_sim::LogRow> rows;
   CHECK(fly(*excite, o, &rows).completed);
-  const std::string csv = temp_path("friction.csv");
-  CHECK(host_sim::write_log_csv(csv, rows).ok());
-  const Result<tools::IdentifyLog> log = tools::read_identify_log(csv);
-  CHECK(log.ok());
+  const Result<tools::IdentifyLog> log = logged(rows, "friction.csv");
   tools::IdentifyOptions opt;
   opt.friction = true;
   const Result<tools::Identification> id = tools::identify(RobotParams{}, *log, opt);
