@@ -2,8 +2,9 @@
 """The MCU budgets: runs robotenis-fw.elf on QEMU's mps2-an500 with
 -icount shift=0 (one instruction is one nanosecond of virtual time, so the
 image's clock counts instructions), reads the figures it prints, adds the
-footprint from arm-none-eabi-size and the largest stack frames from the
-compiler's -fstack-usage files, and writes budget.json.
+footprint from arm-none-eabi-size, the largest stack frames from the
+compiler's -fstack-usage files and the worst stack path of each root
+(stack_usage.py: the start-up, the tick interrupt), and writes budget.json.
 
   tools/mcu/budget.py MCU_BUILD [BOARD]     writes MCU_BUILD/budget.json
 
@@ -15,6 +16,8 @@ import pathlib
 import re
 import subprocess
 import sys
+
+import stack_usage
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 GOAL_TICK_INSTRUCTIONS = 20_000
@@ -71,6 +74,28 @@ def largest_frames(build, count=5):
     return sorted(unique.values(), key=lambda f: -f["bytes"])[:count]
 
 
+def stack_paths(build, board):
+    """The static worst paths (tools/mcu/stack_usage.py): their bytes per root and the
+    chain of frames. An analysis that fails (an indirect call not in its table, recursion)
+    leaves the figures at 0 with its errors; the mcu_stack_usage test fails on them."""
+    try:
+        r = stack_usage.analyse_image(build, board)
+    except (stack_usage.AnalysisError, subprocess.CalledProcessError, OSError) as e:
+        r = {"roots": {}, "errors": [str(e)]}
+    roots = r["roots"]
+    out = {f"stack_worst_path_{root}_bytes": roots[root]["bytes"] if root in roots else 0
+           for root in ("startup", "tick")}
+    out["stack_worst_paths"] = {
+        root: {"bytes": v["bytes"],
+               "below": [{"function": p["function"], "bytes": p["frame_bytes"]} for p in v["preempted"]],
+               "exception_frame_bytes": v["exception_frame_bytes"],
+               "path": [{"function": p["function"], "bytes": p["frame_bytes"], "kind": p["kind"]} for p in v["path"]]}
+        for root, v in roots.items()}
+    out["stack_exception_frame"] = r.get("exception_frame", "")
+    out["stack_analysis_errors"] = r["errors"]
+    return out
+
+
 def largest_ram_objects(elf, count=6):
     out = subprocess.run(["arm-none-eabi-nm", "-C", "--size-sort", "-S", str(elf)], capture_output=True,
                          text=True, check=True).stdout
@@ -107,6 +132,7 @@ def main():
                               "measured": figures.get("calibration_ns", 0)},
         "tasks": tasks,
         "stack_high_water_bytes": figures.get("stack_high_water_bytes", 0),
+        "setup_stack_high_water_bytes": figures.get("setup_stack_high_water_bytes", 0),
         "tick_stack_high_water_bytes": figures.get("tick_stack_high_water_bytes", 0),
         "stack_size_bytes": figures.get("stack_size_bytes", 0),
         "largest_stack_frames": largest_frames(build),
@@ -124,9 +150,14 @@ def main():
             "flash_below_256KiB": flash < GOAL_FLASH_BYTES,
         },
     }
+    budget.update(stack_paths(build, board))
+    budget["goals"]["stack_worst_paths_fit"] = bool(budget["stack_worst_paths"]) and all(
+        b <= budget["stack_size_bytes"] for b in (budget["stack_worst_path_startup_bytes"],
+                                                  budget["stack_worst_path_tick_bytes"]))
     (build / "budget.json").write_text(json.dumps(budget, indent=2) + "\n")
     print(f"budget: tick {tick_max} instructions max, {budget['tick_instructions_mean']} mean; "
-          f"stack {budget['stack_high_water_bytes']} B; flash {flash} B; RAM {ram} B -> {build / 'budget.json'}")
+          f"stack {budget['stack_high_water_bytes']} B (worst paths: start-up "
+          f"{budget['stack_worst_path_startup_bytes']} B, tick {budget['stack_worst_path_tick_bytes']} B); flash {flash} B; RAM {ram} B -> {build / 'budget.json'}")
     for goal, met in budget["goals"].items():
         if not met:
             print(f"budget: goal missed: {goal}")

@@ -143,6 +143,9 @@ int mcu_main() {
   while (!g_done) {
     wait_for_interrupt();
   }
+  // The start-up's mark apart: tools/mcu/stack_usage.py checks its static bound of
+  // each root (start-up, tick) against the mark measured for it.
+  put_kv("setup_stack_high_water_bytes", setup_stack_bytes);
   put_kv("tick_stack_high_water_bytes", stack_high_water_bytes());
   put_kv("stack_high_water_bytes",
          setup_stack_bytes > stack_high_water_bytes() ? setup_stack_bytes : stack_high_water_bytes());
