@@ -72,6 +72,14 @@ if(NOT ROBOTENIS_SANITIZE)
   add_test(NAME mcu_pil_short COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tools/mcu/pil_run.py
            ${CMAKE_BINARY_DIR} ${ROBOTENIS_MCU_BUILD_DIR} short)
   set_tests_properties(mcu_no_heap mcu_golden mcu_budget mcu_slcan_link mcu_pil mcu_pil_short PROPERTIES FIXTURES_REQUIRED mcu_images LABELS mcu TIMEOUT 400)
+  # The static worst stack path of robotenis-fw's start-up and tick (-fstack-usage frames
+  # on the ELF's call graph, the indirect calls from the script's table) against the
+  # painted high-water marks mcu_budget measured: a bound below its measurement means the
+  # analysis missed a frame or a call; each must also fit the stack the linker reserves.
+  set_tests_properties(mcu_budget PROPERTIES FIXTURES_SETUP mcu_budget_run)
+  add_test(NAME mcu_stack_usage COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tools/mcu/stack_usage.py
+           ${ROBOTENIS_MCU_BUILD_DIR} --check ${ROBOTENIS_MCU_BUILD_DIR}/budget.json)
+  set_tests_properties(mcu_stack_usage PROPERTIES FIXTURES_REQUIRED "mcu_images;mcu_budget_run" LABELS mcu TIMEOUT 120)
 
   # The NUCLEO-H743ZI's images (built by mcu_build too): they cannot run here (QEMU 7.2 has no
   # STM32H7 machine), so they are checked as images: no heap, the vector table, the footprint.
