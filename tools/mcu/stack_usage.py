@@ -17,7 +17,7 @@ bx rN (not lr), ldr pc are indirect calls, resolved only through INDIRECT_CALLS
 below: an indirect call in a reachable function that the table does not cover
 is an error, so a new function pointer or virtual call cannot escape the bound.
 
-Roots (ROOTS): the start-up (Reset_Handler and everything it calls, mcu_main
+Roots (roots()): the start-up (Reset_Handler and everything it calls, mcu_main
 included) and the tick interrupt, the latter on top of the frames it preempts
 (Reset_Handler, mcu_main: interrupts are enabled in mcu_main's idle loop) and
 the exception frame the core stacks. Recursion (a cycle in the reachable
@@ -30,6 +30,7 @@ below its measurement (the analysis missed a frame or an edge) or a root does
 not fit the stack the linker script reserves (_stack_top - _stack_bottom).
 Exit 1 on any error of the analysis too."""
 import argparse
+import bisect
 import json
 import pathlib
 import re
@@ -52,14 +53,20 @@ EXTENDED_FRAME_BYTES = 26 * 4
 ALIGNMENT_PAD_BYTES = 4
 EXCEPTION_FRAME_BYTES = EXTENDED_FRAME_BYTES + ALIGNMENT_PAD_BYTES
 
-# name -> (entry function, functions already on the stack when it runs, exception?)
-# robotenis-fw enables interrupts in mcu_main just before its WFI loop (mcu_main is
-# called by Reset_Handler); the tick is CMSDK timer 0's interrupt (board.cpp's
-# Timer0_Handler), the only interrupt enabled in that image.
-ROOTS = {
-    "startup": ("Reset_Handler", [], False),
-    "tick": ("Timer0_Handler", ["Reset_Handler", "mcu_main()"], True),
-}
+# The tick interrupt's handler per board (board/<board>/board.cpp): CMSDK timer 0 on the
+# mps2-an500, TIM6 on the NUCLEO-H743ZI. In robotenis-fw it is the only interrupt enabled.
+TICK_HANDLERS = {"mps2-an500": "Timer0_Handler", "nucleo-h743zi": "Tim6Dac_Handler"}
+
+
+def roots(board):
+    """name -> (entry function, functions already on the stack when it runs, exception?).
+    robotenis-fw enables interrupts in mcu_main (called by Reset_Handler) just before its
+    WFI loop, and the tick stops before mcu_main goes on to its report: the tick preempts
+    those two frames only."""
+    return {
+        "startup": ("Reset_Handler", [], False),
+        "tick": (TICK_HANDLERS[board], ["Reset_Handler", "mcu_main()"], True),
+    }
 
 # The indirect calls of the images, resolved from the code: caller (a regular
 # expression searched in the demangled name) -> the functions it may call
@@ -76,7 +83,7 @@ INDIRECT_CALLS = [
     (r"^Reset_Handler$", ["@init_array"]),
     # board.cpp: the tick handler given to board_tick_start (or board_tick_on_trigger for
     # PendSV); robotenis-fw's is fw_main.cpp's on_tick.
-    (r"^(Timer0_Handler|PendSV_Handler)$", [r"^robotenis::mcu::\(anonymous namespace\)::on_tick\(\)$"]),
+    (r"^(Timer0_Handler|Tim6Dac_Handler|PendSV_Handler)$", [r"^robotenis::mcu::\(anonymous namespace\)::on_tick\(\)$"]),
     # Scheduler::tick: the clock (Clock::DoNowNs, virtual; BoardClock on the boards) and
     # each slot's TaskFn: the 8 trampolines Controller::add_tasks registers (lambdas
     # calling Controller::task_*). Scheduler's own Task trampoline (add_task(Task&)) is
@@ -230,7 +237,7 @@ def match_su(by_key, dname):
     if params is not None and (key, len(params)) in by_key:
         return by_key[(key, len(params))], "su (largest of its overloads with as many parameters)"
     if key in by_key:
-        return by_key[key], "su (largest of its overloads)"
+        return by_key[key], "su" if params is None else "su (largest of its overloads)"
     last = key.split("::")[-1]
     same = [k for k in by_key if isinstance(k, str) and k != UNNAMED and k.split("::")[-1] == last]
     if len(same) == 1:
@@ -336,7 +343,7 @@ def disassemble(elf):
     for line in run([OBJDUMP, "-d", "--no-show-raw-insn", str(elf)]).splitlines():
         m = FUNC_LABEL.match(line)
         if m:
-            cur = funcs.setdefault(m[2], {"addr": int(m[1], 16), "direct": set(), "indirect": [],
+            cur = funcs.setdefault(m[2], {"addr": int(m[1], 16), "direct": set(), "targets": set(), "indirect": [],
                                           "frame": 0, "dynamic": False})
             starts[int(m[1], 16)] = m[2]
             continue
@@ -354,12 +361,23 @@ def disassemble(elf):
                 (re.match(r"^ldr(\.w)?$", mnem) and ops.startswith("pc,") and not ops.startswith("pc, [sp], #4")):
             cur["indirect"].append(addr)
         elif BRANCH.match(mnem):
-            t = re.search(r"<([^>+]+)>", ops)  # <sym> is a function's start, <sym+0x..> inside one
+            # objdump names a target by the nearest symbol, which need not be the
+            # function (an absolute symbol such as STACK_SIZE can be nearer): the address
+            # decides, below
+            t = re.match(r"^(?:r\d+,\s*)?([0-9a-f]+) <", ops)
             if t:
-                cur["direct"].add(t[1])
+                cur["targets"].add(int(t[1], 16))
         # bx lr, pop {.., pc} and ldr pc, [sp], #4 return; tbb/tbh branch inside the function
+    # A branch to another function is a call (bl) or a tail call (b.w); one into the
+    # middle of another function (libgcc's conversions share the tail of __adddf3)
+    # counts as a call of that function. A branch inside the function is its own flow.
+    ordered = sorted((f["addr"], n) for n, f in funcs.items())
+    addrs = [a for a, _ in ordered]
     for name, f in funcs.items():
-        f["direct"].discard(name)  # a loop back to the function's first instruction
+        for target in f.pop("targets"):
+            i = bisect.bisect_right(addrs, target) - 1
+            if i >= 0 and ordered[i][1] != name:
+                f["direct"].add(ordered[i][1])
     return funcs
 
 
@@ -451,7 +469,7 @@ def analyse(tree, board, image="robotenis-fw", image_dir=None):
         by_demangled.setdefault(n, n)
 
     results, errors = {}, []
-    for root, (entry, preempted, exception) in ROOTS.items():
+    for root, (entry, preempted, exception) in roots(board).items():
         memo, on_path = {}, []
 
         def worst(name):
@@ -497,7 +515,8 @@ def analyse(tree, board, image="robotenis-fw", image_dir=None):
             }
         except AnalysisError as e:
             errors.append(str(e))
-    lib_frames = sorted({s["function"] for r in results.values() for s in r["path"] if s["frame_from"] != "su"})
+    lib_frames = sorted({s["function"] for r in results.values() for s in r["path"]
+                         if s["frame_from"].startswith("disassembly")})
     return {
         "image": str(elf),
         "stack_size_bytes": stack_size,
