@@ -68,44 +68,58 @@ def roots(board):
         "tick": (TICK_HANDLERS[board], ["Reset_Handler", "mcu_main()"], True),
     }
 
-# The indirect calls of the images, resolved from the code: caller (a regular
-# expression searched in the demangled name) -> the functions it may call
-# (regular expressions matched against the image's demangled function names;
-# "@init_array" is every entry of .preinit_array and .init_array). Per function,
-# not per call site: a caller with several indirect calls gets the union. Every
-# callee pattern must find a function in the image, so a renamed one fails
-# instead of resolving to nothing.
+# The indirect calls of the images, resolved from the code: (caller, sites, callees).
+# caller: a regular expression searched in the demangled name of the function that
+# holds the calls; sites: how many indirect calls (blx rN, bx rN) each such function
+# holds, exactly; callees: what they may call, regular expressions matched against the
+# image's demangled function names ("@init_array": every entry of .preinit_array and
+# .init_array). Per function, not per call site: its calls get the union of the callees.
+# The count makes a new indirect call in a function already here fail as surely as one
+# elsewhere (the compiler's inlining can change it too: then look at what the new site
+# calls before changing the count). Every callee pattern must find a function in the
+# image, so a renamed one fails instead of resolving to nothing.
 MOTION_PATH_OVERRIDES = (r"^robotenis::(Motion|PassThroughMotion|TargetPlan)::"
                          r"(duration_s|segment_count|piece_count|piece_start_s|segment_of_piece|piece_at|eval|"
                          r"start_point|end_point)\(")
+# Controller::add_tasks's eight lambdas (captureless, so each is a plain _FUN), numbered
+# in source order: #1 is the read task's.
+TASK_TRAMPOLINES = (r"^robotenis::Controller::add_tasks\(robotenis::Scheduler&\)::"
+                    r"\{lambda\(void\*, robotenis::TickContext const&\)#\d+\}::_FUN\(")
+TICK_HANDLER = r"^robotenis::mcu::\(anonymous namespace\)::on_tick\(\)$"
+UART_BYTE_SINK = r"^robotenis::mcu::board_put_byte\(char\)$"
 INDIRECT_CALLS = [
-    # runtime.cpp's run_constructors (inlined): the static constructors the linker collected.
-    (r"^Reset_Handler$", ["@init_array"]),
-    # board.cpp: the tick handler given to board_tick_start (or board_tick_on_trigger for
-    # PendSV); robotenis-fw's is fw_main.cpp's on_tick.
-    (r"^(Timer0_Handler|Tim6Dac_Handler|PendSV_Handler)$", [r"^robotenis::mcu::\(anonymous namespace\)::on_tick\(\)$"]),
-    # Scheduler::tick: the clock (Clock::DoNowNs, virtual; BoardClock on the boards) and
-    # each slot's TaskFn: the 8 trampolines Controller::add_tasks registers (lambdas
-    # calling Controller::task_*). Scheduler's own Task trampoline (add_task(Task&)) is
-    # not linked into the images: no Task object exists there.
-    (r"^robotenis::Scheduler::tick\(\)$",
-     [r"^robotenis::mcu::BoardClock::DoNowNs\(\) const$",
-      r"^robotenis::Controller::add_tasks\(robotenis::Scheduler&\)::\{lambda\(void\*, robotenis::TickContext const&\)#\d+\}::_FUN\("]),
-    # The read trampoline with Controller::task_read inlined: DrivePort::DoRead (virtual),
-    # the in-image drives.
-    (r"^robotenis::Controller::add_tasks\(robotenis::Scheduler&\)::\{lambda\(void\*, robotenis::TickContext const&\)#\d+\}::_FUN\(",
-     [r"^robotenis::mcu::ModelDrives::DoRead\("]),
+    # runtime.cpp's run_constructors (inlined): the static constructors the linker
+    # collected, .preinit_array's loop and .init_array's.
+    (r"^Reset_Handler$", 2, ["@init_array"]),
+    # board.cpp: the tick handler given to board_tick_start (or to board_tick_on_trigger,
+    # for PendSV); robotenis-fw's is fw_main.cpp's on_tick.
+    (r"^(Timer0_Handler|Tim6Dac_Handler|PendSV_Handler)$", 1, [TICK_HANDLER]),
+    # Scheduler::tick: the clock twice (Clock::DoNowNs, virtual; BoardClock on the boards)
+    # and each slot's TaskFn: the trampolines Controller::add_tasks registers (lambdas
+    # calling Controller::task_*). Scheduler's trampoline for Task objects (add_task(Task&))
+    # is not linked: no Task exists in the images.
+    (r"^robotenis::Scheduler::tick\(\)$", 3, [r"^robotenis::mcu::BoardClock::DoNowNs\(\) const$", TASK_TRAMPOLINES]),
+    # The read trampoline, Controller::task_read inlined: DrivePort::DoRead (virtual), the
+    # in-image drives (ModelDrives, the only DrivePort of robotenis-fw).
+    (TASK_TRAMPOLINES.replace(r"#\d+", "#1"), 1, [r"^robotenis::mcu::ModelDrives::DoRead\("]),
     # Controller::task_write: DrivePort::DoWrite (virtual).
-    (r"^robotenis::Controller::task_write\(", [r"^robotenis::mcu::ModelDrives::DoWrite\("]),
-    # MotionPath's virtual methods (the motion, a target plan): the path checks, the
-    # reference generator and the sequencer fly either.
-    (r"^robotenis::validate_path\(|^robotenis::\(anonymous namespace\)::TorqueGrid::take\(|"
-     r"^robotenis::ReferenceGenerator::(fly|path_at)\(|^robotenis::Sequencer::on_(holding|enabling|idle|motion)\(",
-     [MOTION_PATH_OVERRIDES]),
+    (r"^robotenis::Controller::task_write\(", 1, [r"^robotenis::mcu::ModelDrives::DoWrite\("]),
+    # MotionPath's virtual methods (its overrides in the image: the motion, a target plan):
+    # the path checks, the reference generator and the sequencer fly either.
+    (r"^robotenis::validate_path\(", 12, [MOTION_PATH_OVERRIDES]),
+    (r"^robotenis::\(anonymous namespace\)::TorqueGrid::take\(", 3, [MOTION_PATH_OVERRIDES]),
+    (r"^robotenis::ReferenceGenerator::fly\(", 4, [MOTION_PATH_OVERRIDES]),
+    (r"^robotenis::ReferenceGenerator::path_at\(", 1, [MOTION_PATH_OVERRIDES]),
+    (r"^robotenis::Sequencer::on_(holding|enabling|idle)\(", 1, [MOTION_PATH_OVERRIDES]),
+    (r"^robotenis::Sequencer::on_motion\(", 3, [MOTION_PATH_OVERRIDES]),
     # console.cpp's put_char (inlined): the byte sink console_init was given, the board's UART.
-    (r"^robotenis::mcu::(put|put_kv|put_u64|put_hex32|put_task_stats)\(", [r"^robotenis::mcu::board_put_byte\(char\)$"]),
-    # runtime.cpp: the application's fault action (set_fault_action); robotenis-fw's stop_drives.
-    (r"^mcu_fault_report$", [r"^robotenis::mcu::\(anonymous namespace\)::stop_drives\(\)$"]),
+    (r"^robotenis::mcu::(put|put_u64)\(", 1, [UART_BYTE_SINK]),
+    (r"^robotenis::mcu::put_hex32\(", 2, [UART_BYTE_SINK]),
+    (r"^robotenis::mcu::put_kv\(", 3, [UART_BYTE_SINK]),
+    (r"^robotenis::mcu::put_task_stats\(", 6, [UART_BYTE_SINK]),
+    # runtime.cpp: the application's fault action (set_fault_action); robotenis-fw's
+    # stop_drives. No root reaches it (the fault handler ends the run).
+    (r"^mcu_fault_report$", 1, [r"^robotenis::mcu::\(anonymous namespace\)::stop_drives\(\)$"]),
 ]
 
 
@@ -418,7 +432,7 @@ def analyse(tree, board, image="robotenis-fw", image_dir=None):
     stack_size = symbols["_stack_top"] - symbols["_stack_bottom"]
 
     # indirect edges from the table
-    table = [(re.compile(c), callees) for c, callees in INDIRECT_CALLS]
+    table = [(re.compile(c), sites, callees) for c, sites, callees in INDIRECT_CALLS]
 
     def resolve(callee_patterns):
         out = set()
@@ -437,13 +451,15 @@ def analyse(tree, board, image="robotenis-fw", image_dir=None):
         f = funcs[name]
         out = {c for c in f["direct"] if c in funcs}
         if f["indirect"]:
-            entries = [callees_ for rx, callees_ in table if rx.search(dem[name])]
+            entries = [(sites, callees_) for rx, sites, callees_ in table if rx.search(dem[name])]
+            where = ", ".join(f"{a:#x}" for a in f["indirect"])
             if not entries:
-                sites = ", ".join(f"{a:#x}" for a in f["indirect"])
-                raise AnalysisError(f"indirect call in {dem[name]} at {sites}: not in tools/mcu/stack_usage.py's "
+                raise AnalysisError(f"indirect call in {dem[name]} at {where}: not in tools/mcu/stack_usage.py's "
                                     f"INDIRECT_CALLS; add what it may call")
-            for e in entries:
-                out |= resolve(e)
+            if len(entries) > 1 or entries[0][0] != len(f["indirect"]):
+                raise AnalysisError(f"{dem[name]}: {len(f['indirect'])} indirect calls (at {where}), INDIRECT_CALLS "
+                                    f"expects {', '.join(str(e[0]) for e in entries)}: see what the new one calls")
+            out |= resolve(entries[0][1])
         return out
 
     def frame(name):
@@ -526,7 +542,7 @@ def analyse(tree, board, image="robotenis-fw", image_dir=None):
         "frames_from_disassembly_on_paths": lib_frames,
         "su_unmatched_symbols": unmatched,
         "su_below_disassembly": cross_check,
-        "errors": errors,
+        "errors": list(dict.fromkeys(errors)),  # the same error once, whichever roots met it
     }
 
 
