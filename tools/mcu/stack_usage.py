@@ -517,9 +517,11 @@ def analyse(tree, board, image="robotenis-fw", image_dir=None):
                 size, kind, source = frame(by_demangled[p])
                 below.append({"function": p, "frame_bytes": size, "kind": kind, "frame_from": source})
             exc = EXCEPTION_FRAME_BYTES if exception else 0
-            dynamic = [s["function"] for s in below + path if s["kind"] == "dynamic"]
+            # any reachable one, not only the worst path's: its size is unknown
+            dynamic = sorted({dem[n] for n in memo if frame(n)[1] == "dynamic"} |
+                             {s["function"] for s in below if s["kind"] == "dynamic"})
             if dynamic:
-                errors.append(f"root {root}: unbounded dynamic frames on the worst path: {', '.join(dynamic)}")
+                errors.append(f"root {root}: unbounded dynamic frames: {', '.join(dynamic)}")
             results[root] = {
                 "entry": entry,
                 "bytes": sum(s["frame_bytes"] for s in below) + exc + total,
