@@ -36,7 +36,7 @@ set(ROBOTENIS_IMAGE_DIR ${CMAKE_BINARY_DIR}/${ROBOTENIS_BOARD} CACHE PATH "Where
 set(ROBOTENIS_GOLDEN_SOURCE "" CACHE FILEPATH "golden_data.cpp written by the host's make_golden")
 set(ROBOTENIS_MOTION_SOURCE "" CACHE FILEPATH "motion_data.cpp written by the host's make_golden")
 set(ROBOTENIS_SHORT_MOTION_SOURCE "" CACHE FILEPATH "motion_short.cpp written by the host's make_golden")
-set(ROBOTENIS_MCU_STACK_SIZE 8192 CACHE STRING "[bytes] main stack of the images")
+set(ROBOTENIS_MCU_STACK_SIZE 10240 CACHE STRING "[bytes] main stack of the images: the tick's static worst path (a target planned in the interrupt) is 8.4 KB")
 
 get_filename_component(ROBOTENIS_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/../.. ABSOLUTE)
 
