@@ -40,6 +40,49 @@ bool all_finite(const std::array<double, kNumArms>& a) {
   return std::all_of(a.begin(), a.end(), [](double v) { return std::isfinite(v); });
 }
 
+// The drive's loop and the gear (configure()'s checks, after the robot file filled in its share), and what
+// another multibody engine can take with them.
+Result<void> check_drive_and_gear(const PlantOptions& o, const RobotParams& params) {
+  const DriveLoopOptions& dl = o.drive;
+  if (!std::isfinite(dl.proportional_gain_Nms_per_rad) || dl.proportional_gain_Nms_per_rad < 0.0) {
+    return bad("plant.drive.proportional_gain must be >= 0", dl.proportional_gain_Nms_per_rad);
+  }
+  if (!std::isfinite(dl.integral_gain_Nm_per_rad) || dl.integral_gain_Nm_per_rad < 0.0) {
+    return bad("plant.drive.integral_gain must be >= 0", dl.integral_gain_Nm_per_rad);
+  }
+  if (!(dl.current_lag_s >= 0.0 && dl.current_lag_s <= 0.1)) {
+    return bad("plant.drive.current_lag_s must be in [0, 0.1]", dl.current_lag_s);
+  }
+  const GearOptions& gr = o.gear;
+  if (!std::isfinite(gr.stiffness_Nm_per_rad) || gr.stiffness_Nm_per_rad < 0.0) {
+    return bad("plant.gear.stiffness must be >= 0", gr.stiffness_Nm_per_rad);
+  }
+  if (!std::isfinite(gr.damping_Nms_per_rad) || gr.damping_Nms_per_rad < 0.0) {
+    return bad("plant.gear.damping must be >= 0", gr.damping_Nms_per_rad);
+  }
+  if (!(gr.backlash_rad >= 0.0 && gr.backlash_rad <= 0.1))
+    return bad("plant.gear.backlash must be in [0, 0.1] rad", gr.backlash_rad);
+  if (gr.stiffness_Nm_per_rad > 0.0) {
+    if (!(gr.motor_inertia_kgm2 > 0.0 && gr.motor_inertia_kgm2 < params.inertia.arm_motor_inertia_kgm2)) {
+      return bad("plant.gear.motor_inertia must be in (0, I_t)", gr.motor_inertia_kgm2);
+    }
+  } else if (gr.backlash_rad > 0.0 || gr.damping_Nms_per_rad > 0.0) {
+    return bad("plant.gear backlash and damping need a stiffness", gr.backlash_rad);
+  }
+
+  if (o.engine) {
+    // The engine integrates the mechanism alone: the drive's and the gear's states are the plant's RK4's.
+    if (dl.integral_gain_Nm_per_rad > 0.0) {
+      return bad("plant.engine takes a P drive only (eq. 10): no drive.integral_gain", dl.integral_gain_Nm_per_rad);
+    }
+    if (dl.current_lag_s > 0.0) return bad("plant.engine takes no drive.current_lag_s", dl.current_lag_s);
+    if (gr.stiffness_Nm_per_rad > 0.0) {
+      return bad("plant.engine takes a rigid gear only: no gear.stiffness", gr.stiffness_Nm_per_rad);
+    }
+  }
+  return {};
+}
+
 }  // namespace
 
 bool solve_augmented(const Mat66& m, const Mat36& g, const Vec6& r, const Vec3& gamma, Vec6& qdd, Vec3& mu) {
@@ -136,32 +179,9 @@ Result<void> Plant::configure(const RobotParams& params, const PlantOptions& opt
     return bad("plant.feedback_jitter_s must be in [0, 100 us]", o.feedback_jitter_s);
   }
   if (!std::isfinite(o.payload_kg) || o.payload_kg < 0.0) return bad("plant.payload_kg must be >= 0", o.payload_kg);
+  ROBOTENIS_TRY(check_drive_and_gear(o, params));
   const DriveLoopOptions& dl = o.drive;
-  if (!std::isfinite(dl.proportional_gain_Nms_per_rad) || dl.proportional_gain_Nms_per_rad < 0.0) {
-    return bad("plant.drive.proportional_gain must be >= 0", dl.proportional_gain_Nms_per_rad);
-  }
-  if (!std::isfinite(dl.integral_gain_Nm_per_rad) || dl.integral_gain_Nm_per_rad < 0.0) {
-    return bad("plant.drive.integral_gain must be >= 0", dl.integral_gain_Nm_per_rad);
-  }
-  if (!(dl.current_lag_s >= 0.0 && dl.current_lag_s <= 0.1)) {
-    return bad("plant.drive.current_lag_s must be in [0, 0.1]", dl.current_lag_s);
-  }
   const GearOptions& gr = o.gear;
-  if (!std::isfinite(gr.stiffness_Nm_per_rad) || gr.stiffness_Nm_per_rad < 0.0) {
-    return bad("plant.gear.stiffness must be >= 0", gr.stiffness_Nm_per_rad);
-  }
-  if (!std::isfinite(gr.damping_Nms_per_rad) || gr.damping_Nms_per_rad < 0.0) {
-    return bad("plant.gear.damping must be >= 0", gr.damping_Nms_per_rad);
-  }
-  if (!(gr.backlash_rad >= 0.0 && gr.backlash_rad <= 0.1))
-    return bad("plant.gear.backlash must be in [0, 0.1] rad", gr.backlash_rad);
-  if (gr.stiffness_Nm_per_rad > 0.0) {
-    if (!(gr.motor_inertia_kgm2 > 0.0 && gr.motor_inertia_kgm2 < params.inertia.arm_motor_inertia_kgm2)) {
-      return bad("plant.gear.motor_inertia must be in (0, I_t)", gr.motor_inertia_kgm2);
-    }
-  } else if (gr.backlash_rad > 0.0 || gr.damping_Nms_per_rad > 0.0) {
-    return bad("plant.gear backlash and damping need a stiffness", gr.backlash_rad);
-  }
 
   params_ = params;
   opt_ = o;
@@ -191,6 +211,7 @@ Result<void> Plant::configure(const RobotParams& params, const PlantOptions& opt
     pt_.a += mk * (1.0 - sk);
   }
   counts_per_joint_rad_ = params.drive.encoder_counts_per_motor_rev * params.drive.gear_ratio / (2.0 * kPi);
+  ROBOTENIS_TRY(make_engine());
   rng_state_ = o.seed;
   input_ = DriveInput{};
   vel_ref_clamped_ = {};
@@ -202,6 +223,19 @@ Result<void> Plant::configure(const RobotParams& params, const PlantOptions& opt
                     0.5 * (l.workspace_min_m[1] + l.workspace_max_m[1]),
                     0.5 * (l.workspace_min_m[2] + l.workspace_max_m[2]));
   return reset(centre);
+}
+
+Result<void> Plant::make_engine() {
+  engine_.reset();
+  if (!opt_.engine) return {};
+  // The engine's model carries the plant's scaled masses (and the payload), as the plant's own dynamics do.
+  RobotParams scaled = params_;
+  scaled.inertia.arm_mass_kg = m_a_;
+  scaled.inertia.arm_motor_inertia_kgm2 = I_t_;
+  scaled.inertia.forearm_mass_kg = m_b_;
+  scaled.inertia.platform_mass_kg = m_c_;
+  ROBOTENIS_ASSIGN_OR_RETURN(engine_, opt_.engine->make(scaled, params_.control_period_s / opt_.substeps));
+  return {};
 }
 
 Result<void> Plant::reset(const Vec3& p0_m, const Vec3& v0_mps) {
@@ -260,6 +294,7 @@ Result<void> Plant::reset(const Vec3& p0_m, const Vec3& v0_mps) {
   stats_ = PlantStats{};
   project();
   stats_.max_constraint_drift_m = 0.0;
+  if (engine_) ROBOTENIS_TRY(engine_->reset(y_.head<6>(), y_.segment<6>(6)));
   evaluate_now();
   sample_encoders();
   return {};
@@ -433,6 +468,18 @@ double Plant::axis_torque(int i, const State& y, double ad, State& dy, Eval& ev,
   return tau_arm;
 }
 
+double Plant::joint_torque(int i, const State& y, double ad, State& dy, Eval& ev, double& p_drive, double& p_gear,
+                           double& p_ext, double& p_fric, double& tau_f) const {
+  const double tau_arm = axis_torque(i, y, ad, dy, ev, p_drive, p_gear);
+  tau_f = opt_.friction_viscous_Nms_per_rad * ad;
+  if (opt_.friction_coulomb_Nm > 0.0) tau_f += opt_.friction_coulomb_Nm * std::tanh(ad / opt_.coulomb_smoothing_rad_s);
+  if (brake_engaged(i)) tau_f += opt_.brake_torque_Nm * std::tanh(ad / opt_.brake_smoothing_rad_s);
+  const double tau_x = external_torque_[idx(i)];
+  p_ext += tau_x * ad;
+  p_fric += tau_f * ad;
+  return tau_arm + tau_x - tau_f;
+}
+
 Plant::State Plant::derivative(const State& y, const Trig& trig, Eval& ev) const {
   const Vec6 q = y.head<6>();
   const Vec6 qd = y.segment<6>(6);
@@ -464,15 +511,8 @@ Plant::State Plant::derivative(const State& y, const Trig& trig, Eval& ev) const
     rhs(3 + i) += a.e.dot(pt_.a * g_ * Vec3::UnitZ() - pt_.aa * cent);
     // Arm weight, centre of mass at L_a/2: Q = ½ m_a g L_a cos α.
     rhs(3 + i) += 0.5 * m_a_ * g_ * a.e.z();
-    const double tau_arm = axis_torque(i, y, ad, dy, ev, p_drive, p_gear);
-    double tau_f = opt_.friction_viscous_Nms_per_rad * ad;
-    if (opt_.friction_coulomb_Nm > 0.0)
-      tau_f += opt_.friction_coulomb_Nm * std::tanh(ad / opt_.coulomb_smoothing_rad_s);
-    if (brake_engaged(i)) tau_f += opt_.brake_torque_Nm * std::tanh(ad / opt_.brake_smoothing_rad_s);
-    const double tau_x = external_torque_[idx(i)];
-    rhs(3 + i) += tau_arm + tau_x - tau_f;
-    p_ext += tau_x * ad;
-    p_fric += tau_f * ad;
+    double tau_f = 0.0;
+    rhs(3 + i) += joint_torque(i, y, ad, dy, ev, p_drive, p_gear, p_ext, p_fric, tau_f);
 
     // Constraint acceleration with Baumgarte terms, for φ_i = ½(|d|² − L_b²):
     // d·p̈ − (d·e) α̈ = −|ḋ|² + (d·e′) α̇² − 2ζω φ̇ − ω² φ.
@@ -522,6 +562,52 @@ bool Plant::rk4_step(double h, std::array<bool, kNumArms>& saturated) {
   return ok;
 }
 
+void Plant::torque_slopes(int i, double ad, bool saturated, double& drive, double& friction) const {
+  const bool driving = input_.enabled[idx(i)] || holding_for_brake(i);
+  drive = driving && !saturated ? -kp_ : 0.0;
+  friction = opt_.friction_viscous_Nms_per_rad;
+  const auto tanh_slope = [ad](double torque, double eps) {
+    const double t = std::tanh(ad / eps);
+    return torque / eps * (1.0 - t * t);
+  };
+  if (opt_.friction_coulomb_Nm > 0.0) friction += tanh_slope(opt_.friction_coulomb_Nm, opt_.coulomb_smoothing_rad_s);
+  if (brake_engaged(i)) friction += tanh_slope(opt_.brake_torque_Nm, opt_.brake_smoothing_rad_s);
+}
+
+bool Plant::engine_step(double h, std::array<bool, kNumArms>& saturated) {
+  Eval ev{};
+  State dy = State::Zero();  // the drive's and gear's states stay unused (P loop, rigid gear)
+  double p_drive = 0.0, p_gear = 0.0, p_ext = 0.0, p_fric = 0.0;
+  Vec3 tau, slope;
+  std::array<double, kNumArms> tau_f{}, s_drive{}, s_fric{};
+  for (int i = 0; i < kNumArms; ++i) {
+    const double ad = y_(9 + i);
+    tau(i) = joint_torque(i, y_, ad, dy, ev, p_drive, p_gear, p_ext, p_fric, tau_f[idx(i)]);
+    saturated[idx(i)] = ev.saturated[idx(i)];
+    torque_slopes(i, ad, ev.saturated[idx(i)], s_drive[idx(i)], s_fric[idx(i)]);
+    slope(i) = s_drive[idx(i)] - s_fric[idx(i)];
+  }
+  Vec6 q, qd;
+  if (!engine_->step(h, tau, slope, q, qd)) return false;
+  // Work of each linearised torque τ0 + s (ω − ω0) over the step: (τ0 − s ω0) Δα + s ∫ω² dt, the
+  // integral with ω linear over the step (the external torque is held: exact).
+  for (int i = 0; i < kNumArms; ++i) {
+    const double w0 = y_(9 + i);
+    const double w1 = qd(3 + i);
+    const double turned = q(3 + i) - y_(3 + i);
+    const double w2 = h * (w0 * w0 + w0 * w1 + w1 * w1) / 3.0;
+    y_(kWDrive) += (ev.tau_drive[idx(i)] - s_drive[idx(i)] * w0) * turned + s_drive[idx(i)] * w2;
+    y_(kWExt) += external_torque_[idx(i)] * turned;
+    y_(kWFric) += (tau_f[idx(i)] - s_fric[idx(i)] * w0) * turned + s_fric[idx(i)] * w2;
+  }
+  y_.head<6>() = q;
+  y_.segment<6>(6) = qd;
+  y_.segment<3>(kMotorPos) = q.tail<3>();
+  y_.segment<3>(kMotorVel) = qd.tail<3>();
+  stats_.max_constraint_drift_m = std::max(stats_.max_constraint_drift_m, engine_->loop_residual_m());
+  return true;
+}
+
 void Plant::project() {
   // Gauss-Newton projection onto φ = 0 and onto G q̇ = 0: the smallest
   // correction in the metric W = diag(1, 1, 1, L_a², L_a², L_a²) (arm angles
@@ -566,8 +652,12 @@ void Plant::tick() {
   }
   for (int s = 0; s < n; ++s) {
     std::array<bool, kNumArms> sat{};
-    if (!rk4_step(h, sat)) ++stats_.singular_steps;
-    project();
+    if (engine_) {
+      if (!engine_step(h, sat)) ++stats_.singular_steps;
+    } else {
+      if (!rk4_step(h, sat)) ++stats_.singular_steps;
+      project();
+    }
     ++stats_.substeps;
     for (int i = 0; i < kNumArms; ++i) {
       if (sat[idx(i)]) {
@@ -594,6 +684,17 @@ void Plant::tick() {
 
 void Plant::evaluate_now() {
   Eval ev;
+  if (engine_) {
+    State dy = State::Zero();
+    double p_drive = 0.0, p_gear = 0.0, p_ext = 0.0, p_fric = 0.0, tau_f = 0.0;
+    Vec3 tau;
+    for (int i = 0; i < kNumArms; ++i)
+      tau(i) = joint_torque(i, y_, y_(9 + i), dy, ev, p_drive, p_gear, p_ext, p_fric, tau_f);
+    engine_->accelerations(tau, ev.qdd);
+    ev.solved = true;
+    publish_truth(ev);
+    return;
+  }
   Trig t;
   trig_of(y_.head<6>(), t);
   (void)derivative(y_, t, ev);
@@ -710,6 +811,7 @@ PlantOptions realistic_plant_options(const RobotParams& params) {
 }
 
 double Plant::constraint_residual_m() const {
+  if (engine_) return engine_->loop_residual_m();
   Kin kin;
   Trig trig;
   trig_of(y_.head<6>(), trig);

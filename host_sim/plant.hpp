@@ -34,6 +34,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
+#include <memory>
 
 #include "core/status.hpp"
 #include "params/robot_params.hpp"
@@ -52,6 +53,42 @@ using Mat36 = Eigen::Matrix<double, 3, 6>;
 /// @return false when the system is singular: M not positive definite or G
 ///         rank-deficient (a parallel singularity); outputs then unusable.
 bool solve_augmented(const Mat66& m, const Mat36& g, const Vec6& r, const Vec3& gamma, Vec6& qdd, Vec3& mu);
+
+/// The multibody integration of the plant, when another engine does it (MuJoCo:
+/// host_sim/mujoco/mujoco_plant.hpp). Plant keeps what surrounds the mechanism (the
+/// drives' eq. 10, friction, brakes, encoders, statistics, truth) and hands the
+/// engine the arms' joint torques, evaluated from the state at the start of each
+/// substep together with their slope in the arm's rate, and the engine applies that
+/// linearisation, τ_i(α̇_i) = τ_i + s_i·(α̇_i − α̇_i,0), at every stage of its
+/// integrator: eq. 10 is linear in α̇, so its torque stays as continuous inside the
+/// substep as in the plant's own RK4 (a torque held over the substep would lag it
+/// by h/2, an error of first order in h). Coordinates as Plant's: q = (x, y, z, α1, α2, α3).
+class MultibodyEngine {
+ public:
+  virtual ~MultibodyEngine() = default;
+  /// Puts the mechanism at (q, q̇), a state that closes the loops.
+  virtual Result<void> reset(const Vec6& q, const Vec6& qd) = 0;
+  /// Advances by `h` under the joint torques `tau` [N·m] on the arms with the slope
+  /// `slope` [N·m·s/rad] (<= 0) in each arm's rate, as above; the state after it.
+  /// @return false when the engine could not step (its state then unusable)
+  virtual bool step(double h, const Vec3& tau, const Vec3& slope, Vec6& q, Vec6& qd) = 0;
+  /// q̈ at the current state under `tau`, without stepping.
+  virtual void accelerations(const Vec3& tau, Vec6& qdd) = 0;
+  /// How far the loops are open now (the engine's own measure). [m]
+  virtual double loop_residual_m() const = 0;
+  /// T + V by the engine's own model (height = −z). [J]
+  virtual double energy_J() = 0;
+};
+
+/// Makes an engine for a robot; `scaled` already carries PlantOptions::mass_scale
+/// and ::payload_kg in its masses, `substep_s` is the step Plant will take.
+class MultibodyEngineFactory {
+ public:
+  virtual ~MultibodyEngineFactory() = default;
+  virtual Result<std::unique_ptr<MultibodyEngine>> make(const RobotParams& scaled, double substep_s) const = 0;
+  /// For messages and the run's header ("mujoco").
+  virtual const char* name() const = 0;
+};
 
 /// The drive's velocity loop. The defaults are seed eq. (10): τ = K_V (α̇_ref − ω)
 /// at once. With `integral_gain` > 0 the loop is a PI (τ* = K_P e + K_I ∫e, the
@@ -139,6 +176,10 @@ struct PlantOptions {
   double brake_torque_Nm = 100.0;
   double brake_delay_s = 0.015;
   double brake_smoothing_rad_s = 0.1;
+  /// Another engine for the multibody integration; null = the plant's own RK4
+  /// (the default, bit-for-bit as before). It takes eq. 10 drives and rigid gears
+  /// only: configure() refuses a PI loop, a current lag or an elastic gear with it.
+  std::shared_ptr<const MultibodyEngineFactory> engine;
 };
 
 /// The `realistic` preset (SPEC section 5's drives as they behave; the figures are
@@ -274,6 +315,8 @@ class Plant {
   double gear_spring_energy_J() const;
   /// Whether the motor is a body of its own (an elastic gear).
   bool elastic_gear() const { return opt_.gear.stiffness_Nm_per_rad > 0.0; }
+  /// The engine that integrates the mechanism (PlantOptions::engine), null for the plant's own.
+  MultibodyEngine* engine() { return engine_.get(); }
 
  private:
   // State vector: q (6), q̇ (6), work by drives, by external torques, by
@@ -324,6 +367,15 @@ class Plant {
   double axis_torque(int i, const State& y, double ad, State& dy, Eval& ev, double& p_drive, double& p_gear) const;
   // Returns false when an evaluation met a singular augmented system.
   bool rk4_step(double h, std::array<bool, kNumArms>& saturated);
+  // The engine of PlantOptions::engine for the configured robot (none without).
+  Result<void> make_engine();
+  // One substep by the engine: the torques at the current state, held over `h`.
+  bool engine_step(double h, std::array<bool, kNumArms>& saturated);
+  // Arm i's joint torque (drive through the gear, external, minus friction and brake), and the powers.
+  double joint_torque(int i, const State& y, double ad, State& dy, Eval& ev, double& p_drive, double& p_gear,
+                      double& p_ext, double& p_fric, double& tau_f) const;
+  // d(drive torque)/dα̇ and d(friction + brake torque)/dα̇ of arm i at rate `ad` (rigid gear, P loop).
+  void torque_slopes(int i, double ad, bool saturated, double& drive, double& friction) const;
   bool brake_engaged(int i) const;
   bool holding_for_brake(int i) const;  // disabled by its master, its brake not yet engaged
   void project();
@@ -358,6 +410,8 @@ class Plant {
   std::array<double, kNumArms> disabled_s_{kBrakesOn_s, kBrakesOn_s, kBrakesOn_s};
   static constexpr double kBrakesOn_s = 1e9;
   std::uint64_t rng_state_ = 0;
+
+  std::unique_ptr<MultibodyEngine> engine_;
 
   PlantTruth truth_{};
   PlantStats stats_{};
