@@ -4,6 +4,7 @@
 add_library(robotenis_mujoco STATIC
   mjcf.cpp
   mujoco_robot.cpp
+  mujoco_plant.cpp
   torque_comparison.cpp)
 target_include_directories(robotenis_mujoco PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(robotenis_mujoco PUBLIC robotenis_firmware mujoco::mujoco PRIVATE robotenis_warnings)
+target_link_libraries(robotenis_mujoco PUBLIC robotenis_host_sim robotenis_firmware mujoco::mujoco PRIVATE robotenis_warnings)

@@ -78,6 +78,8 @@ class MujocoRobot {
   int nq() const;
 
   const mjModel_* model() const { return m_; }
+  /// The model to change options on (the plant engine turns the loop constraints on).
+  mjModel_* model() { return m_; }
   mjData_* data() { return d_; }
   const std::string& mjcf() const { return mjcf_; }
 
