@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <utility>
 
 #include "config/parse.hpp"
 
@@ -31,8 +32,9 @@ Result<void> take(const std::string& text, const char* what, double lo, double h
 
 void add_plant_options(CLI::App* app, PlantOptionText& text) {
   app->add_option("--plant", text.preset,
-                  "the plant: ideal (eq. 10 drives, rigid gears) or realistic (PI drives, current lag, elastic gears "
-                  "with backlash, friction, +100 g payload, encoder noise and jitter); the options below override it")
+                  "the plant: ideal (eq. 10 drives, rigid gears), realistic (PI drives, current lag, elastic gears "
+                  "with backlash, friction, +100 g payload, encoder noise and jitter) or mujoco (the ideal plant "
+                  "with MuJoCo integrating the mechanism); the options below override it")
       ->default_str("ideal");
   app->add_option("--plant-mass-scale", text.mass_scale, "every mass and inertia of the plant times F (default 1)");
   app->add_option("--friction-viscous", text.friction_viscous, "joint viscous friction [N m s/rad]");
@@ -48,12 +50,33 @@ void add_plant_options(CLI::App* app, PlantOptionText& text) {
   app->add_option("--gear-backlash", text.gear_backlash_arcmin, "the gear's total play [arcmin] (needs a stiffness)");
 }
 
-Result<host_sim::PlantOptions> parse_plant_options(const PlantOptionText& text, const RobotParams& params) {
+Result<host_sim::PlantOptions> parse_plant_options(const PlantOptionText& text, const RobotParams& params,
+                                                   EngineMaker mujoco) {
   host_sim::PlantOptions out;
   if (text.preset == "realistic") {
     out = host_sim::realistic_plant_options(params);
+  } else if (text.preset == "mujoco") {
+    if (mujoco == nullptr) return make_error(Status::kInvalidArgument, "--plant mujoco: built without MuJoCo");
+    // MuJoCo integrates the mechanism only: the drive's and the gear's own states are the plant's RK4's.
+    const std::pair<const std::string*, const char*> unmodelled[] = {
+        {&text.drive_integral_gain, "--drive-integral-gain"},
+        {&text.current_lag_us, "--current-lag"},
+        {&text.gear_stiffness, "--gear-stiffness"},
+        {&text.gear_backlash_arcmin, "--gear-backlash"}};
+    for (const auto& [given, name] : unmodelled) {
+      if (!given->empty()) {
+        return make_error(Status::kInvalidArgument, "--plant mujoco does not model %s (eq. 10 drives, rigid gears)",
+                          name);
+      }
+    }
+    if (params.drive.velocity_integral_gain_Nm_per_rad > 0.0 || params.drive.gear_stiffness_Nm_per_rad > 0.0) {
+      return make_error(Status::kInvalidArgument,
+                        "--plant mujoco does not model the robot file's PI drive or elastic gear");
+    }
+    out.engine = mujoco();
   } else if (text.preset != "ideal") {
-    return make_error(Status::kInvalidArgument, "--plant: '%s' is not one of ideal, realistic", text.preset.c_str());
+    return make_error(Status::kInvalidArgument, "--plant: '%s' is not one of ideal, realistic, mujoco",
+                      text.preset.c_str());
   }
   ROBOTENIS_TRY(take(text.mass_scale, "--plant-mass-scale", kMinMassScale, kMaxMassScale, 1.0, out.mass_scale));
   ROBOTENIS_TRY(
@@ -98,6 +121,11 @@ std::string describe_plant(const host_sim::PlantOptions& o) {
     out += out.empty() ? "plant: " : ", ";
     out += buf;
   };
+  if (o.engine) {
+    out += "plant: ";
+    out += o.engine->name();
+    out += " multibody";
+  }
   if (o.mass_scale != 1.0) add("masses x %g", o.mass_scale);
   if (o.payload_kg > 0.0) add("payload %g kg", o.payload_kg);
   if (o.drive.integral_gain_Nm_per_rad > 0.0) add("PI drives (K_I %g N m/rad)", o.drive.integral_gain_Nm_per_rad);

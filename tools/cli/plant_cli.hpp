@@ -2,6 +2,7 @@
 // and robotenis-plant so that all take the same names, defaults and bounds.
 #pragma once
 
+#include <memory>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -20,15 +21,22 @@ struct PlantOptionText {
   std::string gear_stiffness, gear_backlash_arcmin;
 };
 
-/// --plant ideal|realistic, and the knobs that override it: --plant-mass-scale,
+/// What makes the MuJoCo engine for --plant mujoco (mujoco::mujoco_engine_factory); null in a
+/// program built without MuJoCo.
+using EngineMaker = std::shared_ptr<const host_sim::MultibodyEngineFactory> (*)();
+
+/// --plant ideal|realistic|mujoco, and the knobs that override it: --plant-mass-scale,
 /// --friction-viscous, --friction-coulomb, --encoder-noise, --payload,
 /// --feedback-jitter, --drive-integral-gain, --current-lag, --gear-stiffness,
 /// --gear-backlash.
 void add_plant_options(CLI::App* app, PlantOptionText& text);
 
 /// The preset for `params`, then each given option checked against its bound
-/// (the error names the option).
-Result<host_sim::PlantOptions> parse_plant_options(const PlantOptionText& text, const RobotParams& params);
+/// (the error names the option). `mujoco` null: --plant mujoco says the program has no MuJoCo.
+/// --plant mujoco is the ideal plant with MuJoCo integrating the mechanism; it refuses the
+/// options it does not model (a PI loop, a current lag, an elastic gear), naming the option.
+Result<host_sim::PlantOptions> parse_plant_options(const PlantOptionText& text, const RobotParams& params,
+                                                   EngineMaker mujoco = nullptr);
 
 /// One line on what the plant adds to the ideal one ("" for the ideal plant), for the run's header.
 std::string describe_plant(const host_sim::PlantOptions& o);

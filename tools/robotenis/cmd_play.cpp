@@ -122,7 +122,7 @@ Result<PlaySetup> setup(const PlayCliOptions& o) {
   } else if (o.bus != "direct") {
     return make_error(Status::kInvalidArgument, "--bus: '%s' is not one of direct, can", o.bus.c_str());
   }
-  ROBOTENIS_ASSIGN_OR_RETURN(p.sim.plant, parse_plant_options(o.plant, s.params));
+  ROBOTENIS_ASSIGN_OR_RETURN(p.sim.plant, parse_plant_options(o.plant, s.params, mujoco_engine_maker()));
   if (!o.kd.empty()) {
     ROBOTENIS_ASSIGN_OR_RETURN(p.sim.controller.gains.kd, config::parse_nonnegative(o.kd, "--kd"));
   }

@@ -27,6 +27,9 @@
 #include "tools/cli/cli_common.hpp"
 #include "tools/cli/cli_main.hpp"
 #include "tools/cli/plant_cli.hpp"
+#ifdef ROBOTENIS_HAVE_MUJOCO
+#include "host_sim/mujoco/mujoco_plant.hpp"
+#endif
 
 namespace robotenis::tools {
 namespace {
@@ -268,7 +271,7 @@ Result<SimSetup> setup(const SimCliOptions& o, config::MotionStore& motion) {
   if (!o.fault_matrix) {
     ROBOTENIS_ASSIGN_OR_RETURN(s.options.fault, parse_fault(o, s.options.bus, *motion.path));
   }
-  ROBOTENIS_ASSIGN_OR_RETURN(s.options.plant, parse_plant_options(o.plant, s.params));
+  ROBOTENIS_ASSIGN_OR_RETURN(s.options.plant, parse_plant_options(o.plant, s.params, mujoco_engine_maker()));
   const std::string plant = describe_plant(s.options.plant);
   if (!plant.empty()) std::printf("%s\n", plant.c_str());
   if (o.compare && !o.log.empty()) {
@@ -487,7 +490,7 @@ Result<TargetSetup> setup_targets(const SimCliOptions& o) {
   } else if (o.bus != "direct") {
     return make_error(Status::kInvalidArgument, "--bus: '%s' is not one of direct, can", o.bus.c_str());
   }
-  ROBOTENIS_ASSIGN_OR_RETURN(t.sim.options.plant, parse_plant_options(o.plant, t.sim.params));
+  ROBOTENIS_ASSIGN_OR_RETURN(t.sim.options.plant, parse_plant_options(o.plant, t.sim.params, mujoco_engine_maker()));
   ROBOTENIS_TRY(check_output_file(o.log, "--log"));
   ROBOTENIS_TRY(check_output_file(o.json, "--json"));
   ROBOTENIS_TRY(check_plot_dir(o.plots));
@@ -593,6 +596,14 @@ std::string fault_help() {
 }
 
 }  // namespace
+
+EngineMaker mujoco_engine_maker() {
+#ifdef ROBOTENIS_HAVE_MUJOCO
+  return &mujoco::mujoco_engine_factory;
+#else
+  return nullptr;
+#endif
+}
 
 void add_sim_command(CLI::App& app, Commands& commands) {
   auto o = std::make_shared<SimCliOptions>();

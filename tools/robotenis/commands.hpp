@@ -9,6 +9,7 @@
 #include <CLI/CLI.hpp>
 
 #include "core/status.hpp"
+#include "tools/cli/plant_cli.hpp"
 
 namespace robotenis::tools {
 
@@ -26,5 +27,8 @@ void add_send_target_command(CLI::App& app, Commands& commands);  // send-target
 void add_play_command(CLI::App& app, Commands& commands);         // play
 void add_verify_command(CLI::App& app, Commands& commands);       // verify (--mujoco)
 void add_identify_command(CLI::App& app, Commands& commands);     // identify
+
+/// --plant mujoco's engine in this build (cmd_sim.cpp): null without MuJoCo.
+EngineMaker mujoco_engine_maker();
 
 }  // namespace robotenis::tools
