@@ -234,6 +234,7 @@ struct PlantStats {
   /// Largest constraint drift (| |C_i − B_i| − L_b |) that a projection
   /// removed after an RK4 step. [m] After the projection the residual is of
   /// the order of this value squared; constraint_residual_m() measures it.
+  /// With an engine (PlantOptions::engine): the largest loop gap it left after a step.
   double max_constraint_drift_m = 0.0;
 };
 
@@ -302,7 +303,7 @@ class Plant {
 
   /// T + V of the plant (with its scaled masses), height = −z. [J]
   double energy_J() const;
-  /// max_i | |C_i − B_i| − L_b |. [m]
+  /// max_i | |C_i − B_i| − L_b |; with an engine, its own measure of the open loops. [m]
   double constraint_residual_m() const;
   /// Work done on the arms since reset: by the drives, by the external
   /// torques, and dissipated by friction (>= 0). Integrated with the state.
