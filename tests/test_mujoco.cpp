@@ -4,7 +4,10 @@
 //  - MuJoCo's own closed-loop forward kinematics against DeltaKinematics;
 //  - the robot at rest: MuJoCo's torques against gravity alone, by hand;
 //  - the seed's test motion: MuJoCo's torques against the `full` model;
-//  - robotenis verify --mujoco on a bad --motion.
+//  - robotenis verify --mujoco on a bad --motion;
+//  - MuJoCo as the plant's multibody engine (--plant mujoco): against the project's
+//    plant under the same drive inputs, its energy balance, the table-tennis motion
+//    flown against it, and the options it refuses.
 #include <sys/wait.h>
 #include <cmath>
 #include <cstdio>
@@ -21,8 +24,10 @@
 #include "config/motion_request.hpp"
 #include "dynamics/inverse_dynamics.hpp"
 #include "host_sim/mujoco/mjcf.hpp"
+#include "host_sim/mujoco/mujoco_plant.hpp"
 #include "host_sim/mujoco/mujoco_robot.hpp"
 #include "host_sim/mujoco/torque_comparison.hpp"
+#include "host_sim/plant.hpp"
 #include "kinematics/kinematics.hpp"
 
 #include <CppUTest/TestHarness.h>
@@ -293,4 +298,167 @@ TEST(MujocoCli, TheSeedMotionsTableAndJson) {
   CHECK(j[0]["max_diff_percent"].get<double>() < 1e-6);
   STRCMP_EQUAL("massless", j[2]["model"].get<std::string>().c_str());
   CHECK(j[2]["max_diff_percent"].get<double>() > 10.0);
+}
+
+namespace {
+
+Run sim(const std::string& args) {
+  char tmpl[] = "/tmp/robotenis-mujoco-sim-XXXXXX";
+  const std::string dir = mkdtemp(tmpl) != nullptr ? tmpl : "/tmp";
+  const std::string cmd = std::string(ROBOTENIS_CLI_PATH) + " sim " + args + " >" + dir + "/out 2>" + dir + "/err";
+  Run r;
+  const int raw = std::system(cmd.c_str());
+  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  r.out = slurp(dir + "/out");
+  r.err = slurp(dir + "/err");
+  return r;
+}
+
+namespace hs = robotenis::host_sim;
+
+hs::PlantOptions mujoco_plant_options() {
+  hs::PlantOptions o;
+  o.engine = mj::mujoco_engine_factory();
+  return o;
+}
+
+std::unique_ptr<hs::Plant> configured(const hs::PlantOptions& o) {
+  auto plant = std::make_unique<hs::Plant>();
+  const Result<void> r = plant->configure(RobotParams{}, o);
+  CHECK_TEXT(r.ok(), r.ok() ? "" : r.error().what);
+  return plant;
+}
+
+/// The drives' input at time t: each arm swung open loop, 2 rad/s at 3 Hz with its own phase (the
+/// motion's peak arm rates are of this order), so the mechanism goes through a range of poses.
+hs::DriveInput swing(double t) {
+  hs::DriveInput in;
+  for (int i = 0; i < kNumArms; ++i) {
+    in.velocity_ref_rad_s[static_cast<std::size_t>(i)] = 2.0 * std::sin(2.0 * robotenis::kPi * 3.0 * t + 2.0 * i);
+    in.enabled[static_cast<std::size_t>(i)] = true;
+  }
+  return in;
+}
+
+constexpr int kSwingTicks = 500;  // 0.5 s
+
+}  // namespace
+
+TEST_GROUP(MujocoPlant){};
+
+TEST(MujocoPlant, UnderTheSameDriveInputsItFollowsTheProjectsPlant) {
+  // Two integrators of the same ideal mechanism: the project's RK4 in redundant coordinates with
+  // projection, and MuJoCo's RK4 with the loops as soft equalities (solref 2 h). Measured at 5, 10
+  // and 20 substeps a tick: |dp| 3.0e-7, 7.5e-8, 1.9e-8 m, |dalpha| 7.7e-8, 1.9e-8, 4.8e-9 rad:
+  // the gap falls as h^2, as the loops' softness does (their residual is of the same size), so it
+  // is MuJoCo's constraint model, not a difference of mechanism. A drive torque held over the
+  // substep instead of linearised (MultibodyEngine) gives 5.6e-5 m, first order in h.
+  auto own = configured(hs::PlantOptions{});
+  auto mjp = configured(mujoco_plant_options());
+  double max_dp = 0.0, max_da = 0.0, max_dv = 0.0, max_loop = 0.0, max_dtau = 0.0;
+  for (int k = 0; k < kSwingTicks; ++k) {
+    const hs::DriveInput in = swing(k * 1e-3);
+    CHECK(own->set_drive_input(in) == robotenis::Status::kOk);
+    CHECK(mjp->set_drive_input(in) == robotenis::Status::kOk);
+    own->tick();
+    mjp->tick();
+    const hs::PlantTruth& a = own->truth();
+    const hs::PlantTruth& b = mjp->truth();
+    max_dp = std::max(max_dp, (a.p_m - b.p_m).norm());
+    max_dv = std::max(max_dv, (a.v_mps - b.v_mps).norm());
+    for (std::size_t i = 0; i < kNumArms; ++i) {
+      max_da = std::max(max_da, std::fabs(a.alpha_rad[i] - b.alpha_rad[i]));
+      max_dtau = std::max(max_dtau, std::fabs(a.drive_torque_Nm[i] - b.drive_torque_Nm[i]));
+    }
+    max_loop = std::max(max_loop, mjp->constraint_residual_m());
+  }
+  std::printf(
+      "\n  mujoco vs own plant over 0.5 s: |dp| %.3g m, |dv| %.3g m/s, |dalpha| %.3g rad, |dtau| %.3g N m, "
+      "loop %.3g m, platform moved to (%.3f %.3f %.3f)\n",
+      max_dp, max_dv, max_da, max_dtau, max_loop, own->truth().p_m.x(), own->truth().p_m.y(), own->truth().p_m.z());
+  CHECK(mjp->stats().singular_steps == 0);
+  CHECK(max_dp < 2e-7);    // measured 7.5e-8 m
+  CHECK(max_da < 5e-8);    // measured 1.9e-8 rad
+  CHECK(max_loop < 2e-7);  // measured 7.7e-8 m
+  CHECK(mjp->stats().max_constraint_drift_m < 2e-7);
+}
+
+TEST(MujocoPlant, TheDrivesWorkIsTheMechanismsEnergy) {
+  // E(t) - E(0) = W_drive + W_ext - W_friction, E by MuJoCo's own model (mjENBL_ENERGY) and by the
+  // project's formula on MuJoCo's state; what is left is what MuJoCo's integration and its soft
+  // loop constraints gain or lose.
+  hs::PlantOptions o = mujoco_plant_options();
+  o.friction_viscous_Nms_per_rad = 0.5;
+  auto p = configured(o);
+  hs::MultibodyEngine* engine = p->engine();
+  CHECK(engine != nullptr);
+  const double e0_mj = engine->energy_J();
+  const double e0 = p->energy_J();
+  double max_gap_mj = 0.0, max_gap = 0.0, max_work = 0.0;
+  for (int k = 0; k < kSwingTicks; ++k) {
+    CHECK(p->set_drive_input(swing(k * 1e-3)) == robotenis::Status::kOk);
+    p->tick();
+    const double work = p->drive_work_J() + p->external_work_J() - p->friction_work_J();
+    max_work = std::max(max_work, std::fabs(work));
+    max_gap_mj = std::max(max_gap_mj, std::fabs(engine->energy_J() - e0_mj - work));
+    max_gap = std::max(max_gap, std::fabs(p->energy_J() - e0 - work));
+  }
+  std::printf(
+      "\n  mujoco plant energy balance: |work| up to %.4g J, gap %.3g J (MuJoCo's energy), %.3g J (project's)\n",
+      max_work, max_gap_mj, max_gap);
+  CHECK(p->friction_work_J() > 0.0);
+  // Measured 1.5e-5 J (1e-5 of the work): the work's quadrature over each substep and the soft
+  // loops' damping. The two energies are of one mechanism: MuJoCo's and the project's formula agree.
+  CHECK(max_gap_mj < 4e-5);
+  CHECK(max_gap < 4e-5);
+  CHECK(max_work > 1.0);
+}
+
+TEST(MujocoPlant, TheTableTennisMotionFliesAgainstIt) {
+  char tmpl[] = "/tmp/robotenis-mujoco-sim-json-XXXXXX";
+  CHECK(mkdtemp(tmpl) != nullptr);
+  const std::string json = std::string(tmpl) + "/sim.json";
+  // The project's plant: max 0.0025 mm, rms 0.0011 mm. Against MuJoCo (measured): 0.0029 and
+  // 0.0012 mm over the in-process drives, 0.0030 and 0.0012 mm over CAN; the tolerance is a sixth
+  // of the figure, so that a plant that lags or drifts by a micrometre fails.
+  for (const char* bus : {"direct", "can"}) {
+    const Run r = sim(std::string("--plant mujoco --bus ") + bus + " --json " + json);
+    LONGS_EQUAL_TEXT(0, r.status, r.err.c_str());
+    CHECK(r.out.find("plant: mujoco") != std::string::npos);
+    const nlohmann::json j = nlohmann::json::parse(slurp(json));
+    const double max_mm = j["max_position_error_mm"].get<double>();
+    const double rms_mm = j["rms_position_error_mm"].get<double>();
+    std::printf("\n  sim --plant mujoco --bus %s: max %.4f mm, rms %.4f mm, real-time x%.1f\n", bus, max_mm, rms_mm,
+                j["realtime_factor"].get<double>());
+    DOUBLES_EQUAL(0.0030, max_mm, 0.0005);
+    DOUBLES_EQUAL(0.0012, rms_mm, 0.0002);
+  }
+}
+
+TEST(MujocoPlant, OptionsItDoesNotModelAreRefusedByName) {
+  for (const char* option : {"--current-lag 100", "--drive-integral-gain 5", "--gear-stiffness 100000"}) {
+    const Run r = sim(std::string("--plant mujoco ") + option);
+    LONGS_EQUAL_TEXT(2, r.status, r.err.c_str());
+    const std::string name = std::string(option).substr(0, std::string(option).find(' '));
+    CHECK_TEXT(r.err.find(name) != std::string::npos, r.err.c_str());
+    CHECK(r.err.find("mujoco") != std::string::npos);
+  }
+  const Run bad = sim("--plant mujocoo");
+  LONGS_EQUAL(2, bad.status);
+  CHECK_TEXT(bad.err.find("ideal, realistic, mujoco") != std::string::npos, bad.err.c_str());
+}
+
+TEST(MujocoPlant, ABrakedStopEndsAsOnTheProjectsPlant) {
+  // SimulatedRobot turns the brakes on: the plant applies them as the same tanh torque, linearised
+  // for MuJoCo like the drive's. The project's plant, measured: 15.02 mm in 0.054 s.
+  char tmpl[] = "/tmp/robotenis-mujoco-stop-XXXXXX";
+  CHECK(mkdtemp(tmpl) != nullptr);
+  const std::string json = std::string(tmpl) + "/stop.json";
+  const Run r = sim("--plant mujoco --bus can --fault heartbeat --json " + json);
+  LONGS_EQUAL_TEXT(3, r.status, r.err.c_str());  // the motion was not completed
+  const nlohmann::json stop = nlohmann::json::parse(slurp(json))["stop"];
+  STRCMP_EQUAL("controlled_stop", stop["outcome"].get<std::string>().c_str());
+  CHECK(stop["standstill"].get<bool>());
+  DOUBLES_EQUAL(15.02, stop["stop_distance_mm"].get<double>(), 0.01);  // measured 15.022 mm
+  DOUBLES_EQUAL(0.054, stop["stop_time_s"].get<double>(), 1e-9);
 }
