@@ -1,9 +1,10 @@
 // MuJoCo as the plant's multibody engine (robotenis sim --plant mujoco): the
 // robot's MJCF (mjcf.hpp) stepped forward by MuJoCo, with the loops closed by its
 // `connect` equalities, behind host_sim::MultibodyEngine. The plant keeps the rest
-// (eq. 10 drives, friction, brakes, encoders, truth): it hands over the arms' joint
-// torques at the start of each substep, which MuJoCo takes as qfrc_applied on the
-// three hinges, held over the step.
+// (eq. 10 drives, friction, brakes, encoders, truth): at the start of each substep
+// it hands over the arms' joint torques and their slope in the arms' rates; MuJoCo
+// takes the torque as qfrc_applied on the three hinges and the slope as the hinges'
+// damping, so that eq. (10) follows the rate inside the step as in the plant's RK4.
 //
 // MuJoCo's settings (docs/mujoco.md, "MuJoCo as the plant"): its step is the
 // plant's substep (0.1 ms), RK4; the equalities' softness solref = (2 h, 1),
