@@ -257,10 +257,12 @@ std::string slurp(const std::string& path) {
   return s.str();
 }
 
-Run verify(const std::string& args) {
+/// `robotenis <command> <args>`, its status and output, in a fresh folder of its own.
+Run robotenis(const std::string& command, const std::string& args) {
   char tmpl[] = "/tmp/robotenis-mujoco-XXXXXX";
   const std::string dir = mkdtemp(tmpl) != nullptr ? tmpl : "/tmp";
-  const std::string cmd = std::string(ROBOTENIS_CLI_PATH) + " verify " + args + " >" + dir + "/out 2>" + dir + "/err";
+  const std::string cmd =
+      std::string(ROBOTENIS_CLI_PATH) + " " + command + " " + args + " >" + dir + "/out 2>" + dir + "/err";
   Run r;
   const int raw = std::system(cmd.c_str());
   r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
@@ -268,6 +270,8 @@ Run verify(const std::string& args) {
   r.err = slurp(dir + "/err");
   return r;
 }
+
+Run verify(const std::string& args) { return robotenis("verify", args); }
 
 }  // namespace
 
@@ -302,17 +306,7 @@ TEST(MujocoCli, TheSeedMotionsTableAndJson) {
 
 namespace {
 
-Run sim(const std::string& args) {
-  char tmpl[] = "/tmp/robotenis-mujoco-sim-XXXXXX";
-  const std::string dir = mkdtemp(tmpl) != nullptr ? tmpl : "/tmp";
-  const std::string cmd = std::string(ROBOTENIS_CLI_PATH) + " sim " + args + " >" + dir + "/out 2>" + dir + "/err";
-  Run r;
-  const int raw = std::system(cmd.c_str());
-  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  r.out = slurp(dir + "/out");
-  r.err = slurp(dir + "/err");
-  return r;
-}
+Run sim(const std::string& args) { return robotenis("sim", args); }
 
 namespace hs = robotenis::host_sim;
 
