@@ -335,6 +335,10 @@ TEST(CliSim, RejectedMotionAndBadOptions) {
   check_rejected("sim --friction-coulomb x", "--friction-coulomb: 'x' is not a finite number");
   check_rejected("sim --plant perfect", "--plant: 'perfect' is not one of ideal, realistic");
   check_rejected("sim --gear-backlash 2", "--gear-backlash needs an elastic gear (--gear-stiffness)");
+  // --gear-stiffness 0 is a rigid gear even where the robot file gives a stiffness.
+  const std::string elastic = write_file("elastic.toml", "[drive]\ngear_stiffness_Nm_per_rad = 1e5\n");
+  check_rejected("sim --robot " + elastic + " --gear-stiffness 0 --gear-backlash 2",
+                 "--gear-backlash needs an elastic gear (--gear-stiffness)");
   check_rejected("sim --gear-stiffness 5", "--gear-stiffness: 5 is below 100 N m/rad (0 for a rigid gear)");
   check_rejected("sim --feedback-jitter 500", "--feedback-jitter: must be in [0, 100], got 500");
   check_rejected("sim --payload -1", "--payload: must be in [0, 10], got -1");

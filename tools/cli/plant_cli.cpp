@@ -96,12 +96,9 @@ Result<host_sim::PlantOptions> parse_plant_options(const PlantOptionText& text, 
       return make_error(Status::kInvalidArgument, "--gear-stiffness: %g is below %g N m/rad (0 for a rigid gear)", k,
                         kMinGearStiffness);
     }
-    if (k > 0.0 && out.gear.motor_inertia_kgm2 <= 0.0) {
-      // The rotor's share of I_t when the preset has none: a third (the reference robot's 0.02 of 0.06 kg m2).
-      out.gear.motor_inertia_kgm2 = params.inertia.arm_motor_inertia_kgm2 / 3.0;
-    }
-    out.gear.stiffness_Nm_per_rad = k;
+    // 0: a rigid gear, whatever the preset or the robot file say (the defaults take the robot file's).
     if (k == 0.0) out.gear = host_sim::GearOptions{};
+    out.gear.stiffness_Nm_per_rad = k;  // the rotor's share of I_t, if none is set, is Plant::configure's
   }
   ROBOTENIS_TRY(
       take(text.gear_backlash_arcmin, "--gear-backlash", 0.0, kMaxBacklash_arcmin, kArcmin_rad, out.gear.backlash_rad));
