@@ -20,8 +20,9 @@
 // then delivers its share of the feed-forward instead of adding to it.
 //
 // Not seen: a drive's anti-windup while it saturates (its integral then stops
-// growing and this one does not; the supervisor stops a robot whose drives
-// saturate for long), and where within a tick a drive came up (a tick's error).
+// growing and this one does not; identify refuses such a log for the same
+// reason, and the supervisor stops a robot whose drive does not follow its
+// reference), and where within a tick a drive came up (a tick's error).
 // K_I = 0 (the default) does nothing and costs a branch.
 #pragma once
 
