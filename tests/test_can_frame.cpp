@@ -244,8 +244,8 @@ TEST(CanFrame, StuffedSequenceIsValidAndDestuffsBack) {
 }
 
 TEST(CanFrame, TheFastCountIsTheReferencesForEveryFormat) {
-  // frame_bits_on_wire packs the bits into words, takes the CRC a byte at a time and counts
-  // the stuff bits run by run: against the bit-per-byte reference (wire::region_bits, crc15,
+  // frame_bits_on_wire packs the bits into bytes, takes the CRC and the stuff bits a byte at a
+  // time from tables: against the bit-per-byte reference (wire::region_bits, crc15,
   // stuff) over every format - standard, extended, remote, DLC codes 0..15 - with long runs.
   std::uint32_t x = 777;
   auto next = [&x]() {

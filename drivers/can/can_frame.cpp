@@ -17,10 +17,13 @@ const char* to_string(ErrorState s) {
 
 namespace {
 
-// The fast count: the frame's bits packed into words (most significant bit first), the CRC-15 a
-// byte at a time from a table, the stuff bits counted run by run. The same result as stuffing the
-// bit-per-byte form of wire::region_bits (the reference the tests compare it with), in a fraction
-// of the instructions: the CANopen master counts every frame of every cycle on the microcontroller.
+// The fast count, for a 32-bit core: the frame's bits packed into bytes (most significant bit
+// first) behind enough leading zeros to end the CRC's input on a byte boundary (a CRC register
+// that starts at 0 stays 0 through leading zeros), the CRC-15 a byte at a time from a table, and
+// the stuff bits a byte at a time from tables of the stuffing's state (3.5 KB of flash in all). The same result as
+// stuffing the bit-per-byte form of wire::region_bits (the reference the tests compare it with),
+// in about a tenth of the instructions of a bit at a time: the CANopen master counts every frame
+// of every cycle on the microcontroller.
 
 constexpr std::uint16_t kCrc15Poly = 0x4599U;
 constexpr std::uint16_t kCrc15Top = 0x4000U;
@@ -28,13 +31,12 @@ constexpr std::uint16_t kCrc15Bits = 0x7FFFU;
 constexpr unsigned kCrc15Width = 15;
 constexpr unsigned kByteBits = 8;
 constexpr unsigned kByteMask8 = 0xFFU;
-constexpr unsigned kWordBits = 64;
-constexpr std::uint32_t kStuffEvery = 5;
+constexpr unsigned kByteValues = 256;
 
 /// The register after shifting the byte `x` through the CRC-15 register that held x << 7.
-constexpr std::array<std::uint16_t, 256> make_crc15_table() {
-  std::array<std::uint16_t, 256> t{};
-  for (unsigned x = 0; x < 256U; ++x) {
+constexpr std::array<std::uint16_t, kByteValues> make_crc15_table() {
+  std::array<std::uint16_t, kByteValues> t{};
+  for (unsigned x = 0; x < kByteValues; ++x) {
     unsigned c = x << (kCrc15Width - kByteBits);
     for (unsigned k = 0; k < kByteBits; ++k)
       c = (c & kCrc15Top) != 0 ? ((c << 1U) & kCrc15Bits) ^ kCrc15Poly : (c << 1U) & kCrc15Bits;
@@ -42,81 +44,132 @@ constexpr std::array<std::uint16_t, 256> make_crc15_table() {
   }
   return t;
 }
-constexpr std::array<std::uint16_t, 256> kCrc15Table = make_crc15_table();
+constexpr std::array<std::uint16_t, kByteValues> kCrc15Table = make_crc15_table();
 
-/// Up to 192 bits, most significant first; bits past `n` are 0.
-struct Packed {
-  std::array<std::uint64_t, 3> w{};
-  unsigned n = 0;
-  void put(std::uint32_t value, unsigned width) {  // width 1..32
-    const std::uint64_t v = value & ((std::uint64_t{1} << width) - 1U);
-    const unsigned word = n / kWordBits, used = n % kWordBits;
-    if (used + width <= kWordBits) {
-      w[word] |= v << (kWordBits - used - width);
-    } else {
-      const unsigned first = kWordBits - used;  // bits into this word, the rest into the next
-      w[word] |= v >> (width - first);
-      w[word + 1] |= v << (kWordBits - (width - first));
-    }
-    n += width;
-  }
-  /// The 64 bits from `pos` on.
-  std::uint64_t window(unsigned pos) const {
-    const unsigned word = pos / kWordBits, off = pos % kWordBits;
-    if (off == 0) return w[word];
-    return (w[word] << off) | (word + 1 < w.size() ? w[word + 1] >> (kWordBits - off) : 0U);
-  }
-  unsigned bit(unsigned pos) const { return static_cast<unsigned>(window(pos) >> (kWordBits - 1)); }
-};
+// The stuffing's state between two bits: 0 before the first bit; 1..4 after a run of that many
+// zeros; 5..8 after a run of 1..4 ones. A run never reaches 5 in the state: the fifth equal bit
+// takes a stuff bit of the other value, which starts the next run (ISO 11898-1, 10.5).
+constexpr unsigned kStuffRun = 5;
+constexpr unsigned kOnesBase = kStuffRun - 1;
+constexpr unsigned kStuffStates = 1 + 2 * kOnesBase;
+constexpr unsigned kStuffCountShift = 4;  // a table entry: the state after, then the stuff bits << 4
+constexpr unsigned kStuffStateMask = (1U << kStuffCountShift) - 1U;
+constexpr std::size_t kStuffTableSize = std::size_t{kStuffStates} * kByteValues;
 
-std::uint16_t packed_crc15(const Packed& p) {
-  unsigned crc = 0;
-  unsigned pos = 0;
-  for (; pos + kByteBits <= p.n; pos += kByteBits) {
-    const auto byte = static_cast<unsigned>(p.window(pos) >> (kWordBits - kByteBits));
-    crc = ((crc << kByteBits) & kCrc15Bits) ^ kCrc15Table[((crc >> (kCrc15Width - kByteBits)) ^ byte) & kByteMask8];
+/// One bit through the stuffing: the state after it; `stuff` counts the stuff bit it took.
+constexpr unsigned stuff_step(unsigned state, unsigned bit, unsigned& stuff) {
+  unsigned value = bit;
+  unsigned run = 1;
+  if (state != 0) {
+    const unsigned last = state > kOnesBase ? 1U : 0U;
+    const unsigned last_run = state > kOnesBase ? state - kOnesBase : state;
+    if (bit == last) run = last_run + 1;
   }
-  for (; pos < p.n; ++pos) {
-    const bool next = (p.bit(pos) != 0) != ((crc & kCrc15Top) != 0);
-    crc = (crc << 1U) & kCrc15Bits;
-    if (next) crc ^= kCrc15Poly;
+  if (run == kStuffRun) {
+    ++stuff;
+    value ^= 1U;
+    run = 1;
   }
-  return static_cast<std::uint16_t>(crc);
+  return value != 0 ? kOnesBase + run : run;
 }
 
-/// Stuff bits of the first `n` bits: a run of L equal bits, with c = 1 when the stuff bit
-/// before it has its polarity (it counts towards the run), takes floor((L + c) / 5) stuff bits,
-/// and the next run starts with c = 1 when the last of them closes this one.
-std::uint32_t packed_stuff_bits(const Packed& p) {
-  std::uint32_t stuff = 0, carry = 0;
-  unsigned pos = 0;
-  while (pos < p.n) {
-    const bool ones = p.bit(pos) != 0;
-    unsigned run = 0;
-    for (;;) {  // a run longer than a window goes on in the next one
-      std::uint64_t win = p.window(pos + run);
-      if (ones) win = ~win;  // a run of ones: count the leading zeros of the inverse
-      const unsigned more = win == 0 ? kWordBits : static_cast<unsigned>(__builtin_clzll(win));
-      run += more;
-      if (more < kWordBits || pos + run >= p.n) break;
+/// For each state and byte: the state after the byte's 8 bits | their stuff bits << 4 (at most 2).
+constexpr std::array<std::uint8_t, kStuffTableSize> make_stuff_table() {
+  std::array<std::uint8_t, kStuffTableSize> t{};
+  for (unsigned s = 0; s < kStuffStates; ++s) {
+    for (unsigned x = 0; x < kByteValues; ++x) {
+      unsigned state = s, stuff = 0;
+      for (unsigned k = kByteBits; k > 0; --k) state = stuff_step(state, (x >> (k - 1)) & 1U, stuff);
+      t[s * kByteValues + x] = static_cast<std::uint8_t>(state | (stuff << kStuffCountShift));
     }
-    if (run > p.n - pos) run = p.n - pos;
-    const std::uint32_t total = run + carry;
-    stuff += total / kStuffEvery;
-    carry = total % kStuffEvery == 0 ? 1U : 0U;
-    pos += run;
   }
-  return stuff;
+  return t;
+}
+constexpr std::array<std::uint8_t, kStuffTableSize> kStuffTable = make_stuff_table();
+
+// The stuffed region (SOF .. CRC) of a standard and of an extended frame, and the leading zeros
+// that end its CRC's input (SOF .. data) on a byte boundary.
+constexpr unsigned kIdBits = 11, kExtBits = 18, kDlcWidth = 4;
+constexpr unsigned kStandardHeaderBits = 1 + kIdBits + 1 + 2 + kDlcWidth;  // SOF .. DLC
+constexpr unsigned kExtendedHeaderBits = 1 + kIdBits + 2 + kExtBits + 1 + 2 + kDlcWidth;
+constexpr unsigned kStandardPad = (kByteBits - kStandardHeaderBits % kByteBits) % kByteBits;
+constexpr unsigned kExtendedPad = (kByteBits - kExtendedHeaderBits % kByteBits) % kByteBits;
+/// Both formats end their region 7 bits into its last byte, whatever the data's length.
+constexpr unsigned kTailBits = 7;
+static_assert((kStandardPad + kStandardHeaderBits + kCrc15Width) % kByteBits == kTailBits, "standard tail");
+static_assert((kExtendedPad + kExtendedHeaderBits + kCrc15Width) % kByteBits == kTailBits, "extended tail");
+constexpr unsigned kTailValues = 1U << kTailBits;
+constexpr std::size_t kTailTableSize = std::size_t{kStuffStates} * kTailValues;
+
+/// The region's first byte, its `pad` leading zeros skipped: the state after | stuff bits << 4.
+constexpr std::array<std::uint8_t, kByteValues> make_head_table(unsigned pad) {
+  std::array<std::uint8_t, kByteValues> t{};
+  for (unsigned x = 0; x < kByteValues; ++x) {
+    unsigned state = 0, stuff = 0;
+    for (unsigned k = kByteBits - pad; k > 0; --k) state = stuff_step(state, (x >> (k - 1)) & 1U, stuff);
+    t[x] = static_cast<std::uint8_t>(state | (stuff << kStuffCountShift));
+  }
+  return t;
+}
+constexpr std::array<std::uint8_t, kByteValues> kStuffHeadStandard = make_head_table(kStandardPad);
+constexpr std::array<std::uint8_t, kByteValues> kStuffHeadExtended = make_head_table(kExtendedPad);
+
+/// The region's last 7 bits, from each state: their stuff bits.
+constexpr std::array<std::uint8_t, kTailTableSize> make_tail_table() {
+  std::array<std::uint8_t, kTailTableSize> t{};
+  for (unsigned s = 0; s < kStuffStates; ++s) {
+    for (unsigned x = 0; x < kTailValues; ++x) {
+      unsigned state = s, stuff = 0;
+      for (unsigned k = kTailBits; k > 0; --k) state = stuff_step(state, (x >> (k - 1)) & 1U, stuff);
+      t[s * kTailValues + x] = static_cast<std::uint8_t>(stuff);
+    }
+  }
+  return t;
+}
+constexpr std::array<std::uint8_t, kTailTableSize> kStuffTail = make_tail_table();
+
+/// The stuffed region behind its leading zeros, a byte at a time, most significant bit first.
+struct PackedBytes {
+  static constexpr unsigned kMaxBytes = (wire::kMaxRegionBits + kByteBits - 1) / kByteBits + 1;
+  std::uint8_t b[kMaxBytes] = {};
+  unsigned bytes = 0;
+  std::uint32_t acc = 0;                           // the bits not yet in b[], the newest lowest
+  unsigned acc_bits = 0;                           // < 8 between calls
+  void put(std::uint32_t value, unsigned width) {  // width 1..18
+    acc = (acc << width) | (value & ((1U << width) - 1U));
+    acc_bits += width;
+    while (acc_bits >= kByteBits) {
+      acc_bits -= kByteBits;
+      b[bytes++] = static_cast<std::uint8_t>(acc >> acc_bits);
+    }
+  }
+  void flush() {  // the last bits, padded with zeros to a byte
+    if (acc_bits > 0) b[bytes++] = static_cast<std::uint8_t>(acc << (kByteBits - acc_bits));
+  }
+};
+
+/// The stuff bits of the region in p.b[0 .. p.bytes): its head byte (behind the leading zeros
+/// of `head`), the whole bytes, then the 7 bits of the last byte.
+std::uint32_t stuff_bits(const PackedBytes& p, const std::array<std::uint8_t, kByteValues>& head) {
+  unsigned e = head[p.b[0]];
+  unsigned state = e & kStuffStateMask, stuff = e >> kStuffCountShift;
+  const unsigned last = p.bytes - 1;
+  for (unsigned i = 1; i < last; ++i) {
+    e = kStuffTable[state * kByteValues + p.b[i]];
+    state = e & kStuffStateMask;
+    stuff += e >> kStuffCountShift;
+  }
+  return stuff + kStuffTail[state * kTailValues + (p.b[last] >> (kByteBits - kTailBits))];
 }
 
 }  // namespace
 
 std::uint32_t frame_bits_on_wire(const Frame& f) {
-  constexpr unsigned kIdBits = 11, kExtBits = 18, kDlcWidth = 4;
-  Packed p;
   const std::uint32_t dlc_code = f.dlc & 0xFU;
   const std::size_t n_data = f.remote ? 0 : (dlc_code > kMaxDataBytes ? kMaxDataBytes : dlc_code);
-  p.put(0, 1);  // SOF
+  PackedBytes p;
+  p.put(0, f.extended ? kExtendedPad + 1 : kStandardPad + 1);  // the leading zeros and SOF
+  unsigned header = kStandardHeaderBits;
   if (f.extended) {
     const std::uint32_t id = f.id & kMaxExtendedId;
     p.put(id >> kExtBits, kIdBits);
@@ -124,6 +177,7 @@ std::uint32_t frame_bits_on_wire(const Frame& f) {
     p.put(id, kExtBits);
     p.put(f.remote ? 1U : 0U, 1);
     p.put(0, 2);  // r1, r0
+    header = kExtendedHeaderBits;
   } else {
     p.put(f.id & kMaxStandardId, kIdBits);
     p.put(f.remote ? 1U : 0U, 1);
@@ -131,8 +185,14 @@ std::uint32_t frame_bits_on_wire(const Frame& f) {
   }
   p.put(dlc_code, kDlcWidth);
   for (std::size_t i = 0; i < n_data; ++i) p.put(f.data[i], kByteBits);
-  p.put(packed_crc15(p), kCrc15Width);
-  return p.n + packed_stuff_bits(p) + static_cast<std::uint32_t>(wire::kFixedTailBits);
+  unsigned crc = 0;
+  for (unsigned i = 0; i < p.bytes; ++i)
+    crc = ((crc << kByteBits) & kCrc15Bits) ^ kCrc15Table[((crc >> (kCrc15Width - kByteBits)) ^ p.b[i]) & kByteMask8];
+  p.put(crc, kCrc15Width);
+  p.flush();
+  const unsigned region = header + static_cast<unsigned>(kByteBits * n_data) + kCrc15Width;
+  return region + stuff_bits(p, f.extended ? kStuffHeadExtended : kStuffHeadStandard) +
+         static_cast<std::uint32_t>(wire::kFixedTailBits);
 }
 
 std::uint32_t frame_bits_on_wire_worst_case(const Frame& f) {
