@@ -112,7 +112,7 @@ Status Scheduler::tick() {
   std::uint64_t mark_ns = start_ns;
   for (std::size_t i = 0; i < task_count_; ++i) {
     const Slot& slot = slots_[i];
-    if (context.tick % slot.divisor != slot.offset) {
+    if (slot.divisor > 1 && context.tick % slot.divisor != slot.offset) {  // no 64-bit division for every-tick tasks
       continue;
     }
     const Status status = slot.fn(slot.context, context);
