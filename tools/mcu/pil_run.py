@@ -25,6 +25,7 @@ import sys
 import tempfile
 
 TOLERANCE = 0.01  # the issue's: within 1 % in max error and peak torque
+GOAL_TICK_INSTRUCTIONS = 20000  # the whole-tick budget; a miss is reported, not failed
 TIMEOUT_S = 600
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 MOTIONS = {
@@ -109,6 +110,9 @@ def main():
     result["tick_instructions_mean"] = fw.get("tick_ns_mean")
     result["tasks"] = tasks(fw_out)
     result["stack_high_water_bytes"] = fw.get("stack_high_water_bytes")
+    result["goals"] = {"tick_instructions_max_below_20000": (fw.get("tick_ns_max") or 0) < GOAL_TICK_INSTRUCTIONS}
+    if not result["goals"]["tick_instructions_max_below_20000"]:
+        print(f"pil: goal missed: tick {fw.get('tick_ns_max')} instructions, {GOAL_TICK_INSTRUCTIONS} allowed")
     result["ok"] = result["ok"] and result["frames_sent"]["host"] == result["frames_sent"]["pil"] \
         and result["frames_received"]["host"] == result["frames_received"]["pil"]
     (mcu / f"{name}.json").write_text(json.dumps(result, indent=2) + "\n")

@@ -16,10 +16,9 @@ constexpr int kNotHex = -1;
 constexpr std::uint32_t kBitrates_bps[] = {10'000,  20'000,  50'000,  100'000,  125'000,
                                            250'000, 500'000, 800'000, 1'000'000};
 
-char hex_digit(std::uint32_t v) {
-  const auto d = static_cast<int>(v & kNibbleMask);
-  return static_cast<char>(d < kDigitsBeforeLetters ? '0' + d : 'A' + d - kDigitsBeforeLetters);
-}
+constexpr char kHexDigits[] = "0123456789ABCDEF";
+
+char hex_digit(std::uint32_t v) { return kHexDigits[v & kNibbleMask]; }
 
 int hex_value(char c) {
   if (c >= '0' && c <= '9') {

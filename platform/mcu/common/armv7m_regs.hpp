@@ -31,9 +31,12 @@ inline constexpr std::uint32_t kCpacrFpuFullAccess =
 
 // ICSR: set PendSV pending (B3.2.4).
 inline constexpr std::uint32_t kIcsrPendSvSet = 1U << 28;
-// SHPR3: PendSV at the lowest priority, below every interrupt that feeds it.
+// SHPR3: PendSV's priority byte. The tick, pended by an interrupt that feeds it, runs below that
+// interrupt (priority 0, the reset value) and, where a link drains its output in an interrupt of
+// its own, above that one (kLowestPriority): the tick's frames go out after it, not inside it.
 inline constexpr std::uint32_t kShpr3PendSvShift = 16;
 inline constexpr std::uint32_t kLowestPriority = 0xFF;
+inline constexpr std::uint32_t kTickPriority = 0x80;
 
 // SHCSR: enables of the configurable faults (else they escalate to HardFault).
 inline constexpr std::uint32_t kShcsrMemFaultEnable = 1U << 16;
@@ -54,8 +57,19 @@ inline constexpr std::uint32_t kSysTickMaxReload = 0x00FFFFFF;
 inline constexpr Address kNvicIser0 = 0xE000E100;  // set-enable
 inline constexpr Address kNvicIcer0 = 0xE000E180;  // clear-enable
 inline constexpr Address kNvicIcpr0 = 0xE000E280;  // clear-pending
+inline constexpr Address kNvicIpr0 = 0xE000E400;   // priorities: a byte per interrupt, 4 to a word
 inline constexpr std::uint32_t kNvicIrqsPerWord = 32;
+inline constexpr std::uint32_t kPrioritiesPerWord = 4;
+inline constexpr std::uint32_t kPriorityBits = 8;
+inline constexpr std::uint32_t kPriorityMask = 0xFF;
 inline constexpr std::uint32_t kRegisterStride = 4;
+
+/// Lower numbers preempt higher ones; a core implements the top bits of the byte only.
+inline void nvic_set_priority(std::uint32_t irq, std::uint32_t priority) {
+  const Address reg = kNvicIpr0 + kRegisterStride * (irq / kPrioritiesPerWord);
+  const std::uint32_t shift = kPriorityBits * (irq % kPrioritiesPerWord);
+  write32(reg, (read32(reg) & ~(kPriorityMask << shift)) | ((priority & kPriorityMask) << shift));
+}
 
 inline void nvic_enable(std::uint32_t irq) {
   write32(kNvicIcpr0 + kRegisterStride * (irq / kNvicIrqsPerWord), 1U << (irq % kNvicIrqsPerWord));

@@ -107,7 +107,7 @@ void board_tick_stop() {
 void board_tick_on_trigger(TickHandler handler) {
   g_tick_handler = handler;
   write32(armv7m::kScbShpr3, (read32(armv7m::kScbShpr3) & ~(armv7m::kLowestPriority << armv7m::kShpr3PendSvShift)) |
-                                 (armv7m::kLowestPriority << armv7m::kShpr3PendSvShift));
+                                 (armv7m::kTickPriority << armv7m::kShpr3PendSvShift));
 }
 
 void board_tick_trigger() { write32(armv7m::kScbIcsr, armv7m::kIcsrPendSvSet); }

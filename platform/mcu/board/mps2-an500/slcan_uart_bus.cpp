@@ -11,7 +11,6 @@ namespace robotenis::mcu {
 namespace {
 
 constexpr Address kUart = mps2_an500::kUart1Base;
-constexpr char kSyncLine[] = {'t', '0', '8', '0', '0', slcan::kEndOfLine};  // SYNC: id 0x080, no data
 
 }  // namespace
 
@@ -25,6 +24,9 @@ Result<void> SlcanUartBus::open(std::uint32_t bitrate_bps) {
   write32(kUart + cmsdk_uart::kIntStatus, cmsdk_uart::kIntRx | cmsdk_uart::kIntTx | cmsdk_uart::kIntRxOverrun);
   write32(kUart + cmsdk_uart::kCtrl, cmsdk_uart::kCtrlTxEnable | cmsdk_uart::kCtrlRxEnable |
                                          cmsdk_uart::kCtrlRxInterrupt | cmsdk_uart::kCtrlTxInterrupt);
+  // Receive at the highest priority (a byte waits in a one-byte buffer); transmit at the
+  // lowest, below the tick: the frames a tick queues go out after it.
+  armv7m::nvic_set_priority(mps2_an500::kIrqUart1Tx, armv7m::kLowestPriority);
   armv7m::nvic_enable(mps2_an500::kIrqUart1Rx);
   armv7m::nvic_enable(mps2_an500::kIrqUart1Tx);
   constexpr char kOpen[] = {'O', slcan::kEndOfLine};
@@ -36,37 +38,42 @@ Result<void> SlcanUartBus::open(std::uint32_t bitrate_bps) {
 
 void SlcanUartBus::on_receive_interrupt() {
   write32(kUart + cmsdk_uart::kIntStatus, cmsdk_uart::kIntRx);
+  can::Frame frame;
   while ((read32(kUart + cmsdk_uart::kState) & cmsdk_uart::kStateRxFull) != 0) {
-    const auto byte = static_cast<std::uint8_t>(read32(kUart + cmsdk_uart::kData));
-    if (!rx_.push(byte)) {
-      ++counters_.rx_dropped;
+    const auto byte = static_cast<char>(read32(kUart + cmsdk_uart::kData));
+    const slcan::Event event = decoder_.push(byte, frame);
+    if (event != slcan::Event::kNone) {
+      on_line(event, frame);
     }
-    watch_for_sync(static_cast<char>(byte));
   }
 }
 
-// A line is the SYNC when it matches kSyncLine from its first byte to its CR.
-void SlcanUartBus::watch_for_sync(char byte) {
-  if (line_start_) {
-    sync_match_ = 0;
-  }
-  line_start_ = byte == slcan::kEndOfLine;
-  if (sync_match_ < sizeof kSyncLine && byte == kSyncLine[sync_match_]) {
-    ++sync_match_;
-  } else {
-    sync_match_ = sizeof kSyncLine + 1;  // no SYNC in this line
-  }
-  if (sync_match_ == sizeof kSyncLine && sync_hook_ != nullptr) {
-    sync_hook_();
+void SlcanUartBus::on_line(slcan::Event event, can::Frame& frame) {
+  switch (event) {
+    case slcan::Event::kFrame:
+      if (sync_hook_ != nullptr && frame.id == canopen::kCobSync && !frame.extended && frame.dlc == 0) {
+        ++syncs_received_;
+        sync_hook_();
+        return;
+      }
+      frame.timestamp_us = micros_ != nullptr ? micros_() : 0;
+      if (rx_.push(frame)) {
+        ++counters_.frames_received;
+      } else {
+        ++counters_.rx_dropped;
+      }
+      return;
+    case slcan::Event::kOk: ++answers_ok_; return;
+    case slcan::Event::kError: ++answers_error_; return;
+    case slcan::Event::kTxDone: ++tx_done_; return;
+    case slcan::Event::kMalformed: ++counters_.malformed; return;
+    case slcan::Event::kNone: return;
   }
 }
 
 bool SlcanUartBus::queue_line(const char* line, std::size_t length) {
-  if (tx_.room() < length) {
+  if (!tx_.push(reinterpret_cast<const std::uint8_t*>(line), length)) {
     return false;
-  }
-  for (std::size_t i = 0; i < length; ++i) {
-    (void)tx_.push(static_cast<std::uint8_t>(line[i]));  // room checked above
   }
   start_transmit();
   return true;
@@ -111,26 +118,6 @@ Status SlcanUartBus::DoSend(const can::Frame& frame) {
   return Status::kOk;
 }
 
-Status SlcanUartBus::DoReceive(can::Frame& out) {
-  std::uint8_t byte = 0;
-  while (rx_.pop(byte)) {
-    switch (decoder_.push(static_cast<char>(byte), out)) {
-      case slcan::Event::kFrame:
-        if (sync_hook_ != nullptr && out.id == canopen::kCobSync && !out.extended && out.dlc == 0) {
-          ++syncs_received_;
-          break;
-        }
-        out.timestamp_us = micros_ != nullptr ? micros_() : 0;
-        ++counters_.frames_received;
-        return Status::kOk;
-      case slcan::Event::kOk: ++answers_ok_; break;
-      case slcan::Event::kError: ++answers_error_; break;
-      case slcan::Event::kTxDone: ++tx_done_; break;
-      case slcan::Event::kMalformed: ++counters_.malformed; break;
-      case slcan::Event::kNone: break;
-    }
-  }
-  return Status::kWouldBlock;
-}
+Status SlcanUartBus::DoReceive(can::Frame& out) { return rx_.pop(out) ? Status::kOk : Status::kWouldBlock; }
 
 }  // namespace robotenis::mcu
