@@ -7,9 +7,11 @@
 #   make bench   build, then the timing benchmarks (writes build/host/bench.json)
 #   make build   the host build only, into build/host/
 #   make asan    the tests again with AddressSanitizer + UBSan, in build/asan/ (all but the VM,
-#                MCU and fault-matrix suites: the matrix is 184 simulated runs, too slow there)
+#                MCU and fault-matrix suites: the matrix is 184 simulated runs, too slow there;
+#                and but the scripts, label script, which run none of the compiled code)
 #   make lint    cppcheck, the layout check (tools/format.sh --check) and clang-tidy
-#                (.clang-tidy) over the host build's sources; all in tools/lint.sh
+#                (.clang-tidy) over the host build's sources but tests/ (LINT_TESTS=1: those
+#                too, 2 minutes more); all in tools/lint.sh
 #   make format  lay out every C++ file as .clang-format says
 #   make target  cross-build for a 64-bit Arm Linux board into build/target/ (static binaries),
 #                then a smoke test of them under qemu-aarch64
@@ -34,6 +36,7 @@ ifeq ($(CI),true)
 endif
 
 FUZZ_SECONDS ?= 60
+LINT_TESTS ?= 0
 MOTION ?= paper
 DURATION ?= 120
 SOAK_SEED ?= 1
@@ -71,10 +74,10 @@ bench: build
 asan: deps
 	@cmake -S . -B build/asan -DCMAKE_BUILD_TYPE=RelWithDebInfo $(SAN_FLAGS) -DROBOTENIS_SANITIZE=ON $(CMAKE_FLAGS) >/dev/null
 	@cmake --build build/asan -j$(JOBS)
-	@ctest --test-dir build/asan --output-on-failure -j$(JOBS) -LE "vm|mcu|matrix"
+	@ctest --test-dir build/asan --output-on-failure -j$(JOBS) -LE "vm|mcu|matrix|script"
 
 lint: deps
-	@BUILD_DIR=$(BUILD_DIR) JOBS=$(JOBS) CMAKE_FLAGS="$(CMAKE_FLAGS)" tools/lint.sh
+	@BUILD_DIR=$(BUILD_DIR) JOBS=$(JOBS) CMAKE_FLAGS="$(CMAKE_FLAGS)" LINT_TESTS=$(LINT_TESTS) tools/lint.sh
 
 format:
 	@tools/format.sh

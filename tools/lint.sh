@@ -2,8 +2,9 @@
 # The static analysis behind `make lint`. Three passes; every finding is an error:
 #   1. cppcheck over firmware/, drivers/, host_sim/, platform/, tools/ (and config/, system/);
 #   2. tools/format.sh --check: every C++ file is laid out as .clang-format says;
-#   3. clang-tidy over every .cpp of the host build (build/host/compile_commands.json),
-#      with .clang-tidy (bugprone-*, cert-err33-c, function size) and, in firmware/ and
+#   3. clang-tidy over every .cpp of the host build (build/host/compile_commands.json) but
+#      tests/ (LINT_TESTS=1 adds them: 63 files, ~2 minutes on 2 cores; the tests are built
+#      with the same warnings as errors), with .clang-tidy (bugprone-*, cert-err33-c, function size) and, in firmware/ and
 #      drivers/, their own .clang-tidy (60-line functions, no magic numbers).
 # All three run even when one fails; the summary at the end counts the findings per
 # folder and per check. Installs clang-tidy, clang-format and cppcheck if missing.
@@ -17,6 +18,7 @@ ROOT=$(pwd)
 BUILD_DIR=${BUILD_DIR:-build/host}
 JOBS=${JOBS:-2}
 DIRS=(firmware drivers host_sim platform tools tests config system)
+LINT_TESTS=${LINT_TESTS:-0}
 
 # --- the tools ---------------------------------------------------------------
 PACKAGES=(clang-tidy clang-format cppcheck)
@@ -80,7 +82,9 @@ fi
 if [ $# -gt 0 ]; then
   sources=("$@")
 else
-  mapfile -t sources < <(python3 - "$db" "$ROOT" "${existing[@]}" <<'EOF'
+  tidy_dirs=()
+  for d in "${existing[@]}"; do [ "$d" != tests ] || [ "$LINT_TESTS" = 1 ] && tidy_dirs+=("$d"); done
+  mapfile -t sources < <(python3 - "$db" "$ROOT" "${tidy_dirs[@]}" <<'EOF'
 import json, os, sys
 db, root, dirs = sys.argv[1], sys.argv[2], sys.argv[3:]
 seen = set()
