@@ -145,7 +145,11 @@ Result<void> Plant::configure(const RobotParams& params, const PlantOptions& opt
     o.drive.integral_gain_Nm_per_rad = params.drive.velocity_integral_gain_Nm_per_rad;
   if (o.gear.stiffness_Nm_per_rad < 0.0) o.gear.stiffness_Nm_per_rad = params.drive.gear_stiffness_Nm_per_rad;
   if (o.gear.stiffness_Nm_per_rad > 0.0 && o.gear.motor_inertia_kgm2 == 0.0) {
-    o.gear.motor_inertia_kgm2 = params.inertia.arm_motor_inertia_kgm2 / 3.0;
+    const double rotor = params.drive.rotor_inertia_kgm2;
+    o.gear.motor_inertia_kgm2 = rotor > 0.0 ? rotor : params.inertia.arm_motor_inertia_kgm2 / 3.0;
+  }
+  if (o.gear.stiffness_Nm_per_rad > 0.0 && o.gear.damping_Nms_per_rad == 0.0) {
+    o.gear.damping_Nms_per_rad = params.drive.gear_damping_Nms_per_rad;
   }
   if (!std::isfinite(o.mass_scale) || o.mass_scale <= 0.0) return bad("plant.mass_scale must be > 0", o.mass_scale);
   if (!std::isfinite(o.friction_viscous_Nms_per_rad) || o.friction_viscous_Nms_per_rad < 0.0) {
@@ -796,12 +800,16 @@ PlantOptions realistic_plant_options(const RobotParams& params) {
   const double k = params.drive.gear_stiffness_Nm_per_rad;
   o.gear.stiffness_Nm_per_rad = k > 0.0 ? k : 1.0e5;
   o.gear.backlash_rad = 2.0 / 60.0 * kPi / 180.0;  // 2 arcmin
-  // The rotor and gearbox: a third of the reference robot's I_t (and never more than half another robot's).
-  o.gear.motor_inertia_kgm2 = std::min(0.02, 0.5 * params.inertia.arm_motor_inertia_kgm2);
-  // About 5 % of critical damping for the rotor against the arm.
+  // The rotor and gearbox: the robot file's, else a third of the reference robot's I_t (and never
+  // more than half another robot's).
+  const double rotor = params.drive.rotor_inertia_kgm2;
+  o.gear.motor_inertia_kgm2 = rotor > 0.0 ? rotor : std::min(0.02, 0.5 * params.inertia.arm_motor_inertia_kgm2);
+  // The robot file's damping, else about 5 % of critical damping for the rotor against the arm.
   const double j_m = o.gear.motor_inertia_kgm2;
   const double j_a = params.inertia.arm_motor_inertia_kgm2 - j_m;
-  o.gear.damping_Nms_per_rad = 2.0 * 0.05 * std::sqrt(o.gear.stiffness_Nm_per_rad * j_m * j_a / (j_m + j_a));
+  const double c = params.drive.gear_damping_Nms_per_rad;
+  o.gear.damping_Nms_per_rad =
+      c > 0.0 ? c : 2.0 * 0.05 * std::sqrt(o.gear.stiffness_Nm_per_rad * j_m * j_a / (j_m + j_a));
   o.friction_coulomb_Nm = 1.0;
   o.friction_viscous_Nms_per_rad = 0.2;
   o.payload_kg = 0.1;

@@ -117,9 +117,9 @@ struct DriveLoopOptions {
 struct GearOptions {
   double stiffness_Nm_per_rad =
       -1.0;                          ///< k; 0 = rigid; < 0 = the robot file's (DriveParams::gear_stiffness_Nm_per_rad)
-  double damping_Nms_per_rad = 0.0;  ///< c, >= 0
+  double damping_Nms_per_rad = 0.0;  ///< c, >= 0; 0 = the robot file's (DriveParams::gear_damping_Nms_per_rad)
   double backlash_rad = 0.0;         ///< total play, >= 0
-  double motor_inertia_kgm2 = 0.0;   ///< rotor + gearbox, in (0, I_t) when elastic; 0 = I_t / 3
+  double motor_inertia_kgm2 = 0.0;   ///< rotor + gearbox, in (0, I_t) when elastic; 0 = the robot file's, else I_t / 3
 };
 
 struct PlantOptions {

@@ -275,6 +275,25 @@ TEST(RobotParameters, TheDrivesLoopAndTheGearAreOptionalAndNeverNegative) {
     const std::string key = std::string("drive.") + std::string(bad).substr(0, std::string(bad).find(' '));
     CHECK_TEXT(!r.ok() && contains(message_of(r.error()), key.c_str()), bad);
   }
+  // The rotor's share and the gear's damping: with a stiffness only, never negative, the rotor below I_t.
+  const Result<RobotParams> axis =
+      robot("[drive]\ngear_stiffness_Nm_per_rad = 1e5\nrotor_inertia_kgm2 = 0.02\ngear_damping_Nms_per_rad = 3.65\n");
+  CHECK(axis.ok());
+  DOUBLES_EQUAL(0.02, axis->drive.rotor_inertia_kgm2, 0.0);
+  DOUBLES_EQUAL(3.65, axis->drive.gear_damping_Nms_per_rad, 0.0);
+  struct Bad {
+    const char* text;
+    const char* message;
+  };
+  for (const Bad& b :
+       {Bad{"rotor_inertia_kgm2 = 0.02", "need drive.gear_stiffness_Nm_per_rad"},
+        Bad{"gear_damping_Nms_per_rad = 1", "need drive.gear_stiffness_Nm_per_rad"},
+        Bad{"gear_stiffness_Nm_per_rad = 1e5\nrotor_inertia_kgm2 = -1", "drive.rotor_inertia_kgm2 must be >= 0"},
+        Bad{"gear_stiffness_Nm_per_rad = 1e5\nrotor_inertia_kgm2 = 0.06", "below inertia.arm_motor_inertia_kgm2"},
+        Bad{"gear_stiffness_Nm_per_rad = 1e5\ngear_damping_Nms_per_rad = nan", "drive.gear_damping_Nms_per_rad"}}) {
+    const Result<RobotParams> r = robot(std::string("[drive]\n") + b.text + "\n");
+    CHECK_TEXT(!r.ok() && contains(message_of(r.error()), b.message), r.ok() ? b.text : message_of(r.error()).c_str());
+  }
   // A model robot must have the robot's drives: another loop or gear is another robot.
   RobotParams model;
   model.drive.velocity_integral_gain_Nm_per_rad = 600.0;

@@ -28,6 +28,16 @@ Result<void> validate_drive(const RobotParams& p) {
     return bad("drive.velocity_integral_gain_Nm_per_rad must be >= 0", d.velocity_integral_gain_Nm_per_rad);
   if (!finite(d.gear_stiffness_Nm_per_rad) || d.gear_stiffness_Nm_per_rad < 0.0)
     return bad("drive.gear_stiffness_Nm_per_rad must be >= 0", d.gear_stiffness_Nm_per_rad);
+  if (!finite(d.rotor_inertia_kgm2) || d.rotor_inertia_kgm2 < 0.0)
+    return bad("drive.rotor_inertia_kgm2 must be >= 0", d.rotor_inertia_kgm2);
+  if (!finite(d.gear_damping_Nms_per_rad) || d.gear_damping_Nms_per_rad < 0.0)
+    return bad("drive.gear_damping_Nms_per_rad must be >= 0", d.gear_damping_Nms_per_rad);
+  if ((d.rotor_inertia_kgm2 > 0.0 || d.gear_damping_Nms_per_rad > 0.0) && !(d.gear_stiffness_Nm_per_rad > 0.0))
+    return bad("drive.rotor_inertia_kgm2 and gear_damping_Nms_per_rad need drive.gear_stiffness_Nm_per_rad",
+               d.rotor_inertia_kgm2);
+  if (d.rotor_inertia_kgm2 > 0.0 && d.rotor_inertia_kgm2 >= p.inertia.arm_motor_inertia_kgm2)
+    return bad("drive.rotor_inertia_kgm2 must be below inertia.arm_motor_inertia_kgm2 (I_t holds it)",
+               d.rotor_inertia_kgm2);
   if (!finite(d.torque_limit_Nm) || d.torque_limit_Nm <= 0.0)
     return bad("drive.torque_limit_Nm must be > 0", d.torque_limit_Nm);
   if (!finite(d.velocity_limit_rad_s) || d.velocity_limit_rad_s <= 0.0)

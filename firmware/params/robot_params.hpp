@@ -60,6 +60,11 @@ struct DriveParams {
   // Torsional stiffness of the gear, joint side [N m/rad]; 0 = rigid. The motor
   // encoder then reads the arm's angle plus the gear's wind-up (GearCompliance).
   double gear_stiffness_Nm_per_rad = 0.0;
+  // With a stiffness: the rotor's (and gearbox's) share of I_t, joint side [kg m^2], and the
+  // gear's damping [N m s/rad]. Given the rotor, the loop-stability check models the axis as
+  // two masses on that spring (LoopStability); 0 = not given: the check takes the gear as rigid.
+  double rotor_inertia_kgm2 = 0.0;
+  double gear_damping_Nms_per_rad = 0.0;
   double torque_limit_Nm = 150.0;      // joint side
   double velocity_limit_rad_s = 15.0;  // joint side
   double gear_ratio = 10.0;            // motor : joint
