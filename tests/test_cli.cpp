@@ -340,6 +340,24 @@ TEST(CliSim, RejectedMotionAndBadOptions) {
   check_rejected("sim --robot " + elastic + " --gear-stiffness 0 --gear-backlash 2",
                  "--gear-backlash needs an elastic gear (--gear-stiffness)");
   check_rejected("sim --gear-stiffness 5", "--gear-stiffness: 5 is below 100 N m/rad (0 for a rigid gear)");
+  {
+    // A robot file that gives the gear with its rotor: the default K_d rings against it and is
+    // refused before anything moves, with the bound; K_d 1 is accepted.
+    const std::string axis = write_file(
+        "axis.toml",
+        "[drive]\ngear_stiffness_Nm_per_rad = 1e5\nrotor_inertia_kgm2 = 0.02\ngear_damping_Nms_per_rad = 3.65\n");
+    const Run refused = robotenis_cli("sim --robot " + axis + " --plant realistic");
+    LONGS_EQUAL_TEXT(2, refused.status, refused.err.c_str());
+    CHECK_TEXT(refused.err.find("through the gear (k 100000 N m/rad, rotor 0.02 kg m^2)") != std::string::npos,
+               refused.err.c_str());
+    CHECK_TEXT(refused.err.find("Kd above its bound for a stable loop (value 2, limit 1.08") != std::string::npos,
+               refused.err.c_str());
+    CHECK_TEXT(refused.out.find("position error") == std::string::npos, refused.out.c_str());
+    const std::string hop = write_file("hop.csv", "x,y,z\n0,0,0.75\n-0.1,0.1,0.75\n");
+    const Run accepted =
+        robotenis_cli("sim --robot " + axis + " --plant realistic --kd 1 --motion " + hop + " --vmax 2 --amax 39.24");
+    LONGS_EQUAL_TEXT(0, accepted.status, accepted.err.c_str());
+  }
   check_rejected("sim --feedback-jitter 500", "--feedback-jitter: must be in [0, 100], got 500");
   check_rejected("sim --payload -1", "--payload: must be in [0, 10], got -1");
   check_rejected("sim --kp -5", "--kp: must be >= 0");

@@ -63,9 +63,109 @@ double simulate_loop(double inertia, double kp, double kd, double kv, double per
   return peak;
 }
 
+// The two-mass loop in the time domain: the rotor J_r driven by K_V (u - w_r) and joined to the
+// arm J_a by k and c, integrated by RK4 (200 steps a tick), the law on the rotor's angle as in
+// simulate_loop. Returns the largest |theta_r| over the last 500 of 4000 ticks after an offset of
+// 1e-3 rad on both bodies.
+double simulate_two_mass(const GearAxis& g, double inertia, double kp, double kd, double kv, double period) {
+  using State = Eigen::Vector4d;  // theta_r, w_r, alpha, w_a
+  const double jr = g.rotor_inertia_kgm2, ja = inertia - jr, k = g.stiffness_Nm_per_rad, c = g.damping_Nms_per_rad;
+  State x(1e-3, 0.0, 1e-3, 0.0);
+  double u_applied = 0.0, prev = x[0], peak = 0.0;
+  constexpr int kSteps = 200;
+  const double h = period / kSteps;
+  for (int tick = 0; tick < 4000; ++tick) {
+    const double u = -kp * x[0] - kd * (x[0] - prev) / period;
+    prev = x[0];
+    const auto f = [&](const State& s) {
+      const double spring = k * (s[0] - s[2]) + c * (s[1] - s[3]);
+      return State(s[1], (kv * (u_applied - s[1]) - spring) / jr, s[3], spring / ja);
+    };
+    for (int i = 0; i < kSteps; ++i) {
+      const State k1 = f(x), k2 = f(x + 0.5 * h * k1), k3 = f(x + 0.5 * h * k2), k4 = f(x + h * k3);
+      x += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+    }
+    u_applied = u;
+    if (tick >= 3500) peak = std::fmax(peak, std::fabs(x[0]));
+  }
+  return peak;
+}
+
+// The largest Kd (Kp fixed) that `stable` accepts, by bisection from a stable lo and an unstable hi.
+template <typename Stable>
+double kd_bound(const Stable& stable, double lo, double hi) {
+  for (int i = 0; i < 50; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (stable(mid) ? lo : hi) = mid;
+  }
+  return lo;
+}
+
+// The reference robot's axis with the realistic preset's gear (docs/realistic-plant.md).
+constexpr double kGearStiffness = 1.0e5;
+constexpr double kRotorInertia = 0.02;
+constexpr double kGearDamping = 3.65;  // ~5 % of critical for the rotor against the arm's 0.04
+
 }  // namespace
 
 TEST_GROUP(LoopStability){};
+
+TEST(LoopStability, TheTwoMassLoopBecomesTheRigidOneAsTheGearStiffens) {
+  // A very stiff, well damped gear: the rotor's mode is far above the loop, and the Kd bound is the
+  // rigid loop's (a different polynomial of a different model: degree 6 from a matrix exponential
+  // against the closed form of degree 4).
+  const double kv = 30.0, period = 1e-3, inertia = 0.4;
+  const GearAxis stiff{kRotorInertia, 1.0e9, 2.0 * std::sqrt(1.0e9 * kRotorInertia)};
+  const double rigid = kd_bound([&](double kd) { return loop_stable(inertia, 400.0, kd, kv, period, 1.0); }, 0.0, 50.0);
+  const double two_mass =
+      kd_bound([&](double kd) { return two_mass_loop_stable(stiff, inertia, 400.0, kd, kv, period, 1.0); }, 0.0, 50.0);
+  std::printf("\n  Kd bound at Kp 400, J %.1f: rigid %.4f, two-mass with k 1e9 %.4f", inertia, rigid, two_mass);
+  DOUBLES_EQUAL(rigid, two_mass, 0.01 * rigid);
+}
+
+TEST(LoopStability, TheTwoMassBoundIsWhereTheSimulatedAxisStartsToRing) {
+  // The realistic preset's gear, with and without its damping, at the heaviest and a light joint
+  // inertia of the robust range: 3 % under the bound the axis settles, 3 % over it rings.
+  const double kv = 30.0, period = 1e-3;
+  for (const double c : {0.0, kGearDamping}) {
+    for (const double inertia : {0.4, 2.3}) {
+      const GearAxis gear{kRotorInertia, kGearStiffness, c};
+      const double bound = kd_bound(
+          [&](double kd) { return two_mass_loop_stable(gear, inertia, 400.0, kd, kv, period, 1.0); }, 0.0, 20.0);
+      std::printf("\n  gear k 1e5, rotor 0.02, c %.2f, J %.1f: Kd <= %.3f", c, inertia, bound);
+      CHECK(bound > 0.5 && bound < 2.0);  // the rigid loop's bound is 11.3 at J 0.4: the gear's mode sets it
+      CHECK(simulate_two_mass(gear, inertia, 400.0, 0.97 * bound, kv, period) < 1e-3);
+      CHECK(simulate_two_mass(gear, inertia, 400.0, 1.03 * bound, kv, period) > 1e-3);
+    }
+  }
+}
+
+TEST(LoopStability, AnElasticGearInTheRobotFileRefusesTheDefaultKdByName) {
+  RobotParams p;
+  p.drive.gear_stiffness_Nm_per_rad = kGearStiffness;
+  // Without the rotor's inertia the check takes the gear as rigid, as before.
+  CHECK(make_loop_stability(p)->check(ControlGains{}).ok());
+  p.drive.rotor_inertia_kgm2 = kRotorInertia;
+  p.drive.gear_damping_Nms_per_rad = kGearDamping;
+  const Result<LoopStability> ls = make_loop_stability(p);
+  CHECK(ls.ok());
+  CHECK(ls->gear().elastic());
+  const Result<void> r = ls->check(ControlGains{});
+  CHECK(r.status() == Status::kInvalidArgument);
+  const std::string text = message(r.error());
+  CHECK_TEXT(text.find("Kd above its bound for a stable loop") != std::string::npos, text.c_str());
+  CHECK_TEXT(text.find("through the gear (k 100000 N m/rad, rotor 0.02 kg m^2)") != std::string::npos, text.c_str());
+  std::printf("\n  %s", text.c_str());
+  // Measured 1.086 (0.979 without the damping): K_d 1 passes, the default 2 does not.
+  DOUBLES_EQUAL(1.086, r.error().limit, 0.005);
+  ControlGains one;
+  one.kd = 1.0;
+  CHECK(ls->check(one).ok());
+  p.drive.gear_damping_Nms_per_rad = 0.0;
+  const Result<void> undamped = make_loop_stability(p)->check(one);
+  CHECK(undamped.status() == Status::kInvalidArgument);
+  DOUBLES_EQUAL(0.979, undamped.error().limit, 0.005);
+}
 
 TEST(LoopStability, SchurCohnAgreesWithKnownRoots) {
   CHECK(schur_stable(from_roots(0.5, -0.9, 0.99, 0.2), 4));

@@ -46,11 +46,14 @@ SimSummary fly(const RobotParams& robot, const SimOptions& o, const char* what) 
   return s;
 }
 
-// The robot file of a lab that knows its drives: their PI's K_I and the gear's stiffness.
+// The robot file of a lab that knows its drives: their PI's K_I, the gear's stiffness, and the
+// rotor and damping with it (the preset's), so that the stability check models the gear.
 RobotParams known_drives(const RobotParams& plant) {
   RobotParams r;
   r.drive.velocity_integral_gain_Nm_per_rad = plant.drive.velocity_gain_Nms_per_rad * 20.0;
   r.drive.gear_stiffness_Nm_per_rad = 1.0e5;
+  r.drive.rotor_inertia_kgm2 = 0.02;
+  r.drive.gear_damping_Nms_per_rad = 3.65;
   return r;
 }
 

@@ -47,13 +47,73 @@ Result<Mat3> mass_matrix(const DeltaKinematics& kin, const InverseDynamics& dyn,
 }
 
 // c[0] z^n + ... + c[n] divided by (z - 1), which must be one of its roots.
-void deflate_unit_root(LoopPolynomial& c, int degree) {
+template <std::size_t N>
+void deflate_unit_root(std::array<double, N>& c, int degree) {
   double carry = 0.0;
   for (int i = 0; i < degree; ++i) {
     carry = c[static_cast<std::size_t>(i)] + carry;
     c[static_cast<std::size_t>(i)] = carry;
   }
   c[static_cast<std::size_t>(degree)] = 0.0;
+}
+
+template <std::size_t N>
+bool schur_stable_n(const std::array<double, N>& c_in, int degree) {
+  std::array<double, N> c = c_in;
+  for (int n = degree; n > 0; --n) {
+    const auto un = static_cast<std::size_t>(n);
+    const double k = c[un] / c[0];
+    if (!std::isfinite(k) || !(std::fabs(k) < 1.0)) return false;
+    std::array<double, N> next{};
+    for (std::size_t i = 0; i < un; ++i) next[i] = c[i] - k * c[un - i];
+    c = next;
+  }
+  return true;
+}
+
+// The two-mass loop: 4 states of the axis and the input (the ZOH exponential), 6 with the
+// command in force and the previous angle (the closed loop).
+constexpr int kAxisStates = 4;
+constexpr int kLoopStates = 6;
+using Mat5 = Eigen::Matrix<double, kAxisStates + 1, kAxisStates + 1>;
+using Mat6 = Eigen::Matrix<double, kLoopStates, kLoopStates>;
+using TwoMassPolynomial = std::array<double, kLoopStates + 1>;
+// exp() by scaling and squaring: the matrix scaled below 1/2 in norm, then a Taylor series of
+// degree 16 (truncation below 1e-20 there).
+constexpr double kExpScaledNorm = 0.5;
+constexpr int kExpTaylorDegree = 16;
+constexpr int kExpMaxSquarings = 60;
+constexpr double kMinArmShareOfRotor = 0.01;
+
+Mat5 expm(const Mat5& m) {
+  const double norm = m.cwiseAbs().rowwise().sum().maxCoeff();
+  int squarings = 0;
+  double scale = 1.0;
+  while (norm * scale > kExpScaledNorm && squarings < kExpMaxSquarings) {
+    scale *= 0.5;
+    ++squarings;
+  }
+  const Mat5 a = m * scale;
+  Mat5 term = Mat5::Identity();
+  Mat5 sum = Mat5::Identity();
+  for (int k = 1; k <= kExpTaylorDegree; ++k) {
+    term = (term * a) / static_cast<double>(k);
+    sum += term;
+  }
+  for (int i = 0; i < squarings; ++i) sum = (sum * sum).eval();
+  return sum;
+}
+
+// det(z I - f), leading coefficient first (Faddeev-LeVerrier).
+TwoMassPolynomial characteristic_polynomial(const Mat6& f) {
+  TwoMassPolynomial c{};
+  c[0] = 1.0;
+  Mat6 m = Mat6::Zero();
+  for (int k = 1; k <= kLoopStates; ++k) {
+    m = (f * m).eval() + c[static_cast<std::size_t>(k - 1)] * Mat6::Identity();
+    c[static_cast<std::size_t>(k)] = -(f * m).trace() / static_cast<double>(k);
+  }
+  return c;
 }
 
 }  // namespace
@@ -94,18 +154,7 @@ Result<JointInertiaRange> joint_inertia_range(const RobotParams& params) {
   return range;
 }
 
-bool schur_stable(const LoopPolynomial& c_in, int degree) {
-  LoopPolynomial c = c_in;
-  for (int n = degree; n > 0; --n) {
-    const auto un = static_cast<std::size_t>(n);
-    const double k = c[un] / c[0];
-    if (!std::isfinite(k) || !(std::fabs(k) < 1.0)) return false;
-    LoopPolynomial next{};
-    for (std::size_t i = 0; i < un; ++i) next[i] = c[i] - k * c[un - i];
-    c = next;
-  }
-  return true;
-}
+bool schur_stable(const LoopPolynomial& c, int degree) { return schur_stable_n(c, degree); }
 
 LoopPolynomial loop_polynomial(double inertia_kgm2, double kp_per_s, double kd, double velocity_gain_Nms_per_rad,
                                double period_s, double loop_gain) {
@@ -134,11 +183,51 @@ bool loop_stable(double inertia_kgm2, double kp_per_s, double kd, double velocit
   return schur_stable(c, kLoopDegree);
 }
 
+bool two_mass_loop_stable(const GearAxis& gear, double inertia_kgm2, double kp_per_s, double kd,
+                          double velocity_gain_Nms_per_rad, double period_s, double gain) {
+  const double t = period_s;
+  const double jr = gear.rotor_inertia_kgm2;
+  const double ja = std::fmax(inertia_kgm2 - jr, kMinArmShareOfRotor * jr);
+  const double k = gear.stiffness_Nm_per_rad;
+  const double c = gear.damping_Nms_per_rad;
+  const double kv = velocity_gain_Nms_per_rad;
+  // The axis in the states (theta_r, T w_r, alpha, T w_a), the rates as angle steps per tick (a
+  // balanced matrix), and the velocity reference u held over the tick: [A T, B T; 0 0].
+  Mat5 m = Mat5::Zero();
+  m(0, 1) = 1.0;
+  m(1, 0) = -k * t * t / jr;
+  m(1, 1) = -(kv + c) * t / jr;
+  m(1, 2) = k * t * t / jr;
+  m(1, 3) = c * t / jr;
+  m(1, 4) = kv * t * t / jr;
+  m(2, 3) = 1.0;
+  m(3, 0) = k * t * t / ja;
+  m(3, 1) = c * t / ja;
+  m(3, 2) = -k * t * t / ja;
+  m(3, 3) = -c * t / ja;
+  const Mat5 e = expm(m);
+  // Closed: the command in force is the one computed a tick before, from the rotor's angle and
+  // its step over the last tick.
+  Mat6 f = Mat6::Zero();
+  f.topLeftCorner<kAxisStates, kAxisStates>() = e.topLeftCorner<kAxisStates, kAxisStates>();
+  f.block<kAxisStates, 1>(0, kAxisStates) = e.block<kAxisStates, 1>(0, kAxisStates);
+  f(kAxisStates, 0) = -gain * (kp_per_s + kd / t);
+  f(kAxisStates, kAxisStates + 1) = gain * kd / t;
+  f(kAxisStates + 1, 0) = 1.0;
+  TwoMassPolynomial p = characteristic_polynomial(f);
+  if (kp_per_s == 0.0) {
+    deflate_unit_root(p, kLoopStates);  // the free position, as in loop_stable
+    return schur_stable_n(p, kLoopStates - 1);
+  }
+  return schur_stable_n(p, kLoopStates);
+}
+
 bool LoopStability::stable_over(double lo, double hi, double kp, double kd, double gain) const {
   for (int i = 0; i < kInertiaSamples; ++i) {
     const double s = static_cast<double>(i) / (kInertiaSamples - 1);
     const double inertia = lo * std::pow(hi / lo, s);
     if (!loop_stable(inertia, kp, kd, kv_, period_, gain)) return false;
+    if (gear_.elastic() && !two_mass_loop_stable(gear_, inertia, kp, kd, kv_, period_, gain)) return false;
   }
   return true;
 }
@@ -224,6 +313,11 @@ Result<void> LoopStability::check(const ControlGains& gains) const {
   } else {
     e = Error{Status::kInvalidArgument, 0, "Kd below its bound for a stable loop", gains.kd, kd.lo};
   }
+  if (gear_.elastic()) {
+    return with_context(
+        e, "with Kp = %g /s, through the gear (k %g N m/rad, rotor %g kg m^2), J %.3f..%.3f kg m^2, gain x%.2f",
+        gains.kp_per_s, gear_.stiffness_Nm_per_rad, gear_.rotor_inertia_kgm2, lo, hi, robust_.gain_margin);
+  }
   return with_context(
       e, "with Kp = %g /s the loop must stay stable for joint inertia %.3f..%.3f kg m^2 and loop gain x%.2f",
       gains.kp_per_s, lo, hi, robust_.gain_margin);
@@ -239,7 +333,12 @@ Result<LoopStability> make_loop_stability(const RobotParams& params, const LoopR
     return Error{Status::kInvalidArgument, 0, "loop robustness: gain margin must be >= 1", robustness.gain_margin, 1.0};
   }
   ROBOTENIS_ASSIGN_OR_RETURN(const JointInertiaRange range, joint_inertia_range(params));
-  return LoopStability(range, robustness, params.drive.velocity_gain_Nms_per_rad, params.control_period_s);
+  GearAxis gear;
+  if (params.drive.gear_stiffness_Nm_per_rad > 0.0 && params.drive.rotor_inertia_kgm2 > 0.0) {
+    gear = GearAxis{params.drive.rotor_inertia_kgm2, params.drive.gear_stiffness_Nm_per_rad,
+                    params.drive.gear_damping_Nms_per_rad};
+  }
+  return LoopStability(range, robustness, params.drive.velocity_gain_Nms_per_rad, params.control_period_s, gear);
 }
 
 }  // namespace robotenis

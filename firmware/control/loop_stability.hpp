@@ -27,6 +27,18 @@
 // is the range of those eigenvalues over a grid of the workspace box, from the
 // firmware's own inverse dynamics (the full forearm model).
 //
+// An elastic gear (the robot file's drive.gear_stiffness_Nm_per_rad with its
+// rotor_inertia_kgm2 and gear_damping_Nms_per_rad): the drive turns the rotor
+// J_r, a spring k with damper c joins it to the rest of the joint's inertia,
+// J - J_r, and the encoder reads the rotor. The same delay, estimator and law
+// on the rotor's angle; the loop's exact ZOH discretisation (a matrix
+// exponential) closed with them is a 6 x 6 matrix, whose characteristic
+// polynomial (Faddeev-LeVerrier) is tested as above. J_r I and k I are the same
+// on every joint, so this decouples along M's eigenvectors as the rigid loop
+// does. It adds the rotor's mode to the rigid loop's check: K_d's delayed
+// damping on the light rotor is what rings against a stiff gear. A gain must
+// pass both.
+//
 // Not in the model: the torque and velocity limits (a saturated loop is no
 // longer linear: the analysis holds for small deviations), encoder
 // quantisation, friction (which only damps), the velocity-dependent terms.
@@ -94,6 +106,19 @@ LoopPolynomial loop_polynomial(double inertia_kgm2, double kp_per_s, double kd, 
 bool loop_stable(double inertia_kgm2, double kp_per_s, double kd, double velocity_gain_Nms_per_rad, double period_s,
                  double gain);
 
+/// An elastic gear between the drive and the arm, joint side; rigid unless rotor and stiffness are > 0.
+struct GearAxis {
+  double rotor_inertia_kgm2 = 0.0;
+  double stiffness_Nm_per_rad = 0.0;
+  double damping_Nms_per_rad = 0.0;
+  bool elastic() const { return rotor_inertia_kgm2 > 0.0 && stiffness_Nm_per_rad > 0.0; }
+};
+
+/// The loop of one joint of whole inertia `inertia_kgm2` (the rotor's included; the arm's side
+/// at least 1 % of the rotor's) through the elastic gear `gear`, with `gain` x (Kp, Kd), is stable.
+bool two_mass_loop_stable(const GearAxis& gear, double inertia_kgm2, double kp_per_s, double kd,
+                          double velocity_gain_Nms_per_rad, double period_s, double gain);
+
 /// The accepted values of one gain (the other fixed): [lo, hi], or empty.
 struct GainInterval {
   bool empty = true;
@@ -106,8 +131,8 @@ class LoopStability {
  public:
   LoopStability() = default;
   LoopStability(const JointInertiaRange& model, const LoopRobustness& robustness, double velocity_gain_Nms_per_rad,
-                double period_s)
-      : model_(model), robust_(robustness), kv_(velocity_gain_Nms_per_rad), period_(period_s) {}
+                double period_s, const GearAxis& gear = GearAxis{})
+      : model_(model), robust_(robustness), kv_(velocity_gain_Nms_per_rad), period_(period_s), gear_(gear) {}
 
   /// Stable, with the robustness, for every inertia of the widened range.
   bool accepts(double kp_per_s, double kd) const;
@@ -128,6 +153,7 @@ class LoopStability {
 
   const JointInertiaRange& model() const { return model_; }
   const LoopRobustness& robustness() const { return robust_; }
+  const GearAxis& gear() const { return gear_; }
 
  private:
   bool stable_over(double lo, double hi, double kp, double kd, double gain) const;
@@ -136,9 +162,11 @@ class LoopStability {
   LoopRobustness robust_{};
   double kv_ = 0.0;
   double period_ = 0.0;
+  GearAxis gear_{};
 };
 
-/// The LoopStability of a robot: its inertia range, its drives, its period.
+/// The LoopStability of a robot: its inertia range, its drives, its period, and its gear when the
+/// robot file gives the rotor's inertia with the stiffness.
 Result<LoopStability> make_loop_stability(const RobotParams& params, const LoopRobustness& robustness = {});
 
 }  // namespace robotenis
