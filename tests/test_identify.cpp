@@ -10,11 +10,13 @@
 #include <fstream>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "config/motion_file.hpp"
 #include "config/robot_file.hpp"
 #include "host_sim/simulation.hpp"
+#include "tools/fw/run_log.hpp"
 #include "tools/identify/identify.hpp"
 
 #include <CppUTest/TestHarness.h>
@@ -116,6 +118,85 @@ TEST(Identify, TheHeavierPlantsMassesFromItsExcitationRunAndItsModelTracksAsTheN
 // encoder noise, a jittered sample) 20 % heavier, the drives' K_I and the gear's stiffness in the
 // robot file (what the controller and identify take into account), and a gentler excitation: a PI
 // drive at its limit holds its integral, which the log cannot show (identify refuses such a log).
+/// A simulated tick's telemetry as the controller published it (the fields robotenis-fw logs).
+ControllerTelemetry telemetry_of(const host_sim::LogRow& r, double period_s) {
+  ControllerTelemetry t;
+  t.tick = static_cast<std::uint64_t>(std::llround(r.t_s / period_s));
+  t.motion_time_s = r.motion_time_s;
+  t.state = static_cast<ControllerState>(r.state);
+  t.segment = r.segment;
+  const auto vec = [](const std::array<double, 3>& a) { return Vec3(a[0], a[1], a[2]); };
+  t.desired.p_m = vec(r.p_d_m);
+  t.alpha_d_rad = vec(r.alpha_d_rad);
+  t.alpha_rad = vec(r.alpha_rad);
+  t.alpha_dot_rad_s = vec(r.alpha_dot_rad_s);
+  t.alpha_dot_d_rad_s = vec(r.alpha_dot_d_rad_s);
+  t.tau_d_Nm = vec(r.tau_d_Nm);
+  t.velocity_ref_rad_s = vec(r.velocity_ref_rad_s);
+  return t;
+}
+
+// robotenis-fw --log (tools/fw/run_log.*) writes what the controller knows, from its telemetry, by
+// a thread of its own: the same run's telemetry through it identifies the same robot as the
+// simulation's own log, to the last digit; a flood it cannot keep up with is counted and leaves a
+// gap that identify names.
+TEST(Identify, TheFirmwaresLogIdentifiesTheRobotAsTheSimulationsLogDoes) {
+  const RobotParams nominal{};
+  const std::vector<Vec3> w = tools::excitation_waypoints(nominal);
+  auto excite = std::make_unique<Motion>();
+  CHECK(excite->build(w.data(), static_cast<int>(w.size()), 3.0, 50.0).ok());
+  host_sim::SimOptions o;
+  o.plant.mass_scale = 1.2;
+  std::vector<host_sim::LogRow> rows;
+  CHECK(fly(*excite, o, &rows).completed);
+  const Result<tools::IdentifyLog> sim_log = logged(rows, "sim.csv");
+  const std::string fw_csv = temp_path("fw.csv");
+  Result<std::unique_ptr<tools::RunLog>> run_log = tools::RunLog::open(fw_csv, nominal);
+  CHECK_TEXT(run_log.ok(), run_log.ok() ? "" : run_log.error().context.data());
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    (*run_log)->push(telemetry_of(rows[i], nominal.control_period_s));
+    if (i % 1000 == 999) std::this_thread::sleep_for(std::chrono::milliseconds(20));  // a second's ticks, paced
+  }
+  CHECK((*run_log)->close().ok());
+  LONGS_EQUAL(0, (*run_log)->dropped());
+  LONGS_EQUAL(rows.size(), (*run_log)->written());
+  const Result<tools::IdentifyLog> fw_log = tools::read_identify_log(fw_csv);
+  CHECK_TEXT(fw_log.ok(), error_of(fw_log).c_str());
+  const Result<tools::Identification> from_sim = tools::identify(nominal, *sim_log, tools::IdentifyOptions{});
+  const Result<tools::Identification> from_fw = tools::identify(nominal, *fw_log, tools::IdentifyOptions{});
+  CHECK(from_sim.ok() && from_fw.ok());
+  LONGS_EQUAL(from_sim->params.size(), from_fw->params.size());
+  for (std::size_t k = 0; k < from_sim->params.size(); ++k) {
+    std::printf("\n  %s: %.9g from the firmware's log, %.9g from the simulation's", from_fw->params[k].name.c_str(),
+                from_fw->params[k].value, from_sim->params[k].value);
+    DOUBLES_EQUAL(from_sim->params[k].value, from_fw->params[k].value, 1e-12 * std::fabs(from_sim->params[k].value));
+  }
+  LONGS_EQUAL(from_sim->samples, from_fw->samples);
+
+  // A flood: every record at once, faster than the writer drains its 4096-record queue.
+  const std::string flood_csv = temp_path("flood.csv");
+  Result<std::unique_ptr<tools::RunLog>> flood = tools::RunLog::open(flood_csv, nominal);
+  CHECK(flood.ok());
+  for (int pass = 0; pass < 2; ++pass) {
+    for (const host_sim::LogRow& r : rows) (*flood)->push(telemetry_of(r, nominal.control_period_s));
+  }
+  CHECK((*flood)->close().ok());
+  LONGS_EQUAL(2 * rows.size(), (*flood)->pushed());
+  LONGS_EQUAL((*flood)->pushed(), (*flood)->written() + (*flood)->dropped());
+  std::printf("\n  flood: %llu pushed, %llu written, %llu lost\n", static_cast<unsigned long long>((*flood)->pushed()),
+              static_cast<unsigned long long>((*flood)->written()),
+              static_cast<unsigned long long>((*flood)->dropped()));
+  CHECK((*flood)->dropped() > 0);
+  const Result<tools::IdentifyLog> gaps = tools::read_identify_log(flood_csv);
+  CHECK_TEXT(!gaps.ok() && error_of(gaps).find("not evenly spaced") != std::string::npos, error_of(gaps).c_str());
+
+  // A file that cannot be created: named, before anything runs.
+  const Result<std::unique_ptr<tools::RunLog>> nowhere = tools::RunLog::open("/nonexistent/dir/run.csv", nominal);
+  CHECK(nowhere.status() == Status::kIoError);
+  CHECK_TEXT(std::string(nowhere.error().context.data()).find("--log: cannot create") != std::string::npos,
+             nowhere.error().context.data());
+}
+
 TEST(Identify, TheRealisticPlantsMassesWithThePiDrivesAndTheGearTakenIntoAccount) {
   RobotParams robot;
   robot.drive.velocity_integral_gain_Nm_per_rad = 600.0;

@@ -57,13 +57,18 @@ add_library(robotenis_board_player STATIC fw/board_player.cpp)
 target_include_directories(robotenis_board_player PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(robotenis_board_player PUBLIC robotenis_target_link robotenis_system PRIVATE robotenis_warnings)
 
+# robotenis-fw --log: every tick's telemetry as CSV, written by a thread of its own.
+add_library(robotenis_run_log STATIC fw/run_log.cpp)
+target_include_directories(robotenis_run_log PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(robotenis_run_log PUBLIC robotenis_firmware Threads::Threads PRIVATE robotenis_warnings)
+
 # The board's self-checks (--latency-test, --preflight).
 add_library(robotenis_board_checks STATIC fw/board_checks.cpp fw/ip_link.cpp)
 target_include_directories(robotenis_board_checks PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(robotenis_board_checks PUBLIC robotenis_platform robotenis_config robotenis_socketcan robotenis_cli
                       PRIVATE nlohmann_json::nlohmann_json robotenis_warnings)
 add_executable(robotenis-fw fw/fw_main.cpp)
-target_link_libraries(robotenis-fw PRIVATE robotenis_board_player robotenis_board_checks robotenis_operator_link robotenis_target_link robotenis_cli robotenis_config robotenis_system robotenis_canopen
+target_link_libraries(robotenis-fw PRIVATE robotenis_board_player robotenis_board_checks robotenis_operator_link robotenis_target_link robotenis_run_log robotenis_cli robotenis_config robotenis_system robotenis_canopen
                       robotenis_socketcan robotenis_platform nlohmann_json::nlohmann_json robotenis_warnings)
 
 # Simulated CiA 402 drives and the plant on a SocketCAN bus.

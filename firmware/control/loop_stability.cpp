@@ -109,9 +109,9 @@ TwoMassPolynomial characteristic_polynomial(const Mat6& f) {
   TwoMassPolynomial c{};
   c[0] = 1.0;
   Mat6 m = Mat6::Zero();
-  for (int k = 1; k <= kLoopStates; ++k) {
-    m = (f * m).eval() + c[static_cast<std::size_t>(k - 1)] * Mat6::Identity();
-    c[static_cast<std::size_t>(k)] = -(f * m).trace() / static_cast<double>(k);
+  for (std::size_t k = 1; k < c.size(); ++k) {
+    m = (f * m).eval() + c[k - 1] * Mat6::Identity();
+    c[k] = -(f * m).trace() / static_cast<double>(k);
   }
   return c;
 }

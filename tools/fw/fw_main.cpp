@@ -4,7 +4,7 @@
 //
 //   robotenis-fw --can IFACE [--motion FILE] [--vmax V] [--amax A] [--robot FILE.toml] [--drive-setup FILE.toml]
 //                [--control ffpd|ffpd-vel|pd] [--model full|lumped|massless]
-//                [--priority N] [--cpu N] [--json FILE] [--fail-above-mm E] [--max-missed-tpdo N]
+//                [--priority N] [--cpu N] [--json FILE] [--log FILE] [--fail-above-mm E] [--max-missed-tpdo N]
 //                [--udp-port P] [--udp-address A] [--repeat-for S] [--approach-speed V] [--exit-on-fault]
 //                [--targets-udp ADDR:PORT [--ready X,Y,Z] [--play [--scene FILE]]]
 //
@@ -64,6 +64,7 @@
 #include "tools/fw/board_checks.hpp"
 #include "tools/fw/board_player.hpp"
 #include "tools/fw/operator_link.hpp"
+#include "tools/fw/run_log.hpp"
 #include "tools/fw/target_link.hpp"
 
 using namespace robotenis;
@@ -80,6 +81,7 @@ constexpr std::size_t kFaultKinds = static_cast<std::size_t>(DriveFault::kConfig
 
 struct FwOptions {
   std::string iface, robot, control = "ffpd-vel", model = "full", json;
+  std::string log;               // --log: every tick's telemetry as CSV (tools/fw/run_log.hpp), for robotenis identify
   std::string drive_setup;       // --drive-setup: the drives' own SDO writes ("" = none)
   config::MotionRequest motion;  // --motion, --vmax, --amax, --pass-through, --torque-margin, --time-scale
   int priority = 80;
@@ -200,6 +202,7 @@ Result<FwSetup> setup(const FwOptions& o, config::MotionStore& motion) {
   ROBOTENIS_TRY(check_operator_options(o, s));
   ROBOTENIS_TRY(check_target_options(o, s));
   ROBOTENIS_TRY(tools::check_output_file(o.json, "--json"));
+  ROBOTENIS_TRY(tools::check_output_file(o.log, "--log"));
   s.realtime.fifo_priority = o.priority;
   s.realtime.cpu = o.cpu;
   return s;
@@ -317,10 +320,11 @@ void count_edges(const Controller& c, std::uint64_t tick, Watch& w, FwReport& r)
 }
 
 /// This tick's telemetry record into the report: tracking from the encoders.
-void observe(ControllerStack& stack, const DeltaKinematics& kin, FwReport& r) {
+void observe(ControllerStack& stack, const DeltaKinematics& kin, tools::RunLog* log, FwReport& r) {
   TelemetryRecord record;
   if (!stack.controller().telemetry_buffer().pop(record)) return;  // the telemetry task runs every tick
   const ControllerTelemetry& t = record.telemetry;
+  if (log != nullptr) log->push(t);  // a copy into its queue: the disk is its writer thread's
   if (t.state == ControllerState::kRunning && t.segment > 0) {
     r.motion_time_s = t.motion_time_s;
     // The tool position from the encoders, as the paper measured it.
@@ -390,6 +394,7 @@ struct Loop {
   std::uint64_t repeat_until_ns;      // with --repeat-for: fly again until this time (monotonic), 0: once
   bool exit_on_fault;
   tools::TargetLink* targets;  // the target mode's receiver, or none
+  tools::RunLog* log;          // --log, or none
 };
 
 /// After this tick: end the run, fly again, or go on.
@@ -447,7 +452,7 @@ FwReport fly(Loop& L) {
       r.load_sum += L.master.stats().last_cycle_load;
       ++r.load_n;
     }
-    observe(L.stack, L.kin, r);
+    observe(L.stack, L.kin, L.log, r);
     count_edges(c, r.ticks, w, r);
     if (!r.signalled) serve_operator(c, L.link, r.ticks, w, r);
     if (run_over(L, r.ticks, w, r)) break;
@@ -723,6 +728,12 @@ Result<int> run(const FwOptions& o) {
     std::fprintf(stderr, "%s: on %s, %d segments, %.3f s; enabling the drives\n", kProg, o.iface.c_str(),
                  motion.segment_count(), motion.duration_s());
   }
+  std::unique_ptr<tools::RunLog> run_log;
+  if (!o.log.empty()) {
+    Result<std::unique_ptr<tools::RunLog>> opened = tools::RunLog::open(o.log, s.params);
+    if (!opened.ok()) return opened.error();
+    run_log = std::move(*opened);
+  }
   platform::PeriodicTimer timer(stack->period_ns());
   const double period = s.params.control_period_s;
   Loop loop{*stack,
@@ -733,7 +744,8 @@ Result<int> run(const FwOptions& o) {
             static_cast<std::uint64_t>((s.targets ? kMaxRepeatS : motion.duration_s() + kRunMarginS) / period),
             s.repeat_for_s > 0.0 ? platform::monotonic_now_ns() + static_cast<std::uint64_t>(s.repeat_for_s * 1e9) : 0,
             o.exit_on_fault,
-            target_link};
+            target_link,
+            run_log.get()};
   const FwReport r = fly(loop);
   // The drives are disabled by the controlled stop already; a refused NMT stop changes nothing for the robot.
   (void)master->shutdown(clock.now_ns() / 1000U);
@@ -743,6 +755,15 @@ Result<int> run(const FwOptions& o) {
   if (s.targets) print_targets(*target_link);
   const game::Player* player = s.play ? &(*board)->player() : nullptr;
   ROBOTENIS_TRY(write_json(o.json, r, *stack, *master, timer, link->get(), target_link, player, period));
+  if (run_log != nullptr) {
+    ROBOTENIS_TRY(run_log->close());
+    std::printf("  log: %llu ticks to %s", static_cast<unsigned long long>(run_log->written()), o.log.c_str());
+    if (run_log->dropped() > 0) {
+      std::printf(" (%llu lost: the writer fell behind; the log has gaps)",
+                  static_cast<unsigned long long>(run_log->dropped()));
+    }
+    std::printf("\n");
+  }
   if (o.fail_above_mm > 0.0 && r.max_error_mm > o.fail_above_mm) {
     std::fprintf(stderr, "%s: error: tracking error %.3f mm above the bound of %.3f mm\n", kProg, r.max_error_mm,
                  o.fail_above_mm);
@@ -786,6 +807,7 @@ int program(int argc, char** argv) {
   app.add_option("--priority", o.priority, "SCHED_FIFO priority, 0 for none (default 80)");
   app.add_option("--cpu", o.cpu, "pin to this CPU (default: no pinning)");
   app.add_option("--json", o.json, "write the run's figures as JSON");
+  app.add_option("--log", o.log, "write every tick's telemetry as CSV (for robotenis identify --log)");
   app.add_option("--fail-above-mm", o.fail_above_mm, "exit 1 if the tracking error exceeds this [mm] (for tests)");
   app.add_option("--max-missed-tpdo", o.max_missed,
                  "consecutive cycles without a drive's feedback before the robot stops (default 3)");
