@@ -42,11 +42,11 @@ Result<void> scale(const MotionRequest& r, const RobotParams& params, double mar
   return {};
 }
 
-Result<double> torque_margin(const MotionRequest& r) {
+}  // namespace
+
+Result<double> parse_torque_margin(const MotionRequest& r) {
   return parse_in_range(r.torque_margin, "--torque-margin", kMinTorqueMargin, 1.0);
 }
-
-}  // namespace
 
 namespace {
 
@@ -54,7 +54,7 @@ namespace {
 Result<void> prepare_from_waypoints(const MotionRequest& r, const RobotParams& params, MotionStore& s) {
   ROBOTENIS_ASSIGN_OR_RETURN(const double vmax, parse_positive(r.vmax, "--vmax"));
   ROBOTENIS_ASSIGN_OR_RETURN(const double amax, parse_positive(r.amax, "--amax"));
-  ROBOTENIS_ASSIGN_OR_RETURN(const double margin, torque_margin(r));
+  ROBOTENIS_ASSIGN_OR_RETURN(const double margin, parse_torque_margin(r));
   if (r.time_scale != "off" && r.time_scale != "auto") {
     return make_error(Status::kInvalidArgument, "--time-scale: '%s' is not 'off' or 'auto'", r.time_scale.c_str());
   }
@@ -94,7 +94,7 @@ Result<void> build_motion_from_waypoints(const MotionRequest& r, const std::vect
 
 Result<void> check_motion(const MotionRequest& r, const RobotParams& params, const MotionStore& s) {
   if (s.path == nullptr) return make_error(Status::kNotReady, "no motion to check");
-  ROBOTENIS_ASSIGN_OR_RETURN(const double margin, torque_margin(r));
+  ROBOTENIS_ASSIGN_OR_RETURN(const double margin, parse_torque_margin(r));
   MotionCheckOptions check;
   check.torque_margin = margin;
   check.sample_period_s = params.control_period_s;

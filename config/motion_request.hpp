@@ -64,4 +64,9 @@ Result<void> build_motion(const MotionRequest& request, const RobotParams& param
 /// One line of what --time-scale auto did ("" when nothing was slowed).
 std::string describe_scaling(const MotionStore& store);
 
+/// The request's --torque-margin as a number (0.1 .. 1), for the controller's own check of the
+/// motion it loads (ControllerConfig::torque_margin) as for the motion's.
+/// @retval kInvalidArgument  not a number in range (named)
+Result<double> parse_torque_margin(const MotionRequest& request);
+
 }  // namespace robotenis::config

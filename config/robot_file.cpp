@@ -207,8 +207,6 @@ Result<void> check_model_robot(const RobotParams& robot, const RobotParams& mode
       {"limits.joint_deg[min]", robot.limits.joint_min_rad / kDegToRad, model.limits.joint_min_rad / kDegToRad},
       {"limits.joint_deg[max]", robot.limits.joint_max_rad / kDegToRad, model.limits.joint_max_rad / kDegToRad},
       {"drive.velocity_gain_Nms_per_rad", d.velocity_gain_Nms_per_rad, e.velocity_gain_Nms_per_rad},
-      {"drive.velocity_integral_gain_Nm_per_rad", d.velocity_integral_gain_Nm_per_rad,
-       e.velocity_integral_gain_Nm_per_rad},
       {"drive.gear_stiffness_Nm_per_rad", d.gear_stiffness_Nm_per_rad, e.gear_stiffness_Nm_per_rad},
       {"drive.rotor_inertia_kgm2", d.rotor_inertia_kgm2, e.rotor_inertia_kgm2},
       {"drive.gear_damping_Nms_per_rad", d.gear_damping_Nms_per_rad, e.gear_damping_Nms_per_rad},

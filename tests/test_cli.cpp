@@ -360,6 +360,22 @@ TEST(CliSim, RejectedMotionAndBadOptions) {
   }
   check_rejected("sim --feedback-jitter 500", "--feedback-jitter: must be in [0, 100], got 500");
   check_rejected("sim --payload -1", "--payload: must be in [0, 10], got -1");
+  {
+    // The controller's own check of the motion it loads takes --torque-margin too: a 6 % heavier
+    // model needs 135.5 N m of the paper's motion, over 0.9 x 150 and under 0.95 x 150.
+    const std::string heavy = write_file("heavy.toml",
+                                         "[inertia]\narm_mass_kg = 0.742\narm_motor_inertia_kgm2 = 0.0636\n"
+                                         "forearm_mass_kg = 1.3939\nplatform_mass_kg = 1.06\n");
+    const std::string paper = std::string(ROBOTENIS_DATA_DIR) + "/motion-paper.csv";
+    const std::string run = "sim --motion " + paper + " --pass-through --model-robot " + heavy;
+    const Run refused = robotenis_cli(run);
+    LONGS_EQUAL_TEXT(2, refused.status, refused.err.c_str());
+    CHECK_TEXT(refused.err.find("above the drive's torque limit x margin [N m]") != std::string::npos &&
+                   refused.err.find("limit 135)") != std::string::npos,
+               refused.err.c_str());
+    const Run accepted = robotenis_cli(run + " --torque-margin 0.95");
+    LONGS_EQUAL_TEXT(0, accepted.status, accepted.err.c_str());
+  }
   check_rejected("sim --kp -5", "--kp: must be >= 0");
   check_rejected("sim --kp 5000", "Kp above its bound");
   check_rejected("sim --kd 50", "Kd above its bound");

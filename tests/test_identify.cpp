@@ -238,6 +238,26 @@ TEST(Identify, TheRealisticPlantsMassesWithThePiDrivesAndTheGearTakenIntoAccount
   // Without K_I in the robot file the drives' integral is unexplained torque and the fit fails.
   const Result<tools::Identification> blind = tools::identify(RobotParams{}, *log, opt);
   CHECK(!blind.ok() || std::fabs(blind->params[1].value / want[1] - 1.0) > 0.2);
+  // Or the drives' K_I found in the log too (identify --drive-integral), the robot file without it.
+  RobotParams no_ki = robot;
+  no_ki.drive.velocity_integral_gain_Nm_per_rad = 0.0;
+  tools::IdentifyOptions fit = opt;
+  fit.drive_integral = true;
+  const Result<tools::Identification> found = tools::identify(no_ki, *log, fit);
+  CHECK_TEXT(found.ok(), found.ok() ? "" : found.error().context.data());
+  const tools::IdentifiedParam& ki = found->params.back();
+  STRCMP_EQUAL("drive.velocity_integral_gain_Nm_per_rad", ki.name.c_str());
+  std::printf("\n  with --drive-integral: K_I %.1f N m/rad (true 600, std error %.2g)", ki.value, ki.std_error);
+  DOUBLES_EQUAL(ki.value, found->robot.drive.velocity_integral_gain_Nm_per_rad, 0.0);
+  DOUBLES_EQUAL(600.0, ki.value, 0.03 * 600.0);
+  for (int k = 0; k < 4; ++k) {
+    const tools::IdentifiedParam& got = found->params[static_cast<std::size_t>(k)];
+    std::printf("\n  %s: %.5g (%+.2f %%)", got.name.c_str(), got.value, 100.0 * (got.value / want[k] - 1.0));
+    CHECK_TEXT(std::fabs(got.value / want[k] - 1.0) < 0.02, got.name.c_str());
+  }
+  // Not from the drives' torque samples: the integral is a function of the references.
+  fit.torque = tools::TorqueSource::kDrive;
+  CHECK(tools::identify(no_ki, *log, fit).status() == Status::kInvalidArgument);
   // The table-tennis motion with the identified model, against the same plant: as the nominal-mass
   // robot tracks with the nominal model (within 2x), and better than with the nominal model.
   auto table_tennis = std::make_unique<Motion>();

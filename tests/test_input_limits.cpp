@@ -294,10 +294,13 @@ TEST(RobotParameters, TheDrivesLoopAndTheGearAreOptionalAndNeverNegative) {
     const Result<RobotParams> r = robot(std::string("[drive]\n") + b.text + "\n");
     CHECK_TEXT(!r.ok() && contains(message_of(r.error()), b.message), r.ok() ? b.text : message_of(r.error()).c_str());
   }
-  // A model robot must have the robot's drives: another loop or gear is another robot.
+  // A model robot must have the robot's drives: another gear is another robot. Its K_I may differ
+  // (identify --drive-integral finds it), as its masses may.
   RobotParams model;
-  model.drive.velocity_integral_gain_Nm_per_rad = 600.0;
+  model.drive.velocity_integral_gain_Nm_per_rad = 604.6;
+  CHECK(config::check_model_robot(RobotParams{}, model, "--model-robot").ok());
+  model.drive.gear_stiffness_Nm_per_rad = 1e5;
   const Result<void> m = config::check_model_robot(RobotParams{}, model, "--model-robot");
-  CHECK_TEXT(!m.ok() && contains(message_of(m.error()), "drive.velocity_integral_gain_Nm_per_rad"),
+  CHECK_TEXT(!m.ok() && contains(message_of(m.error()), "drive.gear_stiffness_Nm_per_rad"),
              m.ok() ? "" : message_of(m.error()).c_str());
 }

@@ -47,6 +47,7 @@ Result<void> Controller::configure(const RobotParams& params, const ControllerCo
   }
   const double period = params.control_period_s;
   params_ = params;
+  torque_margin_ = config.torque_margin;
   estimator_ = FeedbackEstimator(period, params.drive, config.supervision);
   trajectory_ = ReferenceGenerator(period, config.feedforward_lead_periods * period, config.stop_decel_m_s2);
   dynamics_ = JointReference(params, config.model);
@@ -70,7 +71,9 @@ Result<void> Controller::load_motion(const MotionPath& motion) {
   motion_ = nullptr;
   trajectory_.set_motion(nullptr);
   sequencer_.set_motion(nullptr);
-  ROBOTENIS_TRY(validate_path(motion, DeltaKinematics(params_)));
+  MotionCheckOptions check;
+  check.torque_margin = torque_margin_;
+  ROBOTENIS_TRY(validate_path(motion, DeltaKinematics(params_), check));
   motion_ = &motion;
   trajectory_.set_motion(motion_);
   sequencer_.set_motion(motion_);

@@ -177,6 +177,7 @@ class Controller {
   };
   void decide(std::uint32_t id, TargetVerdict verdict, TargetRejection reason);
   void take_target(const TargetRequest& target);
+  double torque_margin_ = kDefaultTorqueMargin;  // ControllerConfig::torque_margin, for load_motion
   TargetPlanner planner_{};
   Vec3 ready_ = Vec3::Zero();
   bool finishing_targets_ = false;

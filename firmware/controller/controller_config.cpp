@@ -26,6 +26,9 @@ Error bad(const char* what, double value, double limit) {
 }  // namespace
 
 Result<void> validate(const ControllerConfig& c) {
+  if (!(c.torque_margin > 0.0 && c.torque_margin <= 1.0)) {
+    return bad("torque margin must be in (0, 1] of the drives' limit", c.torque_margin, 1.0);
+  }
   if (!within(c.feedforward_lead_periods, 0.0, kMaxLeadPeriods)) {
     return bad("feed-forward lead must be in [0, 10] control periods", c.feedforward_lead_periods, kMaxLeadPeriods);
   }

@@ -35,6 +35,9 @@ struct ControllerConfig {
   /// (tests/test_stop_sim.cpp): the gains are then taken as they are.
   bool refuse_unstable_gains = true;
   DynamicsModel model = DynamicsModel::kFull;
+  /// load_motion() refuses a motion that needs more than this share of the drives' torque limit
+  /// (validate_path, with the controller's own model: a model robot's masses, identified say).
+  double torque_margin = kDefaultTorqueMargin;
   /// The feed-forward is computed for the instant its command acts: one tick of
   /// transport delay plus half a tick of zero-order hold, in control periods.
   /// 0 computes it for the tick's own instant.

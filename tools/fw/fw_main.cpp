@@ -146,6 +146,7 @@ Result<ControllerConfig> controller_config(const FwOptions& o) {
   ControllerConfig cfg;
   ROBOTENIS_ASSIGN_OR_RETURN(cfg.gains.form, config::parse_control(o.control));
   ROBOTENIS_ASSIGN_OR_RETURN(cfg.model, config::parse_model(o.model));
+  ROBOTENIS_ASSIGN_OR_RETURN(cfg.torque_margin, config::parse_torque_margin(o.motion));
   if (o.max_missed < 1 || o.max_missed > kMaxMissedTpdo) {
     return make_error(Status::kInvalidArgument, "--max-missed-tpdo: must be in 1..1000");
   }

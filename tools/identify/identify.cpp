@@ -27,7 +27,9 @@ constexpr double kRankTolerance = 1e-9;  // smallest / largest singular value of
 constexpr int kBaseParams = 4;
 constexpr double kSaturatedShare = 0.98;  // a torque this close to the drive's limit may be clamped
 constexpr int kAllParams = 6;
-constexpr int kMaxParams = kAllParams + 3;  // and the drives' integrals at the log's start
+constexpr int kIntegralOffsets = kAllParams;   // the drives' integrals at the log's start, one per arm
+constexpr int kIntegralGain = kAllParams + 3;  // the drives' K_I (IdentifyOptions::drive_integral)
+constexpr int kMaxParams = kIntegralGain + 1;
 
 /// One cell as a number, or an error naming the line and the column.
 Result<double> cell(const std::string& text, const std::string& name, std::size_t line, const std::string& column) {
@@ -100,9 +102,11 @@ Vec3 apply(const std::vector<double>& w, const std::vector<Row>& rows, std::size
 }
 
 const char* const kParamNames[kMaxParams] = {
-    "inertia.arm_motor_inertia_kgm2", "inertia.arm_mass_kg",          "inertia.forearm_mass_kg",
-    "inertia.platform_mass_kg",       "friction_viscous_Nms_per_rad", "friction_coulomb_Nm",
-    "drive_integral_offset1_Nm",      "drive_integral_offset2_Nm",    "drive_integral_offset3_Nm"};
+    "inertia.arm_motor_inertia_kgm2", "inertia.arm_mass_kg",
+    "inertia.forearm_mass_kg",        "inertia.platform_mass_kg",
+    "friction_viscous_Nms_per_rad",   "friction_coulomb_Nm",
+    "drive_integral_offset1_Nm",      "drive_integral_offset2_Nm",
+    "drive_integral_offset3_Nm",      "drive.velocity_integral_gain_Nm_per_rad"};
 
 double& param_of(RobotParams& p, int k) {
   switch (k) {
@@ -221,6 +225,10 @@ Result<void> check_options(const IdentifyLog& log, const IdentifyOptions& o) {
   if (!(log.period_s > 0.0)) return make_error(Status::kInvalidArgument, "the log's rows are not spaced in time");
   const std::size_t n = log.alpha_rad.size();
   const bool drive = o.torque == TorqueSource::kDrive;
+  if (drive && o.drive_integral) {
+    return make_error(Status::kInvalidArgument,
+                      "the drives' K_I is fitted from the velocity references, not the drives' torque");
+  }
   if ((drive ? log.tau_Nm.size() : log.vel_ref.size()) != n || log.state.size() != n) {
     return make_error(Status::kInvalidArgument, "the log has no %s columns",
                       drive ? "torque1..3 (the drives' torque)" : "vel_ref1..3 (the velocity references)");
@@ -238,14 +246,19 @@ struct Equations {
 };
 
 /// The torque each row stands for: the drives' samples, or each tick's mean from its reference.
-std::vector<std::array<double, 3>> torques(const RobotParams& base, const IdentifyLog& log, const IdentifyOptions& o) {
+/// `integral_rows` (if given) gets each tick's mean drive integral, T x the references applied less the
+/// shaft's turn, up to the constant where the log starts; with o.drive_integral the torques leave
+/// out K_I times it, which the fit takes as a parameter of its own.
+std::vector<std::array<double, 3>> torques(const RobotParams& base, const IdentifyLog& log, const IdentifyOptions& o,
+                                           std::vector<std::array<double, 3>>* integral_rows = nullptr) {
   if (o.torque == TorqueSource::kDrive) return log.tau_Nm;
   const std::size_t n = log.alpha_rad.size();
   std::vector<std::array<double, 3>> mean_tau(n);
+  if (integral_rows != nullptr) integral_rows->assign(n, {});
   const auto delay = static_cast<std::size_t>(o.command_delay_rows);
   // A PI drive adds K_I times its integral of (reference - rate): T x the references applied less
   // the shaft's turn, up to a constant (where the log starts), which the fit takes per arm.
-  const double ki = base.drive.velocity_integral_gain_Nm_per_rad;
+  const double ki = o.drive_integral ? 0.0 : base.drive.velocity_integral_gain_Nm_per_rad;
   const double t = log.period_s;
   std::array<double, 3> applied{};
   for (std::size_t i = delay; i + 1 < n; ++i) {
@@ -255,6 +268,7 @@ std::vector<std::array<double, 3>> torques(const RobotParams& base, const Identi
       const double turned = log.alpha_rad[i][k] - log.alpha_rad[0][k];
       const double integral = applied[k] - turned + 0.5 * t * (ref - step);  // the tick's mean
       mean_tau[i][k] = base.drive.velocity_gain_Nms_per_rad * (ref - step) + ki * integral;
+      if (integral_rows != nullptr) (*integral_rows)[i][k] = integral;
       applied[k] += t * ref;
     }
   }
@@ -288,18 +302,22 @@ Result<Equations> equations(const RobotParams& base, const IdentifyLog& log, con
   const int h = o.half_window;
   const auto hs = static_cast<std::size_t>(h);
   Equations eq;
-  // A PI drive's integral at the log's start, per arm: unknown constants the fit takes too.
-  const bool pi = !drive && base.drive.velocity_integral_gain_Nm_per_rad > 0.0;
+  // A PI drive's integral at the log's start, per arm: unknown constants the fit takes too; and
+  // with o.drive_integral its K_I.
+  const bool fit_ki = !drive && o.drive_integral;
+  const bool pi = !drive && (base.drive.velocity_integral_gain_Nm_per_rad > 0.0 || fit_ki);
   for (int k = 0; k < kBaseParams; ++k) eq.name.push_back(k);
   if (o.friction) eq.name.insert(eq.name.end(), {kBaseParams, kBaseParams + 1});
-  if (pi) eq.name.insert(eq.name.end(), {kAllParams, kAllParams + 1, kAllParams + 2});
+  if (pi) eq.name.insert(eq.name.end(), {kIntegralOffsets, kIntegralOffsets + 1, kIntegralOffsets + 2});
+  if (fit_ki) eq.name.push_back(kIntegralGain);
   eq.p = static_cast<int>(eq.name.size());
   // The drives' torque is a sample at the row's instant; the velocity references give the mean
   // torque over the tick after it (eq. 10: K_V (ref - the mean rate, which is the angle's step)),
   // which pairs with the motion half a tick later.
   const SavitzkyGolay sg(h, o.degree, log.period_s, drive ? 0.0 : 0.5);
   const SavitzkyGolay centred(h, o.degree, log.period_s, 0.0);
-  const std::vector<std::array<double, 3>> tau_rows = torques(base, log, o);
+  std::vector<std::array<double, 3>> integral_rows;
+  const std::vector<std::array<double, 3>> tau_rows = torques(base, log, o, fit_ki ? &integral_rows : nullptr);
   const DeltaKinematics kin(base);
   // The arms' angles: through an elastic gear the motor's encoder reads them plus the wind-up τ/k
   // (τ at the row's instant: the mean of the ticks either side).
@@ -347,6 +365,7 @@ Result<Equations> equations(const RobotParams& base, const IdentifyLog& log, con
     const Result<DynamicsResult> r0 = dyn0.compute(kin, pos, vel, acc);
     if (!jm.ok() || !r0.ok()) continue;
     const Vec3 tau = apply(centred.w0, tau_rows, c, h);
+    const Vec3 integral = fit_ki ? apply(centred.w0, integral_rows, c, h) : Vec3::Zero();
     std::array<Vec3, kBaseParams> y{};
     bool ok = true;
     for (std::size_t k = 0; k < y.size() && ok; ++k) {
@@ -368,6 +387,7 @@ Result<Equations> equations(const RobotParams& base, const IdentifyLog& log, con
       if (pi) {
         for (Eigen::Index j = 0; j < 3; ++j) eq.y.push_back(j == i ? 1.0 : 0.0);
       }
+      if (fit_ki) eq.y.push_back(-integral[i]);  // the torque left out: K_I x the integral
       eq.torque.push_back(tau[i] - offset[i]);
       eq.arm.push_back(static_cast<int>(i));
     }
@@ -376,10 +396,7 @@ Result<Equations> equations(const RobotParams& base, const IdentifyLog& log, con
   return eq;
 }
 
-}  // namespace
-
-Result<Identification> identify(const RobotParams& base, const IdentifyLog& log, const IdentifyOptions& o) {
-  ROBOTENIS_TRY(check_options(log, o));
+Result<Identification> identify_once(const RobotParams& base, const IdentifyLog& log, const IdentifyOptions& o) {
   ROBOTENIS_ASSIGN_OR_RETURN(const Equations eq, equations(base, log, o));
   const int p = eq.p;
   const std::vector<double>& rows = eq.y;
@@ -470,13 +487,35 @@ Result<Identification> identify(const RobotParams& base, const IdentifyLog& log,
     const double v = theta[k];
     const double se = std::sqrt(std::max(0.0, cov_scaled(k, k))) / scale[k];
     out.params.push_back({kParamNames[eq.name[static_cast<std::size_t>(k)]], v, se});
-    if (k < kBaseParams) param_of(out.robot, k) = v;
+    const int id = eq.name[static_cast<std::size_t>(k)];
+    if (id < kBaseParams) param_of(out.robot, id) = v;
+    if (id == kIntegralGain) out.robot.drive.velocity_integral_gain_Nm_per_rad = v;
   }
   const Result<void> valid = validate(out.robot);
   if (!valid.ok()) {
     return with_context(valid.error(), "the identified values are no robot (a poorly excited motion?)");
   }
   return out;
+}
+
+}  // namespace
+
+// With the drives' K_I to find: a first fit takes it with the masses; the masses are then fitted
+// again with it in the robot, so that the saturation check and an elastic gear's wind-up see the
+// whole torque (the first fit's masses see only K_V's part there: 3.7 % off on the realistic plant).
+Result<Identification> identify(const RobotParams& base, const IdentifyLog& log, const IdentifyOptions& o) {
+  ROBOTENIS_TRY(check_options(log, o));
+  if (!o.drive_integral) return identify_once(base, log, o);
+  ROBOTENIS_ASSIGN_OR_RETURN(const Identification first, identify_once(base, log, o));
+  const IdentifiedParam ki = first.params.back();  // kIntegralGain: the last column
+  RobotParams with_ki = base;
+  with_ki.drive.velocity_integral_gain_Nm_per_rad = ki.value;
+  IdentifyOptions again = o;
+  again.drive_integral = false;
+  Result<Identification> second = identify_once(with_ki, log, again);
+  if (!second.ok()) return with_context(second.error(), "with the K_I found (%.4g N m/rad)", ki.value);
+  second->params.push_back(ki);
+  return second;
 }
 
 std::vector<Vec3> excitation_waypoints(const RobotParams& p, double margin) {

@@ -1,4 +1,4 @@
-// robotenis identify --log RUN.csv [--robot FILE] [--torque drive|velocity] [--friction]
+// robotenis identify --log RUN.csv [--robot FILE] [--torque drive|velocity] [--friction] [--drive-integral]
 //                    [--window-ms W] [--robot-out FILE.toml] [--json F]
 // robotenis identify --excite --motion-out FILE.csv [--robot FILE] [--margin M]
 //
@@ -26,7 +26,7 @@ namespace {
 struct IdentifyCliOptions {
   std::string log, robot, torque = "velocity", window_ms = "8", degree = "5", delay = "1", robot_out, json, motion_out,
                           margin = "0.1";
-  bool friction = false, excite = false;
+  bool friction = false, excite = false, drive_integral = false;
 };
 
 Result<int> write_excitation(const IdentifyCliOptions& o, const RobotParams& robot) {
@@ -58,6 +58,7 @@ Result<int> run_identify(const IdentifyCliOptions& o) {
   ROBOTENIS_TRY(check_output_file(o.robot_out, "--robot-out"));
   IdentifyOptions opt;
   opt.friction = o.friction;
+  opt.drive_integral = o.drive_integral;
   if (o.torque == "drive") {
     opt.torque = TorqueSource::kDrive;
   } else if (o.torque != "velocity") {
@@ -130,6 +131,9 @@ void add_identify_command(CLI::App& app, Commands& commands) {
                 "the next SYNC)");
   c->add_option("--degree", o->degree, "the smoothing polynomial's degree (default 5)");
   c->add_flag("--friction", o->friction, "also the joints' viscous and Coulomb friction");
+  c->add_flag(
+      "--drive-integral", o->drive_integral,
+      "also the drives' K_I (PI velocity loops), written to the robot file's velocity_integral_gain_Nm_per_rad");
   c->add_option("--window-ms", o->window_ms, "half the zero-phase smoothing window [ms] (default 8)");
   c->add_option("--robot-out", o->robot_out, "write the robot file with the identified values");
   c->add_option("--json", o->json, "write {parameters: {name: {value, std_error}}, condition_number, ...}");

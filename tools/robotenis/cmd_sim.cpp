@@ -223,6 +223,7 @@ Result<ControllerConfig> controller_config(const SimCliOptions& o, const RobotPa
   ControllerConfig c;
   ROBOTENIS_ASSIGN_OR_RETURN(c.gains.form, config::parse_control(o.control));
   ROBOTENIS_ASSIGN_OR_RETURN(c.model, config::parse_model(o.model));
+  ROBOTENIS_ASSIGN_OR_RETURN(c.torque_margin, config::parse_torque_margin(o.motion));
   if (!o.kp.empty()) {
     ROBOTENIS_ASSIGN_OR_RETURN(c.gains.kp_per_s, config::parse_nonnegative(o.kp, "--kp"));
   }
@@ -638,7 +639,7 @@ void add_sim_command(CLI::App& app, Commands& commands) {
   sim->add_option("--robot", o->robot, "robot file (reference-robot.toml format)");
   sim->add_option("--model-robot", o->model_robot,
                   "the controller's own robot file (its feed-forward; e.g. identified): the robot's but for its "
-                  "masses and inertias; the plant keeps --robot (times --plant-mass-scale)");
+                  "masses and inertias and the drives' K_I; the plant keeps --robot (times --plant-mass-scale)");
   sim->add_option("--log", o->log, "write every tick to this CSV file");
   sim->add_option("--plots", o->plots, "draw PNG figures into this folder");
   sim->add_option("--json", o->json, "write the summary (a list with --compare) as JSON");
