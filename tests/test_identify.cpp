@@ -51,6 +51,17 @@ host_sim::SimSummary fly(const MotionPath& motion, const host_sim::SimOptions& o
   return s;
 }
 
+/// The excitation motion (gentler than the table-tennis motion: the heavier robot must not reach
+/// its drives' limits) flown against the plant 20 % heavier, its log in `rows`.
+host_sim::SimSummary fly_excitation_heavier(std::vector<host_sim::LogRow>& rows) {
+  const std::vector<Vec3> w = tools::excitation_waypoints(RobotParams{});
+  auto excite = std::make_unique<Motion>();
+  CHECK(excite->build(w.data(), static_cast<int>(w.size()), 3.0, 50.0).ok());
+  host_sim::SimOptions o;
+  o.plant.mass_scale = 1.2;
+  return fly(*excite, o, &rows);
+}
+
 /// The run's log written as CSV (as `robotenis sim --log` does) and read back as identify reads it.
 Result<tools::IdentifyLog> logged(const std::vector<host_sim::LogRow>& rows, const char* name) {
   const std::string csv = temp_path(name);
@@ -66,14 +77,8 @@ TEST_GROUP(Identify){};
 
 TEST(Identify, TheHeavierPlantsMassesFromItsExcitationRunAndItsModelTracksAsTheNominalOne) {
   const RobotParams nominal{};
-  const std::vector<Vec3> w = tools::excitation_waypoints(nominal);
-  auto excite = std::make_unique<Motion>();
-  // Gentler than the table-tennis motion: the heavier robot must not reach its drives' limits.
-  CHECK(excite->build(w.data(), static_cast<int>(w.size()), 3.0, 50.0).ok());
-  host_sim::SimOptions o;
-  o.plant.mass_scale = 1.2;
   std::vector<host_sim::LogRow> rows;
-  const host_sim::SimSummary run = fly(*excite, o, &rows);
+  const host_sim::SimSummary run = fly_excitation_heavier(rows);
   CHECK(run.completed);
   const Result<tools::IdentifyLog> log = logged(rows, "run.csv");
   const Result<tools::Identification> id = tools::identify(nominal, *log, tools::IdentifyOptions{});
@@ -142,13 +147,8 @@ ControllerTelemetry telemetry_of(const host_sim::LogRow& r, double period_s) {
 // gap that identify names.
 TEST(Identify, TheFirmwaresLogIdentifiesTheRobotAsTheSimulationsLogDoes) {
   const RobotParams nominal{};
-  const std::vector<Vec3> w = tools::excitation_waypoints(nominal);
-  auto excite = std::make_unique<Motion>();
-  CHECK(excite->build(w.data(), static_cast<int>(w.size()), 3.0, 50.0).ok());
-  host_sim::SimOptions o;
-  o.plant.mass_scale = 1.2;
   std::vector<host_sim::LogRow> rows;
-  CHECK(fly(*excite, o, &rows).completed);
+  CHECK(fly_excitation_heavier(rows).completed);
   const Result<tools::IdentifyLog> sim_log = logged(rows, "sim.csv");
   const std::string fw_csv = temp_path("fw.csv");
   Result<std::unique_ptr<tools::RunLog>> run_log = tools::RunLog::open(fw_csv, nominal);

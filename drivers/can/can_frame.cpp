@@ -73,15 +73,19 @@ constexpr unsigned stuff_step(unsigned state, unsigned bit, unsigned& stuff) {
   return value != 0 ? kOnesBase + run : run;
 }
 
-/// For each state and byte: the state after the byte's 8 bits | their stuff bits << 4 (at most 2).
+/// The `bits` low bits of `x`, most significant first, through the stuffing from `state`: the
+/// state after them | their stuff bits << 4 (at most 2 in 8 bits).
+constexpr std::uint8_t stuff_entry(unsigned state, unsigned x, unsigned bits) {
+  unsigned stuff = 0;
+  for (unsigned k = bits; k > 0; --k) state = stuff_step(state, (x >> (k - 1)) & 1U, stuff);
+  return static_cast<std::uint8_t>(state | (stuff << kStuffCountShift));
+}
+
+/// For each state and byte: stuff_entry of its 8 bits.
 constexpr std::array<std::uint8_t, kStuffTableSize> make_stuff_table() {
   std::array<std::uint8_t, kStuffTableSize> t{};
   for (unsigned s = 0; s < kStuffStates; ++s) {
-    for (unsigned x = 0; x < kByteValues; ++x) {
-      unsigned state = s, stuff = 0;
-      for (unsigned k = kByteBits; k > 0; --k) state = stuff_step(state, (x >> (k - 1)) & 1U, stuff);
-      t[s * kByteValues + x] = static_cast<std::uint8_t>(state | (stuff << kStuffCountShift));
-    }
+    for (unsigned x = 0; x < kByteValues; ++x) t[s * kByteValues + x] = stuff_entry(s, x, kByteBits);
   }
   return t;
 }
@@ -104,11 +108,7 @@ constexpr std::size_t kTailTableSize = std::size_t{kStuffStates} * kTailValues;
 /// The region's first byte, its `pad` leading zeros skipped: the state after | stuff bits << 4.
 constexpr std::array<std::uint8_t, kByteValues> make_head_table(unsigned pad) {
   std::array<std::uint8_t, kByteValues> t{};
-  for (unsigned x = 0; x < kByteValues; ++x) {
-    unsigned state = 0, stuff = 0;
-    for (unsigned k = kByteBits - pad; k > 0; --k) state = stuff_step(state, (x >> (k - 1)) & 1U, stuff);
-    t[x] = static_cast<std::uint8_t>(state | (stuff << kStuffCountShift));
-  }
+  for (unsigned x = 0; x < kByteValues; ++x) t[x] = stuff_entry(0, x, kByteBits - pad);
   return t;
 }
 constexpr std::array<std::uint8_t, kByteValues> kStuffHeadStandard = make_head_table(kStandardPad);
@@ -118,11 +118,8 @@ constexpr std::array<std::uint8_t, kByteValues> kStuffHeadExtended = make_head_t
 constexpr std::array<std::uint8_t, kTailTableSize> make_tail_table() {
   std::array<std::uint8_t, kTailTableSize> t{};
   for (unsigned s = 0; s < kStuffStates; ++s) {
-    for (unsigned x = 0; x < kTailValues; ++x) {
-      unsigned state = s, stuff = 0;
-      for (unsigned k = kTailBits; k > 0; --k) state = stuff_step(state, (x >> (k - 1)) & 1U, stuff);
-      t[s * kTailValues + x] = static_cast<std::uint8_t>(stuff);
-    }
+    for (unsigned x = 0; x < kTailValues; ++x)
+      t[s * kTailValues + x] = stuff_entry(s, x, kTailBits) >> kStuffCountShift;
   }
   return t;
 }
