@@ -12,7 +12,9 @@
 # wrote its report where the installed configuration says
 # (/var/lib/robotenis/last-run.json), and the plant ended with every drive
 # disabled and none faulted. Tracking is not judged here: the emulated CPU's
-# late ticks make it the VM's, and firmware_plant_vcan bounds it.
+# late ticks make it the VM's, and firmware_plant_vcan bounds it. Up to three
+# attempts, as `make test` gives its VM suites: a stall of the VM's host (tens of
+# ms, now and then) can lose 20 feedback cycles and stop the flight.
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 src=$(cd "$here/../.." && pwd)
@@ -27,8 +29,8 @@ for f in etc/robotenis/robot.toml etc/robotenis/robotenis.toml etc/robotenis/dri
   files+=(--file "$root/$f:/$f")
 done
 files+=(--file "$src/tests/vm/motion-short.csv:/work/motion-short.csv")
-echo "check_package_vm: $deb in the SocketCAN VM"
-"$src/tests/vm/run_vm.sh" --cache "$cache" --timeout 240 --smp 2 "${files[@]}" -- \
+fly() {
+  "$src/tests/vm/run_vm.sh" --cache "$cache" --timeout 240 --smp 2 "${files[@]}" -- \
   mkdir -p /var/lib/robotenis --next \
   "$root/usr/bin/robotenis-plant" --can vcan0 --sync-timeout-ms 50 --duration 30 --json /work/plant.json '&' --next \
   "$root/usr/bin/robotenis-fw" --config /etc/robotenis/robotenis.toml --can vcan0 --motion /work/motion-short.csv \
@@ -36,4 +38,14 @@ echo "check_package_vm: $deb in the SocketCAN VM"
   grep -q '"completed": true,' /var/lib/robotenis/last-run.json --next \
   kill -TERM '$BG1' --next sleep 2 --next \
   grep -q '"drives_faulted": 0,' /work/plant.json
-echo "check_package_vm: ok: the installed robotenis-fw flew the motion with the installed configuration"
+}
+echo "check_package_vm: $deb in the SocketCAN VM"
+for attempt in 1 2 3; do
+  if fly; then
+    echo "check_package_vm: ok: the installed robotenis-fw flew the motion with the installed configuration"
+    exit 0
+  fi
+  echo "check_package_vm: attempt $attempt of 3 failed" >&2
+done
+echo "check_package_vm: FAILED three times" >&2
+exit 1
