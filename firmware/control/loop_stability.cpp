@@ -333,11 +333,8 @@ Result<LoopStability> make_loop_stability(const RobotParams& params, const LoopR
     return Error{Status::kInvalidArgument, 0, "loop robustness: gain margin must be >= 1", robustness.gain_margin, 1.0};
   }
   ROBOTENIS_ASSIGN_OR_RETURN(const JointInertiaRange range, joint_inertia_range(params));
-  GearAxis gear;
-  if (params.drive.gear_stiffness_Nm_per_rad > 0.0 && params.drive.rotor_inertia_kgm2 > 0.0) {
-    gear = GearAxis{params.drive.rotor_inertia_kgm2, params.drive.gear_stiffness_Nm_per_rad,
-                    params.drive.gear_damping_Nms_per_rad};
-  }
+  const GearAxis gear{params.drive.rotor_inertia_kgm2, params.drive.gear_stiffness_Nm_per_rad,
+                      params.drive.gear_damping_Nms_per_rad};  // rigid (elastic() false) unless both are given
   return LoopStability(range, robustness, params.drive.velocity_gain_Nms_per_rad, params.control_period_s, gear);
 }
 

@@ -74,8 +74,9 @@ struct IdentifyOptions {
   /// Also the drives' K_I (a PI velocity loop, the same on the three; the robot file's is then
   /// ignored): the torque of each tick is K_V's part, and K_I times the drive's integral, which
   /// the log gives up to a constant per arm, is fitted with those constants. The velocity
-  /// references only (TorqueSource::kVelocity). The saturation check and an elastic gear's
-  /// wind-up then see K_V's part of the torque only.
+  /// references only (TorqueSource::kVelocity). The masses are then fitted again with the K_I
+  /// found, so that the saturation check and an elastic gear's wind-up see the whole torque (in
+  /// the first fit they see K_V's part only); K_I is the last of `params`.
   bool drive_integral = false;
   /// Half the Savitzky-Golay window, in rows (the window is 2 h + 1 rows), and the degree of its
   /// polynomial: 8 rows and 5 at 1 kHz identify a noise-free plant's masses to 0.1 %.

@@ -1,6 +1,5 @@
-// A single-producer, single-consumer ring in static storage (of bytes, or of
-// CAN frames): an interrupt handler pushes, the main loop (or a lower-priority
-// handler) pops.
+// A single-producer, single-consumer ring of bytes in static storage: an
+// interrupt handler pushes, the main loop (or a lower-priority handler) pops.
 // On a single core the two indices, each written by one side only, need no
 // lock: each side publishes its index after its data (volatile, a compiler
 // barrier between).
@@ -11,32 +10,32 @@
 
 namespace robotenis::mcu {
 
-template <typename T, std::size_t N>
-class SpscRing {
+template <std::size_t N>
+class ByteRing {
   static_assert(N >= 2 && (N & (N - 1)) == 0, "capacity must be a power of two");
 
  public:
-  /// Producer side. @return false (the item is lost) when full.
-  bool push(const T& item) {
+  /// Producer side. @return false (the byte is lost) when full.
+  bool push(std::uint8_t byte) {
     const std::uint32_t head = head_;
     if (head - tail_ >= N) {
       return false;
     }
-    buf_[head & (N - 1)] = item;
+    buf_[head & (N - 1)] = byte;
     __asm__ volatile("" ::: "memory");
     head_ = head + 1;
     return true;
   }
 
-  /// Producer side: all of `items[0..n)`, published at once. @return false (nothing is
-  /// pushed) when there is no room for all of them.
-  bool push(const T* items, std::size_t n) {
+  /// Producer side: all of `bytes[0..n)`, published at once. @return false (nothing is pushed)
+  /// when there is no room for all of them.
+  bool push(const std::uint8_t* bytes, std::size_t n) {
     const std::uint32_t head = head_;
     if (N - (head - tail_) < n) {
       return false;
     }
     for (std::size_t i = 0; i < n; ++i) {
-      buf_[(head + i) & (N - 1)] = items[i];
+      buf_[(head + i) & (N - 1)] = bytes[i];
     }
     __asm__ volatile("" ::: "memory");
     head_ = head + static_cast<std::uint32_t>(n);
@@ -44,7 +43,7 @@ class SpscRing {
   }
 
   /// Consumer side. @return false when empty.
-  bool pop(T& out) {
+  bool pop(std::uint8_t& out) {
     const std::uint32_t tail = tail_;
     if (head_ == tail) {
       return false;
@@ -60,12 +59,9 @@ class SpscRing {
   std::size_t room() const { return N - (head_ - tail_); }
 
  private:
-  T buf_[N] = {};
+  std::uint8_t buf_[N] = {};
   volatile std::uint32_t head_ = 0;
   volatile std::uint32_t tail_ = 0;
 };
-
-template <std::size_t N>
-using ByteRing = SpscRing<std::uint8_t, N>;
 
 }  // namespace robotenis::mcu

@@ -21,6 +21,7 @@
 
 #include "can/slcan.hpp"
 #include "common/byte_ring.hpp"
+#include "core/spsc_queue.hpp"
 #include "core/status.hpp"
 #include "drivers/can/can_bus.hpp"
 
@@ -69,7 +70,7 @@ class SlcanUartBus final : public can::CanBus {
   static constexpr std::size_t kRxRingFrames = 64;  // more than a period's traffic, or the bring-up's SDO burst
   static constexpr std::size_t kTxRingBytes = 1024;
   MicrosFn micros_;
-  SpscRing<can::Frame, kRxRingFrames> rx_;
+  SpscQueue<can::Frame, kRxRingFrames> rx_;  // the receive interrupt pushes, receive() pops
   ByteRing<kTxRingBytes> tx_;
   volatile bool tx_busy_ = false;  // a byte is in the UART; its interrupt will send the next
   slcan::Decoder decoder_;
