@@ -20,10 +20,9 @@ namespace {
 // The fast count, for a 32-bit core: the frame's bits packed into bytes (most significant bit
 // first) behind enough leading zeros to end the CRC's input on a byte boundary (a CRC register
 // that starts at 0 stays 0 through leading zeros), the CRC-15 a byte at a time from a table, and
-// the stuff bits a byte at a time from tables of the stuffing's state (3.5 KB of flash in all). The same result as
-// stuffing the bit-per-byte form of wire::region_bits (the reference the tests compare it with),
-// in about a tenth of the instructions of a bit at a time: the CANopen master counts every frame
-// of every cycle on the microcontroller.
+// the stuff bits a byte at a time from tables of the stuffing's state (3 968 B beside the CRC's 512 B). The same result
+// as stuffing the bit-per-byte form of wire::region_bits (the reference the tests compare it with), in about a tenth of
+// the instructions of a bit at a time: the CANopen master counts every frame of every cycle on the microcontroller.
 
 constexpr std::uint16_t kCrc15Poly = 0x4599U;
 constexpr std::uint16_t kCrc15Top = 0x4000U;
