@@ -9,8 +9,9 @@
 #     misses its cycle now and then (tens of times a run), so this test allows 20
 #     consecutive missed cycles where the default, for a real bus, is 3, and the
 #     drives' SYNC watchdog waits 50 ms instead of 10.
-#     Its --log (every tick's telemetry as CSV) has the header identify reads and the
-#     row of t = 0.5 s, running (state 2).
+#     Its --log (every tick's telemetry as CSV) has the header identify reads and rows
+#     of the motion's second half (motion_t 0.5-0.79 s) in the running state (2). Not
+#     a fixed t: how long enabling takes depends on the emulated VM's speed.
 #  2. the firmware on the long motion, stopped by SIGTERM mid-motion: it must stop
 #     the robot in a controlled way and exit 0, having flown part of the motion
 #     (its JSON report, one key a line, has a motion_time_s above 0); the plant ends after 6 s with every drive disabled by
@@ -25,7 +26,7 @@ if(TARGET robotenis-fw AND TARGET robotenis-plant)
                     --fail-above-mm 5 --max-missed-tpdo 20 --exit-on-fault --json /work/fw.json --log /work/fw.csv
              --next kill -TERM $BG1
              --next grep -q "^t,motion_t,state,segment,xd,yd,zd,x,y,z,alpha_d1" /work/fw.csv
-             --next grep -qE "^0\\.500000,[0-9.]+,2," /work/fw.csv
+             --next grep -qE "^[0-9.]+,0\\.[5-7][0-9]*,2," /work/fw.csv
              --next $<TARGET_FILE:robotenis-plant> --can vcan0 --sync-timeout-ms 50 --duration 6 --json /work/plant2.json &
              --next $<TARGET_FILE:robotenis-fw> --can vcan0 --max-missed-tpdo 20 --exit-on-fault --json /work/fw2.json &
              --next sleep 1.5
