@@ -48,11 +48,19 @@ if(ROBOTENIS_WERROR)
 endif()
 if(ROBOTENIS_SANITIZE)
   # UBSan's vptr check needs RTTI, which firmware/ and drivers/ compile without.
-  add_compile_options(-fsanitize=address,undefined -fno-sanitize=vptr -fno-omit-frame-pointer)
+  # A UBSan finding aborts its test: recovering, it would only print, and ctest keeps no
+  # output of a test that passes.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize=vptr -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
   # Keep assertions in this build: EIGEN_NO_MALLOC then really aborts on any
   # heap use by Eigen, and Eigen's own range checks run.
   add_compile_options(-UNDEBUG)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    # CppUTest's own leak detector replaces operator new, which clang's ASan runtime also
+    # defines; CppUTest turns it off there and warns. LeakSanitizer reports the leaks instead.
+    add_compile_definitions(CPPUTEST_MEM_LEAK_DETECTION_DISABLED)
+  endif()
 endif()
 if(ROBOTENIS_FUZZ)
   # Coverage feedback for libFuzzer in every library the harnesses reach.
