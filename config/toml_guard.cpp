@@ -59,6 +59,10 @@ class Scanner {
         reason = "'{' or '}' outside a comment or a string (robot files use [section] tables, not inline ones)";
         return line;
       }
+      if (where_ == Where::kCode && (c == '"' || c == '\'') && quote_in_bare_word()) {
+        reason = "a quote inside a bare key or value (a string starts after '=', '[', ',', '.' or a blank)";
+        return line;
+      }
       if (where_ == Where::kCode && digit_after_blank()) {
         reason =
             "a digit after a blank that follows a value (a date and time written with a space, "
@@ -88,6 +92,16 @@ class Scanner {
     std::size_t k = i_;
     while (k < text_.size() && blank(text_[k])) ++k;
     return k < text_.size() && text_[k] >= '0' && text_[k] <= '9';
+  }
+
+  /// At a quote right after a bare key's or value's character: toml++ reads it
+  /// as part of the bare word ("8\"[-------" is a ten-character value to it),
+  /// where this scanner would open a string and stop seeing the code after it.
+  bool quote_in_bare_word() const {
+    if (i_ == 0) return false;
+    const char b = text_[i_ - 1];
+    return (b >= 'A' && b <= 'Z') || (b >= 'a' && b <= 'z') || (b >= '0' && b <= '9') || b == '_' || b == '-' ||
+           b == '+' || b == ':';
   }
 
   void step(char c) {

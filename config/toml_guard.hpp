@@ -15,6 +15,12 @@
 //   3. a '}' where an array expects a value ("a = [}", "a = [1, }",
 //      "a = {b = [}}"): parse_array() calls parse_value(), which assumes no
 //      value terminator.
+//   4. a date and time written with a space whose time is one digit and a
+//      terminator ("1979-05-27 7 "): parse_value's scan assumes no terminator
+//      after the digit. The guard refuses a digit after a blank that follows a
+//      value, and a quote glued to a bare word ("8\"[------- 4 "), which toml++
+//      reads as one ten-character value where a lexer would open a string
+//      (found by fuzzing the drives' set-up file, tests/fuzz/drive_setup/).
 // A robot file needs none of these, so the guard refuses them, and more than
 // them where that keeps it simple: the text must be printable ASCII (tab, line
 // feed and carriage return allowed), every table header line must start with

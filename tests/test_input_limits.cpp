@@ -239,9 +239,11 @@ TEST(TomlGuard, TheClassesThatReachTomlAssertionsAreRefused) {
       {"a = [1,\n }\n", "line 2: '{' or '}'"},
       {"a = {b = [}}", "line 1: '{' or '}'"},
       {"x = 1\x01\n", "not printable ASCII"},
-      {"[drivm]\ne = 26%---9-'' 2#26", "line 2: a digit after a blank that follows a value"},
+      {"[drivm]\ne = 26%---9-'' 2#26", "line 2: a quote inside a bare key or value"},
       {"[drive]\ngear_ratio = 1979-05-27 7\n", "line 2: a digit after a blank"},
       {"[drive]\ngear_ratio = 10\t 3\n", "line 2: a digit after a blank"},
+      {"[drive]\ngear_ratio = 8\"[------- 4 8\"[-", "line 2: a quote inside a bare key or value"},
+      {"[drive]\ngear_ratio = 1'", "line 2: a quote inside a bare key or value"},
   };
   for (const Case& c : cases) {
     const Result<RobotParams> r = robot(c.text);
@@ -254,6 +256,7 @@ TEST(TomlGuard, TheClassesThatReachTomlAssertionsAreRefused) {
   // strings (refused later by the schema, with its own message).
   CHECK(robot("# {a} [=b]\n[geometry] # c }\nbase_radius_m = 0.2\n[\"drive\"]\n").ok());
   CHECK(robot("[can]\nnode_ids = [ 1, 2,  3 ]  # 4 5\nbitrate_bps =  1000000\n").ok());
+  CHECK(robot("[drive]\n\"gear_ratio\" = 10\n[geometry]\nbase_radius_m=0.2\n").ok());
   const Result<RobotParams> s = robot("[drive]\ngear_ratio = \"{ten}\"\n");
   CHECK_TEXT(contains(message_of(s.error()), "drive.gear_ratio: expected a finite number"),
              message_of(s.error()).c_str());
