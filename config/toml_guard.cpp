@@ -9,6 +9,7 @@ namespace {
 
 constexpr unsigned char kFirstPrintable = 0x20;
 constexpr unsigned char kDelete = 0x7F;
+constexpr std::size_t kDateLength = 10;  // "1979-05-27": what toml++ tries as a date before a blank
 
 bool printable_ascii(unsigned char c) {
   return (c >= kFirstPrintable && c < kDelete) || c == '\t' || c == '\n' || c == '\r';
@@ -82,16 +83,32 @@ class Scanner {
   /// another blank), with a digit after the blanks: toml++ takes "1979-05-27 7"
   /// for a date and time with a space, and a terminator right after the digit
   /// breaks its scanner's assumption (parse_value: !is_value_terminator).
+  /// The same after a '=', '[', ',' or '.' that ends a word toml++'s value
+  /// scanner reads whole: ten or more characters up to the blank ("6668-b6--= 0":
+  /// to it a value "6668-b6--=", which looks like a date).
   bool digit_after_blank() const {
     const auto blank = [](char c) { return c == ' ' || c == '\t'; };
     if (i_ == 0 || !blank(text_[i_]) || blank(text_[i_ - 1])) return false;
     const char before = text_[i_ - 1];
-    if (before == '=' || before == '[' || before == ',' || before == '.' || before == '\n' || before == '\r') {
+    if ((before == '=' || before == '[' || before == ',' || before == '.' || before == '\n' || before == '\r') &&
+        value_word_before() < kDateLength) {
       return false;
     }
     std::size_t k = i_;
     while (k < text_.size() && blank(text_[k])) ++k;
     return k < text_.size() && text_[k] >= '0' && text_[k] <= '9';
+  }
+
+  /// The characters toml++'s value scanner would take before text_[i_] as one
+  /// value: back to a blank, a line break, ']', '}', ',' or '#'; '_' is not counted.
+  std::size_t value_word_before() const {
+    std::size_t n = 0;
+    for (std::size_t k = i_; k > 0; --k) {
+      const char b = text_[k - 1];
+      if (b == ' ' || b == '\t' || b == '\n' || b == '\r' || b == ']' || b == '}' || b == ',' || b == '#') break;
+      if (b != '_') ++n;
+    }
+    return n;
   }
 
   /// At a quote right after a bare key's or value's character: toml++ reads it

@@ -18,9 +18,11 @@
 //   4. a date and time written with a space whose time is one digit and a
 //      terminator ("1979-05-27 7 "): parse_value's scan assumes no terminator
 //      after the digit. The guard refuses a digit after a blank that follows a
-//      value, and a quote glued to a bare word ("8\"[------- 4 "), which toml++
-//      reads as one ten-character value where a lexer would open a string
-//      (found by fuzzing the drives' set-up file, tests/fuzz/drive_setup/).
+//      value (ten characters of a word toml++ reads whole: "6668-b6--= 0" is
+//      such a value to it, though it ends in '='), and a quote glued to a bare
+//      word ("8\"[------- 4 "), which toml++ reads as part of the value where
+//      a lexer would open a string (both found by fuzzing the drives' set-up
+//      file, tests/fuzz/drive_setup/).
 // A robot file needs none of these, so the guard refuses them, and more than
 // them where that keeps it simple: the text must be printable ASCII (tab, line
 // feed and carriage return allowed), every table header line must start with

@@ -244,6 +244,8 @@ TEST(TomlGuard, TheClassesThatReachTomlAssertionsAreRefused) {
       {"[drive]\ngear_ratio = 10\t 3\n", "line 2: a digit after a blank"},
       {"[drive]\ngear_ratio = 8\"[------- 4 8\"[-", "line 2: a quote inside a bare key or value"},
       {"[drive]\ngear_ratio = 1'", "line 2: a quote inside a bare key or value"},
+      {"#\neadbame =6668-b6--= 0\n", "line 2: a digit after a blank"},
+      {"[drive]\ngear_ratio =1979-05-27 7\n", "line 2: a digit after a blank"},
   };
   for (const Case& c : cases) {
     const Result<RobotParams> r = robot(c.text);
