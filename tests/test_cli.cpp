@@ -512,6 +512,11 @@ TEST(CliFirmwareAndPlant, BadInputIsRefusedBeforeTheBusIsOpened) {
   check_daemon_rejected(fw, "--can vcan0 --vmax fast", "--vmax: 'fast' is not a finite number");
   check_daemon_rejected(fw, "--can vcan0 --control pid", "--control: 'pid'");
   check_daemon_rejected(fw, "--can vcan0 --max-missed-tpdo 0", "--max-missed-tpdo: must be in 1..1000");
+  check_daemon_rejected(fw, "--can vcan0 --heartbeat-timeout-ms 10",
+                        "--heartbeat-timeout-ms: 10 must exceed the 10 ms heartbeat period");
+  check_daemon_rejected(fw, "--can vcan0 --heartbeat-timeout-ms 5000",
+                        "--heartbeat-timeout-ms: must be in [10, 1000], got 5000");
+  check_daemon_rejected(fw, "--can vcan0 --heartbeat-timeout-ms soon", "--heartbeat-timeout-ms: 'soon' is not");
   check_daemon_rejected(fw, "--can vcan0 --cpu 100000", "--cpu: 100000 is not a CPU of this machine");
   check_daemon_rejected(fw, "--can vcan0 --fail-above-mm -1", "--fail-above-mm: must be a finite number >= 0");
   check_daemon_rejected(fw, "--can vcan0 --json /nonexistent/dir/f.json", "--json: cannot write");

@@ -7,8 +7,10 @@
 #     then SIGTERM ends the plant (exit 0). The VM's CPU is emulated (TCG) and
 #     gives no real-time guarantee: ticks run up to a few ms late and feedback
 #     misses its cycle now and then (tens of times a run), so this test allows 20
-#     consecutive missed cycles where the default, for a real bus, is 3, and the
-#     drives' SYNC watchdog waits 50 ms instead of 10.
+#     consecutive missed cycles where the default, for a real bus, is 3, a
+#     heartbeat 100 ms late instead of 30 (CI saw the plant's heartbeats stall
+#     past 30 ms in four flights of six), and the drives' SYNC watchdog waits
+#     50 ms instead of 10.
 #     Its --log (every tick's telemetry as CSV) has the header identify reads and rows
 #     of the motion's second half (motion_t 0.5-0.79 s) in the running state (2). Not
 #     a fixed t: how long enabling takes depends on the emulated VM's speed.
@@ -23,12 +25,14 @@ if(TARGET robotenis-fw AND TARGET robotenis-plant)
     FILES ${CMAKE_CURRENT_SOURCE_DIR}/vm/motion-short.csv
     COMMANDS $<TARGET_FILE:robotenis-plant> --can vcan0 --sync-timeout-ms 50 &
              --next $<TARGET_FILE:robotenis-fw> --can vcan0 --motion /work/motion-short.csv --vmax 2 --amax 39.24
-                    --fail-above-mm 5 --max-missed-tpdo 20 --exit-on-fault --json /work/fw.json --log /work/fw.csv
+                    --fail-above-mm 5 --max-missed-tpdo 20 --heartbeat-timeout-ms 100 --exit-on-fault
+                    --json /work/fw.json --log /work/fw.csv
              --next kill -TERM $BG1
              --next grep -q "^t,motion_t,state,segment,xd,yd,zd,x,y,z,alpha_d1" /work/fw.csv
              --next grep -qE "^[0-9.]+,0\\.[5-7][0-9]*,2," /work/fw.csv
              --next $<TARGET_FILE:robotenis-plant> --can vcan0 --sync-timeout-ms 50 --duration 6 --json /work/plant2.json &
-             --next $<TARGET_FILE:robotenis-fw> --can vcan0 --max-missed-tpdo 20 --exit-on-fault --json /work/fw2.json &
+             --next $<TARGET_FILE:robotenis-fw> --can vcan0 --max-missed-tpdo 20 --heartbeat-timeout-ms 100
+                    --exit-on-fault --json /work/fw2.json &
              --next sleep 1.5
              --next kill -TERM $BG3
              --next sleep 5.5

@@ -5,6 +5,7 @@
 //   robotenis-fw --can IFACE [--motion FILE] [--vmax V] [--amax A] [--robot FILE.toml] [--drive-setup FILE.toml]
 //                [--control ffpd|ffpd-vel|pd] [--model full|lumped|massless]
 //                [--priority N] [--cpu N] [--json FILE] [--log FILE] [--fail-above-mm E] [--max-missed-tpdo N]
+//                [--heartbeat-timeout-ms MS]
 //                [--udp-port P] [--udp-address A] [--repeat-for S] [--approach-speed V] [--exit-on-fault]
 //                [--targets-udp ADDR:PORT [--ready X,Y,Z] [--play [--scene FILE]]]
 //
@@ -74,6 +75,7 @@ namespace {
 constexpr const char* kProg = "robotenis-fw";
 constexpr int kMaxFifoPriority = 99;
 constexpr int kMaxMissedTpdo = 1000;
+constexpr double kMaxHeartbeatTimeoutMs = 1000.0;
 constexpr double kRunMarginS = 30.0;  // a single flight gives up this long after the motion's end
 constexpr double kMaxRepeatS = 7.0 * 24.0 * 3600.0;
 constexpr std::size_t kStopReasons = kStopReasonCount;
@@ -88,7 +90,8 @@ struct FwOptions {
   int cpu = -1;
   double fail_above_mm = 0.0;
   int max_missed = 3;
-  int udp_port = -1;  // -1: no UDP link
+  std::string heartbeat_timeout_ms;  // "" = the master's default, 3 producer periods
+  int udp_port = -1;                 // -1: no UDP link
   std::string udp_address = "127.0.0.1";
   std::string repeat_for = "0";
   std::string approach_speed = "0.05";
@@ -162,6 +165,17 @@ Result<ControllerConfig> controller_config(const FwOptions& o) {
 /// drives' own set-up writes from --drive-setup.
 Result<canopen::MasterOptions> master_options(const FwOptions& o) {
   canopen::MasterOptions m;
+  if (!o.heartbeat_timeout_ms.empty()) {
+    // Above the producer time, which the master checks again when it configures.
+    const double producer_ms = canopen::kDefaultHeartbeatProducer_ms;
+    ROBOTENIS_ASSIGN_OR_RETURN(const double ms, config::parse_in_range(o.heartbeat_timeout_ms, "--heartbeat-timeout-ms",
+                                                                       producer_ms, kMaxHeartbeatTimeoutMs));
+    if (ms <= producer_ms) {
+      return make_error(Status::kInvalidArgument, "--heartbeat-timeout-ms: %s must exceed the %g ms heartbeat period",
+                        o.heartbeat_timeout_ms.c_str(), producer_ms);
+    }
+    m.heartbeat_timeout_us = static_cast<std::uint64_t>(ms * 1000.0);
+  }
   if (!o.drive_setup.empty()) {
     ROBOTENIS_ASSIGN_OR_RETURN(m.setup, config::load_drive_setup_file(o.drive_setup));
   }
@@ -812,6 +826,9 @@ int program(int argc, char** argv) {
   app.add_option("--fail-above-mm", o.fail_above_mm, "exit 1 if the tracking error exceeds this [mm] (for tests)");
   app.add_option("--max-missed-tpdo", o.max_missed,
                  "consecutive cycles without a drive's feedback before the robot stops (default 3)");
+  app.add_option("--heartbeat-timeout-ms", o.heartbeat_timeout_ms,
+                 "a drive whose heartbeat is this late has failed [ms] (default 30: three of its 10 ms periods; "
+                 "at most 1000)");
   app.add_option("--udp-port", o.udp_port, "take operator commands (RESET, STOP, STATUS) on this UDP port");
   app.add_option("--udp-address", o.udp_address, "the address the UDP port is bound to (default 127.0.0.1)");
   app.add_option("--repeat-for", o.repeat_for, "fly the motion again and again, back to back, for S seconds");
