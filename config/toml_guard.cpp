@@ -64,10 +64,10 @@ class Scanner {
         reason = "a quote inside a bare key or value (a string starts after '=', '[', ',', '.' or a blank)";
         return line;
       }
-      if (where_ == Where::kCode && digit_after_blank()) {
+      if (c == ' ' && date_blank_digit()) {
         reason =
-            "a digit after a blank that follows a value (a date and time written with a space, "
-            "which these files do not use)";
+            "a word that reads as a date, a blank and one digit (\"1979-05-27 7 \"): the TOML library "
+            "mis-scans this even in a comment or a string; write the date another way";
         return line;
       }
       step(c);
@@ -79,36 +79,33 @@ class Scanner {
  private:
   bool at(const char* s) const { return text_.compare(i_, std::char_traits<char>::length(s), s) == 0; }
 
-  /// At a blank after something that ends a value (not '=', '[', ',', '.' or
-  /// another blank), with a digit after the blanks: toml++ takes "1979-05-27 7"
-  /// for a date and time with a space, and a terminator right after the digit
-  /// breaks its scanner's assumption (parse_value: !is_value_terminator).
-  /// The same after a '=', '[', ',' or '.' that ends a word toml++'s value
-  /// scanner reads whole: ten or more characters up to the blank ("6668-b6--= 0":
-  /// to it a value "6668-b6--=", which looks like a date).
-  bool digit_after_blank() const {
-    const auto blank = [](char c) { return c == ' ' || c == '\t'; };
-    if (i_ == 0 || !blank(text_[i_]) || blank(text_[i_ - 1])) return false;
-    const char before = text_[i_ - 1];
-    if ((before == '=' || before == '[' || before == ',' || before == '.' || before == '\n' || before == '\r') &&
-        value_word_before() < kDateLength) {
-      return false;
+  /// At a blank (' ') with one digit and then a value terminator or the end
+  /// after it, where the word before the blank ends in ten characters (not
+  /// counting '_') that start with a digit and have '-' fifth and eighth. That
+  /// is what toml++'s value scanner takes for a date written with a space
+  /// before its time (parse_value), and the terminator after the digit breaks
+  /// its assumption (!is_value_terminator). A value can start anywhere in the
+  /// word ("a=1979-05-27"), so the ten are the word's last ten. It is checked
+  /// in comments and strings too: the guard's idea of where a string ends need
+  /// not be toml++'s ("\"\"\"x\"\"\"\"" closes with a quote inside it), and this
+  /// rule then still holds.
+  bool date_blank_digit() const {
+    const std::size_t d = i_ + 1;
+    if (d >= text_.size() || text_[d] < '0' || text_[d] > '9') return false;
+    if (d + 1 < text_.size() && !value_terminator(text_[d + 1])) return false;
+    char last[kDateLength];
+    std::size_t n = 0;
+    for (std::size_t k = i_; k > 0 && n < kDateLength; --k) {
+      const char b = text_[k - 1];
+      if (value_terminator(b)) break;
+      if (b != '_') last[kDateLength - 1 - n++] = b;
     }
-    std::size_t k = i_;
-    while (k < text_.size() && blank(text_[k])) ++k;
-    return k < text_.size() && text_[k] >= '0' && text_[k] <= '9';
+    return n == kDateLength && last[0] >= '0' && last[0] <= '9' && last[4] == '-' && last[7] == '-';
   }
 
-  /// The characters toml++'s value scanner would take before text_[i_] as one
-  /// value: back to a blank, a line break, ']', '}', ',' or '#'; '_' is not counted.
-  std::size_t value_word_before() const {
-    std::size_t n = 0;
-    for (std::size_t k = i_; k > 0; --k) {
-      const char b = text_[k - 1];
-      if (b == ' ' || b == '\t' || b == '\n' || b == '\r' || b == ']' || b == '}' || b == ',' || b == '#') break;
-      if (b != '_') ++n;
-    }
-    return n;
+  /// What ends a value to toml++ (is_value_terminator, in ASCII).
+  static bool value_terminator(char c) {
+    return c == ' ' || c == '\t' || (c >= '\n' && c <= '\r') || c == ']' || c == '}' || c == ',' || c == '#';
   }
 
   /// At a quote right after a bare key's or value's character: toml++ reads it
@@ -142,12 +139,20 @@ class Scanner {
         break;
       case Where::kMultiBasic:
         if (c == '\\') ++i_;
-        else if (at("\"\"\"")) open(Where::kCode, 2);
+        else if (at("\"\"\"")) open(Where::kCode, closing_quotes('"') - 1);
         break;
       case Where::kMultiLiteral:
-        if (at("'''")) open(Where::kCode, 2);
+        if (at("'''")) open(Where::kCode, closing_quotes('\'') - 1);
         break;
     }
+  }
+  /// The quotes that close a multi-line string at text_[i_]: three, and up to
+  /// two more that belong to the string ("""a""""" ends in 'a""').
+  std::size_t closing_quotes(char q) const {
+    constexpr std::size_t kMost = 5;
+    std::size_t n = 0;
+    while (n < kMost && i_ + n < text_.size() && text_[i_ + n] == q) ++n;
+    return n;
   }
   void open(Where w, std::size_t skip) {
     where_ = w;

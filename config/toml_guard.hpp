@@ -17,12 +17,15 @@
 //      value terminator.
 //   4. a date and time written with a space whose time is one digit and a
 //      terminator ("1979-05-27 7 "): parse_value's scan assumes no terminator
-//      after the digit. The guard refuses a digit after a blank that follows a
-//      value (ten characters of a word toml++ reads whole: "6668-b6--= 0" is
-//      such a value to it, though it ends in '='), and a quote glued to a bare
-//      word ("8\"[------- 4 "), which toml++ reads as part of the value where
-//      a lexer would open a string (both found by fuzzing the drives' set-up
-//      file, tests/fuzz/drive_setup/).
+//      after the digit. What toml++ takes for such a date is any ten
+//      characters (not counting '_') that start with a digit and have '-'
+//      fifth and eighth ("6668-b6--=" and "8\"[-------" too, found by fuzzing
+//      the drives' set-up file, tests/fuzz/drive_setup/). The guard refuses
+//      that word, a blank, a digit and a terminator anywhere, comments and
+//      strings included: its own idea of where a string ends need not be
+//      toml++'s, and the rule does not depend on it. It also refuses a quote
+//      glued to a bare word ("1'"), which toml++ reads as part of the word
+//      where a lexer would open a string.
 // A robot file needs none of these, so the guard refuses them, and more than
 // them where that keeps it simple: the text must be printable ASCII (tab, line
 // feed and carriage return allowed), every table header line must start with

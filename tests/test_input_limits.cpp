@@ -239,13 +239,19 @@ TEST(TomlGuard, TheClassesThatReachTomlAssertionsAreRefused) {
       {"a = [1,\n }\n", "line 2: '{' or '}'"},
       {"a = {b = [}}", "line 1: '{' or '}'"},
       {"x = 1\x01\n", "not printable ASCII"},
+      {"[drive]\ngear_ratio = 1979-05-27 7 \n", "line 2: a word that reads as a date"},
       {"[drivm]\ne = 26%---9-'' 2#26", "line 2: a quote inside a bare key or value"},
-      {"[drive]\ngear_ratio = 1979-05-27 7\n", "line 2: a digit after a blank"},
-      {"[drive]\ngear_ratio = 10\t 3\n", "line 2: a digit after a blank"},
       {"[drive]\ngear_ratio = 8\"[------- 4 8\"[-", "line 2: a quote inside a bare key or value"},
       {"[drive]\ngear_ratio = 1'", "line 2: a quote inside a bare key or value"},
-      {"#\neadbame =6668-b6--= 0\n", "line 2: a digit after a blank"},
-      {"[drive]\ngear_ratio =1979-05-27 7\n", "line 2: a digit after a blank"},
+      {"#\neadbame =6668-b6--= 0\n", "line 2: a word that reads as a date"},
+      {"[drive]\ngear_ratio =19_79-05-27 7,\n", "line 2: a word that reads as a date"},
+      // A multi-line string may end in up to two quotes of its own: the guard
+      // reads this as toml++ does, and would refuse the date even if it did not.
+      {"a = [\"\"\"x\"\"\"\", 1979-05-27 7 ]\n", "line 1: a word that reads as a date"},
+      {"a = [\'\'\'x\'\'\'\', 1979-05-27 7 ]\n", "line 1: a word that reads as a date"},
+      // In a comment too, where toml++ would not look: the guard does not rely on
+      // knowing where its strings and comments end.
+      {"# flown 2026-12-17 3 times\n", "line 1: a word that reads as a date"},
   };
   for (const Case& c : cases) {
     const Result<RobotParams> r = robot(c.text);
@@ -259,6 +265,7 @@ TEST(TomlGuard, TheClassesThatReachTomlAssertionsAreRefused) {
   CHECK(robot("# {a} [=b]\n[geometry] # c }\nbase_radius_m = 0.2\n[\"drive\"]\n").ok());
   CHECK(robot("[can]\nnode_ids = [ 1, 2,  3 ]  # 4 5\nbitrate_bps =  1000000\n").ok());
   CHECK(robot("[drive]\n\"gear_ratio\" = 10\n[geometry]\nbase_radius_m=0.2\n").ok());
+  CHECK(robot("# flown 2026-12-17, 3 times; 2026-12-18 34 times\n[can]\nnode_ids = [1, 2, 3]\n").ok());
   const Result<RobotParams> s = robot("[drive]\ngear_ratio = \"{ten}\"\n");
   CHECK_TEXT(contains(message_of(s.error()), "drive.gear_ratio: expected a finite number"),
              message_of(s.error()).c_str());
