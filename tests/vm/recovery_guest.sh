@@ -17,7 +17,7 @@ robotenis-plant --can vcan0 --brakes --sync-timeout-ms 50 --fault-every 1.5,1.5 
 PLANT=$!
 sleep 0.3
 robotenis-fw --can vcan0 --motion /work/motion-short.csv --vmax 2 --amax 39.24 --max-missed-tpdo 20 \
-  --approach-speed 0.2 --udp-port $PORT --repeat-for 10 --json /work/fw.json &
+  --heartbeat-timeout-ms 100 --approach-speed 0.2 --udp-port $PORT --repeat-for 10 --json /work/fw.json &
 FW=$!
 # Wait for the injected fault's stop (at most 120 s). The emulated VM gives no
 # real-time guarantee: a stop for another reason (late feedback) is reset too.

@@ -21,8 +21,10 @@ robotenis-plant --can vcan0 --brakes --sync-timeout-ms 50 --fault-every 5,12 --f
   --json /work/plant.json 2>/work/plant.log &
 PLANT=$!
 sleep 0.3
+# The heartbeat timeout is 100 ms here, as in firmware_plant_vcan: at the default 30 ms the
+# emulated CPU's stalls of the plant stopped 26 of 69 flights of an idle machine's soak.
 robotenis-fw --can vcan0 --motion /work/motion-short.csv --vmax 2 --amax 39.24 --max-missed-tpdo 20 \
-  --approach-speed 0.2 --udp-port "$PORT" --repeat-for "$DURATION" --json /work/fw.json 2>/work/fw.log &
+  --heartbeat-timeout-ms 100 --approach-speed 0.2 --udp-port "$PORT" --repeat-for "$DURATION" --json /work/fw.json 2>/work/fw.log &
 FW=$!
 # The operator starts once the firmware answers on its UDP port (its start-up can take seconds here).
 i=0
