@@ -47,7 +47,10 @@ Schema make_schema(RobotParams& p, double& bitrate, std::array<double, kNumArms>
         {"velocity_limit_rad_s", number(p.drive.velocity_limit_rad_s)},
         {"gear_ratio", number(p.drive.gear_ratio)},
         {"encoder_counts_per_motor_rev", number(p.drive.encoder_counts_per_motor_rev)}}},
-      {"control", {{"period_s", number(p.control_period_s)}}},
+      {"control",
+       {{"period_s", number(p.control_period_s)},
+        {"kp_per_s", number(p.control_kp_per_s)},
+        {"kd", number(p.control_kd)}}},
       {"can", {{"bitrate_bps", number(bitrate)}, {"node_ids", numbers(node_ids)}}},
   };
 }
@@ -162,7 +165,8 @@ std::string robot_file_text(const RobotParams& p, const std::string& header) {
                             {"velocity_limit_rad_s", p.drive.velocity_limit_rad_s},
                             {"gear_ratio", p.drive.gear_ratio},
                             {"encoder_counts_per_motor_rev", p.drive.encoder_counts_per_motor_rev}}},
-      {"control", toml::table{{"period_s", p.control_period_s}}},
+      {"control",
+       toml::table{{"period_s", p.control_period_s}, {"kp_per_s", p.control_kp_per_s}, {"kd", p.control_kd}}},
       {"can", toml::table{{"bitrate_bps", static_cast<std::int64_t>(p.can.bitrate_bps)}, {"node_ids", nodes}}},
   };
   std::ostringstream out;

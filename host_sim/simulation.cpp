@@ -551,6 +551,8 @@ Result<void> run_simulation(const RobotParams& params, const MotionPath& motion,
                             SimSummary& summary, std::vector<LogRow>* log) {
   summary = SimSummary{};
   summary.control = to_string(options.controller.gains.form);
+  summary.kp_per_s = options.controller.gains.kp_per_s;
+  summary.kd = options.controller.gains.kd;
   summary.model = to_string(options.controller.model);
   summary.motion_duration_s = motion.duration_s();
   summary.period_s = params.control_period_s;
@@ -567,6 +569,8 @@ Result<void> run_target_simulation(const RobotParams& params, const Vec3& ready_
                                    const SimOptions& options, SimSummary& summary, std::vector<LogRow>* log) {
   summary = SimSummary{};
   summary.control = to_string(options.controller.gains.form);
+  summary.kp_per_s = options.controller.gains.kp_per_s;
+  summary.kd = options.controller.gains.kd;
   summary.model = to_string(options.controller.model);
   summary.period_s = params.control_period_s;
   auto run = std::make_unique<Run>(params, ready_m, source, options);

@@ -153,6 +153,7 @@ struct RunInstants {
 
 struct SimSummary {
   std::string control;                  // "ffpd", "ffpd-vel", "pd"
+  double kp_per_s = 0.0, kd = 0.0;      // the control law's gains
   std::string model;                    // "full", "lumped", "massless"
   bool completed = false;               // the motion was flown to its end
   std::string stop_reason;              // why not, if it was not

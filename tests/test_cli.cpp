@@ -301,6 +301,37 @@ TEST(CliSim, TheRealisticPlantSaysWhatItAdds) {
   CHECK(robotenis_cli("sim").out.find("plant:") == std::string::npos);
 }
 
+// The robot file that states the preset's drives and gears, and K_d 1 in its [control]: the
+// default controller, told nothing on the command line, flies the paper's motion on that plant.
+TEST(CliSim, ARobotFileThatStatesTheDrivesTunesTheController) {
+  const std::string robot = std::string(ROBOTENIS_DATA_DIR) + "/robot-realistic.toml";
+  const std::string paper = std::string(ROBOTENIS_DATA_DIR) + "/motion-paper.csv";
+  const std::string json = temp_dir() + "/realistic.json";
+  const Run r =
+      robotenis_cli("sim --plant realistic --robot " + robot + " --motion " + paper + " --pass-through --json " + json);
+  LONGS_EQUAL_TEXT(0, r.status, r.err.c_str());
+  CHECK_TEXT(r.out.find("control ffpd-vel (Kp 400 /s, Kd 1), model full, motion completed") != std::string::npos,
+             r.out.c_str());
+  const nlohmann::json j = nlohmann::json::parse(slurp(json));
+  DOUBLES_EQUAL(1.0, j.at("kd").get<double>(), 0.0);
+  const double max_mm = j.at("max_position_error_mm").get<double>();
+  CHECK_TEXT(max_mm < 1.0, r.out.c_str());  // measured 0.862 mm (the reference robot file: 6.33 mm)
+  CHECK_TEXT(max_mm > 0.5, r.out.c_str());
+  // --kd overrides the file, and the file's gear still bounds it.
+  const Run over = robotenis_cli("sim --plant realistic --robot " + robot + " --kd 2");
+  LONGS_EQUAL_TEXT(2, over.status, over.err.c_str());
+  CHECK_TEXT(over.err.find("Kd above its bound for a stable loop (value 2, limit 1.08") != std::string::npos,
+             over.err.c_str());
+  // A file whose K_d the gear cannot hold is refused the same way, before anything moves.
+  const std::string ringing = write_file("ringing.toml",
+                                         "[drive]\ngear_stiffness_Nm_per_rad = 1e5\nrotor_inertia_kgm2 = 0.02\n"
+                                         "[control]\nkd = 1.5\n");
+  const Run refused = robotenis_cli("sim --plant realistic --robot " + ringing);
+  LONGS_EQUAL_TEXT(2, refused.status, refused.err.c_str());
+  CHECK_TEXT(refused.err.find("Kd above its bound for a stable loop (value 1.5,") != std::string::npos,
+             refused.err.c_str());
+}
+
 TEST(CliSim, APlayWhoseRobotNeverGetsReadyFails) {
   // The realistic plant with the default K_d = 2: the loop rings and the robot never rests at the ready point.
   const Run r = robotenis_cli("play --serves 2 --plant realistic");

@@ -369,6 +369,8 @@ TEST(Identify, TheRobotFileWrittenReadsBackToTheSameRobot) {
   RobotParams p = scaled(1.2345678901234567);
   p.geometry.arm_azimuth_rad[1] += 1e-3;
   p.can.node_ids = {4, 5, 6};
+  p.control_kp_per_s = 350.0;
+  p.control_kd = 0.95;
   const std::string text = config::robot_file_text(p, "a header\nof two lines");
   CHECK(text.rfind("# a header\n# of two lines\n", 0) == 0);
   const Result<RobotParams> back = config::parse_robot_text(text, "written");
@@ -380,5 +382,7 @@ TEST(Identify, TheRobotFileWrittenReadsBackToTheSameRobot) {
   DOUBLES_EQUAL(p.geometry.arm_azimuth_rad[1], back->geometry.arm_azimuth_rad[1], 1e-15);
   DOUBLES_EQUAL(p.limits.joint_max_rad, back->limits.joint_max_rad, 1e-15);
   LONGS_EQUAL(6, back->can.node_ids[2]);
+  DOUBLES_EQUAL(350.0, back->control_kp_per_s, 0.0);  // the tuned gains travel with the identified masses
+  DOUBLES_EQUAL(0.95, back->control_kd, 0.0);
   CHECK(back->drive.encoder_counts_per_motor_rev == p.drive.encoder_counts_per_motor_rev);
 }

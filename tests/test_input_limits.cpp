@@ -14,6 +14,7 @@
 #include "config/motion_request.hpp"
 #include "config/parse.hpp"
 #include "config/robot_file.hpp"
+#include "control/control_law.hpp"
 #include "drivers/can/can_frame.hpp"
 #include "drivers/canopen/codec.hpp"
 #include "params/robot_params.hpp"
@@ -269,6 +270,22 @@ TEST(TomlGuard, TheClassesThatReachTomlAssertionsAreRefused) {
   const Result<RobotParams> s = robot("[drive]\ngear_ratio = \"{ten}\"\n");
   CHECK_TEXT(contains(message_of(s.error()), "drive.gear_ratio: expected a finite number"),
              message_of(s.error()).c_str());
+}
+
+TEST(RobotParameters, TheControlGainsAreOptionalAndNeverNegative) {
+  const Result<RobotParams> none = robot("[control]\nperiod_s = 0.001\n");
+  CHECK(none.ok());
+  DOUBLES_EQUAL(kDefaultKp_per_s, none->control_kp_per_s, 0.0);  // ControlGains' defaults
+  DOUBLES_EQUAL(kDefaultKd, none->control_kd, 0.0);
+  const Result<RobotParams> tuned = robot("[control]\nkp_per_s = 300\nkd = 1\n");
+  CHECK(tuned.ok());
+  DOUBLES_EQUAL(300.0, tuned->control_kp_per_s, 0.0);
+  DOUBLES_EQUAL(1.0, tuned->control_kd, 0.0);
+  for (const char* bad : {"kd = -1", "kp_per_s = -400", "kd = nan", "kd = 'one'", "kp_per_s = inf"}) {
+    const Result<RobotParams> r = robot(std::string("[control]\n") + bad + "\n");
+    const std::string key = std::string("control.") + std::string(bad).substr(0, std::string(bad).find(' '));
+    CHECK_TEXT(!r.ok() && contains(message_of(r.error()), key.c_str()), r.ok() ? bad : message_of(r.error()).c_str());
+  }
 }
 
 TEST(RobotParameters, TheDrivesLoopAndTheGearAreOptionalAndNeverNegative) {

@@ -67,7 +67,8 @@ TEST(RealisticPlant, TheDefaultControllerStaysUnderThePrototypesTenMillimetres) 
   const SimSummary s = fly(RobotParams{}, o, "realistic plant, default controller");
   CHECK(s.completed);
   // Measured 6.33 mm: the drive's integral and the gear's wind-up, neither in eq. (10), and Kd = 2
-  // against the gear's resonance. The prototype's figure is < 10 mm; the goal, < 2 mm, is missed.
+  // against the gear's resonance. The prototype's figure is < 10 mm; the goal, < 2 mm, is missed
+  // with this robot file, which says nothing of the drives (test_cli flies the one that does: 0.862 mm).
   CHECK(s.max_position_error_mm > 5.5);
   CHECK(s.max_position_error_mm < 7.0);
 }

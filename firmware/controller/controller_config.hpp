@@ -87,4 +87,13 @@ struct ControllerConfig {
 /// @retval kInvalidArgument  a field out of its domain (`what` says which)
 Result<void> validate(const ControllerConfig& config);
 
+/// The default configuration with the robot's own gains (its file's [control] kp_per_s, kd):
+/// where every program starts before its options.
+inline ControllerConfig controller_config_for(const RobotParams& robot) {
+  ControllerConfig c;
+  c.gains.kp_per_s = robot.control_kp_per_s;
+  c.gains.kd = robot.control_kd;
+  return c;
+}
+
 }  // namespace robotenis

@@ -88,6 +88,9 @@ Result<void> validate_timing_and_bus(const RobotParams& p) {
                  p.control_period_s < kMinControlPeriod_s ? kMinControlPeriod_s : kMaxControlPeriod_s};
   if (!interpolation_period_representable(p.control_period_s))
     return bad("control.period_s must be n x 10^k s (n 1..255), as the drives' 0x60C2 carries it", p.control_period_s);
+  if (!finite(p.control_kp_per_s) || p.control_kp_per_s < 0.0)
+    return bad("control.kp_per_s must be >= 0 [1/s]", p.control_kp_per_s);
+  if (!finite(p.control_kd) || p.control_kd < 0.0) return bad("control.kd must be >= 0", p.control_kd);
   if (p.can.bitrate_bps == 0 || p.can.bitrate_bps > kMaxCanBitrate_bps)
     return bad("can.bitrate_bps must be in (0, 1e6]", static_cast<double>(p.can.bitrate_bps));
   for (int i = 0; i < kNumArms; ++i) {

@@ -82,6 +82,11 @@ struct RobotParams {
   Limits limits;
   DriveParams drive;
   double control_period_s = 0.001;
+  // The control law's gains as tuned for this robot ([control] kp_per_s, kd), the defaults of
+  // ControlGains; a program's --kp / --kd override them. A robot with a compliant gear needs a
+  // lower Kd (1, docs/realistic-plant.md): the robot file is where the board's firmware finds it.
+  double control_kp_per_s = 400.0;
+  double control_kd = 2.0;
   CanParams can;
 };
 // NOLINTEND(readability-magic-numbers)

@@ -144,9 +144,9 @@ Result<void> check_target_options(const FwOptions& o, FwSetup& s) {
   return {};
 }
 
-/// The controller's configuration: law, model and the feedback-loss threshold.
-Result<ControllerConfig> controller_config(const FwOptions& o) {
-  ControllerConfig cfg;
+/// The controller's configuration: law, model, the robot file's gains and the feedback-loss threshold.
+Result<ControllerConfig> controller_config(const FwOptions& o, const RobotParams& params) {
+  ControllerConfig cfg = controller_config_for(params);
   ROBOTENIS_ASSIGN_OR_RETURN(cfg.gains.form, config::parse_control(o.control));
   ROBOTENIS_ASSIGN_OR_RETURN(cfg.model, config::parse_model(o.model));
   ROBOTENIS_ASSIGN_OR_RETURN(cfg.torque_margin, config::parse_torque_margin(o.motion));
@@ -202,7 +202,7 @@ Result<FwSetup> setup(const FwOptions& o, config::MotionStore& motion) {
   ROBOTENIS_TRY(config::build_motion(o.motion, s.params, motion));
   const std::string scaled = config::describe_scaling(motion);
   if (!scaled.empty()) std::fprintf(stderr, "%s: %s\n", kProg, scaled.c_str());
-  ROBOTENIS_ASSIGN_OR_RETURN(s.controller, controller_config(o));
+  ROBOTENIS_ASSIGN_OR_RETURN(s.controller, controller_config(o, s.params));
   ROBOTENIS_TRY(tools::check_interface_name(o.iface));
   if (o.priority < 0 || o.priority > kMaxFifoPriority) {
     return make_error(Status::kInvalidArgument, "--priority: must be in 0..99");

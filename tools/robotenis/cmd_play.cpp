@@ -123,6 +123,7 @@ Result<PlaySetup> setup(const PlayCliOptions& o) {
     return make_error(Status::kInvalidArgument, "--bus: '%s' is not one of direct, can", o.bus.c_str());
   }
   ROBOTENIS_ASSIGN_OR_RETURN(p.sim.plant, parse_plant_options(o.plant, s.params, mujoco_engine_maker()));
+  p.sim.controller.gains = controller_config_for(s.params).gains;  // the robot file's [control], then --kd
   if (!o.kd.empty()) {
     ROBOTENIS_ASSIGN_OR_RETURN(p.sim.controller.gains.kd, config::parse_nonnegative(o.kd, "--kd"));
   }
@@ -317,7 +318,9 @@ void add_play_command(CLI::App& app, Commands& commands) {
   c->add_option("--aim", o->aim, "where returns are aimed X,Y,Z in the table frame [m] (default 0.685,0,0)");
   c->add_option("--ready", o->ready, "the robot's ready point X,Y,Z in its base frame [m] (default 0,0,0.75)");
   c->add_option("--bus", o->bus, "direct (in-process drives) or can (the CANopen stack on a simulated bus)");
-  c->add_option("--kd", o->kd, "the controller's velocity-error gain Kd [-] (default 2; 1 against an elastic gear)");
+  c->add_option("--kd", o->kd,
+                "the controller's velocity-error gain Kd [-] (default: the robot file's control.kd, 2 if not given; 1 "
+                "against an elastic gear)");
   add_plant_options(c, o->plant);
   c->footer(
       "Exit status: 0 every serve was played; 3 (a controlled stop) or 4 (uncontrolled) when fewer were, the robot\n"

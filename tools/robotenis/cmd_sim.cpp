@@ -9,6 +9,7 @@
 #include <cstring>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -76,6 +77,8 @@ Json stop_json(const host_sim::StopReport& r, const std::string& stop_reason) {
 /// The summary as a JSON object (the keys of the summary file: max_position_error_mm, ...).
 Json summary_json(const host_sim::SimSummary& s) {
   Json j{{"control", s.control},
+         {"kp_per_s", s.kp_per_s},
+         {"kd", s.kd},
          {"model", s.model},
          {"completed", s.completed},
          {"outcome", s.stop.outcome},
@@ -135,8 +138,8 @@ void print_stop(const host_sim::SimSummary& s) {
 }
 
 void print_summary(const host_sim::SimSummary& s) {
-  std::printf("RoboTenis simulation: control %s, model %s, %s\n", s.control.c_str(), s.model.c_str(),
-              s.completed ? "motion completed" : ("STOPPED: " + s.stop_reason).c_str());
+  std::printf("RoboTenis simulation: control %s (Kp %g /s, Kd %g), model %s, %s\n", s.control.c_str(), s.kp_per_s, s.kd,
+              s.model.c_str(), s.completed ? "motion completed" : ("STOPPED: " + s.stop_reason).c_str());
   std::printf("  motion %.3f s, %llu ticks of %g ms, %.0fx faster than real time\n", s.motion_duration_s,
               static_cast<unsigned long long>(s.ticks), 1000.0 * s.period_s, s.realtime_factor);
   std::printf("  position error   max %.3f mm   rms %.3f mm\n", s.max_position_error_mm, s.rms_position_error_mm);
@@ -218,9 +221,11 @@ Result<host_sim::BusFault> parse_fault(const SimCliOptions& o, host_sim::SimBus 
   return f;
 }
 
-/// The controller's configuration from the options: law, model, gains, lead.
-Result<ControllerConfig> controller_config(const SimCliOptions& o, const RobotParams& params) {
-  ControllerConfig c;
+/// The controller's configuration from the options: law, model, gains, lead. The gains are the
+/// controller's robot file's ([control], of --model-robot when given), which --kp / --kd override.
+Result<ControllerConfig> controller_config(const SimCliOptions& o, const RobotParams& params,
+                                           const std::optional<RobotParams>& model_robot) {
+  ControllerConfig c = controller_config_for(model_robot ? *model_robot : params);
   ROBOTENIS_ASSIGN_OR_RETURN(c.gains.form, config::parse_control(o.control));
   ROBOTENIS_ASSIGN_OR_RETURN(c.model, config::parse_model(o.model));
   ROBOTENIS_ASSIGN_OR_RETURN(c.torque_margin, config::parse_torque_margin(o.motion));
@@ -263,7 +268,7 @@ Result<SimSetup> setup(const SimCliOptions& o, config::MotionStore& motion) {
   ROBOTENIS_TRY(config::build_motion(o.motion, s.params, motion));
   const std::string scaled = config::describe_scaling(motion);
   if (!scaled.empty()) std::printf("%s\n", scaled.c_str());
-  ROBOTENIS_ASSIGN_OR_RETURN(s.options.controller, controller_config(o, s.params));
+  ROBOTENIS_ASSIGN_OR_RETURN(s.options.controller, controller_config(o, s.params, s.options.model_robot));
   if (o.bus == "can") {
     s.options.bus = host_sim::SimBus::kCan;
   } else if (o.bus != "direct") {
@@ -477,7 +482,7 @@ Result<TargetSetup> setup_targets(const SimCliOptions& o) {
   }
   const Result<Vec3> alpha = DeltaKinematics(t.sim.params).inverse_checked(t.ready);
   if (!alpha.ok()) return with_context(alpha.error(), "--ready");
-  ROBOTENIS_ASSIGN_OR_RETURN(t.sim.options.controller, controller_config(o, t.sim.params));
+  ROBOTENIS_ASSIGN_OR_RETURN(t.sim.options.controller, controller_config(o, t.sim.params, t.sim.options.model_robot));
   TargetPlannerConfig& planner = t.sim.options.controller.targets;
   ROBOTENIS_ASSIGN_OR_RETURN(planner.v_max_m_s, config::parse_positive(o.motion.vmax, "--vmax"));
   ROBOTENIS_ASSIGN_OR_RETURN(planner.a_max_m_s2, config::parse_positive(o.motion.amax, "--amax"));
@@ -622,8 +627,9 @@ void add_sim_command(CLI::App& app, Commands& commands) {
   sim->add_option("--control", o->control,
                   "control law: ffpd (seed eq. 11), ffpd-vel (eq. 11 + desired velocity, default), pd-vel, pd (plain)");
   sim->add_option("--model", o->model, "feed-forward model: full (default), lumped, massless");
-  sim->add_option("--kp", o->kp, "position gain Kp [1/s]");
-  sim->add_option("--kd", o->kd, "velocity-error gain Kd [-]");
+  sim->add_option("--kp", o->kp,
+                  "position gain Kp [1/s] (default: the robot file's control.kp_per_s, 400 if not given)");
+  sim->add_option("--kd", o->kd, "velocity-error gain Kd [-] (default: the robot file's control.kd, 2 if not given)");
   sim->add_option("--lead", o->lead,
                   "feed-forward lead [s] (default 1.5 control periods: one tick of bus delay + half a tick)");
   sim->add_option("--bus", o->bus,

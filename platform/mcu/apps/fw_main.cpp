@@ -70,7 +70,7 @@ Result<void> assemble() {
   Vec3 start = Vec3::Zero();
   ROBOTENIS_ASSIGN_OR_RETURN(start, DeltaKinematics(g_params).inverse(g_motion.segment(0).start()));
   g_drives.reset(start);
-  const ControllerConfig config{};
+  const ControllerConfig config = controller_config_for(g_params);
   ROBOTENIS_TRY(g_stack.assemble(g_params, config, g_drives, g_clock));
   ROBOTENIS_TRY(g_stack.load_motion(g_motion));
   ROBOTENIS_TRY(g_stack.start());

@@ -60,7 +60,7 @@ void on_tick() {
 Result<void> assemble() {
   ROBOTENIS_TRY(golden::build_motion(golden::kMotion, g_motion));
   ROBOTENIS_TRY(g_master.configure(g_params));
-  const ControllerConfig config{};
+  const ControllerConfig config = controller_config_for(g_params);
   ROBOTENIS_TRY(g_stack.assemble(g_params, config, g_master, g_clock));
   ROBOTENIS_TRY(g_stack.load_motion(g_motion));
   ROBOTENIS_TRY(g_stack.start());

@@ -71,7 +71,7 @@ Result<void> open_bus() {
 Result<void> assemble() {
   ROBOTENIS_TRY(golden::build_motion(golden::kMotion, g_motion));
   ROBOTENIS_TRY(g_master.configure(g_params));
-  const ControllerConfig config{};
+  const ControllerConfig config = controller_config_for(g_params);
   ROBOTENIS_TRY(g_stack.assemble(g_params, config, g_master, g_clock));
   ROBOTENIS_TRY(g_stack.load_motion(g_motion));
   g_max_ticks = static_cast<std::uint64_t>(
