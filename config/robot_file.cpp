@@ -211,7 +211,6 @@ Result<void> check_model_robot(const RobotParams& robot, const RobotParams& mode
       {"limits.joint_deg[min]", robot.limits.joint_min_rad / kDegToRad, model.limits.joint_min_rad / kDegToRad},
       {"limits.joint_deg[max]", robot.limits.joint_max_rad / kDegToRad, model.limits.joint_max_rad / kDegToRad},
       {"drive.velocity_gain_Nms_per_rad", d.velocity_gain_Nms_per_rad, e.velocity_gain_Nms_per_rad},
-      {"drive.gear_stiffness_Nm_per_rad", d.gear_stiffness_Nm_per_rad, e.gear_stiffness_Nm_per_rad},
       {"drive.rotor_inertia_kgm2", d.rotor_inertia_kgm2, e.rotor_inertia_kgm2},
       {"drive.gear_damping_Nms_per_rad", d.gear_damping_Nms_per_rad, e.gear_damping_Nms_per_rad},
       {"drive.torque_limit_Nm", d.torque_limit_Nm, e.torque_limit_Nm},
@@ -228,7 +227,8 @@ Result<void> check_model_robot(const RobotParams& robot, const RobotParams& mode
     // Bit for bit: both come from the same kind of file, and a model of another robot is no model.
     if (f.robot != f.model) {  // NOLINT(clang-diagnostic-float-equal)
       return make_error(Status::kInvalidArgument,
-                        "%s: %s is %.9g, the robot's is %.9g: a model may differ only in its masses and inertias",
+                        "%s: %s is %.9g, the robot's is %.9g: a model may differ only in its masses and inertias, K_I "
+                        "and gear stiffness",
                         option, f.key, f.model, f.robot);
     }
   }

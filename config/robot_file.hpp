@@ -42,8 +42,10 @@ Result<void> write_robot_file(const std::string& path, const RobotParams& p, con
 
 /// A model of `robot` for the controller's feed-forward (e.g. identified from a log): the same
 /// robot in everything but its masses and inertias (inertia.arm_mass_kg, arm_motor_inertia_kgm2,
-/// forearm_mass_kg, platform_mass_kg) and the drives' K_I (drive.velocity_integral_gain_Nm_per_rad),
-/// which are what a model gets wrong and an identification corrects (identify --drive-integral);
+/// forearm_mass_kg, platform_mass_kg), the drives' K_I (drive.velocity_integral_gain_Nm_per_rad)
+/// and the gears' stiffness (drive.gear_stiffness_Nm_per_rad), which are what a model gets wrong
+/// and an identification corrects (identify --drive-integral --gear-stiffness), and the control
+/// gains ([control] kp_per_s, kd: the controller's own);
 /// gravity, geometry, limits, the rest of the drives, period and bus are the robot's own.
 /// @retval kInvalidArgument  another field differs: the message names `option`, the key and both values
 Result<void> check_model_robot(const RobotParams& robot, const RobotParams& model, const char* option);

@@ -274,6 +274,54 @@ TEST(Identify, TheRealisticPlantsMassesWithThePiDrivesAndTheGearTakenIntoAccount
   CHECK(unidentified_mm > 1.5 * identified_mm);
 }
 
+// The gears' stiffness is no column of the regressor (the wind-up moves the angles), so identify
+// --gear-stiffness searches it: the fit at each stiffness, the least residual. On the realistic
+// plant without the gear's play it finds the spring; with the preset's 2 arcmin of play, which
+// makes the gear softer at small torques, an effective stiffness below it.
+TEST(Identify, TheGearsStiffnessIsTheOneThatLeavesTheLeastResidual) {
+  RobotParams robot;  // the controller's file for the flights: the drives known, as a lab's is
+  robot.drive.velocity_integral_gain_Nm_per_rad = 600.0;
+  robot.drive.gear_stiffness_Nm_per_rad = 1.0e5;
+  const std::vector<Vec3> w = tools::excitation_waypoints(robot);
+  auto excite = std::make_unique<Motion>();
+  CHECK(excite->build(w.data(), static_cast<int>(w.size()), 2.5, 35.0).ok());
+  tools::IdentifyOptions opt;
+  opt.friction = true;
+  opt.drive_integral = true;
+  opt.gear_stiffness = true;
+  opt.half_window = 30;
+  RobotParams blank;  // what identify is told: nothing of the drives or the gear
+  const auto stiffness_from = [&](double backlash_rad, const char* name) {
+    host_sim::SimOptions o;
+    o.plant = host_sim::realistic_plant_options(robot);
+    o.plant.gear.backlash_rad = backlash_rad;
+    o.controller.gains.kd = 1.0;
+    std::vector<host_sim::LogRow> rows;
+    CHECK(fly(*excite, o, &rows, robot).completed);
+    const Result<tools::IdentifyLog> log = logged(rows, name);
+    const Result<tools::Identification> id = tools::identify(blank, *log, opt);
+    CHECK_TEXT(id.ok(), id.ok() ? "" : id.error().context.data());
+    const tools::IdentifiedParam& k = id->params.back();
+    STRCMP_EQUAL("drive.gear_stiffness_Nm_per_rad", k.name.c_str());
+    DOUBLES_EQUAL(k.value, id->robot.drive.gear_stiffness_Nm_per_rad, 0.0);
+    const tools::IdentifiedParam& ki = id->params[id->params.size() - 2];
+    STRCMP_EQUAL("drive.velocity_integral_gain_Nm_per_rad", ki.name.c_str());
+    std::printf("\n  play %.2g arcmin: k %.0f N m/rad (std error %.3g), K_I %.1f", backlash_rad * 60.0 * 180.0 / M_PI,
+                k.value, k.std_error, ki.value);
+    DOUBLES_EQUAL(600.0, ki.value, 0.01 * 600.0);
+    CHECK(k.std_error > 0.0 && k.std_error < 0.05 * k.value);
+    return k.value;
+  };
+  // The spring is 1e5 N m/rad; found 1.26e5: the residual's minimum is shallow (the current loop's
+  // lag and the jitter are in the residual too), and the standard error, from a residual that is
+  // not white, says 1.2 %. So the search gives the gear's order and a bias of about a quarter.
+  const double spring = stiffness_from(0.0, "gear-no-play.csv");
+  CHECK(spring > 1.1e5 && spring < 1.4e5);
+  // With the play: softer, measured 4.2e4..4.9e4 depending on the flight.
+  const double effective = stiffness_from(host_sim::realistic_plant_options(robot).gear.backlash_rad, "gear-play.csv");
+  CHECK(effective > 0.38e5 && effective < 0.55e5);
+}
+
 TEST(Identify, ALogWhereAPiDriveSaturatedIsRefused) {
   RobotParams robot;
   robot.drive.velocity_integral_gain_Nm_per_rad = 600.0;

@@ -323,13 +323,20 @@ TEST(RobotParameters, TheDrivesLoopAndTheGearAreOptionalAndNeverNegative) {
     const Result<RobotParams> r = robot(std::string("[drive]\n") + b.text + "\n");
     CHECK_TEXT(!r.ok() && contains(message_of(r.error()), b.message), r.ok() ? b.text : message_of(r.error()).c_str());
   }
-  // A model robot must have the robot's drives: another gear is another robot. Its K_I may differ
-  // (identify --drive-integral finds it), as its masses may.
+  // A model robot must have the robot's drives. Its K_I and its gears' stiffness may differ
+  // (identify --drive-integral --gear-stiffness finds them), as its masses may; another K_V, or
+  // another rotor on the gear, is another robot.
   RobotParams model;
   model.drive.velocity_integral_gain_Nm_per_rad = 604.6;
+  model.drive.gear_stiffness_Nm_per_rad = 4.9e4;
   CHECK(config::check_model_robot(RobotParams{}, model, "--model-robot").ok());
-  model.drive.gear_stiffness_Nm_per_rad = 1e5;
+  model.drive.rotor_inertia_kgm2 = 0.02;
   const Result<void> m = config::check_model_robot(RobotParams{}, model, "--model-robot");
-  CHECK_TEXT(!m.ok() && contains(message_of(m.error()), "drive.gear_stiffness_Nm_per_rad"),
+  CHECK_TEXT(!m.ok() && contains(message_of(m.error()), "drive.rotor_inertia_kgm2"),
              m.ok() ? "" : message_of(m.error()).c_str());
+  model.drive.rotor_inertia_kgm2 = 0.0;
+  model.drive.velocity_gain_Nms_per_rad = 31.0;
+  const Result<void> v = config::check_model_robot(RobotParams{}, model, "--model-robot");
+  CHECK_TEXT(!v.ok() && contains(message_of(v.error()), "drive.velocity_gain_Nms_per_rad is 31, the robot's is 30"),
+             v.ok() ? "" : message_of(v.error()).c_str());
 }

@@ -500,11 +500,30 @@ Result<Identification> identify_once(const RobotParams& base, const IdentifyLog&
 
 }  // namespace
 
+namespace {
+
+/// identify() at one gear stiffness `k` (0: rigid, the rotor and the gear's damping then dropped).
+Result<Identification> identify_at_stiffness(const RobotParams& base, double k, const IdentifyLog& log,
+                                             const IdentifyOptions& o);
+
+/// The stiffness search (IdentifyOptions::gear_stiffness), below.
+Result<Identification> identify_gear(const RobotParams& base, const IdentifyLog& log, const IdentifyOptions& o);
+
+/// The residual's sum of squares over every equation [N^2 m^2]: what the stiffness search minimises.
+double residual_sum_of_squares(const Identification& id) {
+  double s = 0.0;
+  for (const double r : id.rms_residual_Nm) s += r * r * static_cast<double>(id.samples);
+  return s;
+}
+
+}  // namespace
+
 // With the drives' K_I to find: a first fit takes it with the masses; the masses are then fitted
 // again with it in the robot, so that the saturation check and an elastic gear's wind-up see the
 // whole torque (the first fit's masses see only K_V's part there: 3.7 % off on the realistic plant).
 Result<Identification> identify(const RobotParams& base, const IdentifyLog& log, const IdentifyOptions& o) {
   ROBOTENIS_TRY(check_options(log, o));
+  if (o.gear_stiffness) return identify_gear(base, log, o);
   if (!o.drive_integral) return identify_once(base, log, o);
   ROBOTENIS_ASSIGN_OR_RETURN(const Identification first, identify_once(base, log, o));
   const IdentifiedParam ki = first.params.back();  // kIntegralGain: the last column
@@ -517,6 +536,87 @@ Result<Identification> identify(const RobotParams& base, const IdentifyLog& log,
   second->params.push_back(ki);
   return second;
 }
+
+namespace {
+
+Result<Identification> identify_at_stiffness(const RobotParams& base, double k, const IdentifyLog& log,
+                                             const IdentifyOptions& o) {
+  RobotParams r = base;
+  r.drive.gear_stiffness_Nm_per_rad = k;
+  if (k <= 0.0) {
+    r.drive.rotor_inertia_kgm2 = 0.0;
+    r.drive.gear_damping_Nms_per_rad = 0.0;
+  }
+  IdentifyOptions at = o;
+  at.gear_stiffness = false;
+  return identify(r, log, at);
+}
+
+// The stiffness search (IdentifyOptions::gear_stiffness). A fit that fails at a stiffness (the
+// identified values no robot there, say) counts as the worst; if every one fails, the rigid fit's
+// error is the answer.
+Result<Identification> identify_gear(const RobotParams& base, const IdentifyLog& log, const IdentifyOptions& o) {
+  constexpr double kFirstDecade = 3.0, kLastDecade = 7.0, kStep = 0.25;  // log10 k [N m/rad]
+  constexpr double kTolerance = 0.002;                                   // decades: 0.5 % in k
+  constexpr double kCurvatureStep = 0.02;                                // decades, for the standard error
+  const double worst = std::numeric_limits<double>::infinity();
+  const auto sse_at = [&](double decade) {
+    const Result<Identification> id = identify_at_stiffness(base, std::pow(10.0, decade), log, o);
+    return id.ok() ? residual_sum_of_squares(*id) : worst;
+  };
+  const Result<Identification> rigid = identify_at_stiffness(base, 0.0, log, o);
+  double best_sse = rigid.ok() ? residual_sum_of_squares(*rigid) : worst;
+  double best_decade = -1.0;  // rigid
+  for (double d = kFirstDecade; d <= kLastDecade + 1e-9; d += kStep) {
+    const double s = sse_at(d);
+    if (s < best_sse) {
+      best_sse = s;
+      best_decade = d;
+    }
+  }
+  if (best_decade < 0.0) {
+    if (!rigid.ok()) return rigid;
+    Identification out = *rigid;
+    out.params.push_back({"drive.gear_stiffness_Nm_per_rad", 0.0, 0.0});
+    return out;
+  }
+  // Golden section on [best - step, best + step].
+  const double g = 0.5 * (std::sqrt(5.0) - 1.0);
+  double a = best_decade - kStep, b = best_decade + kStep;
+  double c = b - g * (b - a), d = a + g * (b - a);
+  double fc = sse_at(c), fd = sse_at(d);
+  while (b - a > kTolerance) {
+    if (fc < fd) {
+      b = d;
+      d = c;
+      fd = fc;
+      c = b - g * (b - a);
+      fc = sse_at(c);
+    } else {
+      a = c;
+      c = d;
+      fc = fd;
+      d = a + g * (b - a);
+      fd = sse_at(d);
+    }
+  }
+  const double decade = 0.5 * (a + b);
+  const double k = std::pow(10.0, decade);
+  ROBOTENIS_ASSIGN_OR_RETURN(Identification out, identify_at_stiffness(base, k, log, o));
+  // The standard error from the residual's curvature in k: S(k) ~ S_min + (k - k^)^2 S''/2, and
+  // var(k^) = 2 sigma^2 / S'' with sigma^2 = S_min / (equations - parameters).
+  const double kl = std::pow(10.0, decade - kCurvatureStep), kh = std::pow(10.0, decade + kCurvatureStep);
+  const double sl = sse_at(decade - kCurvatureStep), sh = sse_at(decade + kCurvatureStep);
+  const double s0 = residual_sum_of_squares(out);
+  const double curvature = 2.0 * ((sh - s0) / (kh - k) - (s0 - sl) / (k - kl)) / (kh - kl);
+  const double equations = 3.0 * static_cast<double>(out.samples);
+  const double sigma2 = s0 / std::max(1.0, equations - static_cast<double>(out.params.size() + 1));
+  const double se = curvature > 0.0 ? std::sqrt(2.0 * sigma2 / curvature) : std::numeric_limits<double>::infinity();
+  out.params.push_back({"drive.gear_stiffness_Nm_per_rad", k, se});
+  return out;
+}
+
+}  // namespace
 
 std::vector<Vec3> excitation_waypoints(const RobotParams& p, double margin) {
   Vec3 lo, hi;

@@ -78,6 +78,14 @@ struct IdentifyOptions {
   /// found, so that the saturation check and an elastic gear's wind-up see the whole torque (in
   /// the first fit they see K_V's part only); K_I is the last of `params`.
   bool drive_integral = false;
+  /// Also the gears' stiffness k (the same on the three; the robot file's is then ignored). The
+  /// wind-up tau/k moves the arms' angles, so k is not a column of the regressor: the fit is made
+  /// at stiffnesses 1e3..1e7 N m/rad a quarter decade apart and rigid, then refined (golden
+  /// section on log k to 0.5 %) around the one that leaves the least residual; its standard
+  /// error is the residual's curvature there. A gear with play reads softer than its spring
+  /// (the realistic plant's 1e5 N m/rad with 2 arcmin: about 4.5e4): an effective stiffness,
+  /// which is what the controller's GearCompliance needs. Appended to `params` (0: rigid fit best).
+  bool gear_stiffness = false;
   /// Half the Savitzky-Golay window, in rows (the window is 2 h + 1 rows), and the degree of its
   /// polynomial: 8 rows and 5 at 1 kHz identify a noise-free plant's masses to 0.1 %.
   int half_window = 8;

@@ -26,7 +26,7 @@ namespace {
 struct IdentifyCliOptions {
   std::string log, robot, torque = "velocity", window_ms = "8", degree = "5", delay = "1", robot_out, json, motion_out,
                           margin = "0.1";
-  bool friction = false, excite = false, drive_integral = false;
+  bool friction = false, excite = false, drive_integral = false, gear_stiffness = false;
 };
 
 Result<int> write_excitation(const IdentifyCliOptions& o, const RobotParams& robot) {
@@ -59,6 +59,7 @@ Result<int> run_identify(const IdentifyCliOptions& o) {
   IdentifyOptions opt;
   opt.friction = o.friction;
   opt.drive_integral = o.drive_integral;
+  opt.gear_stiffness = o.gear_stiffness;
   if (o.torque == "drive") {
     opt.torque = TorqueSource::kDrive;
   } else if (o.torque != "velocity") {
@@ -134,6 +135,9 @@ void add_identify_command(CLI::App& app, Commands& commands) {
   c->add_flag(
       "--drive-integral", o->drive_integral,
       "also the drives' K_I (PI velocity loops), written to the robot file's velocity_integral_gain_Nm_per_rad");
+  c->add_flag("--gear-stiffness", o->gear_stiffness,
+              "also the gears' stiffness (searched, 1e3..1e7 N m/rad or rigid), written to the robot file's "
+              "gear_stiffness_Nm_per_rad");
   c->add_option("--window-ms", o->window_ms, "half the zero-phase smoothing window [ms] (default 8)");
   c->add_option("--robot-out", o->robot_out, "write the robot file with the identified values");
   c->add_option("--json", o->json, "write {parameters: {name: {value, std_error}}, condition_number, ...}");
