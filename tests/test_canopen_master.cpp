@@ -828,8 +828,13 @@ TEST(CanopenMaster, RejectsBadParametersByName) {
   DriveFeedback fb;
   STATUS_EQUAL(Status::kNotReady, m.read(0, fb));
   STATUS_EQUAL(Status::kNotReady, m.write(0, DriveCommand{}));
-  // Configured: a NaN velocity is refused and nothing is sent.
+  // Configured: the heartbeat timeout in force is the option's, or three producer periods.
+  o.heartbeat_timeout_us = 100000;
+  STATUS_EQUAL(Status::kOk, m.configure(p, o).status());
+  LONGS_EQUAL(100000, m.heartbeat_timeout_us());
+  // A NaN velocity is refused and nothing is sent.
   STATUS_EQUAL(Status::kOk, m.configure(RobotParams{}).status());
+  LONGS_EQUAL(30000, m.heartbeat_timeout_us());
   DriveCommand bad;
   bad.velocity_rad_s[1] = std::nan("");
   STATUS_EQUAL(Status::kInvalidArgument, m.write(0, bad));

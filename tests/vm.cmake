@@ -23,20 +23,21 @@ if(TARGET robotenis-fw AND TARGET robotenis-plant)
   robotenis_add_vm_test(firmware_plant_vcan
     TIMEOUT 400 VM_TIMEOUT 240 SMP 2
     FILES ${CMAKE_CURRENT_SOURCE_DIR}/vm/motion-short.csv
-    COMMANDS $<TARGET_FILE:robotenis-plant> --can vcan0 --sync-timeout-ms 50 &
+    COMMANDS $<TARGET_FILE:robotenis-plant> --can vcan0 --brakes --sync-timeout-ms 50 &
              --next $<TARGET_FILE:robotenis-fw> --can vcan0 --motion /work/motion-short.csv --vmax 2 --amax 39.24
                     --fail-above-mm 5 --max-missed-tpdo 20 --heartbeat-timeout-ms 100 --exit-on-fault
                     --json /work/fw.json --log /work/fw.csv
              --next kill -TERM $BG1
              --next grep -q "^t,motion_t,state,segment,xd,yd,zd,x,y,z,alpha_d1" /work/fw.csv
              --next grep -qE "^[0-9.]+,0\\.[5-7][0-9]*,2," /work/fw.csv
-             --next $<TARGET_FILE:robotenis-plant> --can vcan0 --sync-timeout-ms 50 --duration 6 --json /work/plant2.json &
+             --next $<TARGET_FILE:robotenis-plant> --can vcan0 --brakes --sync-timeout-ms 50 --duration 6 --json /work/plant2.json &
              --next $<TARGET_FILE:robotenis-fw> --can vcan0 --max-missed-tpdo 20 --heartbeat-timeout-ms 100
                     --exit-on-fault --json /work/fw2.json &
              --next sleep 1.5
              --next kill -TERM $BG3
              --next sleep 5.5
              --next grep -q "\"stop_reason\": \"operator stop\"" /work/fw2.json
+             --next grep -q "\"heartbeat_timeout_ms\": 100.0," /work/fw2.json
              --next grep -qE "\"motion_time_s\": ([1-9]|0\\.[0-9]*[1-9])" /work/fw2.json
              --next grep -q "\"drives_enabled\": 0," /work/plant2.json
              --next grep -q "\"drives_faulted\": 0," /work/plant2.json)

@@ -185,6 +185,9 @@ class Cia402Master final : public DrivePort {
   const NodeStatus& node(int axis) const { return nodes_[static_cast<std::size_t>(axis)].status; }
   const MasterStats& stats() const { return stats_; }
   const MasterOptions& options() const { return options_; }
+  /// The heartbeat timeout in force since configure(): MasterOptions' or, when 0 there, three of
+  /// the drives' producer periods.
+  std::uint64_t heartbeat_timeout_us() const { return heartbeat_timeout_us_; }
   const CountConverter& units() const { return units_; }
 
  private:

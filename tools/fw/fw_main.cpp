@@ -609,6 +609,8 @@ Result<void> write_json(const std::string& path, const FwReport& r, const Contro
       {"frames_received", ms_.frames_received},
       {"malformed_frames", ms_.malformed_frames},
       {"missed_tpdo", ms_.missed_tpdo},
+      {"heartbeat_timeout_ms", static_cast<double>(master.heartbeat_timeout_us()) / 1000.0},
+      {"heartbeat_timeouts", ms_.heartbeat_timeouts},
       {"motions_started", r.motions_started},
       {"motions_completed", r.motions_completed},
       {"motions_stopped", r.motions_stopped},
