@@ -32,9 +32,9 @@ files+=(--file "$src/tests/vm/motion-short.csv:/work/motion-short.csv")
 fly() {
   "$src/tests/vm/run_vm.sh" --cache "$cache" --timeout 240 --smp 2 "${files[@]}" -- \
   mkdir -p /var/lib/robotenis --next \
-  "$root/usr/bin/robotenis-plant" --can vcan0 --sync-timeout-ms 50 --duration 30 --json /work/plant.json '&' --next \
+  "$root/usr/bin/robotenis-plant" --can vcan0 --brakes --sync-timeout-ms 50 --duration 30 --json /work/plant.json '&' --next \
   "$root/usr/bin/robotenis-fw" --config /etc/robotenis/robotenis.toml --can vcan0 --motion /work/motion-short.csv \
-  --vmax 2 --amax 39.24 --max-missed-tpdo 20 --exit-on-fault --next \
+  --vmax 2 --amax 39.24 --max-missed-tpdo 20 --heartbeat-timeout-ms 100 --exit-on-fault --next \
   grep -q '"completed": true,' /var/lib/robotenis/last-run.json --next \
   kill -TERM '$BG1' --next sleep 2 --next \
   grep -q '"drives_faulted": 0,' /work/plant.json
