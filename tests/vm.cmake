@@ -14,10 +14,14 @@
 #     Its --log (every tick's telemetry as CSV) has the header identify reads and rows
 #     of the motion's second half (motion_t 0.5-0.79 s) in the running state (2). Not
 #     a fixed t: how long enabling takes depends on the emulated VM's speed.
-#  2. the firmware on the long motion, stopped by SIGTERM mid-motion: it must stop
-#     the robot in a controlled way and exit 0, having flown part of the motion
-#     (its JSON report, one key a line, has a motion_time_s above 0); the plant ends after 6 s with every drive disabled by
-#     the firmware (none faulted, as its SYNC watchdog would leave them).
+#  2. the firmware on the short motion flown slowly (0.3 m/s, 5.1 s), stopped by
+#     SIGTERM mid-motion: it must stop the robot in a controlled way and exit 0,
+#     having flown part of the motion (its JSON report, one key a line, has a
+#     motion_time_s above 0); the plant ends after 6 s with every drive disabled by
+#     the firmware (none faulted, as its SYNC watchdog would leave them). It flew the
+#     default 4 m/s motion until 3 of 4 of its runs failed in the emulated VM on stops
+#     that had nothing to do with the SIGTERM (README, "The firmware on a real
+#     (virtual) CAN bus").
 if(TARGET robotenis-fw AND TARGET robotenis-plant)
   include(${CMAKE_CURRENT_SOURCE_DIR}/vm/vm_test.cmake)
   robotenis_add_vm_test(firmware_plant_vcan
@@ -31,8 +35,8 @@ if(TARGET robotenis-fw AND TARGET robotenis-plant)
              --next grep -q "^t,motion_t,state,segment,xd,yd,zd,x,y,z,alpha_d1" /work/fw.csv
              --next grep -qE "^[0-9.]+,0\\.[5-7][0-9]*,2," /work/fw.csv
              --next $<TARGET_FILE:robotenis-plant> --can vcan0 --brakes --sync-timeout-ms 50 --duration 6 --json /work/plant2.json &
-             --next $<TARGET_FILE:robotenis-fw> --can vcan0 --max-missed-tpdo 20 --heartbeat-timeout-ms 100
-                    --exit-on-fault --json /work/fw2.json &
+             --next $<TARGET_FILE:robotenis-fw> --can vcan0 --motion /work/motion-short.csv --vmax 0.3 --amax 3
+                    --max-missed-tpdo 20 --heartbeat-timeout-ms 100 --exit-on-fault --json /work/fw2.json &
              --next sleep 1.5
              --next kill -TERM $BG3
              --next sleep 5.5
