@@ -112,7 +112,7 @@ target:
 
 # A second soak when the first fails: a stop at speed under the emulated VM's sparse, late
 # feedback can leave the robot outside the workspace (README, "The firmware on a real (virtual)
-# CAN bus": an open defect), after which every reset is refused; 2 of the 6 soaks run on
+# CAN bus": an open defect), after which every reset is refused; 2 of the 7 soaks run on
 # 2026-12-17 ended so. The first run's report stays in the output above the second's.
 soak: deps
 	@cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=Release $(CMAKE_FLAGS) >/dev/null
