@@ -31,9 +31,7 @@ const char* to_string(ControlForm f);
 /// Parses "ffpd", "ffpd-vel", "pd-vel" or "pd". @retval kInvalidArgument otherwise.
 Status parse_control_form(const char* text, ControlForm& out);
 
-/// The default gains, tuned on the reference robot in the simulation.
-inline constexpr double kDefaultKp_per_s = 400.0;
-inline constexpr double kDefaultKd = 2.0;
+// The default gains, kDefaultKp_per_s and kDefaultKd, are the robot parameters' (params/robot_params.hpp).
 
 struct ControlGains {
   ControlForm form = ControlForm::kFfpdVel;

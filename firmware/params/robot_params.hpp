@@ -22,6 +22,10 @@ inline constexpr std::uint8_t kMaxCanNodeId = 127;
 /// [bit/s] The fastest CAN bit rate (CiA 301).
 inline constexpr std::uint32_t kMaxCanBitrate_bps = 1'000'000;
 /// [s] The control periods validate() accepts (a decade either side of 1 ms).
+/// The control law's default gains (ControlGains, a robot file without [control] kp_per_s, kd),
+/// tuned on the reference robot in the simulation.
+inline constexpr double kDefaultKp_per_s = 400.0;
+inline constexpr double kDefaultKd = 2.0;
 inline constexpr double kMinControlPeriodValue_s = 1e-4;
 inline constexpr double kMaxControlPeriodValue_s = 1e-2;
 
@@ -85,8 +89,8 @@ struct RobotParams {
   // The control law's gains as tuned for this robot ([control] kp_per_s, kd), the defaults of
   // ControlGains; a program's --kp / --kd override them. A robot with a compliant gear needs a
   // lower Kd (1, docs/realistic-plant.md): the robot file is where the board's firmware finds it.
-  double control_kp_per_s = 400.0;
-  double control_kd = 2.0;
+  double control_kp_per_s = kDefaultKp_per_s;
+  double control_kd = kDefaultKd;
   CanParams can;
 };
 // NOLINTEND(readability-magic-numbers)

@@ -501,21 +501,8 @@ Result<Identification> identify_once(const RobotParams& base, const IdentifyLog&
 }  // namespace
 
 namespace {
-
-/// identify() at one gear stiffness `k` (0: rigid, the rotor and the gear's damping then dropped).
-Result<Identification> identify_at_stiffness(const RobotParams& base, double k, const IdentifyLog& log,
-                                             const IdentifyOptions& o);
-
-/// The stiffness search (IdentifyOptions::gear_stiffness), below.
+/// The stiffness search (IdentifyOptions::gear_stiffness), below: it calls identify() at each stiffness.
 Result<Identification> identify_gear(const RobotParams& base, const IdentifyLog& log, const IdentifyOptions& o);
-
-/// The residual's sum of squares over every equation [N^2 m^2]: what the stiffness search minimises.
-double residual_sum_of_squares(const Identification& id) {
-  double s = 0.0;
-  for (const double r : id.rms_residual_Nm) s += r * r * static_cast<double>(id.samples);
-  return s;
-}
-
 }  // namespace
 
 // With the drives' K_I to find: a first fit takes it with the masses; the masses are then fitted
@@ -539,6 +526,14 @@ Result<Identification> identify(const RobotParams& base, const IdentifyLog& log,
 
 namespace {
 
+/// The residual's sum of squares over every equation [N^2 m^2]: what the stiffness search minimises.
+double residual_sum_of_squares(const Identification& id) {
+  double s = 0.0;
+  for (const double r : id.rms_residual_Nm) s += r * r * static_cast<double>(id.samples);
+  return s;
+}
+
+/// identify() at one gear stiffness `k` (0: rigid, the rotor and the gear's damping then dropped).
 Result<Identification> identify_at_stiffness(const RobotParams& base, double k, const IdentifyLog& log,
                                              const IdentifyOptions& o) {
   RobotParams r = base;
