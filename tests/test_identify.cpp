@@ -71,6 +71,23 @@ Result<tools::IdentifyLog> logged(const std::vector<host_sim::LogRow>& rows, con
   return log;
 }
 
+/// The robot file of the realistic plant's drives: their PI's K_I and the gear's stiffness.
+RobotParams realistic_drives() {
+  RobotParams robot;
+  robot.drive.velocity_integral_gain_Nm_per_rad = 600.0;
+  robot.drive.gear_stiffness_Nm_per_rad = 1.0e5;
+  return robot;
+}
+
+/// The excitation motion the realistic-plant tests fly: at 2.5 m/s and 35 m/s^2, gentler than
+/// fly_excitation_heavier's (a log where a PI drive reached its torque limit is refused).
+std::unique_ptr<Motion> realistic_excitation(const RobotParams& robot) {
+  const std::vector<Vec3> w = tools::excitation_waypoints(robot);
+  auto excite = std::make_unique<Motion>();
+  CHECK(excite->build(w.data(), static_cast<int>(w.size()), 2.5, 35.0).ok());
+  return excite;
+}
+
 }  // namespace
 
 TEST_GROUP(Identify){};
@@ -207,12 +224,8 @@ TEST(Identify, TheFirmwaresLogIdentifiesTheRobotAsTheSimulationsLogDoes) {
 }
 
 TEST(Identify, TheRealisticPlantsMassesWithThePiDrivesAndTheGearTakenIntoAccount) {
-  RobotParams robot;
-  robot.drive.velocity_integral_gain_Nm_per_rad = 600.0;
-  robot.drive.gear_stiffness_Nm_per_rad = 1.0e5;
-  const std::vector<Vec3> w = tools::excitation_waypoints(robot);
-  auto excite = std::make_unique<Motion>();
-  CHECK(excite->build(w.data(), static_cast<int>(w.size()), 2.5, 35.0).ok());
+  const RobotParams robot = realistic_drives();
+  const std::unique_ptr<Motion> excite = realistic_excitation(robot);
   host_sim::SimOptions o;
   o.plant = host_sim::realistic_plant_options(robot);
   o.plant.mass_scale = 1.2;
@@ -279,12 +292,8 @@ TEST(Identify, TheRealisticPlantsMassesWithThePiDrivesAndTheGearTakenIntoAccount
 // plant without the gear's play it finds the spring; with the preset's 2 arcmin of play, which
 // makes the gear softer at small torques, an effective stiffness below it.
 TEST(Identify, TheGearsStiffnessIsTheOneThatLeavesTheLeastResidual) {
-  RobotParams robot;  // the controller's file for the flights: the drives known, as a lab's is
-  robot.drive.velocity_integral_gain_Nm_per_rad = 600.0;
-  robot.drive.gear_stiffness_Nm_per_rad = 1.0e5;
-  const std::vector<Vec3> w = tools::excitation_waypoints(robot);
-  auto excite = std::make_unique<Motion>();
-  CHECK(excite->build(w.data(), static_cast<int>(w.size()), 2.5, 35.0).ok());
+  const RobotParams robot = realistic_drives();  // the controller's file for the flights, as a lab's is
+  const std::unique_ptr<Motion> excite = realistic_excitation(robot);
   tools::IdentifyOptions opt;
   opt.friction = true;
   opt.drive_integral = true;
